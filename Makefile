@@ -1,0 +1,34 @@
+# The front door. Every target does its own set-up first, so each works on a fresh clone.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.pacman-installed
+MSGS_STAMP := $(VENV)/.pacman-msgs-built
+
+.PHONY: setup test demo bench clean
+
+setup: $(STAMP) $(MSGS_STAMP)
+
+# Reinstall only when the dependency list changes: a second `make setup` is a no-op.
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -e '.[build,test]'
+	touch $@
+
+# Build pacman_msgs into the venv; rebuilt when an interface or the build files change.
+$(MSGS_STAMP): $(STAMP) $(wildcard msgs/msg/*.msg msgs/srv/*.srv) msgs/CMakeLists.txt msgs/package.xml tools/build_msgs.sh tools/fix_wheel_targets.cmake
+	bash tools/build_msgs.sh $(VENV)
+	touch $@
+
+test: setup
+	$(PY) -m pytest
+
+demo: setup
+	@echo "make demo: the shipped committee and the scripted demo arrive with issue 7" >&2; exit 2
+
+bench: setup
+	@echo "make bench: benchmarks are run one by one from bench/ (see README)" >&2; exit 2
+
+clean:
+	rm -rf $(VENV) build

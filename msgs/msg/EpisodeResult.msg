@@ -1,0 +1,16 @@
+# Summary of a finished episode, published on /pacman/episode.
+
+# Id of the task the episode ran.
+string task_id
+
+# Index of the member that acted last in the episode (-1 when no action was received).
+int32 member
+
+# Sum of rewards over the episode ("return" is a Python keyword, hence the longer name).
+float64 episode_return
+
+# Task success where the family defines one (Meta-World); false otherwise.
+bool success
+
+# Number of steps in the episode.
+uint32 length

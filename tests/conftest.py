@@ -1,0 +1,49 @@
+"""Suite-wide set-up: DDS on loopback, a ROS domain of this run's own, and a check that no DDS
+packet left loopback while the tests ran. Subprocesses inherit the environment set here."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from pacman_ros.nodes.ros_defaults import apply_ros_defaults
+from tests.support.domain import claim_domain_id
+from tests.support.loopback_guard import LoopbackGuard
+
+_state: dict[str, object] = {}
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    apply_ros_defaults()
+    domain, lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    _state["lock"] = lock
+    guard = LoopbackGuard()
+    try:
+        guard.start()
+        _state["guard"] = guard
+    except PermissionError:
+        _state["guard_skipped"] = "needs root or CAP_NET_RAW"
+
+
+def pytest_report_header(config: pytest.Config) -> list[str]:
+    guard = _state.get("guard")
+    watch = (f"watching {', '.join(guard.interfaces) or 'no interfaces'} for DDS packets"
+             if isinstance(guard, LoopbackGuard) else f"loopback guard off ({_state.get('guard_skipped')})")
+    return [f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
+            f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; {watch}"]
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    guard = _state.pop("guard", None)
+    if not isinstance(guard, LoopbackGuard):
+        return
+    leaked = guard.stop()
+    if leaked:
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        lines = "\n  ".join(sorted(set(leaked))[:20])
+        message = f"DDS traffic left loopback during the tests ({len(leaked)} packets):\n  {lines}"
+        if reporter is not None:
+            reporter.write_line(message, red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

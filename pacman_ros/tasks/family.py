@@ -1,0 +1,157 @@
+"""Task families: named sets of MDPs that share state and action spaces and differ by a parameter vector.
+
+A family knows its parameter space (dimension and valid range), its training and test tasks, and how
+a task descriptor (an id, a parameter vector or a description in words) turns into one validated
+task. It knows nothing of simulators or ROS: ``sim_bridge`` builds the environment for a task.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+SPLITS = ("train", "test", "all")
+
+
+class DescriptorError(ValueError):
+    """A task descriptor that does not describe a task of the family; the message says what was expected."""
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One MDP of a family: a stable id and its parameter vector (read-only, so a task can be shared safely)."""
+
+    task_id: str
+    params: np.ndarray
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        params = np.array(self.params, dtype=np.float64).reshape(-1)
+        params.setflags(write=False)
+        object.__setattr__(self, "params", params)
+
+    def __repr__(self) -> str:
+        shown = np.array2string(self.params[:4], precision=3, separator=", ")
+        more = "" if self.params.size <= 4 else f" ... ({self.params.size} values)"
+        return f"Task({self.task_id!r}, params={shown}{more})"
+
+
+class TaskFamily(ABC):
+    """Abstract base of every family: the training, test and descriptor-resolution interface.
+
+    Subclasses fill ``name``, ``param_dim``, ``has_success``, ``max_episode_steps``, the bounds of the
+    parameter space (``param_low`` / ``param_high``, ``None`` where unbounded) and the two lists of tasks.
+    """
+
+    name: str
+    param_dim: int
+    has_success: bool
+    max_episode_steps: int
+    param_low: float | None = None
+    param_high: float | None = None
+
+    @abstractmethod
+    def _train_tasks(self) -> list[Task]:
+        """The training tasks, in a fixed order."""
+
+    @abstractmethod
+    def _test_tasks(self) -> list[Task]:
+        """The held-out test tasks, disjoint from the training ones."""
+
+    def tasks(self, split: str = "train") -> list[Task]:
+        """The tasks of one split: "train", "test" or "all" (train then test)."""
+        if split == "train":
+            return list(self._train_tasks())
+        if split == "test":
+            return list(self._test_tasks())
+        if split == "all":
+            return self._train_tasks() + self._test_tasks()
+        raise DescriptorError(f"split must be one of {', '.join(SPLITS)}; got {split!r}")
+
+    def split_of(self, task_id: str) -> str:
+        """"train" or "test" for a known task, "" for a task outside both splits."""
+        if any(t.task_id == task_id for t in self._train_tasks()):
+            return "train"
+        if any(t.task_id == task_id for t in self._test_tasks()):
+            return "test"
+        return ""
+
+    def get_task(self, task_id: str) -> Task:
+        """The known task with this id; DescriptorError listing some known ids otherwise."""
+        for task in self.tasks("all"):
+            if task.task_id == task_id:
+                return task
+        known = [t.task_id for t in self.tasks("all")]
+        shown = ", ".join(known[:6]) + (", ..." if len(known) > 6 else "")
+        raise DescriptorError(f"unknown task id {task_id!r} for family {self.name!r}; expected one of: {shown}")
+
+    def resolve(self, task_id: str = "", params: Sequence[float] | None = None, description: str = "") -> Task:
+        """The task a descriptor names, by priority: task_id, then params, then description.
+
+        Validates dimension, finiteness and range; never changes any state. Raises DescriptorError.
+        """
+        if task_id:
+            return self.get_task(task_id)
+        if params is not None and len(params) > 0:
+            return self.task_from_params(self.check_params(params), description)
+        if description.strip():
+            return self.task_from_description(description.strip())
+        raise DescriptorError(
+            f"empty task descriptor for family {self.name!r}: expected a task_id, "
+            f"{self.param_dim} parameter(s) or a description"
+        )
+
+    def check_params(self, params: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The parameters as a float64 vector, after checking shape, finiteness and range."""
+        try:
+            theta = np.asarray(params, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise DescriptorError(f"parameters for {self.name!r} must be {self.param_dim} numbers: {exc}") from None
+        if theta.ndim != 1 or theta.shape[0] != self.param_dim:
+            raise DescriptorError(
+                f"family {self.name!r} expects {self.param_dim} parameter(s); got shape {tuple(theta.shape)}"
+            )
+        if not np.all(np.isfinite(theta)):
+            raise DescriptorError(f"parameters for {self.name!r} must be finite; got NaN or inf")
+        low = -math.inf if self.param_low is None else self.param_low
+        high = math.inf if self.param_high is None else self.param_high
+        if np.any(theta < low) or np.any(theta > high):
+            raise DescriptorError(
+                f"parameters for {self.name!r} must lie in [{low}, {high}]; got min {theta.min():.6g}, max {theta.max():.6g}"
+            )
+        return theta
+
+    def check_task(self, task: Task) -> Task:
+        """The task itself if it belongs to this family (valid params; a known id where ids matter)."""
+        if not isinstance(task, Task):
+            raise DescriptorError(f"expected a Task of family {self.name!r}; got {type(task).__name__}")
+        self.check_params(task.params)
+        return task
+
+    @abstractmethod
+    def task_from_params(self, params: np.ndarray, description: str = "") -> Task:
+        """A task for already-checked parameters (a new one where the family is continuous)."""
+
+    def task_from_description(self, description: str) -> Task:
+        """A task from words; only families with a text embedder support it."""
+        raise DescriptorError(
+            f"family {self.name!r} has no text embedder: expected a task_id or {self.param_dim} parameter(s), "
+            "not a description"
+        )
+
+    def params_matrix(self, split: str = "train") -> np.ndarray:
+        """The parameters of one split stacked as an (n, param_dim) float64 array (what a cover is built on)."""
+        tasks = self.tasks(split)
+        if not tasks:
+            return np.zeros((0, self.param_dim))
+        return np.stack([t.params for t in tasks])
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(name={self.name!r}, param_dim={self.param_dim}, "
+            f"train={len(self._train_tasks())}, test={len(self._test_tasks())})"
+        )

@@ -1,0 +1,84 @@
+"""HalfCheetahVel: run at a target forward velocity in [0, 3] (the paper's one-parameter benchmark)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
+
+_ID = re.compile(r"^vel_(\d+(?:\.\d+)?)$")
+
+
+def velocity_task_id(target: float) -> str:
+    """Task ids carry the target at 1 mm/s resolution, so an id and its parameter always agree."""
+    return f"vel_{target:.3f}"
+
+
+def _sample_targets(rng: np.random.Generator, n: int, low: float, high: float, taken: set[str]) -> list[float]:
+    """n distinct targets (at id resolution) that are not already taken."""
+    targets: list[float] = []
+    while len(targets) < n:
+        value = round(float(rng.uniform(low, high)), 3)
+        task_id = velocity_task_id(value)
+        if task_id not in taken:
+            taken.add(task_id)
+            targets.append(value)
+    return targets
+
+
+class HalfCheetahVelFamily(TaskFamily):
+    """Target velocities drawn uniformly from [0, 3] with one seed; test targets never repeat a training one."""
+
+    name = "halfcheetah_vel"
+    param_dim = 1
+    has_success = False
+    max_episode_steps = 200
+    param_low = 0.0
+    param_high = 3.0
+    ctrl_cost_weight = 0.05
+
+    def __init__(self, n_train: int = 30, n_test: int = 20, seed: int = 0) -> None:
+        if n_train < 1 or n_test < 0:
+            raise ValueError(f"need n_train >= 1 and n_test >= 0; got {n_train}, {n_test}")
+        rng = np.random.default_rng(seed)
+        taken: set[str] = set()
+        train = _sample_targets(rng, n_train, self.param_low, self.param_high, taken)
+        test = _sample_targets(rng, n_test, self.param_low, self.param_high, taken)
+        self.seed = seed
+        self._train = [self._make(v) for v in train]
+        self._test = [self._make(v) for v in test]
+
+    def _make(self, target: float, description: str = "") -> Task:
+        return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
+
+    def _train_tasks(self) -> list[Task]:
+        return self._train
+
+    def _test_tasks(self) -> list[Task]:
+        return self._test
+
+    def get_task(self, task_id: str) -> Task:
+        """A known task, or any in-range target written as "vel_<m/s>" (the family is continuous)."""
+        match = _ID.match(task_id)
+        if match is None:
+            raise DescriptorError(
+                f"unknown task id {task_id!r} for {self.name!r}: expected 'vel_<target>' with target in [0, 3], e.g. 'vel_1.250'"
+            )
+        target = float(self.check_params([float(match.group(1))])[0])
+        for task in self.tasks("all"):
+            if task.task_id == velocity_task_id(target):
+                return task
+        return self._make(round(target, 3))
+
+    def task_from_params(self, params: np.ndarray, description: str = "") -> Task:
+        target = float(params[0])
+        for task in self.tasks("all"):
+            if task.params[0] == target:
+                return task
+        return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
+
+    def target_velocity(self, task: Task) -> float:
+        """The target in m/s of a task of this family."""
+        return float(self.check_task(task).params[0])

@@ -1,0 +1,150 @@
+"""One MuJoCo environment per family behind one interface: the sim node's simulator (no ROS here).
+
+``TaskEnv`` adds to a raw Gymnasium / Meta-World environment what the deployment needs: the task it
+runs (changeable on the live environment), the family's reward and episode length, seeding of
+everything from one seed, ``info["success"]`` and ``info["task_id"]`` on every step, and the robot's
+joints for sensor_msgs/JointState.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, SupportsFloat
+
+import gymnasium
+import mujoco
+import numpy as np
+from gymnasium.spaces import Box
+
+from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.registry import get_family
+
+# family name -> "module:TaskEnv subclass"; imported on first use (Meta-World takes a while to import).
+_ENVS: dict[str, str] = {
+    "halfcheetah_vel": "sim_bridge.halfcheetah_vel:HalfCheetahVelEnv",
+    "humanoid_dir": "sim_bridge.humanoid_dir:HumanoidDirEnv",
+    "metaworld_mt50": "sim_bridge.metaworld_mt50:MetaWorldMT50Env",
+    "metaworld_mt50_phi3": "sim_bridge.metaworld_mt50:MetaWorldMT50Env",
+}
+
+# Joints that JointState can carry: one scalar position each. Free and ball joints (a floating base, a
+# loose object) have 7 or 4 position values and are left out.
+_SCALAR_JOINTS = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+
+
+class TaskEnv(gymnasium.Wrapper):
+    """A family's environment running one task; subclasses give the family's reward and task switch."""
+
+    def __init__(self, env: gymnasium.Env, family: TaskFamily, task: Task, seed: int | None = None) -> None:
+        super().__init__(env)
+        self.family = family
+        self.task = family.check_task(task)
+        self._seed = seed
+        self._used_seed = False
+        self._elapsed = 0
+        self._needs_reset = True
+        inner = env.observation_space
+        assert isinstance(inner, Box)
+        self.observation_space = Box(inner.low.astype(np.float64), inner.high.astype(np.float64), dtype=np.float64)
+        self.action_space = env.action_space
+        if seed is not None:
+            self.action_space.seed(seed)
+        self._joint_index: tuple[int, list[str], np.ndarray, np.ndarray] | None = None
+
+    # -- the family-specific part -------------------------------------------------------------
+    def _apply_task(self, task: Task) -> bool:
+        """Reconfigure the live simulator for an already-validated task; True if it needs a reset."""
+        raise NotImplementedError
+
+    def _task_reward(self, action: np.ndarray, reward: float, info: dict[str, Any]) -> float:
+        """The family's reward for the step just taken (the raw environment's reward by default)."""
+        return reward
+
+    def _reset_inner(self, seed: int | None, options: dict[str, Any] | None) -> tuple[np.ndarray, dict[str, Any]]:
+        return self.env.reset(seed=seed, options=options)
+
+    # -- the common part ----------------------------------------------------------------------
+    def set_task(self, task: Task) -> bool:
+        """Switch the live environment to another task of its family; True if reset() must come before step().
+
+        A task that is not valid for the family raises DescriptorError and leaves the running task as it was.
+        """
+        task = self.family.check_task(task)
+        needs_reset = self._apply_task(task)
+        self.task = task
+        if needs_reset:
+            self._needs_reset = True
+        return needs_reset
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode of the current task; the first reset without a seed uses make_env's seed."""
+        if seed is None and not self._used_seed:
+            seed = self._seed
+        self._used_seed = True
+        obs, info = self._reset_inner(seed, options)
+        self._elapsed = 0
+        self._needs_reset = False
+        info = dict(info)
+        info["task_id"] = self.task.task_id
+        return np.asarray(obs, dtype=np.float64).copy(), info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One step with the family's reward; truncates at the family's episode length."""
+        if self._needs_reset:
+            raise RuntimeError(
+                "reset() must be called before step(): the environment is new, its episode ended, "
+                "or set_task() switched it to a task that needs a reset"
+            )
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        reward = self._task_reward(np.asarray(action, dtype=np.float64), float(reward), info)
+        self._elapsed += 1
+        truncated = bool(truncated) or self._elapsed >= self.family.max_episode_steps
+        terminated = bool(terminated)
+        info["success"] = bool(info.get("success", False)) if self.family.has_success else False
+        info["task_id"] = self.task.task_id
+        if terminated or truncated:
+            self._needs_reset = True
+        return np.asarray(obs, dtype=np.float64).copy(), float(reward), terminated, truncated, info
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Steps taken in the current episode."""
+        return self._elapsed
+
+    def _joints(self) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """Names and qpos/qvel addresses of the current model's scalar joints, cached per model."""
+        model = self.env.unwrapped.model
+        if self._joint_index is None or self._joint_index[0] != id(model):
+            ids = [j for j in range(model.njnt) if model.jnt_type[j] in _SCALAR_JOINTS]
+            names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint_{j}" for j in ids]
+            self._joint_index = (id(model), names, model.jnt_qposadr[ids].copy(), model.jnt_dofadr[ids].copy())
+        _, names, qpos_adr, dof_adr = self._joint_index
+        return names, qpos_adr, dof_adr
+
+    def joint_names(self) -> list[str]:
+        """Hinge and slide joints of the simulated robot and scene (what sensor_msgs/JointState can carry)."""
+        return list(self._joints()[0])
+
+    def joint_positions(self) -> np.ndarray:
+        """Positions of joint_names(), radians or metres, float64."""
+        _, qpos_adr, _ = self._joints()
+        return np.array(self.env.unwrapped.data.qpos[qpos_adr], dtype=np.float64)
+
+    def joint_velocities(self) -> np.ndarray:
+        """Velocities of joint_names(), rad/s or m/s, float64."""
+        _, _, dof_adr = self._joints()
+        return np.array(self.env.unwrapped.data.qvel[dof_adr], dtype=np.float64)
+
+
+def make_env(family: str | TaskFamily, task: Task | None = None, seed: int | None = None) -> TaskEnv:
+    """The environment of a family (by name or instance) running ``task`` (default: the first training task)."""
+    fam = get_family(family) if isinstance(family, str) else family
+    if fam.name not in _ENVS:
+        raise ValueError(f"no simulator for family {fam.name!r}; expected one of: {', '.join(sorted(_ENVS))}")
+    task = fam.tasks("train")[0] if task is None else fam.check_task(task)
+    module_name, class_name = _ENVS[fam.name].split(":")
+    env_cls = getattr(importlib.import_module(module_name), class_name)
+    return env_cls(fam, task, seed=seed)

@@ -1,0 +1,355 @@
+"""Member checkpoints: safetensors weights plus JSON metadata, validated before anything runs.
+
+One file per committee member. The safetensors header's "__metadata__" has one key,
+"pacman_checkpoint" (one key keeps the file bytes deterministic), a JSON object with
+  format          "pacman-policy/1"
+  meta            CheckpointMeta (family, dimensions, architecture, normalisation statistics,
+                  action bounds, steps trained)
+  weights_sha256  a hash of every tensor (name, shape, bytes): catches flipped bits in the weights
+Tensors (float32, weights laid out (in, out) so a layer is x @ W + b):
+  actor.hidden.{i}.weight/bias, actor.mean.weight/bias, actor.log_std.weight/bias
+  train.*  optional training state for resuming: critic.{q}.{i}, target.{q}.{i}, log_alpha
+Loading reads the bytes once (so the sha256 is of exactly what was parsed), checks every field
+against every tensor shape and never unpickles anything.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.numpy import load as st_load
+from safetensors.numpy import save as st_save
+
+from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
+
+FORMAT = "pacman-policy/1"
+METADATA_KEY = "pacman_checkpoint"
+ACTIVATION = "relu"
+MAX_HEADER_BYTES = 100_000_000  # safetensors' own limit on the JSON header
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is missing, empty, truncated, corrupt, wrong-shaped or lies about itself."""
+
+
+@dataclass(frozen=True)
+class CheckpointMeta:
+    """Everything needed to run a member without the code that trained it."""
+
+    family: str                      # task family registry name, e.g. "halfcheetah_vel"
+    obs_dim: int                     # environment observation size
+    act_dim: int                     # action size
+    param_dim: int                   # task parameter size (appended to the observation)
+    hidden: tuple[int, ...]          # actor/critic hidden layer widths
+    steps: int                       # env steps this member has trained for
+    obs_mean: tuple[float, ...]      # observation normalisation: (obs - mean) / std
+    obs_std: tuple[float, ...]
+    param_mean: tuple[float, ...]    # task parameter normalisation: (params - mean) / std
+    param_std: tuple[float, ...]
+    action_low: tuple[float, ...]    # action bounds the tanh output is scaled to
+    action_high: tuple[float, ...]
+    activation: str = ACTIVATION     # hidden-layer activation (only "relu" is implemented)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: object, where: str) -> CheckpointMeta:
+        """Validate a parsed JSON object; every problem is a CheckpointError naming the field."""
+        if not isinstance(raw, dict):
+            raise CheckpointError(f"{where}: metadata 'meta' must be a JSON object, got {type(raw).__name__}")
+        names = {f.name for f in fields(cls)}
+        if set(raw) != names:
+            missing, extra = sorted(names - set(raw)), sorted(set(raw) - names)
+            raise CheckpointError(f"{where}: metadata fields wrong (missing {missing}, unexpected {extra})")
+
+        def integer(name: str, minimum: int) -> int:
+            v = raw[name]
+            if not isinstance(v, int) or isinstance(v, bool) or v < minimum:
+                raise CheckpointError(f"{where}: meta.{name} must be an integer >= {minimum}, got {v!r}")
+            return v
+
+        def floats(name: str, length: int) -> tuple[float, ...]:
+            v = raw[name]
+            if (not isinstance(v, list) or len(v) != length
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+                raise CheckpointError(f"{where}: meta.{name} must be a list of {length} finite numbers")
+            return tuple(float(x) for x in v)
+
+        if not isinstance(raw["family"], str) or not raw["family"]:
+            raise CheckpointError(f"{where}: meta.family must be a non-empty string, got {raw['family']!r}")
+        if raw["activation"] != ACTIVATION:
+            raise CheckpointError(f"{where}: meta.activation must be {ACTIVATION!r}, got {raw['activation']!r}")
+        hidden = raw["hidden"]
+        if (not isinstance(hidden, list) or not hidden
+                or not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in hidden)):
+            raise CheckpointError(f"{where}: meta.hidden must be a non-empty list of positive integers, got {hidden!r}")
+        obs_dim, act_dim, param_dim = integer("obs_dim", 1), integer("act_dim", 1), integer("param_dim", 0)
+        meta = cls(family=raw["family"], obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim,
+                   hidden=tuple(hidden), steps=integer("steps", 0),
+                   obs_mean=floats("obs_mean", obs_dim), obs_std=floats("obs_std", obs_dim),
+                   param_mean=floats("param_mean", param_dim), param_std=floats("param_std", param_dim),
+                   action_low=floats("action_low", act_dim), action_high=floats("action_high", act_dim))
+        meta.check(where)
+        return meta
+
+    def check(self, where: str) -> None:
+        """Cross-field checks shared by writing and reading."""
+        if min(self.obs_std, default=1.0) <= 0 or min(self.param_std, default=1.0) <= 0:
+            raise CheckpointError(f"{where}: normalisation std must be > 0")
+        if not all(lo < hi for lo, hi in zip(self.action_low, self.action_high)):
+            raise CheckpointError(f"{where}: action_low must be < action_high in every dimension")
+
+
+def actor_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
+    """The tensors every checkpoint must hold, with their shapes."""
+    shapes: dict[str, tuple[int, ...]] = {}
+    sizes = (meta.obs_dim + meta.param_dim, *meta.hidden)
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+        shapes[f"actor.hidden.{i}.weight"], shapes[f"actor.hidden.{i}.bias"] = (a, b), (b,)
+    for head in ("mean", "log_std"):
+        shapes[f"actor.{head}.weight"], shapes[f"actor.{head}.bias"] = (meta.hidden[-1], meta.act_dim), (meta.act_dim,)
+    return shapes
+
+
+def training_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
+    """The optional train.* tensors (twin critic, its target copy, log alpha) for resuming."""
+    shapes: dict[str, tuple[int, ...]] = {"train.log_alpha": (1,)}
+    sizes = (meta.obs_dim + meta.param_dim + meta.act_dim, *meta.hidden, 1)
+    for net in ("critic", "target"):
+        for q in (0, 1):
+            for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
+                shapes[f"train.{net}.{q}.{i}.weight"], shapes[f"train.{net}.{q}.{i}.bias"] = (a, b), (b,)
+    return shapes
+
+
+def weights_sha256(tensors: Mapping[str, np.ndarray]) -> str:
+    digest = hashlib.sha256()
+    for name in sorted(tensors):
+        t = np.ascontiguousarray(tensors[name])
+        digest.update(f"{name}:{t.dtype.str}:{t.shape};".encode())
+        digest.update(t.tobytes())
+    return digest.hexdigest()
+
+
+def _check_tensors(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], where: str) -> None:
+    expected = actor_shapes(meta)
+    train_names = [n for n in tensors if n.startswith("train.")]
+    if train_names:
+        expected |= training_shapes(meta)
+    missing = sorted(set(expected) - set(tensors))
+    extra = sorted(set(tensors) - set(expected))
+    if missing or extra:
+        raise CheckpointError(f"{where}: tensors do not match the metadata's architecture "
+                              f"(missing {missing[:6]}, unexpected {extra[:6]})")
+    for name, shape in expected.items():
+        t = tensors[name]
+        if t.dtype != np.float32:
+            raise CheckpointError(f"{where}: tensor {name} must be float32, got {t.dtype}")
+        if tuple(t.shape) != shape:
+            raise CheckpointError(f"{where}: tensor {name} has shape {tuple(t.shape)}, metadata implies {shape} "
+                                  f"(obs_dim={meta.obs_dim}, param_dim={meta.param_dim}, act_dim={meta.act_dim}, "
+                                  f"hidden={list(meta.hidden)})")
+        if not np.isfinite(t).all():
+            raise CheckpointError(f"{where}: tensor {name} holds non-finite values")
+
+
+def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray]) -> Path:
+    """Validate, then write atomically (a reader never sees half a file). Returns the path."""
+    path = Path(path)
+    tensors = {n: np.ascontiguousarray(t, dtype=np.float32) for n, t in tensors.items()}
+    meta.check(str(path))
+    _check_tensors(meta, tensors, str(path))
+    header = {"format": FORMAT, "meta": meta.to_dict(), "weights_sha256": weights_sha256(tensors)}
+    data = st_save(tensors, metadata={METADATA_KEY: json.dumps(header, sort_keys=True, allow_nan=False)})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
+                    act_dim: int | None = None, param_dim: int | None = None
+                    ) -> tuple[CheckpointMeta, dict[str, np.ndarray], str]:
+    """Parse and fully validate a checkpoint: (meta, tensors, sha256 of the file)."""
+    path = Path(path)
+    where = str(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise CheckpointError(f"{where}: checkpoint file does not exist") from None
+    except IsADirectoryError:
+        raise CheckpointError(f"{where}: expected a checkpoint file, found a directory") from None
+    except OSError as exc:
+        raise CheckpointError(f"{where}: cannot read checkpoint ({exc.strerror})") from None
+    if not data:
+        raise CheckpointError(f"{where}: checkpoint file is empty")
+    if len(data) < 8:
+        raise CheckpointError(f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)")
+    n = int.from_bytes(data[:8], "little")
+    if n > MAX_HEADER_BYTES:
+        raise CheckpointError(f"{where}: not a safetensors file (header size {n} is implausible)")
+    if 8 + n > len(data):
+        raise CheckpointError(f"{where}: truncated (header claims {n} bytes, file has {len(data) - 8} after the size)")
+    try:
+        header = json.loads(data[8:8 + n].decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise CheckpointError(f"{where}: not a safetensors file (header is not JSON)") from None
+    st_meta = header.get("__metadata__") if isinstance(header, dict) else None
+    if not isinstance(st_meta, dict) or METADATA_KEY not in st_meta:
+        raise CheckpointError(f"{where}: not a pacman policy checkpoint (no {METADATA_KEY!r} in the header metadata)")
+    try:
+        metadata = json.loads(st_meta[METADATA_KEY])
+    except (json.JSONDecodeError, TypeError):
+        raise CheckpointError(f"{where}: header metadata {METADATA_KEY!r} is not valid JSON") from None
+    if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
+        raise CheckpointError(f"{where}: not a pacman policy checkpoint ('format' must be {FORMAT!r})")
+    if not isinstance(metadata.get("weights_sha256"), str):
+        raise CheckpointError(f"{where}: header metadata must hold a 'weights_sha256' string")
+    meta = CheckpointMeta.from_dict(metadata.get("meta"), where)
+    try:
+        tensors = st_load(data)
+    except Exception as exc:  # safetensors raises its own error type (and others on odd input)
+        raise CheckpointError(f"{where}: corrupt or truncated tensor data ({exc})") from None
+    _check_tensors(meta, tensors, where)
+    if weights_sha256(tensors) != metadata["weights_sha256"]:
+        raise CheckpointError(f"{where}: corrupt: tensor bytes do not match the stored weights_sha256")
+    for name, want in (("family", family), ("obs_dim", obs_dim), ("act_dim", act_dim), ("param_dim", param_dim)):
+        if want is not None and getattr(meta, name) != want:
+            raise CheckpointError(f"{where}: {name} is {getattr(meta, name)!r}, expected {want!r}")
+    return meta, tensors, hashlib.sha256(data).hexdigest()
+
+
+class Policy:
+    """One committee member for inference: deterministic action = tanh(mean), scaled to the bounds.
+
+    Pure numpy in float64, so a ROS node runs it without torch threads and gets the same action
+    for the same input every time.
+    """
+
+    def __init__(self, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], sha256: str) -> None:
+        self.meta = meta
+        self.sha256 = sha256
+        f64 = {n: np.asarray(t, dtype=np.float64) for n, t in tensors.items()}
+        self._hidden = [(f64[f"actor.hidden.{i}.weight"], f64[f"actor.hidden.{i}.bias"]) for i in range(len(meta.hidden))]
+        self._mean = (f64["actor.mean.weight"], f64["actor.mean.bias"])
+        self._obs_mean, self._obs_std = np.array(meta.obs_mean), np.array(meta.obs_std)
+        self._param_mean, self._param_std = np.array(meta.param_mean), np.array(meta.param_std)
+        low, high = np.array(meta.action_low), np.array(meta.action_high)
+        self._scale, self._bias = (high - low) / 2, (high + low) / 2
+
+    def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64."""
+        obs = np.asarray(obs, dtype=np.float64)
+        params = np.asarray(params, dtype=np.float64)
+        m = self.meta
+        if obs.ndim not in (1, 2) or obs.shape[-1] != m.obs_dim:
+            raise ValueError(f"observation must have shape ({m.obs_dim},) or (n, {m.obs_dim}), got {obs.shape}")
+        if params.ndim not in (1, 2) or params.shape[-1] != m.param_dim:
+            raise ValueError(f"task params must have shape ({m.param_dim},) or (n, {m.param_dim}), got {params.shape}")
+        if not (np.isfinite(obs).all() and np.isfinite(params).all()):
+            raise ValueError("observation and task params must be finite")
+        single = obs.ndim == 1 and params.ndim == 1
+        obs2, params2 = np.atleast_2d(obs), np.atleast_2d(params)
+        if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
+            raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
+        n = max(obs2.shape[0], params2.shape[0])
+        x = np.concatenate([np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
+                            np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim))], axis=1)
+        for w, b in self._hidden:
+            x = np.maximum(x @ w + b, 0.0)
+        action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias
+        return action[0] if single else action
+
+
+def load_policy(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
+                act_dim: int | None = None, param_dim: int | None = None) -> Policy:
+    """Load and validate one member; CheckpointError says what is wrong and nothing is returned."""
+    meta, tensors, sha = read_checkpoint(path, family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim)
+    return Policy(meta, tensors, sha)
+
+
+def member_tensors(actor: EnsembleActor, k: int, critic: EnsembleTwinCritic | None = None,
+                   target: EnsembleTwinCritic | None = None, log_alpha: torch.Tensor | None = None
+                   ) -> dict[str, np.ndarray]:
+    """Member k's slice of the batched ensemble, in checkpoint names (critic parts optional)."""
+    def arr(t: torch.Tensor) -> np.ndarray:
+        return t.detach().to("cpu", torch.float32).numpy().copy()
+
+    out: dict[str, np.ndarray] = {}
+    for i, layer in enumerate(actor.trunk.layers):
+        out[f"actor.hidden.{i}.weight"], out[f"actor.hidden.{i}.bias"] = arr(layer.weight[k]), arr(layer.bias[k, 0])
+    a = actor.act_dim
+    out["actor.mean.weight"], out["actor.mean.bias"] = arr(actor.head.weight[k, :, :a]), arr(actor.head.bias[k, 0, :a])
+    out["actor.log_std.weight"], out["actor.log_std.bias"] = arr(actor.head.weight[k, :, a:]), arr(actor.head.bias[k, 0, a:])
+    if critic is not None and target is not None and log_alpha is not None:
+        for name, net in (("critic", critic), ("target", target)):
+            for q in (0, 1):
+                for i, layer in enumerate(net.net.layers):
+                    j = q * net.k + k
+                    out[f"train.{name}.{q}.{i}.weight"] = arr(layer.weight[j])
+                    out[f"train.{name}.{q}.{i}.bias"] = arr(layer.bias[j, 0])
+        out["train.log_alpha"] = arr(log_alpha[k].reshape(1))
+    return out
+
+
+@torch.no_grad()
+def load_member_into(tensors: Mapping[str, np.ndarray], k: int, actor: EnsembleActor,
+                     critic: EnsembleTwinCritic | None = None, target: EnsembleTwinCritic | None = None,
+                     log_alpha: torch.Tensor | None = None) -> None:
+    """Inverse of member_tensors: copy a validated checkpoint into member k of the ensemble."""
+    def put(dst: torch.Tensor, name: str) -> None:
+        dst.copy_(torch.from_numpy(np.asarray(tensors[name])).reshape(dst.shape))
+
+    for i, layer in enumerate(actor.trunk.layers):
+        put(layer.weight[k], f"actor.hidden.{i}.weight")
+        put(layer.bias[k, 0], f"actor.hidden.{i}.bias")
+    a = actor.act_dim
+    put(actor.head.weight[k, :, :a], "actor.mean.weight")
+    put(actor.head.bias[k, 0, :a], "actor.mean.bias")
+    put(actor.head.weight[k, :, a:], "actor.log_std.weight")
+    put(actor.head.bias[k, 0, a:], "actor.log_std.bias")
+    if critic is not None and target is not None and log_alpha is not None:
+        for name, net in (("critic", critic), ("target", target)):
+            for q in (0, 1):
+                for i, layer in enumerate(net.net.layers):
+                    put(layer.weight[q * net.k + k], f"train.{name}.{q}.{i}.weight")
+                    put(layer.bias[q * net.k + k, 0], f"train.{name}.{q}.{i}.bias")
+        put(log_alpha[k], "train.log_alpha")
+
+
+def init_policy_checkpoint(path: str | Path, *, family: str, obs_dim: int, act_dim: int, param_dim: int,
+                           seed: int = 0, hidden: Sequence[int] = (256, 256),
+                           action_low: Sequence[float] | float = -1.0,
+                           action_high: Sequence[float] | float = 1.0) -> Path:
+    """Write an untrained (random-init) member: a valid checkpoint for graph tests, no training needed."""
+    low = np.broadcast_to(np.asarray(action_low, dtype=np.float64), (act_dim,))
+    high = np.broadcast_to(np.asarray(action_high, dtype=np.float64), (act_dim,))
+    meta = CheckpointMeta(family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim,
+                          hidden=tuple(int(h) for h in hidden), steps=0,
+                          obs_mean=(0.0,) * obs_dim, obs_std=(1.0,) * obs_dim,
+                          param_mean=(0.0,) * param_dim, param_std=(1.0,) * param_dim,
+                          action_low=tuple(low.tolist()), action_high=tuple(high.tolist()))
+    meta.check(str(path))
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        actor = EnsembleActor(1, obs_dim + param_dim, act_dim, meta.hidden,
+                              torch.tensor(low), torch.tensor(high))
+    return save_policy(path, meta, member_tensors(actor, 0))

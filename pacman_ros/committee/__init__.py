@@ -1,0 +1,39 @@
+"""Committee construction: epsilon-parameter covers, the methods that build them, committee manifests.
+
+No ROS here. ``build_cover`` is the one entry point the tools use; each method lives in its own
+file (gia.py, gea.py, gradient.py, kmeans.py), and cover.py defines what "covered" means for all.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, pairwise_distance, select_member
+from pacman_ros.committee.gea import gea_cover
+from pacman_ros.committee.gia import gia_cover
+from pacman_ros.committee.gradient import gradient_cover
+from pacman_ros.committee.kmeans import kmeans_cover
+
+METHODS = ("gia", "gea", "gradient", "kmeans")
+
+
+def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia", norm: Norm = "linf",
+                seed: int = 0) -> Cover:  # fmt: skip
+    """K representatives for the tasks ``params`` (n, d) chosen by ``method``, scored as an epsilon-cover.
+
+    gia: exact greedy over R^d (L-inf, low d); gea: greedy over the tasks themselves; gradient: the
+    official loss with Adam (any d); kmeans: the KMeans++ baseline. ``seed`` matters for gradient and kmeans.
+    """
+    if method == "gia":
+        return gia_cover(params, k, epsilon, norm)
+    if method == "gea":
+        return gea_cover(params, k, epsilon, norm)
+    if method == "gradient":
+        return gradient_cover(params, k, epsilon, norm, seed=seed)
+    if method == "kmeans":
+        return kmeans_cover(params, k, epsilon, norm, seed=seed)
+    raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+
+
+__all__ = ["METHODS", "Cover", "Norm", "Selection", "build_cover", "evaluate_cover", "pairwise_distance",
+           "select_member"]  # fmt: skip

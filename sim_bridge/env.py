@@ -97,8 +97,8 @@ class TaskEnv(gymnasium.Wrapper):
                 "reset() must be called before step(): the environment is new, its episode ended, "
                 "or set_task() switched it to a task that needs a reset"
             )
+        # The raw environments return a new observation array and info dict at every step: no copies needed.
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info = dict(info)
         reward = self._task_reward(np.asarray(action, dtype=np.float64), float(reward), info)
         self._elapsed += 1
         truncated = bool(truncated) or self._elapsed >= self.family.max_episode_steps
@@ -107,7 +107,7 @@ class TaskEnv(gymnasium.Wrapper):
         info["task_id"] = self.task.task_id
         if terminated or truncated:
             self._needs_reset = True
-        return np.asarray(obs, dtype=np.float64).copy(), float(reward), terminated, truncated, info
+        return np.asarray(obs, dtype=np.float64), reward, terminated, truncated, info
 
     @property
     def elapsed_steps(self) -> int:

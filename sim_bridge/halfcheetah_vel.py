@@ -26,7 +26,7 @@ class HalfCheetahVelEnv(TaskEnv):
 
     def _task_reward(self, action: np.ndarray, reward: float, info: dict[str, Any]) -> float:
         velocity = float(info["x_velocity"])
-        ctrl_cost = self.family.ctrl_cost_weight * float(np.sum(np.square(action)))
+        ctrl_cost = self.family.ctrl_cost_weight * float(action @ action)
         info["target_velocity"] = self._target
         info["reward_velocity"] = -abs(velocity - self._target)
         info["reward_ctrl"] = -ctrl_cost

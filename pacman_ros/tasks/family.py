@@ -44,7 +44,8 @@ class TaskFamily(ABC):
     """Abstract base of every family: the training, test and descriptor-resolution interface.
 
     Subclasses fill ``name``, ``param_dim``, ``has_success``, ``max_episode_steps``, the bounds of the
-    parameter space (``param_low`` / ``param_high``, ``None`` where unbounded) and the two lists of tasks.
+    parameter space (``param_low`` / ``param_high``, ``None`` where unbounded) and, in ``__init__``, the
+    training and test tasks (``_train`` / ``_test``, fixed order, disjoint).
     """
 
     name: str
@@ -53,30 +54,24 @@ class TaskFamily(ABC):
     max_episode_steps: int
     param_low: float | None = None
     param_high: float | None = None
-
-    @abstractmethod
-    def _train_tasks(self) -> list[Task]:
-        """The training tasks, in a fixed order."""
-
-    @abstractmethod
-    def _test_tasks(self) -> list[Task]:
-        """The held-out test tasks, disjoint from the training ones."""
+    _train: list[Task]
+    _test: list[Task]
 
     def tasks(self, split: str = "train") -> list[Task]:
         """The tasks of one split: "train", "test" or "all" (train then test)."""
         if split == "train":
-            return list(self._train_tasks())
+            return list(self._train)
         if split == "test":
-            return list(self._test_tasks())
+            return list(self._test)
         if split == "all":
-            return self._train_tasks() + self._test_tasks()
+            return self._train + self._test
         raise DescriptorError(f"split must be one of {', '.join(SPLITS)}; got {split!r}")
 
     def split_of(self, task_id: str) -> str:
         """"train" or "test" for a known task, "" for a task outside both splits."""
-        if any(t.task_id == task_id for t in self._train_tasks()):
+        if any(t.task_id == task_id for t in self._train):
             return "train"
-        if any(t.task_id == task_id for t in self._test_tasks()):
+        if any(t.task_id == task_id for t in self._test):
             return "test"
         return ""
 
@@ -153,5 +148,5 @@ class TaskFamily(ABC):
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(name={self.name!r}, param_dim={self.param_dim}, "
-            f"train={len(self._train_tasks())}, test={len(self._test_tasks())})"
+            f"train={len(self._train)}, test={len(self._test)})"
         )

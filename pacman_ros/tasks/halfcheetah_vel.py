@@ -53,12 +53,6 @@ class HalfCheetahVelFamily(TaskFamily):
     def _make(self, target: float, description: str = "") -> Task:
         return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
 
-    def _train_tasks(self) -> list[Task]:
-        return self._train
-
-    def _test_tasks(self) -> list[Task]:
-        return self._test
-
     def get_task(self, task_id: str) -> Task:
         """A known task, or any in-range target written as "vel_<m/s>" (the family is continuous)."""
         match = _ID.match(task_id)
@@ -77,7 +71,7 @@ class HalfCheetahVelFamily(TaskFamily):
         for task in self.tasks("all"):
             if task.params[0] == target:
                 return task
-        return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
+        return self._make(target, description)
 
     def target_velocity(self, task: Task) -> float:
         """The target in m/s of a task of this family."""

@@ -45,12 +45,6 @@ class HumanoidDirFamily(TaskFamily):
         angle = math.radians(degrees)
         return Task(direction_task_id(degrees), np.array([math.cos(angle), math.sin(angle)]), f"walk towards {degrees} degrees")
 
-    def _train_tasks(self) -> list[Task]:
-        return self._train
-
-    def _test_tasks(self) -> list[Task]:
-        return self._test
-
     def get_task(self, task_id: str) -> Task:
         """A task for any "dir_<degrees>" id with whole degrees in [0, 360) (the family is continuous)."""
         match = _ID.match(task_id)

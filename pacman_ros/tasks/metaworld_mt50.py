@@ -122,12 +122,6 @@ class MetaWorldMT50Family(TaskFamily):
         self._matrix = np.stack([self._by_id[n].params for n in self._ids])
         self.param_dim = self._matrix.shape[1]
 
-    def _train_tasks(self) -> list[Task]:
-        return self._train
-
-    def _test_tasks(self) -> list[Task]:
-        return self._test
-
     def get_task(self, task_id: str) -> Task:
         if task_id in self._by_id:
             return self._by_id[task_id]

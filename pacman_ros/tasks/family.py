@@ -91,7 +91,7 @@ class TaskFamily(ABC):
         """
         if task_id:
             return self.get_task(task_id)
-        if params is not None and len(params) > 0:
+        if params is not None and np.size(params) > 0:
             return self.task_from_params(self.check_params(params), description)
         if description.strip():
             return self.task_from_description(description.strip())

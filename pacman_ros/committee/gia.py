@@ -49,8 +49,9 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
     eps = check_epsilon(epsilon)
     size = grid_size(params, eps)
     if size > max_candidates:
+        shown = f"{size:,}" if size < 10**15 else f"about 10^{math.log10(size):.0f}"
         raise ValueError(
-            f"GIA would enumerate {size:,} candidate points for n={n} tasks in d={d} (about n^d), more than "
+            f"GIA would enumerate {shown} candidate points for n={n} tasks in d={d} (about n^d), more than "
             f"max_candidates={max_candidates:,}; use method 'gradient' (gradient-based coverage) for this instance"
         )
     lo, hi = params - eps, params + eps

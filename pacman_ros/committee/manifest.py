@@ -14,7 +14,7 @@ import io
 import math
 import os
 import re
-import tempfile
+import uuid
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -379,9 +379,9 @@ def _floats(x: np.ndarray) -> list[float]:
 
 def _atomic_write(path: Path, data: bytes) -> None:
     """Write to a temporary file in the same directory, then rename: readers see old or new, never half."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")  # open("xb") keeps the umask
     try:
-        with os.fdopen(fd, "wb") as f:
+        with open(tmp, "xb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())

@@ -1,0 +1,91 @@
+"""GEA: greedy max coverage over a coverage matrix, from parameters or from evaluated returns."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from pacman_ros.committee.gea import gea_cover, gea_from_returns, greedy_max_coverage, refine_picks, return_coverage
+
+
+def test_greedy_takes_the_largest_new_coverage_each_time() -> None:
+    covers = np.array([
+        [1, 0, 0, 1],
+        [1, 0, 0, 0],
+        [1, 1, 0, 0],
+        [0, 1, 0, 0],
+        [0, 1, 1, 0],
+        [0, 0, 1, 0],
+    ], dtype=bool)  # fmt: skip
+    assert greedy_max_coverage(covers, 1) == [0]  # 3 tasks; ties with column 1 go to the lower index
+    assert greedy_max_coverage(covers, 2) == [0, 1]  # 2 new tasks each for columns 1 and 2: more in total wins
+    assert greedy_max_coverage(covers, 3) == [0, 1, 2]
+
+
+def test_greedy_picks_stay_distinct_after_full_coverage() -> None:
+    covers = np.array([[1, 1, 0], [1, 0, 1]], dtype=bool)
+    picks = greedy_max_coverage(covers, 3)
+    assert picks[0] == 0 and sorted(picks) == [0, 1, 2]
+
+
+def test_local_search_repairs_a_greedy_trap() -> None:
+    """The textbook trap: greedy takes the big middle set, two side sets would cover everything."""
+    covers = np.zeros((8, 3), dtype=bool)
+    covers[[0, 1, 2, 3], 0] = True  # left
+    covers[[4, 5, 6, 7], 1] = True  # right
+    covers[[1, 2, 3, 4, 5, 6], 2] = True  # middle, largest
+    greedy = greedy_max_coverage(covers, 2)
+    assert greedy[0] == 2 and covers[:, greedy].any(axis=1).sum() == 7
+    refined = refine_picks(covers, greedy)
+    assert covers[:, refined].any(axis=1).all()
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_gea_reaches_one_minus_one_over_e_of_the_best_task_centred_cover(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    params, k, eps = rng.uniform(0, 1, (10, 2)), 3, 0.2
+    covers = np.all(np.abs(params[:, None] - params[None]) <= eps, axis=2)
+    best = max(covers[:, list(c)].any(axis=1).sum() for c in itertools.combinations(range(10), k))
+    plain = gea_cover(params, k, eps, refine=False)
+    assert plain.covered >= (1 - 1 / math.e) * best
+    assert plain.covered <= gea_cover(params, k, eps).covered <= best
+    assert {tuple(r) for r in gea_cover(params, k, eps).representatives} <= {tuple(p) for p in params}
+
+
+def test_gea_from_returns_picks_epsilon_optimal_policies() -> None:
+    returns = np.array([
+        [10.0, 9.5, 0.0],   # policies 0 and 1 are within 1 of the best (10)
+        [0.0, 9.0, 10.0],   # policies 1 and 2
+        [0.0, 0.0, 5.0],    # only policy 2
+        [8.0, 0.0, 0.0],    # only policy 0
+    ])  # fmt: skip
+    covers = return_coverage(returns, 1.0)
+    assert covers.tolist() == [[True, True, False], [False, True, True], [False, False, True], [True, False, False]]
+    result = gea_from_returns(returns, 2, 1.0)
+    assert sorted(result.members) == [0, 2] and result.coverage == 1.0 and result.uncovered == []
+    one = gea_from_returns(returns, 1, 1.0)
+    assert one.coverage == 0.5 and len(one.uncovered) == 2
+
+
+@pytest.mark.parametrize(
+    ("covers", "k", "match"),
+    [
+        (np.ones((3, 2), dtype=int), 1, "boolean"),
+        (np.ones(3, dtype=bool), 1, "2-D"),
+        (np.ones((3, 2), dtype=bool), 3, "between 1 and the number of candidates"),
+        (np.ones((3, 2), dtype=bool), 0, "between 1"),
+    ],
+)
+def test_greedy_rejects_bad_input(covers: np.ndarray, k: int, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        greedy_max_coverage(covers, k)
+
+
+def test_returns_must_be_a_finite_matrix() -> None:
+    with pytest.raises(ValueError, match="returns"):
+        return_coverage(np.array([[1.0, np.nan]]), 0.5)
+    with pytest.raises(ValueError, match="epsilon"):
+        return_coverage(np.ones((2, 2)), 0.0)

@@ -11,9 +11,10 @@ MSGS_STAMP := $(VENV)/.pacman-msgs-built
 setup: $(STAMP) $(MSGS_STAMP)
 
 # Reinstall only when the dependency list changes: a second `make setup` is a no-op.
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml tools/00_pacman_ros_localhost.pth
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --disable-pip-version-check -e '.[build,test]'
+	cp tools/00_pacman_ros_localhost.pth "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/"
 	touch $@
 
 # Build pacman_msgs into the venv; rebuilt when an interface or the build files change.

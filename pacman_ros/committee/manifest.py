@@ -172,7 +172,7 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
         buf = io.BytesIO()
         np.savez(buf, representatives=manifest.representatives, task_params=np.stack([t.params for t in manifest.tasks]))
         data = buf.getvalue()
-        _atomic_write(directory / ARRAYS_NAME, data)
+        atomic_write(directory / ARRAYS_NAME, data)
         doc["arrays"] = {"file": ARRAYS_NAME, "sha256": hashlib.sha256(data).hexdigest()}
     doc["members"] = [_member_doc(m, inline) for m in manifest.members]
     doc["tasks"] = [
@@ -182,7 +182,7 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
     doc["uncovered"] = list(manifest.uncovered)
     text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100)
     path = directory / MANIFEST_NAME
-    _atomic_write(path, text.encode())
+    atomic_write(path, text.encode())
     return path
 
 
@@ -213,10 +213,7 @@ def load_manifest(directory: str | Path) -> Manifest:
     reps, task_params = _arrays(doc, directory, where, k, dim, len(tasks_doc))
     members = []
     for i, m in enumerate(members_doc):
-        field = f"members[{i}]"
-        if not isinstance(m, dict):
-            raise ManifestError(f"{where}: field '{field}': expected a mapping; got {type(m).__name__}")
-        _no_unknown_keys(m, _MEMBER_KEYS, where, field)
+        field = _mapping(m, _MEMBER_KEYS, where, f"members[{i}]")
         rep = reps[i] if reps is not None else _vector(m, "representative", where, field, dim)
         members.append(MemberEntry(
             index=_int(m, "index", where, field),
@@ -228,10 +225,7 @@ def load_manifest(directory: str | Path) -> Manifest:
         ))  # fmt: skip
     tasks = []
     for i, t in enumerate(tasks_doc):
-        field = f"tasks[{i}]"
-        if not isinstance(t, dict):
-            raise ManifestError(f"{where}: field '{field}': expected a mapping; got {type(t).__name__}")
-        _no_unknown_keys(t, _TASK_KEYS, where, field)
+        field = _mapping(t, _TASK_KEYS, where, f"tasks[{i}]")
         params = task_params[i] if task_params is not None else _vector(t, "params", where, field, dim)
         tasks.append(TaskEntry(_str(t, "task_id", where, field), params, _str(t, "split", where, field)))
     manifest = Manifest(
@@ -377,7 +371,7 @@ def _floats(x: np.ndarray) -> list[float]:
     return [float(v) for v in np.asarray(x, dtype=np.float64).reshape(-1)]
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
+def atomic_write(path: Path, data: bytes) -> None:
     """Write to a temporary file in the same directory, then rename: readers see old or new, never half."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")  # open("xb") keeps the umask
     try:
@@ -389,6 +383,14 @@ def _atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _mapping(x: object, allowed: set[str], where: str, field: str) -> str:
+    """Check that a list entry is a mapping with known keys only; returns ``field`` for later messages."""
+    if not isinstance(x, dict):
+        raise ManifestError(f"{where}: field '{field}': expected a mapping; got {type(x).__name__}")
+    _no_unknown_keys(x, allowed, where, field)
+    return field
 
 
 def _no_unknown_keys(d: dict, allowed: set[str], where: str, field: str) -> None:

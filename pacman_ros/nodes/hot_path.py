@@ -1,0 +1,121 @@
+"""A lean control path next to a normal rclpy executor.
+
+Measured here (docs/graph.md): one ``SingleThreadedExecutor.spin_once`` costs about 140 us of Python
+per message, because it rebuilds a wait set over every entity of the node (seven parameter and type
+services, timers, subscriptions) each time. A lock-step control loop pays that twice per step, which
+alone caps it near 1,000 steps/s. The control path therefore bypasses the executor:
+
+- the control subscription goes in a ``HotPathGroup``, a callback group the executor never waits on;
+- the node's main thread waits on that subscription alone (plus a wake-up guard condition and the
+  SIGINT guard) with one reused rcl wait set, the way ``rclpy.wait_for_message`` does;
+- everything else (parameter services, slow topics, timers) runs on a ``SingleThreadedExecutor`` in
+  a background thread, and hands work to the main thread with ``HotLoop.wake()``; the main thread
+  applies it between two control steps.
+
+The wait set is rclpy's own binding (``rclpy.impl.implementation_singleton``), the one
+``rclpy.wait_for_message`` uses; rclpy has no public wait-set class.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from typing import Any
+
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
+from rclpy.guard_condition import GuardCondition
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.subscription import Subscription
+
+
+class HotPathGroup(CallbackGroup):
+    """A callback group the executor never waits on or runs: a HotLoop takes its entities' messages."""
+
+    def can_execute(self, entity: Any) -> bool:
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        return None
+
+
+class HotLoop:
+    """Main-thread waits on the control subscriptions; a background executor thread for the rest of the node."""
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.group = HotPathGroup()
+        self._subscriptions: list[Subscription] = []
+        self._wake = GuardCondition(None, None, context=node.context)
+        self._sigint = SignalHandlerGuardCondition(context=node.context)
+        self._executor = SingleThreadedExecutor(context=node.context)
+        self._executor.add_node(node)
+        self._thread = threading.Thread(target=self._spin_background, name=f"{node.get_name()}-executor")
+        self._wait_set: Any = None
+        self.background_error: BaseException | None = None
+
+    def add(self, subscription: Subscription) -> Subscription:
+        """Put a subscription (created with ``callback_group=self.group``) on the control path."""
+        if subscription.callback_group is not self.group:
+            raise ValueError("a hot-path subscription must be created with callback_group=HotLoop.group")
+        self._subscriptions.append(subscription)
+        self._wait_set = None
+        return subscription
+
+    def start(self) -> None:
+        """Start serving the node's other callbacks in the background thread."""
+        self._thread.start()
+
+    def _spin_background(self) -> None:
+        try:
+            self._executor.spin()
+        except (ExternalShutdownException, ShutdownException):
+            pass
+        except BaseException as err:  # a failed callback: make ok() false so the node exits and is restarted
+            self.background_error = err
+            self.node.get_logger().error(f"background callback failed: {type(err).__name__}: {err}")
+            self.wake()
+
+    def ok(self) -> bool:
+        """False once the context is shut down (SIGINT, SIGTERM) or a background callback failed."""
+        return self.node.context.ok() and self.background_error is None
+
+    def wake(self) -> None:
+        """Make the main thread's current wait return (thread-safe): work is waiting for it."""
+        self._wake.trigger()
+
+    def wait(self, timeout_s: float) -> tuple[list[tuple[Subscription, Any]], bool]:
+        """Wait up to ``timeout_s`` for control messages; returns every message taken (in arrival order per
+        subscription) and whether ``wake()`` was called."""
+        if self._wait_set is None:
+            self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 2, 0, 0, 0, 0, self.node.context.handle)
+        ws = self._wait_set
+        ws.clear_entities()
+        for sub in self._subscriptions:
+            ws.add_subscription(sub.handle)
+        ws.add_guard_condition(self._wake.handle)
+        ws.add_guard_condition(self._sigint.handle)
+        ws.wait(max(0, int(timeout_s * 1e9)))
+        woken = self._wake.handle.pointer in ws.get_ready_entities("guard_condition")
+        ready = ws.get_ready_entities("subscription")
+        taken: list[tuple[Subscription, Any]] = []
+        if ready:
+            for sub in self._subscriptions:
+                if sub.handle.pointer in ready:
+                    while (item := sub.handle.take_message(sub.msg_type, False)) is not None:
+                        taken.append((sub, item[0]))
+        return taken, woken
+
+    def close(self) -> None:
+        """Stop the background thread and release the guard conditions (call before destroying the node)."""
+        self._executor.shutdown(timeout_sec=2.0)
+        if self._thread.is_alive():
+            self._thread.join(timeout=5.0)
+        self._wait_set = None
+        self._sigint.destroy()
+        self._wake.destroy()

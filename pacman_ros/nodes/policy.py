@@ -1,0 +1,234 @@
+"""pacman-policy: one committee member, acting only while the selector has selected it.
+
+The member answers every observation on /sim/observation with an Action for the same (episode,
+step), conditioned on the selection's task parameters. On becoming selected it answers the latest
+observation at once, so the first action after a switch is at most one control step late.
+
+Setting the ``checkpoint`` parameter swaps the member's weights at run time: the new file is loaded
+and validated (family, dimensions, path inside ``allowed_checkpoint_dirs``) in the parameter
+service's thread, off the control path; a bad file is refused through SetParametersResult with the
+reason and the old weights keep acting; a good one is swapped in between two control steps.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from pathlib import Path
+
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from pacman_msgs.msg import Action, CommitteeSelection, Observation
+from pacman_ros.committee.manifest import ManifestError, checkpoint_path
+from pacman_ros.nodes.committee_loader import load_committee
+from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
+from pacman_ros.nodes.hot_path import HotLoop
+from pacman_ros.nodes.parameters import accept, declare, refuse
+from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.runner import ConfigurationError, run_node
+from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
+from pacman_ros.rl.checkpoint import CheckpointError, Policy, load_policy
+from sim_bridge.env import make_env
+
+STATUS_PERIOD_S = 1.0
+IDLE_WAIT_S = 0.5
+
+
+def inside(path: Path, directories: list[Path]) -> bool:
+    """True if ``path`` (already resolved) lies in one of ``directories`` (resolved)."""
+    return any(path.is_relative_to(d) for d in directories)
+
+
+class PolicyNode(Node):
+    """Subscribes /pacman/selection and /sim/observation, publishes /pacman/action and /diagnostics."""
+
+    def __init__(self) -> None:
+        super().__init__("pacman_policy")
+        directory = declare(self, "committee", "", "Committee directory (committee.yaml plus one checkpoint per member).",
+                            read_only=True)
+        self.member = declare(self, "member", 0, "Index of the committee member this node serves (0..K-1).",
+                              read_only=True, int_range=(0, 1_000_000))
+        self.manifest, self.family = load_committee(directory)
+        self.committee_dir = Path(directory).resolve()
+        if self.member >= self.manifest.k:
+            raise ConfigurationError(f"parameter 'member' is {self.member}, but the committee has {self.manifest.k} "
+                                     f"members: expected 0..{self.manifest.k - 1}")
+        allowed = declare(self, "allowed_checkpoint_dirs", [str(self.committee_dir)],
+                          "Directories a checkpoint may be loaded from (a checkpoint outside them is refused).",
+                          read_only=True)
+        self.allowed_dirs = [Path(d).resolve() for d in allowed if d]
+        if not self.allowed_dirs:
+            raise ConfigurationError("parameter 'allowed_checkpoint_dirs' is empty: expected at least one directory")
+        checkpoint = declare(self, "checkpoint", "",
+                             "Checkpoint file of this member (relative paths are relative to the committee directory); "
+                             "empty: the one the committee manifest names. Setting it at run time swaps the weights.")
+        env = make_env(self.family)
+        self.dims = {"family": self.manifest.family, "obs_dim": int(env.observation_space.shape[0]),
+                     "act_dim": int(env.action_space.shape[0]), "param_dim": self.family.param_dim}
+        env.close()
+        if not checkpoint:
+            try:
+                checkpoint = str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
+            except ManifestError as err:
+                raise ConfigurationError(str(err)) from None
+        loaded = self.load(checkpoint)
+        if isinstance(loaded, str):
+            raise ConfigurationError(f"parameter 'checkpoint': {loaded}")
+        self.policy, self.checkpoint = loaded
+        self.pending: tuple[Policy, str] | None = None
+        self.swap_lock = threading.Lock()
+        self.swaps = 0
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+
+        # Written by the selection callback (background thread) as one tuple, read by the control loop.
+        self.selection: tuple[int, np.ndarray, int] | None = None
+        self.selected = False
+        self.params = np.zeros(self.family.param_dim)
+        self.latest: Observation | None = None
+        self.actions = 0
+        self.errors = 0
+        self.errors_reported = 0
+        self.last_error = ""
+        self.rate_mark = (0, self.get_clock().now().nanoseconds)
+        self.rate = 0.0
+
+        self.hot = HotLoop(self)
+        self.diagnostics = Diagnostics(self)
+        self.action = Action(member=self.member)
+        self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
+        self.create_subscription(CommitteeSelection, SELECTION_TOPIC, self.on_selection, TOPIC_QOS[SELECTION_TOPIC])
+        self.hot.add(self.create_subscription(Observation, OBSERVATION_TOPIC, lambda _: None,
+                                              TOPIC_QOS[OBSERVATION_TOPIC], callback_group=self.hot.group))
+        self.create_timer(STATUS_PERIOD_S, self.report_status)
+        self.get_logger().info(f"member {self.member} ({self.manifest.members[self.member].name}): "
+                               f"{self.checkpoint} sha256 {self.policy.sha256[:12]}")
+
+    # -- checkpoints (parameter service thread) ------------------------------------------------
+    def load(self, value: str) -> tuple[Policy, str] | str:
+        """The validated policy and its resolved path, or the reason it cannot be used."""
+        if not value:
+            return "expected a checkpoint path; got an empty string"
+        path = Path(value) if os.path.isabs(value) else self.committee_dir / value
+        resolved = path.resolve()
+        if not inside(resolved, self.allowed_dirs):
+            allowed = ", ".join(str(d) for d in self.allowed_dirs)
+            return f"{resolved} is outside the allowed checkpoint directories ({allowed})"
+        try:
+            return load_policy(resolved, **self.dims), str(resolved)
+        except CheckpointError as err:
+            return str(err)
+
+    def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name != "checkpoint":
+                continue
+            loaded = self.load(str(parameter.value))
+            if isinstance(loaded, str):
+                self.get_logger().error(f"checkpoint refused, {self.policy.sha256[:12]} keeps acting: {loaded}")
+                return refuse(loaded)
+            with self.swap_lock:
+                self.pending = loaded
+            self.hot.wake()
+            self.get_logger().info(f"checkpoint {loaded[1]} (sha256 {loaded[0].sha256[:12]}) validated; "
+                                   "swapping it in before the next control step")
+        return accept()
+
+    # -- selection (executor thread) -----------------------------------------------------------
+    def on_selection(self, selection: CommitteeSelection) -> None:
+        params = np.array(selection.parameters, dtype=np.float64)
+        if params.shape != (self.family.param_dim,) or not np.all(np.isfinite(params)):
+            self.get_logger().error(f"ignored selection {selection.sequence}: expected {self.family.param_dim} finite "
+                                    f"task parameter(s); got {list(selection.parameters)}")
+            return
+        self.selection = (selection.member, params, selection.sequence)
+        self.hot.wake()
+
+    # -- the control loop (main thread) --------------------------------------------------------
+    def apply_pending(self) -> None:
+        """Between two control steps: swap in a validated checkpoint, take up a new selection."""
+        with self.swap_lock:
+            pending, self.pending = self.pending, None
+        if pending is not None:
+            old = self.policy.sha256
+            self.policy, self.checkpoint = pending
+            self.swaps += 1
+            where = f" at episode {self.latest.episode} step {self.latest.step}" if self.latest else ""
+            self.get_logger().info(f"checkpoint swapped{where}: {old[:12]} -> {self.policy.sha256[:12]}")
+        selection = self.selection
+        if selection is None:
+            return
+        member, params, sequence = selection
+        was_selected = self.selected
+        self.selected = member == self.member
+        self.params = params
+        if self.selected and not was_selected:
+            self.get_logger().info(f"selected (sequence {sequence}), task parameters {params[:4].tolist()}")
+            if self.latest is not None:
+                self.answer(self.latest)
+        elif was_selected and not self.selected:
+            self.get_logger().info(f"deselected (sequence {sequence}): member {member} serves the task")
+
+    def answer(self, observation: Observation) -> None:
+        """Publish the action for one observation (not for an episode's last state: nothing follows it)."""
+        if observation.terminated or observation.truncated:
+            return
+        try:
+            action = self.policy.act(from_wire(observation.observation), self.params)
+        except ValueError as err:  # an observation this member cannot act on (wrong size, NaN)
+            self.errors += 1
+            if self.last_error != str(err):
+                self.get_logger().error(f"no action for episode {observation.episode} step {observation.step}: {err}")
+            self.last_error = str(err)
+            return
+        msg = self.action
+        msg.episode, msg.step = observation.episode, observation.step
+        msg.action = to_wire(action)
+        stamp_now(msg.header.stamp)
+        self.publisher.publish(msg)
+        self.actions += 1
+
+    def run(self) -> bool:
+        self.hot.start()
+        while self.hot.ok():
+            taken, woken = self.hot.wait(IDLE_WAIT_S)
+            if woken:
+                self.apply_pending()
+            if taken:
+                self.latest = taken[-1][1]  # in real time, only the newest state matters
+                if self.selected:
+                    self.answer(self.latest)
+        return self.hot.background_error is None
+
+    def close(self) -> None:
+        self.hot.close()
+
+    # -- status (executor thread) --------------------------------------------------------------
+    def report_status(self) -> None:
+        count, then = self.rate_mark
+        now = self.get_clock().now().nanoseconds
+        self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
+        self.rate_mark = (self.actions, now)
+        selection = self.selection
+        values = {"member": self.member, "member_name": self.manifest.members[self.member].name,
+                  "selected": self.selected, "sequence": selection[2] if selection else 0,
+                  "checkpoint": self.checkpoint, "sha256": self.policy.sha256, "swaps": self.swaps,
+                  "actions": self.actions, "actions_per_s": round(self.rate, 1), "errors": self.errors,
+                  "last_error": self.last_error}
+        state = "selected" if self.selected else "standing by"
+        failing = self.errors > self.errors_reported
+        self.errors_reported = self.errors
+        message = f"member {self.member} {state}, {self.rate:.0f} actions/s"
+        self.diagnostics.publish(ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""),
+                                 values)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(PolicyNode, argv, "pacman-policy",
+                    "One committee member: publishes /pacman/action while /pacman/selection selects it.")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

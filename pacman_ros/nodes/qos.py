@@ -1,0 +1,57 @@
+"""Topic names and QoS profiles of the deployment graph, in one place so every node and tool agrees.
+
+Two kinds of topics:
+- state that a late joiner must get (the current task and the current selection): reliable and
+  transient local with depth 1, so a node that starts, or restarts, later still learns it;
+- the control stream (observations and actions): reliable with a small depth. Lock-step has one
+  message in flight at a time; in real time a deep queue would only deliver stale commands.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+TASK_TOPIC = "/pacman/task"
+SELECTION_TOPIC = "/pacman/selection"
+OBSERVATION_TOPIC = "/sim/observation"
+ACTION_TOPIC = "/pacman/action"
+JOINT_STATES_TOPIC = "/sim/joint_states"
+EPISODE_TOPIC = "/pacman/episode"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Current task and current selection: the last value reaches every subscriber, late ones included."""
+
+CONTROL = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=5,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Observations and actions: reliable, small depth (an episode's last state and the next first state
+are published back to back, plus the occasional re-sent observation)."""
+
+EVENTS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Episode results, joint states and diagnostics: the ROS defaults (reliable, depth 10)."""
+
+TOPIC_QOS: dict[str, QoSProfile] = {
+    TASK_TOPIC: LATCHED,
+    SELECTION_TOPIC: LATCHED,
+    OBSERVATION_TOPIC: CONTROL,
+    ACTION_TOPIC: CONTROL,
+    JOINT_STATES_TOPIC: EVENTS,
+    EPISODE_TOPIC: EVENTS,
+    DIAGNOSTICS_TOPIC: EVENTS,
+}
+"""The profile each graph topic is published with; tools subscribe with the same one (a transient-local
+subscriber would not match a volatile publisher)."""

@@ -1,0 +1,62 @@
+"""The one way every pacman node process starts and stops, so the launcher can rely on exit codes.
+
+Exit codes: 0 after a clean shutdown (SIGINT / SIGTERM), 2 when the node cannot start with its
+parameters or files (``ConfigurationError``: restarting would not help, so pacman-launch does not),
+1 for anything else (a crash: pacman-launch restarts the node).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from typing import Protocol
+
+import rclpy
+import rclpy.logging
+from rclpy.executors import ExternalShutdownException
+from rclpy.utilities import remove_ros_args
+
+from pacman_ros.nodes.ros_defaults import apply_ros_defaults
+
+EXIT_OK, EXIT_FAILURE, EXIT_CONFIGURATION = 0, 1, 2
+
+
+class ConfigurationError(Exception):
+    """Parameters or files a node cannot start with; the message says which and what was expected."""
+
+
+class RunnableNode(Protocol):
+    def run(self) -> bool:
+        """Serve until shutdown; False if the node stopped because something failed."""
+
+    def close(self) -> None:
+        """Release threads and ROS entities."""
+
+    def destroy_node(self) -> None: ...
+
+
+def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: str, description: str) -> int:
+    """Parse the (non-ROS) command line, init rclpy, build the node with ``factory``, serve, shut down."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(
+        prog=prog, description=description,
+        epilog="Parameters come as ROS arguments, e.g. --ros-args --params-file params/halfcheetah_vel.yaml "
+               "(or -p name:=value); see docs/graph.md.")
+    parser.parse_args(remove_ros_args([prog, *argv])[1:])
+    apply_ros_defaults()
+    rclpy.init(args=[prog, *argv])
+    node: RunnableNode | None = None
+    try:
+        node = factory()
+        return EXIT_OK if node.run() else EXIT_FAILURE
+    except ConfigurationError as err:
+        rclpy.logging.get_logger(prog).fatal(f"cannot start: {err}")
+        return EXIT_CONFIGURATION
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return EXIT_OK
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()

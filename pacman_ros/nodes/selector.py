@@ -1,0 +1,137 @@
+"""pacman-selector: maps each task descriptor to the committee member that serves it.
+
+A thin adapter: the task family resolves the descriptor (task id, parameters, or a description it
+embeds) and the committee manifest's cover picks the member (nearest representative in the
+manifest's norm; ``covered`` says whether it lies within epsilon). The node publishes the answer on
+/pacman/selection, latched, with a sequence that grows by one per selection. A descriptor that does
+not describe a task is refused: the reason is logged and published on /diagnostics, and the current
+selection stays.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
+from pacman_ros.nodes.committee_loader import load_committee
+from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics
+from pacman_ros.nodes.parameters import declare
+from pacman_ros.nodes.qos import SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.runner import ConfigurationError, run_node
+from pacman_ros.nodes.wire import stamp_now, to_wire
+from pacman_ros.tasks.family import DescriptorError, Task
+
+STATUS_PERIOD_S = 1.0
+
+
+class SelectorNode(Node):
+    """Subscribes /pacman/task, publishes /pacman/selection (both latched) and /diagnostics."""
+
+    def __init__(self) -> None:
+        super().__init__("pacman_selector")
+        directory = declare(self, "committee", "", "Committee directory (committee.yaml plus one checkpoint per member).",
+                            read_only=True)
+        initial = declare(self, "task_id", "", "Task selected at start-up before any /pacman/task descriptor "
+                          "(a task id of the committee's family); empty: wait for a descriptor.", read_only=True)
+        self.committee_dir = str(Path(directory).resolve()) if directory else ""
+        self.manifest, self.family = load_committee(directory)
+        self.sequence = 0
+        self.current: CommitteeSelection | None = None
+        self.refused = 0
+        self.last_refusal = ""
+        self.diagnostics = Diagnostics(self)
+        self.publisher = self.create_publisher(CommitteeSelection, SELECTION_TOPIC, TOPIC_QOS[SELECTION_TOPIC])
+        self.create_subscription(TaskDescriptor, TASK_TOPIC, self.on_descriptor, TOPIC_QOS[TASK_TOPIC])
+        self.create_timer(STATUS_PERIOD_S, self.report_status)
+        self.get_logger().info(
+            f"committee {self.committee_dir}: family {self.manifest.family}, K={self.manifest.k}, "
+            f"epsilon={self.manifest.epsilon:g} ({self.manifest.norm})")
+        if initial:
+            try:
+                self.select(self.family.resolve(task_id=initial))
+            except (DescriptorError, ValueError) as err:
+                raise ConfigurationError(f"parameter 'task_id': {err}") from None
+
+    def on_descriptor(self, descriptor: TaskDescriptor) -> None:
+        """Resolve and select, or refuse with the reason; a refusal leaves the current selection as it is."""
+        try:
+            if descriptor.family and descriptor.family != self.manifest.family:
+                raise DescriptorError(f"descriptor is for family {descriptor.family!r}, but this committee serves "
+                                      f"{self.manifest.family!r}")
+            task = self.family.resolve(task_id=descriptor.task_id, params=list(descriptor.parameters) or None,
+                                       description=descriptor.description)
+            self.select(task)
+        except ValueError as err:  # DescriptorError, or the cover refusing a parameter vector
+            self.refuse(descriptor, str(err))
+
+    def select(self, task: Task) -> None:
+        """Publish the member whose representative is nearest to the task's parameters."""
+        choice = self.manifest.select(task.params)
+        member = self.manifest.members[choice.member]
+        self.sequence += 1
+        selection = CommitteeSelection(task_id=task.task_id, member=choice.member, member_name=member.name,
+                                       distance=float(choice.distance), covered=bool(choice.covered),
+                                       sequence=self.sequence)
+        selection.parameters = to_wire(task.params)
+        stamp_now(selection.header.stamp)
+        self.publisher.publish(selection)
+        self.current = selection
+        summary = f"selection {self.sequence}: task {task.task_id} -> member {choice.member} ({member.name}), " \
+                  f"distance {choice.distance:.4g}"
+        if choice.covered:
+            self.get_logger().info(summary)
+        else:
+            self.get_logger().warning(f"{summary}: outside every epsilon-ball (epsilon {self.manifest.epsilon:g}); "
+                                      "the nearest member serves it")
+            self.diagnostics.publish(WARN, f"task {task.task_id} not covered: nearest member {choice.member} used",
+                                     {"task_id": task.task_id, "member": choice.member,
+                                      "distance": choice.distance, "epsilon": self.manifest.epsilon}, part="selection")
+
+    def refuse(self, descriptor: TaskDescriptor, reason: str) -> None:
+        self.refused += 1
+        self.last_refusal = reason
+        kept = f"member {self.current.member} stays selected" if self.current else "no task is selected yet"
+        self.get_logger().error(f"refused task descriptor: {reason} ({kept})")
+        self.diagnostics.publish(ERROR, f"refused task descriptor: {reason}",
+                                 {"task_id": descriptor.task_id, "parameters": list(descriptor.parameters),
+                                  "description": descriptor.description, "kept": kept}, part="descriptor")
+
+    def report_status(self) -> None:
+        current = self.current
+        values: dict[str, object] = {"committee": self.committee_dir, "family": self.manifest.family,
+                                     "k": self.manifest.k, "epsilon": self.manifest.epsilon, "norm": self.manifest.norm,
+                                     "sequence": self.sequence, "refused": self.refused, "last_refusal": self.last_refusal}
+        if current is None:
+            self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
+            return
+        values.update(task_id=current.task_id, member=current.member, member_name=current.member_name,
+                      distance=current.distance, covered=current.covered)
+        level = OK if current.covered else WARN
+        self.diagnostics.publish(level, f"task {current.task_id} -> member {current.member}"
+                                 + ("" if current.covered else " (not covered)"), values)
+
+    def run(self) -> bool:
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+        finally:
+            executor.shutdown()
+        return True
+
+    def close(self) -> None:
+        return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(SelectorNode, argv, "pacman-selector",
+                    "Committee selector: maps /pacman/task descriptors to a member on /pacman/selection.")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,284 @@
+"""pacman-ctl: the operator's tool for a running graph (no ros2 CLI exists on PyPI; this is rclpy only).
+
+    pacman-ctl task --id vel_1.250 | --params 1.25 | --description "run fast"
+    pacman-ctl swap --member 1 --checkpoint runs/member_1.safetensors
+    pacman-ctl status
+    pacman-ctl echo /pacman/selection --count 1
+
+Exit codes: 0 done, 1 the graph refused or did not answer in time, 2 bad command line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import array
+import importlib
+import os
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from sensor_msgs.msg import JointState
+
+from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, EVENTS, JOINT_STATES_TOPIC,
+                                  OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS)
+from pacman_ros.nodes.ros_defaults import apply_ros_defaults
+from pacman_ros.nodes.wire import stamp_now, stamp_seconds
+
+KNOWN_TYPES: dict[str, type] = {
+    TASK_TOPIC: TaskDescriptor, SELECTION_TOPIC: CommitteeSelection, OBSERVATION_TOPIC: Observation,
+    ACTION_TOPIC: Action, JOINT_STATES_TOPIC: JointState, EPISODE_TOPIC: EpisodeResult,
+    DIAGNOSTICS_TOPIC: DiagnosticArray,
+}
+LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+
+
+class Session:
+    """One short-lived rclpy node in a context of its own, spun from the calling thread."""
+
+    def __init__(self) -> None:
+        apply_ros_defaults()
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(f"pacman_ctl_{os.getpid()}", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        """Serve callbacks until ``done()`` or the timeout (0: no timeout); returns ``done()``."""
+        deadline = time.monotonic() + timeout_s if timeout_s > 0 else float("inf")
+        while not done() and time.monotonic() < deadline and self.context.ok():
+            self.executor.spin_once(timeout_sec=min(0.05, max(deadline - time.monotonic(), 0.0)))
+        return done()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def to_plain(value: Any) -> Any:
+    """A ROS message as plain dicts, lists and numbers (what yaml can print)."""
+    if hasattr(value, "get_fields_and_field_types"):
+        return {name: to_plain(getattr(value, name)) for name in value.get_fields_and_field_types()}
+    if isinstance(value, bytes):
+        return int.from_bytes(value, "little") if len(value) == 1 else list(value)
+    if isinstance(value, (list, tuple, array.array)):
+        return [to_plain(v) for v in value]
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return value
+
+
+def values_of(status: DiagnosticStatus) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+# -- task --------------------------------------------------------------------------------------
+def cmd_task(session: Session, args: argparse.Namespace) -> int:
+    node = session.node
+    selections: list[CommitteeSelection] = []
+    refusals: list[DiagnosticStatus] = []
+    sent_at = float("inf")  # answers are told from the latched past by their stamps
+    node.create_subscription(CommitteeSelection, SELECTION_TOPIC, selections.append, TOPIC_QOS[SELECTION_TOPIC])
+
+    def on_diagnostics(array_msg: DiagnosticArray) -> None:
+        if stamp_seconds(array_msg.header.stamp) >= sent_at:
+            refusals.extend(s for s in array_msg.status if s.name.endswith(": descriptor") and s.level == DiagnosticStatus.ERROR)
+
+    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+    publisher = node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
+    if not session.spin_until(lambda: publisher.get_subscription_count() > 0, args.timeout):
+        print(f"pacman-ctl: nothing subscribes to {TASK_TOPIC} within {args.timeout:g} s (is pacman-selector running?)",
+              file=sys.stderr)
+        return 1
+    descriptor = TaskDescriptor(task_id=args.task_id or "", family=args.family, parameters=args.params or [],
+                                description=args.description or "")
+    stamp_now(descriptor.header.stamp)
+    sent_at = stamp_seconds(descriptor.header.stamp)
+    publisher.publish(descriptor)
+
+    def answered() -> bool:
+        return bool(refusals) or any(stamp_seconds(s.header.stamp) >= sent_at for s in selections)
+
+    if not session.spin_until(answered, args.timeout):
+        print(f"pacman-ctl: no selection answered the descriptor within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    if refusals:
+        print(f"pacman-ctl: refused: {refusals[0].message}", file=sys.stderr)
+        return 1
+    selection = next(s for s in selections if stamp_seconds(s.header.stamp) >= sent_at)
+    cover = "covered" if selection.covered else "NOT covered (outside every epsilon-ball: nearest member)"
+    print(f"task {selection.task_id} -> member {selection.member} ({selection.member_name}), "
+          f"distance {selection.distance:.4g}, {cover}, sequence {selection.sequence}")
+    return 0
+
+
+# -- swap --------------------------------------------------------------------------------------
+def cmd_swap(session: Session, args: argparse.Namespace) -> int:
+    target = args.node or f"pacman_policy_{args.member}"
+    client = AsyncParameterClient(session.node, target)
+    if not client.wait_for_services(timeout_sec=args.timeout):
+        print(f"pacman-ctl: node {target} does not answer parameter requests within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    path = os.path.abspath(args.checkpoint)
+    future = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, path)])
+    if not session.spin_until(future.done, args.timeout):
+        print(f"pacman-ctl: {target} did not answer the parameter set within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    result = future.result().results[0]
+    if not result.successful:
+        print(f"pacman-ctl: {target} refused {path}: {result.reason}", file=sys.stderr)
+        return 1
+    print(f"{target}: checkpoint {path} accepted; it acts from the next control step")
+    return 0
+
+
+# -- status ------------------------------------------------------------------------------------
+def cmd_status(session: Session, args: argparse.Namespace) -> int:
+    node = session.node
+    selections: list[CommitteeSelection] = []
+    latest: dict[str, DiagnosticStatus] = {}
+    events: list[DiagnosticStatus] = []
+    episodes: list[EpisodeResult] = []
+
+    def on_diagnostics(array_msg: DiagnosticArray) -> None:
+        for status in array_msg.status:
+            if not status.name.startswith("pacman_"):
+                continue
+            (events.append(status) if ": " in status.name else latest.__setitem__(status.name, status))
+
+    node.create_subscription(CommitteeSelection, SELECTION_TOPIC, selections.append, TOPIC_QOS[SELECTION_TOPIC])
+    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+    node.create_subscription(EpisodeResult, EPISODE_TOPIC, episodes.append, TOPIC_QOS[EPISODE_TOPIC])
+    session.spin_until(lambda: False, args.duration)
+    if not latest and not selections:
+        print(f"pacman-ctl: no pacman node reported within {args.duration:g} s", file=sys.stderr)
+        return 1
+    if selections:
+        s = selections[-1]
+        print(f"selection {s.sequence}: task {s.task_id} -> member {s.member} ({s.member_name}), "
+              f"distance {s.distance:.4g}, {'covered' if s.covered else 'NOT covered'}")
+    else:
+        print("selection: none yet")
+    for name in sorted(latest):
+        status = latest[name]
+        v = values_of(status)
+        print(f"{name} [{LEVELS.get(status.level[0], '?')}]: {status.message}")
+        if "sha256" in v:
+            print(f"    checkpoint {v['checkpoint']}\n    sha256 {v['sha256']}  (swaps {v.get('swaps', '0')})")
+        if "timeouts" in v:
+            print(f"    timeouts {v['timeouts']}, safe-action steps {v['safe_action_steps']}, "
+                  f"ignored actions {v['ignored_actions']}, faults {v['faults']}")
+            if "last_return" in v:
+                print(f"    last episode: task {v['last_task_id']}, member {v['last_member']}, return "
+                      f"{v['last_return']}, length {v['last_length']}, success {v['last_success']}")
+    for status in events[-5:]:
+        print(f"event {status.name} [{LEVELS.get(status.level[0], '?')}]: {status.message}")
+    for result in episodes[-5:]:
+        print(f"episode: task {result.task_id}, member {result.member}, return {result.episode_return:.4f}, "
+              f"length {result.length}, success {result.success}")
+    return 0
+
+
+# -- echo --------------------------------------------------------------------------------------
+def topic_type(session: Session, topic: str, timeout_s: float) -> type | None:
+    if topic in KNOWN_TYPES:
+        return KNOWN_TYPES[topic]
+    found: list[str] = []
+
+    def discovered() -> bool:
+        found[:] = [t for name, types in session.node.get_topic_names_and_types() if name == topic for t in types]
+        return bool(found)
+
+    if not session.spin_until(discovered, timeout_s or 5.0):
+        return None
+    package, _, name = found[0].split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def cmd_echo(session: Session, args: argparse.Namespace) -> int:
+    msg_type = topic_type(session, args.topic, args.timeout)
+    if msg_type is None:
+        print(f"pacman-ctl: no publisher of {args.topic} found", file=sys.stderr)
+        return 1
+    seen = [0]
+
+    def on_message(msg: Any) -> None:
+        seen[0] += 1
+        sys.stdout.write(yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=None, width=120) + "---\n")
+        sys.stdout.flush()
+
+    session.node.create_subscription(msg_type, args.topic, on_message, TOPIC_QOS.get(args.topic, EVENTS))
+    session.spin_until(lambda: args.count > 0 and seen[0] >= args.count, args.timeout)
+    if args.count and seen[0] < args.count:
+        print(f"pacman-ctl: {seen[0]} of {args.count} message(s) on {args.topic} within {args.timeout:g} s",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds; got {text}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pacman-ctl", description="Control and inspect a running pacman graph.")
+    commands = p.add_subparsers(dest="command", required=True)
+    task = commands.add_parser("task", help="publish a task descriptor on /pacman/task and print the selection")
+    given = task.add_mutually_exclusive_group(required=True)
+    given.add_argument("--id", dest="task_id", help="a task id of the committee's family, e.g. vel_1.250")
+    given.add_argument("--params", type=float, nargs="+", help="the task parameter vector, e.g. 1.25")
+    given.add_argument("--description", help="the task in words (embedded by the selector)")
+    task.add_argument("--family", default="", help="task family (default: the committee's)")
+    task.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the selection")
+    swap = commands.add_parser("swap", help="set a policy node's checkpoint parameter (validated by the node)")
+    swap.add_argument("--member", type=int, required=True, help="member index K (node pacman_policy_K)")
+    swap.add_argument("--checkpoint", required=True, help="checkpoint file (made absolute from the current directory)")
+    swap.add_argument("--node", default="", help="policy node name if not pacman_policy_K")
+    swap.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the node")
+    status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
+    status.add_argument("--duration", type=positive, default=2.5, help="seconds to listen (nodes report every second)")
+    echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
+    echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
+    echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")
+    echo.add_argument("--timeout", type=float, default=0.0, help="stop after S seconds (default: no limit)")
+    return p
+
+
+COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    if args.command == "echo" and (args.count < 0 or args.timeout < 0):
+        p.error("echo: --count and --timeout must be >= 0")
+    if args.command == "echo" and not args.topic.startswith("/"):
+        p.error(f"echo: expected an absolute topic name such as /pacman/selection; got {args.topic!r}")
+    if args.command == "swap" and args.member < 0:
+        p.error(f"swap: --member must be >= 0; got {args.member}")
+    session = Session()
+    try:
+        return COMMANDS[args.command](session, args)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        session.close()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

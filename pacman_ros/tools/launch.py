@@ -1,0 +1,308 @@
+"""pacman-launch PARAMS.yaml: the whole graph from one ROS 2 parameter file, one process per node.
+
+The file is an ordinary ROS 2 parameter file (``node_name: ros__parameters: ...``; ``/**`` holds
+parameters shared by every node). Its node names say what runs:
+
+    pacman_sim          sim_bridge.node           (pacman-sim)
+    pacman_selector     pacman_ros.nodes.selector (pacman-selector)
+    pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
+
+Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml``. The launcher prefixes each
+line a node prints with ``[<name>]``, restarts a node that dies (up to ``--max-restarts`` times, waiting
+``--backoff`` seconds doubled at each restart; a node that ran ``--stable`` seconds starts counting
+afresh) but not one that exits with code 2 (its configuration is wrong: restarting cannot help), and on
+Ctrl-C or SIGTERM stops every node: SIGINT, then SIGTERM and SIGKILL for a node still running after
+``--shutdown-timeout`` seconds. Exit code 0 only when every node shut down cleanly; 1 when a node had
+to be killed or was given up on; 2 for a bad parameter file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import yaml
+
+from pacman_ros.nodes.ros_defaults import apply_ros_defaults
+from pacman_ros.nodes.runner import EXIT_CONFIGURATION
+
+SIM, SELECTOR = "pacman_sim", "pacman_selector"
+POLICY = re.compile(r"^pacman_policy_(\d+)$")
+MODULES = {SIM: "sim_bridge.node", SELECTOR: "pacman_ros.nodes.selector", "policy": "pacman_ros.nodes.policy"}
+WILDCARDS = ("/**", "**")
+MAX_BACKOFF_S = 30.0
+TERM_WAIT_S = 3.0
+POLL_S = 0.1
+
+
+class LaunchError(Exception):
+    """A parameter file the graph cannot start from; the message says what was expected."""
+
+
+@dataclass
+class NodeSpec:
+    """One process of the graph."""
+
+    name: str  # ROS node name, also the section of the parameter file and the log prefix
+    module: str  # python module started with ``python -m``
+    extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
+
+    def command(self, params_file: Path) -> list[str]:
+        return [sys.executable, "-m", self.module, "--ros-args", "-r", f"__node:={self.name}",
+                "--params-file", str(params_file), *self.extra_args]
+
+
+def read_params_file(path: Path) -> dict[str, dict[str, Any]]:
+    """Node name (or wildcard) -> its ros__parameters, checked for the ROS 2 parameter-file shape."""
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise LaunchError(f"{path}: cannot read: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise LaunchError(f"{path}: not YAML: {err}") from None
+    if not isinstance(doc, dict) or not doc:
+        raise LaunchError(f"{path}: expected a mapping of node names to {{ros__parameters: ...}}")
+    sections: dict[str, dict[str, Any]] = {}
+    for key, body in doc.items():
+        name = str(key) if str(key) in WILDCARDS else str(key).lstrip("/")
+        if not isinstance(body, dict) or not isinstance(body.get("ros__parameters"), dict) or len(body) != 1:
+            raise LaunchError(f"{path}: section {key!r}: expected exactly one key 'ros__parameters' holding a mapping")
+        sections[name] = body["ros__parameters"]
+    return sections
+
+
+def plan(path: Path) -> list[NodeSpec]:
+    """The processes a parameter file describes, after checking it is one consistent graph."""
+    sections = read_params_file(path)
+    shared: dict[str, Any] = {}
+    for wildcard in WILDCARDS:
+        shared.update(sections.pop(wildcard, {}))
+    specs: list[NodeSpec] = []
+    members: dict[int, str] = {}
+    for name, params in sections.items():
+        if name in (SIM, SELECTOR):
+            specs.append(NodeSpec(name, MODULES[name]))
+            continue
+        match = POLICY.match(name)
+        if match is None:
+            raise LaunchError(f"{path}: unknown node {name!r}: expected {SIM}, {SELECTOR} or pacman_policy_<k>")
+        k = int(match.group(1))
+        member = params.get("member", shared.get("member"))
+        if member is not None and member != k:
+            raise LaunchError(f"{path}: node {name} sets member {member!r}: expected {k} (the number in its name)")
+        members[k] = name
+        specs.append(NodeSpec(name, MODULES["policy"], [] if member is not None else ["-p", f"member:={k}"]))
+    for required in (SIM, SELECTOR):
+        if required not in sections:
+            raise LaunchError(f"{path}: no {required} section: the graph needs one {required}")
+    if not members:
+        raise LaunchError(f"{path}: no pacman_policy_<k> section: the graph needs one policy node per member")
+
+    def value(node: str, key: str, default: Any = None) -> Any:
+        return sections[node].get(key, shared.get(key, default))
+
+    committee = value(SELECTOR, "committee")
+    if not committee:
+        raise LaunchError(f"{path}: {SELECTOR} has no 'committee' parameter (a committee directory)")
+    check_committee(path, Path(committee), members, value(SIM, "family", "halfcheetah_vel"),
+                    {name: value(name, "committee") for name in members.values()})
+    return specs
+
+
+def check_committee(path: Path, committee: Path, members: dict[int, str], sim_family: str,
+                    policy_committees: dict[str, Any]) -> None:
+    """One policy per member of the selector's committee, all on that committee, the sim on its family."""
+    from pacman_ros.committee.manifest import ManifestError, load_manifest  # keeps --help fast
+
+    try:
+        manifest = load_manifest(committee)
+    except ManifestError as err:
+        raise LaunchError(f"{path}: {SELECTOR} parameter 'committee': {err}") from None
+    expected = set(range(manifest.k))
+    if set(members) != expected:
+        missing, extra = sorted(expected - set(members)), sorted(set(members) - expected)
+        raise LaunchError(f"{path}: the committee has {manifest.k} members: expected pacman_policy_0.."
+                          f"pacman_policy_{manifest.k - 1}" + (f"; missing {missing}" if missing else "")
+                          + (f"; no member {extra}" if extra else ""))
+    for name, directory in policy_committees.items():
+        if not directory or Path(directory).resolve() != committee.resolve():
+            raise LaunchError(f"{path}: {name} parameter 'committee' is {directory!r}: expected the selector's "
+                              f"{str(committee)!r}")
+    if sim_family != manifest.family:
+        raise LaunchError(f"{path}: {SIM} parameter 'family' is {sim_family!r} but the committee serves "
+                          f"{manifest.family!r}")
+
+
+class Child:
+    """One running (or restarting) node process and the thread that prefixes its output."""
+
+    def __init__(self, spec: NodeSpec) -> None:
+        self.spec = spec
+        self.process: subprocess.Popen[str] | None = None
+        self.reader: threading.Thread | None = None
+        self.restarts = 0
+        self.started_at = 0.0
+        self.restart_at: float | None = None
+
+    def running(self) -> bool:
+        return self.process is not None and self.process.poll() is None
+
+
+class Launcher:
+    """Starts, watches, restarts and stops the graph's processes."""
+
+    def __init__(self, specs: list[NodeSpec], params_file: Path, *, max_restarts: int, backoff_s: float,
+                 stable_s: float, shutdown_timeout_s: float, out: IO[str] = sys.stdout) -> None:
+        self.children = [Child(s) for s in specs]
+        self.params_file = params_file
+        self.max_restarts, self.backoff_s, self.stable_s = max_restarts, backoff_s, stable_s
+        self.shutdown_timeout_s = shutdown_timeout_s
+        self.out = out
+        self.out_lock = threading.Lock()
+        self.signals = 0
+        self.env = dict(os.environ, PYTHONUNBUFFERED="1")
+        apply_ros_defaults(self.env)
+
+    def say(self, name: str, line: str) -> None:
+        with self.out_lock:
+            self.out.write(f"[{name}] {line.rstrip()}\n")
+            self.out.flush()
+
+    def start(self, child: Child) -> None:
+        child.process = subprocess.Popen(child.spec.command(self.params_file), env=self.env, stdout=subprocess.PIPE,
+                                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True, bufsize=1,
+                                         start_new_session=True)  # Ctrl-C reaches the launcher only: it orders the stop
+        child.started_at, child.restart_at = time.monotonic(), None
+        child.reader = threading.Thread(target=self.relay, args=(child.spec.name, child.process.stdout), daemon=True)
+        child.reader.start()
+        self.say("launch", f"started {child.spec.name} (pid {child.process.pid})")
+
+    def relay(self, name: str, stream: IO[str]) -> None:
+        for line in stream:
+            self.say(name, line)
+
+    def on_signal(self, signum: int, frame: Any) -> None:
+        self.signals += 1
+
+    def run(self) -> int:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self.on_signal)
+        for child in self.children:
+            self.start(child)
+        self.say("launch", f"{len(self.children)} nodes from {self.params_file}; Ctrl-C stops them")
+        gave_up = False
+        while not self.signals and not gave_up:
+            time.sleep(POLL_S)
+            gave_up = any(not self.watch(child) for child in self.children)
+        clean = self.shutdown()
+        return 0 if clean and not gave_up else 1
+
+    def watch(self, child: Child) -> bool:
+        """Restart a child that died, with backoff; False when it must not or cannot be restarted."""
+        assert child.process is not None
+        now = time.monotonic()
+        rc = child.process.poll()
+        if rc is None:
+            if child.restarts and now - child.started_at > self.stable_s:
+                child.restarts = 0
+            return True
+        if child.restart_at is None:
+            name = child.spec.name
+            if rc == EXIT_CONFIGURATION:
+                self.say("launch", f"{name} exited with code {rc} (configuration error): not restarting it")
+                return False
+            if child.restarts >= self.max_restarts:
+                self.say("launch", f"{name} exited with code {rc}: giving up after {child.restarts} restarts")
+                return False
+            delay = min(self.backoff_s * 2 ** child.restarts, MAX_BACKOFF_S)
+            child.restart_at = now + delay
+            self.say("launch", f"{name} exited with code {rc}: restarting it in {delay:g} s "
+                     f"(restart {child.restarts + 1} of at most {self.max_restarts})")
+        elif now >= child.restart_at:
+            child.restarts += 1
+            self.start(child)
+        return True
+
+    def shutdown(self) -> bool:
+        """SIGINT every node, then SIGTERM, then SIGKILL; True if all exited by themselves with code 0."""
+        running = [c for c in self.children if c.running()]
+        self.say("launch", f"stopping {len(running)} nodes")
+        for child in running:
+            self.signal_group(child, signal.SIGINT)
+        seen = self.signals
+        clean = self.wait_all(running, self.shutdown_timeout_s, stop_on_signal=seen)
+        for sig, wait_s in ((signal.SIGTERM, TERM_WAIT_S), (signal.SIGKILL, TERM_WAIT_S)):
+            late = [c for c in running if c.running()]
+            if not late:
+                break
+            clean = False
+            for child in late:
+                self.say("launch", f"{child.spec.name} still running: sending {signal.Signals(sig).name}")
+                self.signal_group(child, sig)
+            self.wait_all(late, wait_s, stop_on_signal=None)
+        for child in running:
+            assert child.process is not None
+            rc = child.process.returncode
+            if rc != 0:
+                clean = False
+                self.say("launch", f"{child.spec.name} exited with code {rc}")
+            if child.reader is not None:
+                child.reader.join(timeout=1.0)
+        self.say("launch", "all nodes stopped" + ("" if clean else " (not all cleanly)"))
+        return clean
+
+    def wait_all(self, children: list[Child], timeout_s: float, stop_on_signal: int | None) -> bool:
+        """Wait for the children to exit; a further Ctrl-C (when ``stop_on_signal`` is set) cuts the wait short."""
+        deadline = time.monotonic() + timeout_s
+        while any(c.running() for c in children) and time.monotonic() < deadline:
+            if stop_on_signal is not None and self.signals > stop_on_signal:
+                return False
+            time.sleep(POLL_S / 2)
+        return not any(c.running() for c in children)
+
+    @staticmethod
+    def signal_group(child: Child, sig: int) -> None:
+        assert child.process is not None
+        try:
+            os.killpg(child.process.pid, sig)
+        except ProcessLookupError:
+            pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="pacman-launch", description="Start the pacman graph (sim, selector, one "
+                                     "policy per member) from one ROS 2 parameter file.")
+    parser.add_argument("params", type=Path, help="ROS 2 parameter file, e.g. params/halfcheetah_vel.yaml")
+    parser.add_argument("--max-restarts", type=int, default=5, help="restarts of one node before giving up (default 5)")
+    parser.add_argument("--backoff", type=float, default=0.5, help="seconds before the first restart, doubled at each")
+    parser.add_argument("--stable", type=float, default=30.0, help="seconds of running that reset a node's restart count")
+    parser.add_argument("--shutdown-timeout", type=float, default=10.0,
+                        help="seconds a node gets to exit after SIGINT before SIGTERM, then SIGKILL")
+    parser.add_argument("--dry-run", action="store_true", help="check the file and print the commands; start nothing")
+    args = parser.parse_args(argv)
+    if args.max_restarts < 0 or args.backoff < 0 or args.stable <= 0 or args.shutdown_timeout <= 0:
+        parser.error("--max-restarts and --backoff must be >= 0, --stable and --shutdown-timeout > 0")
+    try:
+        specs = plan(args.params)
+    except LaunchError as err:
+        parser.error(str(err))
+    params_file = args.params.resolve()
+    if args.dry_run:
+        for spec in specs:
+            print(" ".join(spec.command(params_file)))
+        return 0
+    return Launcher(specs, params_file, max_restarts=args.max_restarts, backoff_s=args.backoff, stable_s=args.stable,
+                    shutdown_timeout_s=args.shutdown_timeout).run()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,187 @@
+"""Test-side helpers for the graph tests: a launched graph (pacman-launch in its own process) and a
+probe node in the test process that records topics, publishes tasks and sets parameters over DDS."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC,
+                                  TASK_TOPIC, TOPIC_QOS)
+from pacman_ros.nodes.wire import stamp_now
+
+REPO = Path(__file__).resolve().parents[2]
+STARTED = re.compile(r"\[launch\] started (\S+) \(pid (\d+)\)")
+# Deep reader queues: the test process may fall behind a 1 kHz control stream without losing messages.
+RECORD = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100_000, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+
+def wait_until(condition: Callable[[], Any], timeout_s: float, what: str) -> Any:
+    """Poll ``condition`` until it returns something truthy; AssertionError naming ``what`` on timeout."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
+
+
+def write_params(path: Path, committee: Path, *, task_id: str = "vel_1.500", sim: dict | None = None,
+                 policies: dict[int, dict] | None = None, k: int = 3) -> Path:
+    """A ROS 2 parameter file for the whole graph (shared committee under /**)."""
+    doc: dict[str, Any] = {
+        "/**": {"ros__parameters": {"committee": str(committee)}},
+        "pacman_sim": {"ros__parameters": {"family": "halfcheetah_vel", "mode": "lockstep", **(sim or {})}},
+        "pacman_selector": {"ros__parameters": {"task_id": task_id}},
+    }
+    for member in range(k):
+        doc[f"pacman_policy_{member}"] = {"ros__parameters": {"member": member, **(policies or {}).get(member, {})}}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+class Graph:
+    """``pacman-launch PARAMS`` as a subprocess, its output collected line by line."""
+
+    def __init__(self, params: Path, *args: str) -> None:
+        self.lines: list[str] = []
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--backoff", "0.2", *args],
+            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
+
+    def _read(self) -> None:
+        assert self.process.stdout is not None
+        for line in self.process.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def output(self) -> str:
+        return "\n".join(self.lines)
+
+    def wait_line(self, pattern: str, timeout_s: float, after: int = 0) -> re.Match[str]:
+        """The first output line (from index ``after``) matching ``pattern``."""
+        regex = re.compile(pattern)
+
+        def found() -> re.Match[str] | None:
+            return next((m for line in self.lines[after:] if (m := regex.search(line))), None)
+
+        return wait_until(found, timeout_s, f"a launcher line matching {pattern!r}; output so far:\n{self.output()[-3000:]}")
+
+    def pids(self) -> dict[str, int]:
+        """The latest pid of every node the launcher started."""
+        return {m.group(1): int(m.group(2)) for line in list(self.lines) if (m := STARTED.search(line))}
+
+    def stop(self, timeout_s: float = 30.0) -> int:
+        """Ctrl-C the launcher and wait for it; its exit code."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+        try:
+            return self.process.wait(timeout=timeout_s)
+        finally:
+            self.kill()
+
+    def kill(self) -> None:
+        """Make sure nothing this graph started outlives the test (the launcher and every node it started)."""
+        if self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait(timeout=10)
+        for pid in self.pids().values():
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        self.reader.join(timeout=5)
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as f:  # a zombie is gone for our purposes
+        return f.read().split(")")[-1].split()[0] != "Z"
+
+
+class Probe:
+    """A node in the test process (own rclpy context, executor in a thread) that watches the graph."""
+
+    def __init__(self) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(f"pacman_test_probe_{os.getpid()}", context=self.context)
+        self.observations: list[Observation] = []
+        self.actions: list[Action] = []
+        self.selections: list[CommitteeSelection] = []
+        self.episodes: list[EpisodeResult] = []
+        self.statuses: list[DiagnosticStatus] = []
+        n = self.node
+        n.create_subscription(Observation, OBSERVATION_TOPIC, self.observations.append, RECORD)
+        n.create_subscription(Action, ACTION_TOPIC, self.actions.append, RECORD)
+        n.create_subscription(CommitteeSelection, SELECTION_TOPIC, self.selections.append, TOPIC_QOS[SELECTION_TOPIC])
+        n.create_subscription(EpisodeResult, EPISODE_TOPIC, self.episodes.append, RECORD)
+        n.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, lambda a: self.statuses.extend(a.status), RECORD)
+        self.task_pub = n.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
+        self.action_pub = n.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(n)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except (ExternalShutdownException, Exception):
+            pass
+
+    def publish_task(self, task_id: str = "", parameters: list[float] | None = None, description: str = "",
+                     family: str = "") -> None:
+        wait_until(lambda: self.task_pub.get_subscription_count() > 0, 30, "a subscriber on /pacman/task")
+        msg = TaskDescriptor(task_id=task_id, parameters=parameters or [], description=description, family=family)
+        stamp_now(msg.header.stamp)
+        self.task_pub.publish(msg)
+
+    def set_checkpoint(self, member: int, path: str, timeout_s: float = 20.0) -> Any:
+        """Set pacman_policy_<member>'s checkpoint parameter; the SetParametersResult."""
+        client = AsyncParameterClient(self.node, f"pacman_policy_{member}")
+        assert client.wait_for_services(timeout_sec=timeout_s), f"pacman_policy_{member} parameter services"
+        future = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, path)])
+        wait_until(future.done, timeout_s, "the parameter set to be answered")
+        return future.result().results[0]
+
+    def status(self, name: str, after: int = 0) -> dict[str, str] | None:
+        """The values of the latest periodic status of node ``name`` (from index ``after``)."""
+        for status in reversed(self.statuses[after:]):
+            if status.name == name:
+                return {kv.key: kv.value for kv in status.values}
+        return None
+
+    def events(self, name: str, after: int = 0) -> list[DiagnosticStatus]:
+        return [s for s in self.statuses[after:] if s.name == name]
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        self.thread.join(timeout=5)

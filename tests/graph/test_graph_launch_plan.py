@@ -1,0 +1,66 @@
+"""pacman-launch reads a ROS 2 parameter file into one process per node and refuses inconsistent graphs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pacman_ros.tools.launch import LaunchError, main, plan
+from tests.graph.graph_support import write_params
+
+
+def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp_path: Path) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    specs = plan(params)
+    assert [s.name for s in specs] == ["pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1",
+                                       "pacman_policy_2"]
+    command = specs[2].command(params)
+    assert command[1:3] == ["-m", "pacman_ros.nodes.policy"]
+    assert command[3:] == ["--ros-args", "-r", "__node:=pacman_policy_0", "--params-file", str(params)]
+
+
+def test_a_policy_section_without_member_gets_it_from_its_name(committee: Path, tmp_path: Path) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    doc = yaml.safe_load(params.read_text())
+    doc["pacman_policy_2"]["ros__parameters"].pop("member")
+    params.write_text(yaml.safe_dump(doc))
+    spec = next(s for s in plan(params) if s.name == "pacman_policy_2")
+    assert spec.extra_args == ["-p", "member:=2"]
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda d: d.update(pacman_planner={"ros__parameters": {}}), "unknown node 'pacman_planner'"),
+    (lambda d: d["pacman_policy_1"]["ros__parameters"].update(member=2), "sets member 2: expected 1"),
+    (lambda d: d.pop("pacman_policy_2"), "missing [2]"),
+    (lambda d: d["pacman_sim"]["ros__parameters"].update(family="humanoid_dir"), "committee serves 'halfcheetah_vel'"),
+    (lambda d: d.pop("pacman_selector"), "no pacman_selector section"),
+    (lambda d: d["pacman_sim"].update(extra=1), "exactly one key 'ros__parameters'"),
+    (lambda d: d["/**"]["ros__parameters"].update(committee="/nonexistent"), "no such file"),
+])
+def test_inconsistent_graphs_are_refused_with_the_reason(committee: Path, tmp_path: Path, edit, expected: str) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    doc = yaml.safe_load(params.read_text())
+    edit(doc)
+    params.write_text(yaml.safe_dump(doc))
+    with pytest.raises(LaunchError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+        plan(params)
+
+
+def test_bad_files_exit_2_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "bad.yaml").write_text("pacman_sim: [1, 2]\n")
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path / "bad.yaml")])
+    assert exit_info.value.code == 2
+    assert "expected exactly one key 'ros__parameters'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(tmp_path / "missing.yaml")])
+    assert exit_info.value.code == 2
+
+
+def test_dry_run_prints_the_commands(committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    assert main([str(params), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5 and all("--params-file" in line for line in lines)

@@ -1,0 +1,175 @@
+"""The lock-step graph (sim, selector, three policies) started by pacman-launch, over real DDS."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pacman_ros.rl.checkpoint import init_policy_checkpoint, load_policy
+from pacman_ros.tasks.registry import get_family
+from tests.graph.graph_support import REPO, Graph, Probe, wait_until, write_params
+from tests.graph.tiny_committee import member_checkpoint
+
+SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {task}, at episode (\d+) step (\d+)"
+
+
+@pytest.fixture(scope="module")
+def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
+    params = write_params(tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500")
+    g = Graph(params)
+    try:
+        wait_until(lambda: any(a.member == 1 for a in probe.actions[-50:]), 60, f"actions of member 1\n{g.output()}")
+        yield g
+    finally:
+        g.kill()
+
+
+def policy_of(committee: Path, member: int, name: str | None = None):
+    path = committee / "members" / (name or f"member_{member}.safetensors")
+    return load_policy(path)
+
+
+def observation_at(probe: Probe, episode: int, step: int):
+    return next(o for o in reversed(probe.observations)
+                if o.episode == episode and o.step == step and not (o.terminated or o.truncated))
+
+
+def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe: Probe) -> None:
+    start = len(probe.episodes)
+    wait_until(lambda: len(probe.episodes) - start >= 2, 30, "two episode results")
+    for result in probe.episodes[start:start + 2]:
+        assert result.length == get_family("halfcheetah_vel").max_episode_steps
+        assert result.member == 1 and result.task_id == "vel_1.500"
+        assert np.isfinite(result.episode_return)
+
+
+def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
+    lines, actions = len(graph.lines), len(probe.actions)
+    probe.publish_task(parameters=[2.5])
+    selection = wait_until(lambda: next((s for s in probe.selections if s.member == 2), None), 20, "selection of member 2")
+    assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
+    switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
+    episode, step = int(switch.group(3)), int(switch.group(4))
+    wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
+    window = probe.actions[actions:]
+    new = [(a.episode, a.step) for a in window if a.member == 2]
+    old = [(a.episode, a.step) for a in window if a.member == 1]
+    # The new member answers the step at which the sim switched (at most one step later) ...
+    assert (episode, step) in new or (episode, step + 1) in new, (episode, step, new[:5])
+    # ... and the old member answers nothing after it.
+    assert all(s <= (episode, step) for s in old), (episode, step, old[-5:])
+    # The new member acts on the new task's parameters.
+    later = next(a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1))
+    observation = wait_until(lambda: observation_at(probe, later.episode, later.step), 5, "the answered observation")
+    expected = policy_of(committee, 2).act(np.array(observation.observation), np.array([2.5]))
+    np.testing.assert_allclose(np.array(later.action), expected, rtol=0, atol=1e-12)
+
+
+def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, committee: Path) -> None:
+    wait_until(lambda: probe.selections and probe.selections[-1].member == 2, 20, "member 2 selected")
+    fresh = member_checkpoint(committee / "members" / "member_2_v2.safetensors", seed=42)
+    old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
+    statuses = len(probe.statuses)
+    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status")
+    wait_until(lambda: probe.observations and 50 < probe.observations[-1].step < 150, 10, "mid-episode")
+    mark = len(probe.actions)
+    result = probe.set_checkpoint(2, str(fresh))
+    assert result.successful, result.reason
+    first = probe.actions[mark].episode
+    wait_until(lambda: probe.observations[-1].episode >= first + 2, 20, "two more episodes")
+    statuses = len(probe.statuses)
+    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status after the swap")
+    assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
+    # Every step of those episodes was answered by member 2: the old weights up to the swap, the new after.
+    length = get_family("halfcheetah_vel").max_episode_steps
+    used = []
+    for episode in (first, first + 1):
+        states = {o.step: o for o in probe.observations if o.episode == episode and not (o.terminated or o.truncated)}
+        answers = {a.step: a for a in probe.actions if a.episode == episode and a.member == 2}
+        assert sorted(states) == list(range(length)) and sorted(answers) == list(range(length)), episode
+        for step in range(length):
+            obs, act = np.array(states[step].observation), np.array(answers[step].action)
+            used.append("new" if np.allclose(act, new.act(obs, theta), rtol=0, atol=1e-12)
+                        else "old" if np.allclose(act, old.act(obs, theta), rtol=0, atol=1e-12) else "?")
+    swap = used.index("new")
+    assert used == ["old"] * swap + ["new"] * (len(used) - swap)
+    assert swap % length != 0, "the swap fell on an episode boundary: not mid-episode"
+    status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 5, "a policy status")
+    assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
+
+
+def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(graph: Graph, probe: Probe, committee: Path,
+                                                                  tmp_path: Path) -> None:
+    current = load_policy(committee / "members" / "member_2_v2.safetensors")
+    truncated = committee / "members" / "truncated.safetensors"
+    data = (committee / "members" / "member_2.safetensors").read_bytes()
+    truncated.write_bytes(data[: len(data) // 2])
+    wrong_dims = init_policy_checkpoint(committee / "members" / "wrong_dims.safetensors", family="halfcheetah_vel",
+                                        obs_dim=5, act_dim=6, param_dim=1)
+    outside = member_checkpoint(tmp_path / "elsewhere.safetensors", seed=7)
+    for path, reason in ((truncated, ""), (wrong_dims, "obs_dim"), (outside, "outside the allowed"),
+                         (committee / "members" / "missing.safetensors", "")):
+        result = probe.set_checkpoint(2, str(path))
+        assert not result.successful and reason in result.reason and result.reason, (path, result.reason)
+    start = len(probe.actions)
+    wait_until(lambda: len(probe.actions) - start > 20, 10, "more actions")
+    action = probe.actions[start + 10]
+    observation = wait_until(lambda: observation_at(probe, action.episode, action.step), 5, "its observation")
+    np.testing.assert_allclose(np.array(action.action), current.act(np.array(observation.observation), np.array([2.5])),
+                               atol=1e-12)
+
+
+def test_malformed_descriptors_are_refused_and_the_selection_stays(graph: Graph, probe: Probe) -> None:
+    selections, statuses = len(probe.selections), len(probe.statuses)
+    for descriptor, reason in ((dict(parameters=[float("nan")]), "finite"), (dict(parameters=[1.0, 2.0]), "expects 1"),
+                               (dict(task_id="run-fast"), "unknown task id"), (dict(), "empty task descriptor"),
+                               (dict(parameters=[1.0], family="humanoid_dir"), "this committee serves")):
+        count = len(probe.events("pacman_selector: descriptor", after=statuses))
+        probe.publish_task(**descriptor)
+        wait_until(lambda: len(probe.events("pacman_selector: descriptor", after=statuses)) > count, 10,
+                   f"the refusal of {descriptor}")
+        event = probe.events("pacman_selector: descriptor", after=statuses)[-1]
+        assert event.level == b"\x02" and reason in event.message, event.message
+    mark = len(probe.statuses)
+    status = wait_until(lambda: probe.status("pacman_selector", after=mark), 5, "a selector status")
+    assert status["member"] == "2" and status["refused"] != "0"
+    assert len(probe.selections) == selections
+
+
+def ctl(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) -> None:
+    done = ctl("task", "--params", "0.4")
+    assert done.returncode == 0 and "member 0 (member_0)" in done.stdout and "covered" in done.stdout, done
+    refused = ctl("task", "--params", "7")
+    assert refused.returncode == 1 and "must lie in [0.0, 3.0]" in refused.stderr, refused
+    shutil.copy(committee / "members" / "member_0.safetensors", committee / "members" / "member_0_copy.safetensors")
+    swapped = ctl("swap", "--member", "0", "--checkpoint", str(committee / "members" / "member_0_copy.safetensors"))
+    assert swapped.returncode == 0, swapped
+    bad = ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
+    assert bad.returncode == 1 and "outside the allowed checkpoint directories" in bad.stderr, bad
+    status = ctl("status")
+    assert status.returncode == 0, status
+    assert re.search(r"selection \d+: task vel_0.400 -> member 0", status.stdout), status.stdout
+    assert "member_0_copy.safetensors" in status.stdout and "lockstep" in status.stdout
+    echo = ctl("echo", "/pacman/selection", "--count", "1", "--timeout", "20")
+    assert echo.returncode == 0 and "member_name: member_0" in echo.stdout, echo
+    usage = ctl("task")
+    assert usage.returncode == 2 and "one of the arguments --id --params --description is required" in usage.stderr
+
+
+def test_launcher_stops_the_graph_cleanly(graph: Graph) -> None:
+    pids = graph.pids()
+    assert len(pids) == 5
+    assert graph.stop() == 0, graph.output()[-3000:]
+    assert "[launch] all nodes stopped" in graph.output()

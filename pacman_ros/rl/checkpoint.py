@@ -294,11 +294,12 @@ def member_tensors(actor: EnsembleActor, k: int, critic: EnsembleTwinCritic | No
         return t.detach().to("cpu", torch.float32).numpy().copy()
 
     out: dict[str, np.ndarray] = {}
-    for i, layer in enumerate(actor.trunk.layers):
+    *hidden, head = actor.net.layers
+    for i, layer in enumerate(hidden):
         out[f"actor.hidden.{i}.weight"], out[f"actor.hidden.{i}.bias"] = arr(layer.weight[k]), arr(layer.bias[k, 0])
     a = actor.act_dim
-    out["actor.mean.weight"], out["actor.mean.bias"] = arr(actor.head.weight[k, :, :a]), arr(actor.head.bias[k, 0, :a])
-    out["actor.log_std.weight"], out["actor.log_std.bias"] = arr(actor.head.weight[k, :, a:]), arr(actor.head.bias[k, 0, a:])
+    out["actor.mean.weight"], out["actor.mean.bias"] = arr(head.weight[k, :, :a]), arr(head.bias[k, 0, :a])
+    out["actor.log_std.weight"], out["actor.log_std.bias"] = arr(head.weight[k, :, a:]), arr(head.bias[k, 0, a:])
     if critic is not None and target is not None and log_alpha is not None:
         for name, net in (("critic", critic), ("target", target)):
             for q in (0, 1):
@@ -318,14 +319,15 @@ def load_member_into(tensors: Mapping[str, np.ndarray], k: int, actor: EnsembleA
     def put(dst: torch.Tensor, name: str) -> None:
         dst.copy_(torch.from_numpy(np.asarray(tensors[name])).reshape(dst.shape))
 
-    for i, layer in enumerate(actor.trunk.layers):
+    *hidden, head = actor.net.layers
+    for i, layer in enumerate(hidden):
         put(layer.weight[k], f"actor.hidden.{i}.weight")
         put(layer.bias[k, 0], f"actor.hidden.{i}.bias")
     a = actor.act_dim
-    put(actor.head.weight[k, :, :a], "actor.mean.weight")
-    put(actor.head.bias[k, 0, :a], "actor.mean.bias")
-    put(actor.head.weight[k, :, a:], "actor.log_std.weight")
-    put(actor.head.bias[k, 0, a:], "actor.log_std.bias")
+    put(head.weight[k, :, :a], "actor.mean.weight")
+    put(head.bias[k, 0, :a], "actor.mean.bias")
+    put(head.weight[k, :, a:], "actor.log_std.weight")
+    put(head.bias[k, 0, a:], "actor.log_std.bias")
     if critic is not None and target is not None and log_alpha is not None:
         for name, net in (("critic", critic), ("target", target)):
             for q in (0, 1):

@@ -19,7 +19,7 @@ LOG_STD_MAX = 2.0
 
 
 class EnsembleLinear(nn.Module):
-    """K affine maps y_k = x_k @ W_k + b_k, with W shaped (K, in, out)."""
+    """K affine maps y_k = x_k @ W_k + b_k, with W shaped (K, in, out); parameters are float32."""
 
     def __init__(self, k: int, in_features: int, out_features: int) -> None:
         super().__init__()
@@ -29,64 +29,86 @@ class EnsembleLinear(nn.Module):
         nn.init.uniform_(self.weight, -bound, bound)
         nn.init.uniform_(self.bias, -bound, bound)
 
-    def forward(self, x: torch.Tensor, frozen: bool = False) -> torch.Tensor:
-        """x: (K, B, in) -> (K, B, out). frozen: no gradient reaches the weights (cheaper backward)."""
-        if frozen:
-            return torch.baddbmm(self.bias.detach(), x, self.weight.detach())
-        return torch.baddbmm(self.bias, x, self.weight)
+
+Weights = list[tuple[torch.Tensor, torch.Tensor]]
 
 
 class EnsembleMLP(nn.Module):
-    """ReLU MLP of EnsembleLinear layers; `sizes` = (in, hidden..., out), no activation at the end."""
+    """ReLU MLP of EnsembleLinear layers, `sizes` = (in, hidden..., out), linear output layer.
+
+    Every layer but the output one can compute in a lower precision (bfloat16: AMX on recent Xeons,
+    several times the float32 matmul rate); the output layer stays float32, so Q-values and action
+    means keep full precision, and the parameters and their gradients are float32 throughout.
+    """
 
     def __init__(self, k: int, sizes: Sequence[int]) -> None:
         super().__init__()
         self.layers = nn.ModuleList(EnsembleLinear(k, a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        self.compute_dtype = torch.float32
 
-    def forward(self, x: torch.Tensor, frozen: bool = False) -> torch.Tensor:
+    def weights(self, frozen: bool = False, compute_dtype: torch.dtype | None = None) -> Weights:
+        """Per layer (W, b) in the dtype it computes in (default: self.compute_dtype).
+
+        frozen: detached, so no gradient reaches the parameters (a critic seen by the actor loss).
+        """
+        dtype = self.compute_dtype if compute_dtype is None else compute_dtype
+        out: Weights = []
+        last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
-            x = layer(x, frozen)
-            if i < len(self.layers) - 1:
-                x = torch.relu(x)
+            w, b = (layer.weight.detach(), layer.bias.detach()) if frozen else (layer.weight, layer.bias)
+            if i < last and dtype != torch.float32:
+                w, b = w.to(dtype), b.to(dtype)
+            out.append((w, b))
+        return out
+
+    def forward(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:
+        """x: (K, B, in) -> (K, B, out) float32."""
+        weights = self.weights() if weights is None else weights
+        last = len(weights) - 1
+        for i, (w, b) in enumerate(weights):
+            x = torch.baddbmm(b, x.to(w.dtype), w)
+            if i < last:
+                x = torch.relu_(x)
         return x
 
 
 class EnsembleActor(nn.Module):
-    """Tanh-squashed Gaussian policy per member; input is the normalised [obs, task params]."""
+    """Tanh-squashed Gaussian policy per member; input is the normalised [obs, task params].
+
+    The output layer holds the mean and the log-std heads side by side (2 * act_dim outputs).
+    """
 
     def __init__(self, k: int, in_dim: int, act_dim: int, hidden: Sequence[int],
                  action_low: torch.Tensor, action_high: torch.Tensor) -> None:
         super().__init__()
         self.act_dim = act_dim
-        self.trunk = EnsembleMLP(k, (in_dim, *hidden))
-        # mean and log_std heads fused into one layer: one baddbmm instead of two
-        self.head = EnsembleLinear(k, hidden[-1], 2 * act_dim)
+        self.net = EnsembleMLP(k, (in_dim, *hidden, 2 * act_dim))
         low = torch.as_tensor(action_low, dtype=torch.float32).reshape(-1, 1, act_dim).expand(k, 1, act_dim)
         high = torch.as_tensor(action_high, dtype=torch.float32).reshape(-1, 1, act_dim).expand(k, 1, act_dim)
         self.register_buffer("action_scale", ((high - low) / 2).clone())
         self.register_buffer("action_bias", ((high + low) / 2).clone())
 
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, x: torch.Tensor, weights: Weights | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """(K, B, in) -> mean, log_std, each (K, B, act)."""
-        h = torch.relu(self.trunk(x))
-        mean, log_std = self.head(h).split(self.act_dim, dim=-1)
+        mean, log_std = self.net(x, weights).split(self.act_dim, dim=-1)
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (torch.tanh(log_std) + 1)
         return mean, log_std
 
-    def sample(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def sample(self, x: torch.Tensor, weights: Weights | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Reparameterised action (K, B, act) and its log-probability (K, B) under the squashed Gaussian."""
-        mean, log_std = self(x)
+        mean, log_std = self(x, weights)
         std = log_std.exp()
-        u = mean + std * torch.randn_like(mean)
+        noise = torch.randn_like(mean)
+        u = mean + std * noise
         y = torch.tanh(u)
-        # log N(u; mean, std) - log|d tanh(u)/du| - log scale, summed over action dimensions
-        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)
+        # log N(u; mean, std) - log|d(scale * tanh(u))/du|, summed over action dimensions
+        log_prob = (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2 * math.pi)
                     - torch.log(self.action_scale * (1 - y.pow(2)) + 1e-6)).sum(-1)
         return y * self.action_scale + self.action_bias, log_prob
 
-    def deterministic(self, x: torch.Tensor) -> torch.Tensor:
+    def deterministic(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:
         """tanh of the mean, scaled to the action bounds: what a deployed member does."""
-        mean, _ = self(x)
+        mean, _ = self(x, weights)
         return torch.tanh(mean) * self.action_scale + self.action_bias
 
 
@@ -98,7 +120,7 @@ class EnsembleTwinCritic(nn.Module):
         self.k = k
         self.net = EnsembleMLP(2 * k, (in_dim, *hidden, 1))
 
-    def forward(self, x: torch.Tensor, frozen: bool = False) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:
         """x: (K, B, obs+params+act) -> Q values (2, K, B)."""
-        q = self.net(torch.cat((x, x), dim=0), frozen)
+        q = self.net(torch.cat((x, x), dim=0), weights)
         return q.view(2, self.k, x.shape[1])

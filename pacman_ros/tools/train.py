@@ -1,0 +1,114 @@
+"""pacman-train: cluster a family's training tasks and train one SAC member per cluster.
+
+    pacman-train --family halfcheetah_vel --k 3 --epsilon 0.5 --method gia --steps 100000 --out committees/cheetah
+
+--steps is per member: every member takes that many env steps, with one gradient step each. Running
+again with the same settings and --out resumes from the checkpoints there (up to --steps in total).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from pacman_ros.committee import METHODS
+from pacman_ros.committee.cover import NORMS
+from pacman_ros.committee.manifest import ManifestError
+from pacman_ros.rl.checkpoint import CheckpointError
+from pacman_ros.rl.sac import SACConfig
+from pacman_ros.rl.trainer import TrainingError, train_committee
+from pacman_ros.tasks.family import DescriptorError
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0; got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text}")
+    return value
+
+
+def _hidden(text: str) -> tuple[int, ...]:
+    try:
+        widths = tuple(int(w) for w in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated layer widths like 256,256; got {text!r}") from None
+    if not widths or min(widths) < 1:
+        raise argparse.ArgumentTypeError(f"expected positive layer widths like 256,256; got {text!r}")
+    return widths
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pacman-train", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    p.add_argument("--family", required=True, help="task family (e.g. halfcheetah_vel)")
+    p.add_argument("--k", type=_positive_int, required=True, help="committee size")
+    p.add_argument("--epsilon", type=_positive_float, required=True, help="cover radius")
+    p.add_argument("--method", choices=METHODS, default="gia", help="cover method (default gia)")
+    p.add_argument("--norm", choices=NORMS, default="linf", help="cover distance (default linf)")
+    p.add_argument("--steps", type=_positive_int, required=True, help="env steps per member")
+    p.add_argument("--out", required=True, help="committee directory to write (or resume)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the cover method, networks and envs (default 0)")
+    p.add_argument("--force", action="store_true", help="start afresh even if --out holds another committee")
+    p.add_argument("--learning-starts", type=_positive_int, default=SACConfig.learning_starts,
+                   help=f"random-action steps per member before updates (default {SACConfig.learning_starts})")
+    p.add_argument("--batch-size", type=_positive_int, default=SACConfig.batch_size, help="default 256")
+    p.add_argument("--hidden", type=_hidden, default=SACConfig.hidden, help="hidden widths (default 256,256)")
+    p.add_argument("--matmul-dtype", choices=("auto", "float32", "bfloat16"), default="auto",
+                   help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)")
+    p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
+    p.add_argument("--threads", type=_positive_int, default=min(2, os.cpu_count() or 1),
+                   help="torch threads (default min(2, cores): 2 were fastest on a 2-core machine)")
+    p.add_argument("--save-every", type=_positive_int, default=None, help="checkpoint interval in steps per member")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    try:
+        config = SACConfig(hidden=args.hidden, batch_size=args.batch_size, learning_starts=args.learning_starts,
+                           matmul_dtype=args.matmul_dtype, device=args.device, threads=args.threads, seed=args.seed)
+        report = train_committee(args.family, args.k, args.epsilon, args.method, args.steps, args.out,
+                                 seed=args.seed, norm=args.norm, config=config, save_every=args.save_every or 0,
+                                 progress=not args.no_progress, force=args.force)
+    except (TrainingError, ManifestError, CheckpointError, DescriptorError, ValueError) as err:
+        p.exit(2, f"pacman-train: error: {err}\n")
+    summary = {
+        "directory": str(report.directory), "family": report.manifest.family, "k": report.manifest.k,
+        "coverage": report.manifest.coverage, "uncovered": report.uncovered,
+        "steps_per_member": report.steps_per_member, "steps_this_run": report.steps_this_run,
+        "env_steps_per_s": round(report.env_steps_per_s, 1),
+        "members": [{"index": m.index, "tasks": len(m.tasks), "checkpoint": m.checkpoint,
+                     "recent_return": report.final_returns[m.index]} for m in report.manifest.members],
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{summary['directory']}: {summary['k']} members, coverage {summary['coverage']:.3f}, "
+              f"{summary['steps_per_member']} steps per member ({summary['env_steps_per_s']} env steps/s this run)")
+        for m in summary["members"]:
+            print(f"  member {m['index']}: {m['tasks']} tasks, recent return {m['recent_return']:.1f}, {m['checkpoint']}")
+        print("  uncovered: " + (", ".join(report.uncovered) if report.uncovered else "none"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

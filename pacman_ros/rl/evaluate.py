@@ -1,0 +1,199 @@
+"""Evaluate a committee: the member the selector picks against the best member (the paper's oracle).
+
+For every task of a split, every member runs the same episodes (same reset seeds), so the oracle
+is the best member per task and the selector's pick (the nearest representative, flagged when the
+task lies outside every epsilon-ball) is scored on exactly the same footing. Few-shot: every
+member tries the task for a few episodes, the best is kept and optionally fine-tuned on that task
+alone; the report has its score before and after.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from pacman_ros.committee.manifest import Manifest, checkpoint_path, load_manifest
+from pacman_ros.rl.checkpoint import CheckpointError, Policy, load_policy
+from pacman_ros.rl.rollout import LockstepRunner
+from pacman_ros.rl.sac import EnsembleSAC, SACConfig
+from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.registry import get_family
+
+EVAL_SEED_OFFSET = 10_000     # evaluation episodes reset with seed + offset + episode
+FEW_SHOT_SEED_OFFSET = 20_000  # few-shot trial episodes use other initial states than the final evaluation
+
+
+@dataclass(frozen=True)
+class Score:
+    """A member's result on one task over some episodes."""
+
+    mean_return: float
+    success_rate: float | None  # None for families without a success signal
+    episodes: int
+
+    def key(self) -> tuple[float, float]:
+        """Ordering for 'best member': success rate first where the family has it, then return."""
+        return (self.success_rate if self.success_rate is not None else 0.0, self.mean_return)
+
+
+@dataclass(frozen=True)
+class TaskEvaluation:
+    task_id: str
+    split: str
+    covered: bool          # some representative within epsilon
+    distance: float        # to the selected member's representative
+    selected: int          # the member the selector picks (nearest representative)
+    selected_score: Score
+    oracle: int            # the best member on this task
+    oracle_score: Score
+    member_returns: list[float]
+
+
+@dataclass(frozen=True)
+class FewShotResult:
+    task_id: str
+    split: str
+    chosen: int            # best member over the trial episodes
+    trial_returns: list[float]  # every member's mean return over the trials
+    before: Score          # the chosen member, evaluation episodes
+    after: Score | None    # after fine-tuning (None without fine-tuning)
+    finetune_steps: int
+
+
+def load_committee(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy]]:
+    """The manifest, its family and every member's policy, each validated against the family's env."""
+    from sim_bridge.env import make_env
+
+    manifest = load_manifest(directory)
+    family = get_family(manifest.family)
+    env = make_env(family)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    env.close()
+    policies = []
+    for m in manifest.members:
+        if m.checkpoint is None:
+            raise CheckpointError(f"{directory}: member {m.index} has no checkpoint (is the committee trained?)")
+        policies.append(load_policy(checkpoint_path(directory, m), family=family.name, obs_dim=obs_dim,
+                                    act_dim=act_dim, param_dim=family.param_dim))
+    return manifest, family, policies
+
+
+def run_episodes(policy: Policy, env, task: Task, episodes: int, seed: int) -> Score:
+    """Deterministic episodes of one policy on one task; episode e resets with seed + e."""
+    env.set_task(task)
+    returns, successes = [], []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=seed + e)
+        total, success, done = 0.0, False, False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs, task.params))
+            total += float(reward)
+            success |= bool(info["success"])
+            done = terminated or truncated
+        returns.append(total)
+        successes.append(success)
+    rate = float(np.mean(successes)) if env.family.has_success else None
+    return Score(float(np.mean(returns)), rate, episodes)
+
+
+def select_tasks(family: TaskFamily, split: str, task_ids: Sequence[str] | None) -> list[Task]:
+    """The tasks of a split, or the named ones (any the family knows, DescriptorError otherwise)."""
+    return family.tasks(split) if task_ids is None else [family.get_task(t) for t in task_ids]
+
+
+def evaluate_committee(directory: str | Path, split: str = "test", episodes: int = 5, seed: int = 0,
+                       task_ids: Sequence[str] | None = None,
+                       on_task: Callable[[TaskEvaluation], None] | None = None) -> list[TaskEvaluation]:
+    """Selector and oracle on every task of `split` (or of `task_ids`), covered or not."""
+    from sim_bridge.env import make_env
+
+    manifest, family, policies = load_committee(directory)
+    tasks = select_tasks(family, split, task_ids)
+    env = make_env(family, tasks[0] if tasks else None, seed=seed)
+    results = []
+    for task in tasks:
+        scores = [run_episodes(p, env, task, episodes, seed + EVAL_SEED_OFFSET) for p in policies]
+        sel = manifest.select(task.params)
+        best = max(range(len(scores)), key=lambda j: scores[j].key())
+        result = TaskEvaluation(task.task_id, family.split_of(task.task_id), sel.covered, float(sel.distance),
+                                sel.member, scores[sel.member], best, scores[best], [s.mean_return for s in scores])
+        results.append(result)
+        if on_task is not None:
+            on_task(result)
+    env.close()
+    return results
+
+
+def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetune_steps: int = 0,
+             episodes: int = 5, seed: int = 0, config: SACConfig | None = None, task_ids: Sequence[str] | None = None,
+             on_task: Callable[[FewShotResult], None] | None = None) -> list[FewShotResult]:
+    """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after."""
+    from sim_bridge.env import make_env
+
+    manifest, family, policies = load_committee(directory)
+    tasks = select_tasks(family, split, task_ids)
+    env = make_env(family, tasks[0] if tasks else None, seed=seed)
+    results = []
+    for task in tasks:
+        trials = [run_episodes(p, env, task, shots, seed + FEW_SHOT_SEED_OFFSET) for p in policies]
+        chosen = max(range(len(trials)), key=lambda j: trials[j].key())
+        before = run_episodes(policies[chosen], env, task, episodes, seed + EVAL_SEED_OFFSET)
+        after = None
+        if finetune_steps:
+            tuned = finetune(checkpoint_path(directory, manifest.members[chosen]), policies[chosen], family, task,
+                             finetune_steps, seed, config)
+            after = run_episodes(tuned, env, task, episodes, seed + EVAL_SEED_OFFSET)
+        result = FewShotResult(task.task_id, family.split_of(task.task_id), chosen,
+                               [t.mean_return for t in trials], before, after, finetune_steps)
+        results.append(result)
+        if on_task is not None:
+            on_task(result)
+    env.close()
+    return results
+
+
+def finetune(path: Path, policy: Policy, family: TaskFamily, task: Task, steps: int, seed: int,
+             config: SACConfig | None = None) -> Policy:
+    """A copy of one member trained `steps` more env steps on `task` alone (the checkpoint is not changed)."""
+    from sim_bridge.env import make_env
+
+    meta = policy.meta
+    cfg = replace(config or SACConfig(seed=seed, learning_starts=max(min(1000, steps // 2), 1)), hidden=meta.hidden)
+    env = make_env(family, task, seed=seed + FEW_SHOT_SEED_OFFSET)
+    learner = EnsembleSAC(1, meta.obs_dim, meta.act_dim, task.params.reshape(1, -1), np.array(meta.action_low),
+                          np.array(meta.action_high), cfg, capacity=steps,
+                          param_stats=(np.array(meta.param_mean), np.array(meta.param_std)))
+    learner.load_member(0, path, family.name)
+    LockstepRunner(learner, [env], [[0]], lambda e, i: e.set_task(task), seed=seed).run(steps)
+    env.close()
+    with tempfile.TemporaryDirectory() as tmp:
+        return load_policy(learner.save_member(0, Path(tmp) / "finetuned.safetensors", family.name,
+                                               training_state=False))
+
+
+def summarize(results: list[TaskEvaluation]) -> dict:
+    """Means over tasks: selector vs oracle, overall and on covered tasks."""
+    def mean(xs: list[float]) -> float | None:
+        return float(np.mean(xs)) if xs else None
+
+    covered = [r for r in results if r.covered]
+    out = {
+        "tasks": len(results),
+        "covered": len(covered),
+        "selector_return": mean([r.selected_score.mean_return for r in results]),
+        "oracle_return": mean([r.oracle_score.mean_return for r in results]),
+        "selector_return_covered": mean([r.selected_score.mean_return for r in covered]),
+        "selector_is_oracle": mean([float(r.selected == r.oracle) for r in results]),
+    }
+    if results and results[0].selected_score.success_rate is not None:
+        out["selector_success"] = mean([r.selected_score.success_rate for r in results])
+        out["oracle_success"] = mean([r.oracle_score.success_rate for r in results])
+    return out
+
+
+def as_json(result: TaskEvaluation | FewShotResult) -> dict:
+    return asdict(result)

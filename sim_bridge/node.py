@@ -106,7 +106,6 @@ class SimNode(Node):
         self.rate_mark = (0, time.monotonic())
         # Work handed over by the executor thread.
         self.lock = threading.Lock()
-        self.pending_selection: CommitteeSelection | None = None
         self.reset_requests: list[threading.Event] = []
 
         self.hot = HotLoop(self)
@@ -116,7 +115,8 @@ class SimNode(Node):
         self.episode_pub = self.create_publisher(EpisodeResult, EPISODE_TOPIC, TOPIC_QOS[EPISODE_TOPIC])
         self.obs_msg = Observation()
         self.joint_msg = JointState()
-        self.create_subscription(CommitteeSelection, SELECTION_TOPIC, self.on_selection, TOPIC_QOS[SELECTION_TOPIC])
+        self.selection_sub = self.hot.add(self.create_subscription(
+            CommitteeSelection, SELECTION_TOPIC, lambda _: None, TOPIC_QOS[SELECTION_TOPIC], callback_group=self.hot.group))
         self.hot.add(self.create_subscription(Action, ACTION_TOPIC, lambda _: None, TOPIC_QOS[ACTION_TOPIC],
                                               callback_group=self.hot.group))
         self.create_service(Trigger, "~/reset", self.on_reset)
@@ -142,11 +142,6 @@ class SimNode(Node):
         return accept()
 
     # -- hand-over from the executor thread ----------------------------------------------------
-    def on_selection(self, selection: CommitteeSelection) -> None:
-        with self.lock:
-            self.pending_selection = selection
-        self.hot.wake()
-
     def on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         done = threading.Event()
         with self.lock:
@@ -171,10 +166,13 @@ class SimNode(Node):
         deadline = time.monotonic() + self.action_timeout
         while self.hot.ok():
             taken, woken = self.hot.wait(deadline - time.monotonic())
-            if woken and self.apply_pending():
+            if woken and self.apply_resets():
                 deadline = time.monotonic() + self.action_timeout
-            for _, action in taken:
-                if action.episode == self.episode and action.step == self.step and self.member_ok(action.member):
+            for sub, action in taken:
+                if sub is self.selection_sub:  # selections come first: they were added first
+                    self.take_selection(action)
+                    deadline = time.monotonic() + self.action_timeout
+                elif action.episode == self.episode and action.step == self.step and self.member_ok(action.member):
                     self.apply(from_wire(action.action), action.member)
                     deadline = time.monotonic() + self.action_timeout
                 else:
@@ -196,8 +194,11 @@ class SimNode(Node):
         while self.hot.ok():
             taken, woken = self.hot.wait(next_tick - time.monotonic())
             if woken:
-                self.apply_pending()
-            for _, action in taken:
+                self.apply_resets()
+            for sub, action in taken:
+                if sub is self.selection_sub:
+                    self.take_selection(action)
+                    continue
                 newer = self.held is None or (action.episode, action.step) >= (self.held.episode, self.held.step)
                 if newer and action.episode <= self.episode and self.member_ok(action.member):
                     self.held, self.held_at = action, time.monotonic()
@@ -224,8 +225,9 @@ class SimNode(Node):
         self.safe_steps += 1
         if not self.watchdog_active:
             self.watchdog_active = True
-            waited = f"{age:.3f} s" if self.held is not None else "ever"
-            message = f"watchdog: no action for {waited} (timeout {self.watchdog_timeout:g} s): applying the safe action (zeros)"
+            waited = f"for {age:.3f} s" if self.held_at else "yet"
+            message = (f"watchdog: no valid action from member {self.gate} {waited} (timeout {self.watchdog_timeout:g} s): "
+                       "applying the safe action (zeros)")
             self.get_logger().warning(message)
             self.diagnostics.publish(WARN, message, {"episode": self.episode, "step": self.step,
                                                      "selected_member": self.gate}, part="watchdog")
@@ -235,22 +237,17 @@ class SimNode(Node):
         """Only the selected member acts; before the first selection nobody does (the task is not known yet)."""
         return member == self.gate
 
-    def apply_pending(self) -> bool:
-        """Between two steps: reset requests and a new selection; True if an observation went out."""
+    def apply_resets(self) -> bool:
+        """Between two steps: the ~/reset requests; True if a new episode started."""
         with self.lock:
-            selection, self.pending_selection = self.pending_selection, None
             resets, self.reset_requests = self.reset_requests, []
-        published = False
-        if resets:
-            self.end_episode("reset requested on ~/reset", fault=False)
-            self.start_episode()
-            for done in resets:
-                done.set()
-            published = True
-        if selection is not None:
-            self.take_selection(selection)
-            published = True
-        return published
+        if not resets:
+            return False
+        self.end_episode("reset requested on ~/reset", fault=False)
+        self.start_episode()
+        for done in resets:
+            done.set()
+        return True
 
     def take_selection(self, selection: CommitteeSelection) -> None:
         """Switch task and acting member together; the new member answers the current step."""
@@ -280,6 +277,7 @@ class SimNode(Node):
                                     f"{self.action_low.size}", throttle_duration_sec=LOG_THROTTLE_S)
             return
         if not np.all(np.isfinite(action)):
+            self.held = None  # realtime: never hold an invalid command; the watchdog applies the safe action
             self.fault(f"non-finite action from member {member} at episode {self.episode} step {self.step}")
             self.end_episode("non-finite action")
             self.start_episode()

@@ -5,9 +5,10 @@ per message, because it rebuilds a wait set over every entity of the node (seven
 services, timers, subscriptions) each time. A lock-step control loop pays that twice per step, which
 alone caps it near 1,000 steps/s. The control path therefore bypasses the executor:
 
-- the control subscription goes in a ``HotPathGroup``, a callback group the executor never waits on;
-- the node's main thread waits on that subscription alone (plus a wake-up guard condition and the
-  SIGINT guard) with one reused rcl wait set, the way ``rclpy.wait_for_message`` does;
+- the control subscriptions (observations or actions, and the selection, which must switch the acting
+  member within one step) go in a ``HotPathGroup``, a callback group the executor never waits on;
+- the node's main thread waits on those alone (plus a wake-up guard condition and the SIGINT guard)
+  with one reused rcl wait set, the way ``rclpy.wait_for_message`` does;
 - everything else (parameter services, slow topics, timers) runs on a ``SingleThreadedExecutor`` in
   a background thread, and hands work to the main thread with ``HotLoop.wake()``; the main thread
   applies it between two control steps.
@@ -89,14 +90,17 @@ class HotLoop:
         """Make the main thread's current wait return (thread-safe): work is waiting for it."""
         self._wake.trigger()
 
-    def wait(self, timeout_s: float) -> tuple[list[tuple[Subscription, Any]], bool]:
-        """Wait up to ``timeout_s`` for control messages; returns every message taken (in arrival order per
-        subscription) and whether ``wake()`` was called."""
+    def wait(self, timeout_s: float, only: Sequence[Subscription] | None = None
+             ) -> tuple[list[tuple[Subscription, Any]], bool]:
+        """Wait up to ``timeout_s`` for messages on the hot subscriptions (or ``only`` those: the others' messages
+        stay queued in DDS, at no cost to this process); returns every message taken, subscription by subscription
+        in the order they were added, and whether ``wake()`` was called."""
         if self._wait_set is None:
             self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 2, 0, 0, 0, 0, self.node.context.handle)
+        listened = self._subscriptions if only is None else only
         ws = self._wait_set
         ws.clear_entities()
-        for sub in self._subscriptions:
+        for sub in listened:
             ws.add_subscription(sub.handle)
         ws.add_guard_condition(self._wake.handle)
         ws.add_guard_condition(self._sigint.handle)
@@ -105,7 +109,7 @@ class HotLoop:
         ready = ws.get_ready_entities("subscription")
         taken: list[tuple[Subscription, Any]] = []
         if ready:
-            for sub in self._subscriptions:
+            for sub in listened:
                 if sub.handle.pointer in ready:
                     while (item := sub.handle.take_message(sub.msg_type, False)) is not None:
                         taken.append((sub, item[0]))

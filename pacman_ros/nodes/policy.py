@@ -1,8 +1,9 @@
 """pacman-policy: one committee member, acting only while the selector has selected it.
 
 The member answers every observation on /sim/observation with an Action for the same (episode,
-step), conditioned on the selection's task parameters. On becoming selected it answers the latest
-observation at once, so the first action after a switch is at most one control step late.
+step), conditioned on the selection's task parameters. A member standing by leaves observations
+queued in DDS (its process does no work per control step); on becoming selected it answers the
+latest one at once, so the first action after a switch is at most one control step late.
 
 Setting the ``checkpoint`` parameter swaps the member's weights at run time: the new file is loaded
 and validated (family, dimensions, path inside ``allowed_checkpoint_dirs``) in the parameter
@@ -83,8 +84,7 @@ class PolicyNode(Node):
         self.swaps = 0
         self.add_on_set_parameters_callback(self.on_set_parameters)
 
-        # Written by the selection callback (background thread) as one tuple, read by the control loop.
-        self.selection: tuple[int, np.ndarray, int] | None = None
+        self.sequence = 0
         self.selected = False
         self.params = np.zeros(self.family.param_dim)
         self.latest: Observation | None = None
@@ -99,7 +99,8 @@ class PolicyNode(Node):
         self.diagnostics = Diagnostics(self)
         self.action = Action(member=self.member)
         self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
-        self.create_subscription(CommitteeSelection, SELECTION_TOPIC, self.on_selection, TOPIC_QOS[SELECTION_TOPIC])
+        self.selection_sub = self.hot.add(self.create_subscription(
+            CommitteeSelection, SELECTION_TOPIC, lambda _: None, TOPIC_QOS[SELECTION_TOPIC], callback_group=self.hot.group))
         self.hot.add(self.create_subscription(Observation, OBSERVATION_TOPIC, lambda _: None,
                                               TOPIC_QOS[OBSERVATION_TOPIC], callback_group=self.hot.group))
         self.create_timer(STATUS_PERIOD_S, self.report_status)
@@ -136,40 +137,31 @@ class PolicyNode(Node):
                                    "swapping it in before the next control step")
         return accept()
 
-    # -- selection (executor thread) -----------------------------------------------------------
-    def on_selection(self, selection: CommitteeSelection) -> None:
+    # -- the control loop (main thread) --------------------------------------------------------
+    def swap_pending(self) -> None:
+        """Between two control steps: put a validated checkpoint in place."""
+        with self.swap_lock:
+            pending, self.pending = self.pending, None
+        if pending is None:
+            return
+        old = self.policy.sha256
+        self.policy, self.checkpoint = pending
+        self.swaps += 1
+        where = f" at episode {self.latest.episode} step {self.latest.step}" if self.latest else ""
+        self.get_logger().info(f"checkpoint swapped{where}: {old[:12]} -> {self.policy.sha256[:12]}")
+
+    def take_selection(self, selection: CommitteeSelection) -> None:
         params = np.array(selection.parameters, dtype=np.float64)
         if params.shape != (self.family.param_dim,) or not np.all(np.isfinite(params)):
             self.get_logger().error(f"ignored selection {selection.sequence}: expected {self.family.param_dim} finite "
                                     f"task parameter(s); got {list(selection.parameters)}")
             return
-        self.selection = (selection.member, params, selection.sequence)
-        self.hot.wake()
-
-    # -- the control loop (main thread) --------------------------------------------------------
-    def apply_pending(self) -> None:
-        """Between two control steps: swap in a validated checkpoint, take up a new selection."""
-        with self.swap_lock:
-            pending, self.pending = self.pending, None
-        if pending is not None:
-            old = self.policy.sha256
-            self.policy, self.checkpoint = pending
-            self.swaps += 1
-            where = f" at episode {self.latest.episode} step {self.latest.step}" if self.latest else ""
-            self.get_logger().info(f"checkpoint swapped{where}: {old[:12]} -> {self.policy.sha256[:12]}")
-        selection = self.selection
-        if selection is None:
-            return
-        member, params, sequence = selection
         was_selected = self.selected
-        self.selected = member == self.member
-        self.params = params
+        self.selected, self.params, self.sequence = selection.member == self.member, params, selection.sequence
         if self.selected and not was_selected:
-            self.get_logger().info(f"selected (sequence {sequence}), task parameters {params[:4].tolist()}")
-            if self.latest is not None:
-                self.answer(self.latest)
+            self.get_logger().info(f"selected (sequence {selection.sequence}), task parameters {params[:4].tolist()}")
         elif was_selected and not self.selected:
-            self.get_logger().info(f"deselected (sequence {sequence}): member {member} serves the task")
+            self.get_logger().info(f"deselected (sequence {selection.sequence}): member {selection.member} serves the task")
 
     def answer(self, observation: Observation) -> None:
         """Publish the action for one observation (not for an episode's last state: nothing follows it)."""
@@ -192,14 +184,21 @@ class PolicyNode(Node):
 
     def run(self) -> bool:
         self.hot.start()
+        standby = [self.selection_sub]
         while self.hot.ok():
-            taken, woken = self.hot.wait(IDLE_WAIT_S)
+            taken, woken = self.hot.wait(IDLE_WAIT_S, only=None if self.selected else standby)
             if woken:
-                self.apply_pending()
-            if taken:
-                self.latest = taken[-1][1]  # in real time, only the newest state matters
+                self.swap_pending()
+            newest: Observation | None = None
+            for sub, msg in taken:  # selections first: they were added first
+                if sub is self.selection_sub:
+                    self.take_selection(msg)
+                else:
+                    newest = msg  # only the newest state matters (in real time several may be queued)
+            if newest is not None:
+                self.latest = newest
                 if self.selected:
-                    self.answer(self.latest)
+                    self.answer(newest)
         return self.hot.background_error is None
 
     def close(self) -> None:
@@ -211,9 +210,8 @@ class PolicyNode(Node):
         now = self.get_clock().now().nanoseconds
         self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
         self.rate_mark = (self.actions, now)
-        selection = self.selection
         values = {"member": self.member, "member_name": self.manifest.members[self.member].name,
-                  "selected": self.selected, "sequence": selection[2] if selection else 0,
+                  "selected": self.selected, "sequence": self.sequence,
                   "checkpoint": self.checkpoint, "sha256": self.policy.sha256, "swaps": self.swaps,
                   "actions": self.actions, "actions_per_s": round(self.rate, 1), "errors": self.errors,
                   "last_error": self.last_error}

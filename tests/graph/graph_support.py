@@ -27,7 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC,
                                   TASK_TOPIC, TOPIC_QOS)
-from pacman_ros.nodes.wire import stamp_now
+from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 REPO = Path(__file__).resolve().parents[2]
 STARTED = re.compile(r"\[launch\] started (\S+) \(pid (\d+)\)")
@@ -127,7 +127,7 @@ def alive(pid: int) -> bool:
 class Probe:
     """A node in the test process (own rclpy context, executor in a thread) that watches the graph."""
 
-    def __init__(self) -> None:
+    def __init__(self, control: bool = True) -> None:
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(f"pacman_test_probe_{os.getpid()}", context=self.context)
@@ -136,18 +136,44 @@ class Probe:
         self.selections: list[CommitteeSelection] = []
         self.episodes: list[EpisodeResult] = []
         self.statuses: list[DiagnosticStatus] = []
+        self.status_stamps: list[float] = []  # the stamp of each status's DiagnosticArray, in step with statuses
         n = self.node
-        n.create_subscription(Observation, OBSERVATION_TOPIC, self.observations.append, RECORD)
-        n.create_subscription(Action, ACTION_TOPIC, self.actions.append, RECORD)
         n.create_subscription(CommitteeSelection, SELECTION_TOPIC, self.selections.append, TOPIC_QOS[SELECTION_TOPIC])
         n.create_subscription(EpisodeResult, EPISODE_TOPIC, self.episodes.append, RECORD)
-        n.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, lambda a: self.statuses.extend(a.status), RECORD)
+        n.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, RECORD)
+        if control:
+            self.record_control()
         self.task_pub = n.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
         self.action_pub = n.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
+
+    def record_control(self) -> None:
+        """Start recording /sim/observation and /pacman/action (this adds a reader to the control stream)."""
+        self.node.create_subscription(Observation, OBSERVATION_TOPIC, self.observations.append, RECORD)
+        self.node.create_subscription(Action, ACTION_TOPIC, self.actions.append, RECORD)
+
+    def _on_diagnostics(self, array: DiagnosticArray) -> None:
+        self.status_stamps.extend([stamp_seconds(array.header.stamp)] * len(array.status))
+        self.statuses.extend(array.status)
+
+    def sim_rate(self, seconds: float) -> float:
+        """The sim's steps/s over about ``seconds``, from its step counter in two status reports."""
+        def report(after: int) -> tuple[int, float] | None:
+            for i in range(len(self.statuses) - 1, after - 1, -1):
+                if self.statuses[i].name == "pacman_sim":
+                    values = {kv.key: kv.value for kv in self.statuses[i].values}
+                    return int(values["steps"]), self.status_stamps[i]
+            return None
+
+        mark = len(self.statuses)
+        steps0, t0 = wait_until(lambda: report(mark), 5, "a sim status")
+        time.sleep(seconds)
+        mark = len(self.statuses)
+        steps1, t1 = wait_until(lambda: report(mark), 5, "a sim status")
+        return (steps1 - steps0) / (t1 - t0)
 
     def _spin(self) -> None:
         try:
@@ -156,11 +182,13 @@ class Probe:
             pass
 
     def publish_task(self, task_id: str = "", parameters: list[float] | None = None, description: str = "",
-                     family: str = "") -> None:
+                     family: str = "") -> float:
+        """Publish a descriptor (once something subscribes); its stamp in seconds."""
         wait_until(lambda: self.task_pub.get_subscription_count() > 0, 30, "a subscriber on /pacman/task")
         msg = TaskDescriptor(task_id=task_id, parameters=parameters or [], description=description, family=family)
         stamp_now(msg.header.stamp)
         self.task_pub.publish(msg)
+        return stamp_seconds(msg.header.stamp)
 
     def set_checkpoint(self, member: int, path: str, timeout_s: float = 20.0) -> Any:
         """Set pacman_policy_<member>'s checkpoint parameter; the SetParametersResult."""

@@ -1,0 +1,179 @@
+"""Benchmark of the deployment graph against the same env and policy in one process without ROS.
+
+    .venv/bin/python bench/bench_graph.py [--committee DIR] [--seconds 10]
+
+Starts the lock-step HalfCheetahVel graph with pacman-launch (sim, selector, one policy process per
+member) and measures, in this order:
+  1. the reference: make_env + load_policy in this process, no ROS (steps/s, act and step times);
+  2. the lock-step control rate through the graph (from the sim's step counter on /diagnostics, with
+     nothing else subscribed to the control stream), and its ratio to the reference;
+  3. per-hop latency p50/p99 from message stamps: sim publishes observation -> policy publishes its
+     action (one DDS hop plus inference), action -> next observation (one hop plus an env step);
+  4. task-switch latency: descriptor published -> first action of the new member;
+  5. checkpoint-swap latency: parameter set sent -> accepted, and -> first action of the new weights,
+     with the longest control-step interval around the swap.
+Without --committee it builds a three-member committee of random-init members (256x256, the real
+architecture: inference costs the same as a trained member's).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
+
+from pacman_ros.committee.manifest import checkpoint_path, load_manifest  # noqa: E402
+from pacman_ros.nodes.wire import stamp_seconds  # noqa: E402
+from pacman_ros.rl.checkpoint import load_policy  # noqa: E402
+from sim_bridge.env import make_env  # noqa: E402
+from tests.graph.graph_support import Graph, Probe, wait_until, write_params  # noqa: E402
+from tests.graph.tiny_committee import build_committee, member_checkpoint  # noqa: E402
+
+
+def percentiles(values: list[float]) -> str:
+    if not values:
+        return "n/a"
+    ms = np.array(values) * 1e3
+    return f"p50 {np.percentile(ms, 50):7.3f} ms   p99 {np.percentile(ms, 99):7.3f} ms   (n={len(ms)})"
+
+
+def reference(committee: Path, seconds: float) -> dict[str, float]:
+    """Steps/s of act + clip + step in one process, the graph's work without the graph."""
+    manifest = load_manifest(committee)
+    env = make_env(manifest.family)
+    task = env.family.resolve(params=[1.5])
+    env.set_task(task)
+    policy = load_policy(checkpoint_path(committee, manifest.members[1]))
+    low, high = env.action_space.low.astype(np.float64), env.action_space.high.astype(np.float64)
+    obs, _ = env.reset(seed=0)
+    steps, act_s, step_s = 0, 0.0, 0.0
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        t0 = time.perf_counter()
+        action = policy.act(obs, task.params)
+        t1 = time.perf_counter()
+        obs, _, terminated, truncated, _ = env.step(np.clip(action, low, high))
+        step_s += time.perf_counter() - t1
+        act_s += t1 - t0
+        steps += 1
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return {"rate": steps / seconds, "act_us": act_s / steps * 1e6, "step_us": step_s / steps * 1e6}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--committee", type=Path, help="committee directory (default: a random-init one)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="measuring window of the rate phases")
+    parser.add_argument("--switches", type=int, default=20, help="task switches to time")
+    parser.add_argument("--swaps", type=int, default=10, help="checkpoint swaps to time")
+    parser.add_argument("--joint-states-every", type=int, default=1, help="sim parameter joint_states_every")
+    args = parser.parse_args(argv)
+    if args.seconds <= 0 or args.switches < 1 or args.swaps < 1:
+        parser.error("--seconds must be > 0, --switches and --swaps >= 1")
+    work = Path(tempfile.mkdtemp(prefix="bench_graph_"))
+    try:
+        committee = args.committee or build_committee(work / "committee")
+        return run(args, committee, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
+    print(f"committee {committee}", file=sys.stderr)
+    ref = reference(committee, min(args.seconds, 5.0))
+    params = write_params(work / "graph.yaml", committee, task_id="vel_1.500",
+                          sim={"joint_states_every": args.joint_states_every})
+    probe = Probe(control=False)
+    graph = Graph(params)
+    try:
+        wait_until(lambda: probe.status("pacman_policy_1") and probe.status("pacman_policy_1")["actions"] != "0"
+                   and probe.status("pacman_sim"), 60, "the graph to run")
+        rate = probe.sim_rate(args.seconds)
+
+        probe.record_control()
+        wait_until(lambda: len(probe.actions) > 100, 10, "control messages")
+        mark_obs, mark_act = len(probe.observations), len(probe.actions)
+        rate_recorded = probe.sim_rate(min(args.seconds, 3.0))
+        obs = {(o.episode, o.step): o for o in probe.observations[mark_obs:] if not (o.terminated or o.truncated)}
+        acts = probe.actions[mark_act:]
+        to_policy, to_sim = [], []
+        for a in acts:
+            o, nxt = obs.get((a.episode, a.step)), obs.get((a.episode, a.step + 1))
+            if o is not None:
+                to_policy.append(stamp_seconds(a.header.stamp) - stamp_seconds(o.header.stamp))
+            if nxt is not None:
+                to_sim.append(stamp_seconds(nxt.header.stamp) - stamp_seconds(a.header.stamp))
+
+        switch_ms, select_ms = [], []
+        for i in range(args.switches):
+            target, member = ((0.5, 0), (2.5, 2))[i % 2]
+            mark_sel, mark_act = len(probe.selections), len(probe.actions)
+            sent = probe.publish_task(parameters=[target])
+            first = wait_until(lambda: next((a for a in probe.actions[mark_act:] if a.member == member), None), 10,
+                               "the new member's first action")
+            selection = wait_until(lambda: next((s for s in probe.selections[mark_sel:] if s.member == member), None),
+                                   5, "the selection")
+            switch_ms.append(stamp_seconds(first.header.stamp) - sent)
+            select_ms.append(stamp_seconds(selection.header.stamp) - sent)
+            time.sleep(0.05)
+
+        member, theta = 2, np.array([2.5])  # the last switch selected member 2 on 2.5 m/s
+        files = [checkpoint_path(committee, load_manifest(committee).members[member]),
+                 member_checkpoint(committee / "members" / "bench_swap.safetensors", seed=99)]
+        answer_ms, act_ms, worst_gap, median_gap = [], [], [], []
+        for i in range(args.swaps):
+            path = files[(i + 1) % 2]
+            policy = load_policy(path)
+            mark_obs, mark_act = len(probe.observations), len(probe.actions)
+            t0 = time.time()
+            result = probe.set_checkpoint(member, str(path))
+            t1 = time.time()
+            if not result.successful:
+                raise SystemExit(f"swap refused: {result.reason}")
+            time.sleep(0.1)
+            window = {(o.episode, o.step): o for o in probe.observations[mark_obs:]}
+            first_new = next(a for a in probe.actions[mark_act:] if (a.episode, a.step) in window and a.member == member
+                             and np.allclose(np.array(a.action), policy.act(np.array(window[a.episode, a.step].observation),
+                                                                            theta), rtol=0, atol=1e-12))
+            answer_ms.append(t1 - t0)
+            act_ms.append(stamp_seconds(first_new.header.stamp) - t0)
+            stamps = np.array([stamp_seconds(o.header.stamp) for o in probe.observations[mark_obs:]])
+            gaps = np.diff(stamps)
+            worst_gap.append(float(gaps.max()))
+            median_gap.append(float(np.median(gaps)))
+        rc = graph.stop()
+    finally:
+        graph.kill()
+        probe.close()
+
+    print(f"\nreference (one process, no ROS): {ref['rate']:8.0f} steps/s   "
+          f"(act {ref['act_us']:.1f} us + step {ref['step_us']:.1f} us)")
+    print(f"graph, lock-step, 3 members:     {rate:8.0f} steps/s   ratio graph/reference {rate / ref['rate']:.3f}"
+          f"   goal >= 1000: {'met' if rate >= 1000 else 'NOT met'}")
+    print(f"graph while this process also records the control stream: {rate_recorded:.0f} steps/s")
+    print("per-hop latency (message stamps):")
+    print(f"  observation -> action (hop + inference)   {percentiles(to_policy)}")
+    print(f"  action -> next observation (hop + step)    {percentiles(to_sim)}")
+    print(f"  (one hop, estimated: observation -> action minus the reference's act time: "
+          f"p50 {np.percentile(to_policy, 50) * 1e3 - ref['act_us'] / 1e3:.3f} ms)")
+    print(f"task switch: descriptor -> selection          {percentiles(select_ms)}")
+    print(f"task switch: descriptor -> new member's action {percentiles(switch_ms)}")
+    print(f"checkpoint swap: set -> accepted               {percentiles(answer_ms)}")
+    print(f"checkpoint swap: set -> first new action       {percentiles(act_ms)}")
+    print(f"checkpoint swap: longest step interval around a swap {percentiles(worst_gap)}"
+          f" (median interval {np.median(median_gap) * 1e3:.3f} ms)")
+    print(f"launcher exit code {rc}")
+    return 0 if rc == 0 else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

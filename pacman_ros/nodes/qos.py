@@ -29,12 +29,13 @@ LATCHED = QoSProfile(
 
 CONTROL = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=5,
+    depth=20,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Observations and actions: reliable, small depth (an episode's last state and the next first state
-are published back to back, plus the occasional re-sent observation)."""
+"""Observations and actions: reliable, small depth. The nodes only ever act on the newest message; the
+depth is the slack a monitoring reader (pacman-ctl echo, a recorder) has before a reliable writer
+drops samples it has not acknowledged: 20 ms at 1,000 steps/s."""
 
 EVENTS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

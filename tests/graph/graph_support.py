@@ -198,6 +198,16 @@ class Probe:
         wait_until(future.done, timeout_s, "the parameter set to be answered")
         return future.result().results[0]
 
+    def describe(self, node: str, timeout_s: float = 20.0) -> dict[str, Any]:
+        """Every parameter of ``node`` with its ParameterDescriptor."""
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=timeout_s), f"{node} parameter services"
+        listed = client.list_parameters([], 0)
+        names = list(wait_until(lambda: listed.done() and listed.result(), timeout_s, "list_parameters").result.names)
+        described = client.describe_parameters(names)
+        descriptors = wait_until(lambda: described.done() and described.result(), timeout_s, "describe").descriptors
+        return {d.name: d for d in descriptors}
+
     def status(self, name: str, after: int = 0) -> dict[str, str] | None:
         """The values of the latest periodic status of node ``name`` (from index ``after``)."""
         for status in reversed(self.statuses[after:]):

@@ -14,6 +14,7 @@ import pytest
 
 from pacman_ros.rl.checkpoint import init_policy_checkpoint, load_policy
 from pacman_ros.tasks.registry import get_family
+from pacman_ros.tools.launch import WILDCARDS, read_params_file
 from tests.graph.graph_support import REPO, Graph, Probe, wait_until, write_params
 from tests.graph.tiny_committee import member_checkpoint
 
@@ -22,7 +23,9 @@ SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {tas
 
 @pytest.fixture(scope="module")
 def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
-    params = write_params(tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500")
+    # A long action timeout: the tests count the sim's timeouts, and a loaded machine must not cause one.
+    params = write_params(tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500",
+                          sim={"action_timeout": 2.0})
     g = Graph(params)
     try:
         wait_until(lambda: any(a.member == 1 for a in probe.actions[-50:]), 60, f"actions of member 1\n{g.output()}")
@@ -37,8 +40,9 @@ def policy_of(committee: Path, member: int, name: str | None = None):
 
 
 def observation_at(probe: Probe, episode: int, step: int):
-    return next(o for o in reversed(probe.observations)
-                if o.episode == episode and o.step == step and not (o.terminated or o.truncated))
+    """The recorded observation (episode, step) that a policy answers, or None (not recorded yet)."""
+    return next((o for o in reversed(probe.observations)
+                 if o.episode == episode and o.step == step and not (o.terminated or o.truncated)), None)
 
 
 def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe: Probe) -> None:
@@ -82,25 +86,40 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     mark = len(probe.actions)
     result = probe.set_checkpoint(2, str(fresh))
     assert result.successful, result.reason
-    first = probe.actions[mark].episode
-    wait_until(lambda: probe.observations[-1].episode >= first + 2, 20, "two more episodes")
+
+    def weights(action, state) -> str:
+        obs, act = np.array(state.observation), np.array(action.action)
+        return ("new" if np.allclose(act, new.act(obs, theta), rtol=0, atol=1e-12)
+                else "old" if np.allclose(act, old.act(obs, theta), rtol=0, atol=1e-12) else "?")
+
+    # The recorder may lag the graph: find the swap in the recorded stream, then let its episode finish.
+    cursor = [mark]
+
+    def first_new():
+        while cursor[0] < len(probe.actions):
+            action = probe.actions[cursor[0]]
+            state = observation_at(probe, action.episode, action.step)
+            if state is None:
+                return None  # not recorded yet: look again later
+            cursor[0] += 1
+            if action.member == 2 and weights(action, state) == "new":
+                return action
+        return None
+
+    swapped = wait_until(first_new, 30, "an action from the new weights")
+    episode = swapped.episode
+    wait_until(lambda: probe.observations[-1].episode > episode, 20, "the swap episode to end")
     statuses = len(probe.statuses)
     after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status after the swap")
     assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
-    # Every step of those episodes was answered by member 2: the old weights up to the swap, the new after.
+    # Every step of that episode was answered by member 2: the old weights up to the swap, the new after.
     length = get_family("halfcheetah_vel").max_episode_steps
-    used = []
-    for episode in (first, first + 1):
-        states = {o.step: o for o in probe.observations if o.episode == episode and not (o.terminated or o.truncated)}
-        answers = {a.step: a for a in probe.actions if a.episode == episode and a.member == 2}
-        assert sorted(states) == list(range(length)) and sorted(answers) == list(range(length)), episode
-        for step in range(length):
-            obs, act = np.array(states[step].observation), np.array(answers[step].action)
-            used.append("new" if np.allclose(act, new.act(obs, theta), rtol=0, atol=1e-12)
-                        else "old" if np.allclose(act, old.act(obs, theta), rtol=0, atol=1e-12) else "?")
-    swap = used.index("new")
-    assert used == ["old"] * swap + ["new"] * (len(used) - swap)
-    assert swap % length != 0, "the swap fell on an episode boundary: not mid-episode"
+    states = {o.step: o for o in probe.observations if o.episode == episode and not (o.terminated or o.truncated)}
+    answers = {a.step: a for a in probe.actions if a.episode == episode and a.member == 2}
+    assert sorted(states) == list(range(length)) and sorted(answers) == list(range(length))
+    used = [weights(answers[step], states[step]) for step in range(length)]
+    assert used == ["old"] * swapped.step + ["new"] * (length - swapped.step), used
+    assert swapped.step > 0, "the swap fell on an episode boundary: not mid-episode"
     status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 5, "a policy status")
     assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
 
@@ -158,7 +177,7 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
     assert swapped.returncode == 0, swapped
     bad = ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
     assert bad.returncode == 1 and "outside the allowed checkpoint directories" in bad.stderr, bad
-    status = ctl("status")
+    status = ctl("status", "--duration", "5")
     assert status.returncode == 0, status
     assert re.search(r"selection \d+: task vel_0.400 -> member 0", status.stdout), status.stdout
     assert "member_0_copy.safetensors" in status.stdout and "lockstep" in status.stdout
@@ -166,6 +185,29 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
     assert echo.returncode == 0 and "member_name: member_0" in echo.stdout, echo
     usage = ctl("task")
     assert usage.returncode == 2 and "one of the arguments --id --params --description is required" in usage.stderr
+
+
+ROS_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself
+
+
+def test_every_parameter_is_described_and_the_params_files_use_only_declared_ones(graph: Graph, probe: Probe) -> None:
+    declared: dict[str, set[str]] = {}
+    for node in ("pacman_sim", "pacman_selector", "pacman_policy_0"):
+        descriptors = probe.describe(node)
+        for name, descriptor in descriptors.items():
+            assert name in ROS_OWN or descriptor.description, f"{node}: parameter {name} has no description"
+        declared[node] = set(descriptors) - ROS_OWN
+    assert {"committee", "member", "checkpoint", "allowed_checkpoint_dirs"} <= declared["pacman_policy_0"]
+    assert probe.describe("pacman_policy_0")["member"].read_only
+    files = sorted((REPO / "params").glob("*.yaml"))
+    assert files, "params/ holds the deployments' parameter files"
+    for path in files:
+        for section, params in read_params_file(path).items():
+            if section in WILDCARDS:
+                known = set().union(*declared.values())
+            else:
+                known = declared["pacman_policy_0" if section.startswith("pacman_policy_") else section]
+            assert set(params) <= known, f"{path.name}: {section} sets undeclared {set(params) - known}"
 
 
 def test_launcher_stops_the_graph_cleanly(graph: Graph) -> None:

@@ -18,13 +18,14 @@ one gradient step, exactly as K separate SAC runs would; what changes is the cos
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
 
 from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, load_member_into, member_tensors, read_checkpoint,
                                       save_policy)
-from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
+from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
 from pacman_ros.rl.replay import EnsembleReplay
 
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
@@ -124,7 +125,6 @@ class EnsembleSAC:
             groups.append({"params": [self.log_alpha], "lr": cfg.q_lr})
         self.actor_opt = torch.optim.Adam(groups, **fused)
         self._critic_params = list(self.critic.parameters())
-
         self._target_params = list(self.target.parameters())
 
         # normalisation: task params from the whole table, observations from the warm-up data
@@ -194,21 +194,22 @@ class EnsembleSAC:
 
     # -- learning --------------------------------------------------------------------------
     def _critic_loss(self, x: torch.Tensor, nx: torch.Tensor, actions: torch.Tensor, rewards: torch.Tensor,
-                     terminated: torch.Tensor, alpha: torch.Tensor) -> torch.Tensor:
+                     terminated: torch.Tensor, alpha: torch.Tensor, actor_w: Weights) -> torch.Tensor:
         """Soft TD loss of both critics of every member: per member the batch mean, summed over both
         critics (CleanRL's qf1_loss + qf2_loss) and over members, so each member's gradient is exactly
         what its own SAC run would compute."""
         with torch.no_grad():
-            next_a, next_logp = self.actor.sample(nx)
+            next_a, next_logp = self.actor.sample(nx, actor_w)
             q_next = self.target(torch.cat((nx, next_a), -1)).amin(0) - alpha * next_logp
             y = rewards + self.config.gamma * (1.0 - terminated) * q_next
         q = self.critic(torch.cat((x, actions), -1))
         return (q - y).pow(2).mean(-1).sum()
 
-    def _actor_loss(self, x: torch.Tensor, alpha: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def _actor_loss(self, x: torch.Tensor, alpha: torch.Tensor,
+                    actor_w: Weights) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Policy loss through a frozen view of the critics (no critic weight gradients), the temperature
         loss on the same log-probabilities (no extra policy pass), and the batch entropy estimate."""
-        pi, logp = self.actor.sample(x)
+        pi, logp = self.actor.sample(x, actor_w)
         q_pi = self.critic(torch.cat((x, pi), -1), self.critic.net.weights(frozen=True)).amin(0)
         actor_loss = (alpha * logp - q_pi).mean(-1).sum()
         alpha_loss = -(self.log_alpha.exp() * (logp.detach() + self.target_entropy).mean(-1)).sum()
@@ -222,13 +223,14 @@ class EnsembleSAC:
         b = self.replay.sample(cfg.batch_size, self.generator)
         x, nx = self._inputs(b.obs, b.tasks), self._inputs(b.next_obs, b.tasks)
         alpha = self.log_alpha.detach().exp().view(self.k, 1)
+        actor_w = self.actor.net.weights()  # cast once, used by the target's and the loss's policy passes
 
-        q_loss = self._critic_loss(x, nx, b.actions, b.rewards, b.terminated, alpha)
+        q_loss = self._critic_loss(x, nx, b.actions, b.rewards, b.terminated, alpha, actor_w)
         self.critic_opt.zero_grad(set_to_none=True)
         q_loss.backward()
         self.critic_opt.step()
 
-        actor_loss, alpha_loss, entropy = self._actor_loss(x, alpha)
+        actor_loss, alpha_loss, entropy = self._actor_loss(x, alpha, actor_w)
         self.actor_opt.zero_grad(set_to_none=True)
         (actor_loss + alpha_loss if cfg.autotune else actor_loss).backward()
         self.actor_opt.step()
@@ -255,12 +257,12 @@ class EnsembleSAC:
             param_mean=tuple(float(v) for v in self.param_mean), param_std=tuple(float(v) for v in self.param_std),
             action_low=tuple(self.action_low.tolist()), action_high=tuple(self.action_high.tolist()))
 
-    def save_member(self, k: int, path, family: str, training_state: bool = True):
+    def save_member(self, k: int, path: str | Path, family: str, training_state: bool = True) -> Path:
         """Member k as a checkpoint; training_state adds critics, targets and temperature for resuming."""
         extra = (self.critic, self.target, self.log_alpha) if training_state else (None, None, None)
         return save_policy(path, self.member_meta(k, family), member_tensors(self.actor, k, *extra))
 
-    def load_member(self, k: int, path, family: str) -> CheckpointMeta:
+    def load_member(self, k: int, path: str | Path, family: str) -> CheckpointMeta:
         """Resume member k from its checkpoint (CheckpointError if it does not fit this learner).
 
         Weights, temperature, normalisation and step count come back; the replay buffer and Adam moments

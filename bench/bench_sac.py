@@ -1,0 +1,94 @@
+"""Training throughput: our batched-ensemble SAC against a CleanRL-style SAC, measured in the same run.
+
+    .venv/bin/python bench/bench_sac.py                 # K=3, 1000 timed steps, 2 rounds
+    .venv/bin/python bench/bench_sac.py --steps 2000 --rounds 3
+
+Both train HalfCheetah-v5 with 256x256 MLPs, batch 256 and one gradient step per env step per
+network (the same update-to-data ratio). Throughput = env steps per second summed over all
+members (each with its own env and its own update), timed after the warm-up, when every step also
+updates. The reference runs at 1 and 2 torch threads and its best is the baseline; rounds
+alternate reference and ours so a change in machine load hits both, and the load average is
+printed beside every figure (other people's work on a shared machine moves these numbers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cleanrl_sac import CleanRLSAC  # noqa: E402
+
+from pacman_ros.rl.rollout import LockstepRunner  # noqa: E402
+from pacman_ros.rl.sac import EnsembleSAC, SACConfig  # noqa: E402
+
+ENV_ID = "HalfCheetah-v5"
+
+
+def reference(threads: int, warmup: int, steps: int) -> float:
+    torch.set_num_threads(threads)
+    sac = CleanRLSAC(ENV_ID, learning_starts=warmup, buffer_size=warmup + steps + 10)
+    sac.run(warmup + 2)
+    start = time.perf_counter()
+    sac.run(steps)
+    return steps / (time.perf_counter() - start)
+
+
+def ours(k: int, dtype: str, threads: int, warmup: int, steps: int) -> float:
+    envs = [gym.make(ENV_ID) for _ in range(k)]
+    space = envs[0].action_space
+    cfg = SACConfig(learning_starts=warmup, matmul_dtype=dtype, threads=threads)
+    learner = EnsembleSAC(k, envs[0].observation_space.shape[0], space.shape[0], np.zeros((1, 0)),
+                          space.low, space.high, cfg, capacity=warmup + steps + 10)
+    runner = LockstepRunner(learner, envs, [[0]] * k, lambda env, i: None)
+    runner.run(warmup + 1)
+    start = time.perf_counter()
+    runner.run(steps)
+    return k * steps / (time.perf_counter() - start)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--k", type=int, default=3, help="committee size of our batched ensemble (default 3)")
+    p.add_argument("--steps", type=int, default=1000, help="timed training steps per run (default 1000)")
+    p.add_argument("--warmup", type=int, default=500, help="random-action steps before timing (default 500)")
+    p.add_argument("--rounds", type=int, default=2, help="alternating rounds; the best of each is kept (default 2)")
+    p.add_argument("--threads", default="1,2", help="thread counts to try for every variant (default 1,2)")
+    p.add_argument("--dtypes", default="bfloat16,float32", help="our matmul precisions to measure")
+    p.add_argument("--with-k1", action="store_true", help="also measure ours with K=1 (no batching across members)")
+    args = p.parse_args(argv)
+    threads = [int(t) for t in args.threads.split(",")]
+    variants: list[tuple[str, tuple]] = [(f"reference t={t}", ("ref", t)) for t in threads]
+    for dtype in args.dtypes.split(","):
+        ks = [args.k, 1] if args.with_k1 and args.k != 1 else [args.k]
+        variants += [(f"ours K={k} {dtype} t={t}", ("ours", k, dtype, t)) for k in ks for t in threads]
+    best: dict[str, tuple[float, float]] = {}
+    print(f"{ENV_ID}: {args.steps} timed steps after {args.warmup} warm-up, torch {torch.__version__}, "
+          f"{os.cpu_count()} cores")
+    print(f"{'round':>5}  {'variant':<28} {'env steps/s':>11}  {'load 1m':>7}")
+    for r in range(args.rounds):
+        for name, spec in variants:
+            load = os.getloadavg()[0]
+            rate = reference(spec[1], args.warmup, args.steps) if spec[0] == "ref" else \
+                ours(spec[1], spec[2], spec[3], args.warmup, args.steps)
+            load = max(load, os.getloadavg()[0])
+            print(f"{r:>5}  {name:<28} {rate:>11.1f}  {load:>7.2f}", flush=True)
+            if rate > best.get(name, (0.0, 0.0))[0]:
+                best[name] = (rate, load)
+    ref_best = max(v[0] for n, v in best.items() if n.startswith("reference"))
+    print(f"\nbest of {args.rounds} rounds (reference baseline = its best thread count, {ref_best:.1f} env steps/s)")
+    print(f"{'variant':<28} {'env steps/s':>11}  {'vs reference':>12}  {'load 1m':>7}")
+    for name, (rate, load) in best.items():
+        print(f"{name:<28} {rate:>11.1f}  {rate / ref_best:>11.2f}x  {load:>7.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -26,7 +26,7 @@ test: setup
 	$(PY) -m pytest
 
 demo: setup
-	@echo "make demo: the shipped committee and the scripted demo arrive with issue 7" >&2; exit 2
+	$(PY) -m pacman_ros.tools.demo --params params/halfcheetah_vel.yaml --out out/demo
 
 bench: setup
 	@echo "make bench: benchmarks are run one by one from bench/ (see README)" >&2; exit 2

@@ -1,0 +1,31 @@
+"""pacman-demo end to end on a tiny committee with gaps: the script, the swap, the table and the plot."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.tools import demo
+
+
+def test_script_has_training_held_out_and_uncovered_targets(gappy_committee: Path) -> None:
+    manifest = load_manifest(gappy_committee)
+    tasks = demo.script(manifest)
+    kinds = [t.kind for t in tasks]
+    assert kinds.count("train") == manifest.k and kinds.count("test") == 2 and kinds[-1] == "out of cover"
+    for task in tasks:
+        assert manifest.select(np.array([task.target])).covered == (task.kind != "out of cover")
+
+
+def test_demo_runs_the_graph_swaps_and_shuts_down_cleanly(gappy_committee: Path, tmp_path: Path) -> None:
+    params = tmp_path / "demo.yaml"
+    source = Path(__file__).parents[2] / "params" / "halfcheetah_vel.yaml"
+    params.write_text(source.read_text().replace("committees/halfcheetah_vel", str(gappy_committee)))
+    assert demo.main(["--params", str(params), "--out", str(tmp_path / "out")]) == 0
+    result = json.loads((tmp_path / "out" / "demo.json").read_text())
+    assert result["launch_exit_code"] == 0 and result["swap"]["accepted"]
+    assert all(t["length"] == 200 for t in result["tasks"])
+    assert (tmp_path / "out" / "demo.png").stat().st_size > 10_000

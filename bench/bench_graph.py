@@ -69,6 +69,17 @@ def reference(committee: Path, seconds: float) -> dict[str, float]:
     return {"rate": steps / seconds, "act_us": act_s / steps * 1e6, "step_us": step_s / steps * 1e6}
 
 
+def first_action_of(probe: Probe, policy, theta: np.ndarray, mark_obs: int, mark_act: int):
+    """The first recorded action (from index ``mark_act``) that ``policy`` computed, or None yet."""
+    states = {(o.episode, o.step): o for o in probe.observations[mark_obs:] if not (o.terminated or o.truncated)}
+    for action in probe.actions[mark_act:]:
+        state = states.get((action.episode, action.step))
+        if state is not None and np.allclose(np.array(action.action), policy.act(np.array(state.observation), theta),
+                                             rtol=0, atol=1e-12):
+            return action
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--committee", type=Path, help="committee directory (default: a random-init one)")
@@ -119,7 +130,7 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
             mark_sel, mark_act = len(probe.selections), len(probe.actions)
             sent = probe.publish_task(parameters=[target])
             first = wait_until(lambda: next((a for a in probe.actions[mark_act:] if a.member == member), None), 10,
-                               "the new member's first action")
+                               "the new member's first action", poll_s=0.001)
             selection = wait_until(lambda: next((s for s in probe.selections[mark_sel:] if s.member == member), None),
                                    5, "the selection")
             switch_ms.append(stamp_seconds(first.header.stamp) - sent)
@@ -130,6 +141,7 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
         files = [checkpoint_path(committee, load_manifest(committee).members[member]),
                  member_checkpoint(committee / "members" / "bench_swap.safetensors", seed=99)]
         answer_ms, act_ms, worst_gap, median_gap = [], [], [], []
+        probe.parameter_client(f"pacman_policy_{member}")
         for i in range(args.swaps):
             path = files[(i + 1) % 2]
             policy = load_policy(path)
@@ -139,11 +151,8 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
             t1 = time.time()
             if not result.successful:
                 raise SystemExit(f"swap refused: {result.reason}")
-            time.sleep(0.1)
-            window = {(o.episode, o.step): o for o in probe.observations[mark_obs:]}
-            first_new = next(a for a in probe.actions[mark_act:] if (a.episode, a.step) in window and a.member == member
-                             and np.allclose(np.array(a.action), policy.act(np.array(window[a.episode, a.step].observation),
-                                                                            theta), rtol=0, atol=1e-12))
+            first_new = wait_until(lambda: first_action_of(probe, policy, theta, mark_obs, mark_act), 20,
+                                   "an action from the new weights", poll_s=0.05)
             answer_ms.append(t1 - t0)
             act_ms.append(stamp_seconds(first_new.header.stamp) - t0)
             stamps = np.array([stamp_seconds(o.header.stamp) for o in probe.observations[mark_obs:]])
@@ -172,6 +181,8 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
     print(f"checkpoint swap: longest step interval around a swap {percentiles(worst_gap)}"
           f" (median interval {np.median(median_gap) * 1e3:.3f} ms)")
     print(f"launcher exit code {rc}")
+    if rc != 0:
+        print(graph.output()[-5000:], file=sys.stderr)
     return 0 if rc == 0 else 1
 
 

@@ -12,8 +12,11 @@ Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions
 Why the task comes from /pacman/selection and not /pacman/task: the selection carries the task the
 selector resolved (its id and parameters) together with the member that serves it, so the sim
 switches the task and the member it takes actions from at the same control step. Actions from any
-other member, or from any member before the first selection, are ignored. Actions are clipped to the action space; a NaN or inf in an action or in the
-state ends the episode with the reason logged, never the process.
+other member, or from any member before the first selection, are ignored.
+
+Actions are clipped to the action space. A NaN or inf in an action or in the state, a simulator error
+or a fault the environment reports (``info["fault"]``: MuJoCo caught an unstable state) ends the
+episode with the reason logged and on /diagnostics, never the process.
 """
 
 from __future__ import annotations
@@ -300,6 +303,8 @@ class SimNode(Node):
         self.steps += 1
         self.obs = obs
         self.episode_return += reward
+        if "fault" in info:  # the simulator caught a bad state (and truncated the episode): say why it ended
+            self.fault(f"simulator fault at episode {self.episode} step {self.step}: {info['fault']}")
         success = bool(info.get("success", False))
         self.episode_success = self.episode_success or success
         self.publish_observation(reward, bool(terminated), bool(truncated), success)

@@ -8,6 +8,7 @@ parameters or files (``ConfigurationError``: restarting would not help, so pacma
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Callable
 from typing import Protocol
@@ -45,6 +46,10 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
                "(or -p name:=value); see docs/graph.md.")
     parser.parse_args(remove_ros_args([prog, *argv])[1:])
     apply_ros_defaults()
+    # SIGINT must not raise KeyboardInterrupt: raised inside a Python call made from rclpy's C++ (a message
+    # conversion in take_message, say) it corrupts that call. rclpy's own handler, installed by init and
+    # chained to this one, shuts the context down and wakes every wait; the nodes' loops then end.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     rclpy.init(args=[prog, *argv])
     node: RunnableNode | None = None
     try:
@@ -53,8 +58,12 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
     except ConfigurationError as err:
         rclpy.logging.get_logger(prog).fatal(f"cannot start: {err}")
         return EXIT_CONFIGURATION
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         return EXIT_OK
+    except Exception:
+        if not rclpy.ok():  # a call cut short by the shutdown (a signal during start-up): that is the shutdown
+            return EXIT_OK
+        raise
     finally:
         if node is not None:
             node.close()

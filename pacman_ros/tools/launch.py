@@ -295,6 +295,8 @@ def main(argv: list[str] | None = None) -> int:
         specs = plan(args.params)
     except LaunchError as err:
         parser.error(str(err))
+    except KeyboardInterrupt:  # Ctrl-C before anything started
+        return 130
     params_file = args.params.resolve()
     if args.dry_run:
         for spec in specs:

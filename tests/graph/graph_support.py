@@ -23,6 +23,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC,
@@ -36,14 +37,14 @@ RECORD = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100_000, reliability=
                     durability=DurabilityPolicy.VOLATILE)
 
 
-def wait_until(condition: Callable[[], Any], timeout_s: float, what: str) -> Any:
+def wait_until(condition: Callable[[], Any], timeout_s: float, what: str, poll_s: float = 0.02) -> Any:
     """Poll ``condition`` until it returns something truthy; AssertionError naming ``what`` on timeout."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         value = condition()
         if value:
             return value
-        time.sleep(0.02)
+        time.sleep(poll_s)
     raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
 
 
@@ -143,6 +144,7 @@ class Probe:
         n.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, RECORD)
         if control:
             self.record_control()
+        self.clients: dict[str, AsyncParameterClient] = {}
         self.task_pub = n.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
         self.action_pub = n.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -190,23 +192,38 @@ class Probe:
         self.task_pub.publish(msg)
         return stamp_seconds(msg.header.stamp)
 
+    def parameter_client(self, node: str, timeout_s: float = 20.0) -> AsyncParameterClient:
+        """A parameter client of ``node`` whose services are discovered (made once per node)."""
+        if node not in self.clients:
+            client = AsyncParameterClient(self.node, node)
+            assert client.wait_for_services(timeout_sec=timeout_s), f"{node} parameter services"
+            self.clients[node] = client
+        return self.clients[node]
+
     def set_checkpoint(self, member: int, path: str, timeout_s: float = 20.0) -> Any:
         """Set pacman_policy_<member>'s checkpoint parameter; the SetParametersResult."""
-        client = AsyncParameterClient(self.node, f"pacman_policy_{member}")
-        assert client.wait_for_services(timeout_sec=timeout_s), f"pacman_policy_{member} parameter services"
-        future = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, path)])
-        wait_until(future.done, timeout_s, "the parameter set to be answered")
+        future = self.parameter_client(f"pacman_policy_{member}").set_parameters(
+            [Parameter("checkpoint", Parameter.Type.STRING, path)])
+        wait_until(future.done, timeout_s, "the parameter set to be answered", poll_s=0.0005)
         return future.result().results[0]
 
     def describe(self, node: str, timeout_s: float = 20.0) -> dict[str, Any]:
         """Every parameter of ``node`` with its ParameterDescriptor."""
-        client = AsyncParameterClient(self.node, node)
-        assert client.wait_for_services(timeout_sec=timeout_s), f"{node} parameter services"
+        client = self.parameter_client(node, timeout_s)
         listed = client.list_parameters([], 0)
         names = list(wait_until(lambda: listed.done() and listed.result(), timeout_s, "list_parameters").result.names)
         described = client.describe_parameters(names)
         descriptors = wait_until(lambda: described.done() and described.result(), timeout_s, "describe").descriptors
         return {d.name: d for d in descriptors}
+
+    def reset_sim(self, timeout_s: float = 20.0) -> Any:
+        """Call the sim's ~/reset service (std_srvs/Trigger); the response."""
+        client = self.node.create_client(Trigger, "/pacman_sim/reset")
+        assert client.wait_for_service(timeout_sec=timeout_s), "the /pacman_sim/reset service"
+        future = client.call_async(Trigger.Request())
+        wait_until(future.done, timeout_s, "the reset answer")
+        self.node.destroy_client(client)
+        return future.result()
 
     def status(self, name: str, after: int = 0) -> dict[str, str] | None:
         """The values of the latest periodic status of node ``name`` (from index ``after``)."""

@@ -187,6 +187,17 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
     assert usage.returncode == 2 and "one of the arguments --id --params --description is required" in usage.stderr
 
 
+def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe: Probe) -> None:
+    wait_until(lambda: probe.observations and 20 < probe.observations[-1].step < 150, 10, "mid-episode")
+    episodes = len(probe.episodes)
+    response = probe.reset_sim()
+    assert response.success, response.message
+    started = int(re.search(r"episode (\d+) started", response.message).group(1))
+    cut = wait_until(lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode")
+    assert 0 < cut.length < 200
+    wait_until(lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 10, "the new episode")
+
+
 ROS_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself
 
 

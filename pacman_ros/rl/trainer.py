@@ -53,7 +53,7 @@ class TrainReport:
     steps_this_run: int       # env steps per member taken by this run
     env_steps_per_s: float    # this run's throughput, all members together
     uncovered: list[str]      # training task ids no member covers
-    final_returns: list[float]  # per member, mean return of its last episodes (nan if none finished)
+    final_returns: list[float | None]  # per member, mean return of its last 10 episodes (None if none finished)
 
 
 def member_checkpoint_name(index: int) -> str:
@@ -126,22 +126,27 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         if new_log:
             writer.writerow(LOG_FIELDS)
         bar = _progress(remaining * k, progress)
-        for step in range(1, remaining + 1):
-            for r in runner.step():
-                recent[r.member].append(r.ret)
-                writer.writerow((r.member, tasks[r.task].task_id, f"{r.ret:.4f}", r.length, r.member_step,
-                                 int(r.success), f"{time.perf_counter() - start:.2f}"))
-                if on_episode is not None:
-                    on_episode(r)
+        try:
+            for step in range(1, remaining + 1):
+                for r in runner.step():
+                    recent[r.member].append(r.ret)
+                    writer.writerow((r.member, tasks[r.task].task_id, f"{r.ret:.4f}", r.length, r.member_step,
+                                     int(r.success), f"{time.perf_counter() - start:.2f}"))
+                    if on_episode is not None:
+                        on_episode(r)
+                if bar is not None:
+                    bar.update(k)
+                    if step % 200 == 0:
+                        bar.set_postfix_str("ret " + " ".join(f"{np.mean(q):.0f}" if q else "-" for q in recent))
+                if step % save_every == 0 and step < remaining:
+                    manifest = _save(learner, manifest, out, family.name)
+                    log_file.flush()
+        except KeyboardInterrupt:
+            _save(learner, manifest, out, family.name)  # Ctrl-C keeps the work done: rerun to resume
+            raise
+        finally:
             if bar is not None:
-                bar.update(k)
-                if step % 200 == 0:
-                    bar.set_postfix_str("ret " + " ".join(f"{np.mean(q):.0f}" if q else "-" for q in recent))
-            if step % save_every == 0 and step < remaining:
-                manifest = _save(learner, manifest, out, family.name)
-                log_file.flush()
-        if bar is not None:
-            bar.close()
+                bar.close()
     elapsed = time.perf_counter() - start
     manifest = _save(learner, manifest, out, family.name)
     plot_learning_curves(out, k)
@@ -149,7 +154,7 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         env.close()
     return TrainReport(out, manifest, int(learner.steps.min()), remaining,
                        remaining * k / elapsed if remaining else 0.0, list(manifest.uncovered),
-                       [float(np.mean(q)) if q else float("nan") for q in recent])
+                       [float(np.mean(q)) if q else None for q in recent])
 
 
 def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,

@@ -91,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
                                  progress=not args.no_progress, force=args.force)
     except (TrainingError, ManifestError, CheckpointError, DescriptorError, ValueError) as err:
         p.exit(2, f"pacman-train: error: {err}\n")
+    except KeyboardInterrupt:
+        p.exit(130, f"pacman-train: interrupted; checkpoints saved in {args.out}, run again to resume\n")
     summary = {
         "directory": str(report.directory), "family": report.manifest.family, "k": report.manifest.k,
         "coverage": report.manifest.coverage, "uncovered": report.uncovered,
@@ -105,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{summary['directory']}: {summary['k']} members, coverage {summary['coverage']:.3f}, "
               f"{summary['steps_per_member']} steps per member ({summary['env_steps_per_s']} env steps/s this run)")
         for m in summary["members"]:
-            print(f"  member {m['index']}: {m['tasks']} tasks, recent return {m['recent_return']:.1f}, {m['checkpoint']}")
+            recent = "-" if m["recent_return"] is None else f"{m['recent_return']:.1f}"
+            print(f"  member {m['index']}: {m['tasks']} tasks, recent return {recent}, {m['checkpoint']}")
         print("  uncovered: " + (", ".join(report.uncovered) if report.uncovered else "none"))
     return 0
 

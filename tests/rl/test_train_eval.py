@@ -123,3 +123,19 @@ def test_eval_refuses_a_corrupted_member(committee: Path, tmp_path: Path, capsys
     manifest.members[1].sha256 = None
     with pytest.raises(CheckpointError, match="truncated"):
         load_policy(path)
+
+
+def test_interrupt_saves_and_resumes(tmp_path: Path) -> None:
+    from pacman_ros.rl.sac import SACConfig
+    from pacman_ros.rl.trainer import train_committee
+
+    def stop(_record) -> None:
+        raise KeyboardInterrupt
+
+    cfg = SACConfig(hidden=(32, 32), learning_starts=100, threads=1)
+    with pytest.raises(KeyboardInterrupt):
+        train_committee("halfcheetah_vel", 1, 2.0, "gia", 400, tmp_path, config=cfg, progress=False, on_episode=stop)
+    manifest = load_manifest(tmp_path)
+    assert read_checkpoint(checkpoint_path(tmp_path, manifest.members[0]))[0].steps == 200  # first episode's end
+    report = train_committee("halfcheetah_vel", 1, 2.0, "gia", 400, tmp_path, config=cfg, progress=False)
+    assert report.steps_this_run == 200 and report.steps_per_member == 400

@@ -194,16 +194,20 @@ class Launcher:
         self.signals += 1
 
     def run(self) -> int:
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, self.on_signal)
-        for child in self.children:
-            self.start(child)
-        self.say("launch", f"{len(self.children)} nodes from {self.params_file}; Ctrl-C stops them")
-        gave_up = False
-        while not self.signals and not gave_up:
-            time.sleep(POLL_S)
-            gave_up = any(not self.watch(child) for child in self.children)
-        clean = self.shutdown()
+        """Start every node, keep them running until Ctrl-C / SIGTERM (or a node given up on), stop them."""
+        previous = {signum: signal.signal(signum, self.on_signal) for signum in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            for child in self.children:
+                self.start(child)
+            self.say("launch", f"{len(self.children)} nodes from {self.params_file}; Ctrl-C stops them")
+            gave_up = False
+            while not self.signals and not gave_up:
+                time.sleep(POLL_S)
+                gave_up = any(not self.watch(child) for child in self.children)
+            clean = self.shutdown()
+        finally:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
         return 0 if clean and not gave_up else 1
 
     def watch(self, child: Child) -> bool:

@@ -4,7 +4,8 @@
 
 Starts the lock-step HalfCheetahVel graph with pacman-launch (sim, selector, one policy process per
 member) and measures, in this order:
-  1. the reference: make_env + load_policy in this process, no ROS (steps/s, act and step times);
+  1. the references: make_env + load_policy in this process, no ROS (steps/s, act and step times),
+     and a bare rclpy round trip to another process (tests/support/echo_node.py);
   2. the lock-step control rate through the graph (from the sim's step counter on /diagnostics, with
      nothing else subscribed to the control stream), and its ratio to the reference;
   3. per-hop latency p50/p99 from message stamps: sim publishes observation -> policy publishes its
@@ -20,18 +21,25 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
 
 from pacman_ros.committee.manifest import checkpoint_path, load_manifest  # noqa: E402
-from pacman_ros.nodes.wire import stamp_seconds  # noqa: E402
+from pacman_msgs.msg import Observation  # noqa: E402
+from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
+from pacman_ros.nodes.wire import stamp_seconds, to_wire  # noqa: E402
 from pacman_ros.rl.checkpoint import load_policy  # noqa: E402
 from sim_bridge.env import make_env  # noqa: E402
 from tests.graph.graph_support import Graph, Probe, wait_until, write_params  # noqa: E402
@@ -80,6 +88,44 @@ def first_action_of(probe: Probe, policy, theta: np.ndarray, mark_obs: int, mark
     return None
 
 
+def bare_round_trips(seconds: float) -> list[float]:
+    """Round trips of one Observation to tests/support/echo_node.py (another process) and back, both sides
+    on a plain SingleThreadedExecutor: what rclpy itself costs on this machine right now."""
+    echo = subprocess.Popen([sys.executable, str(REPO / "tests" / "support" / "echo_node.py")], stdout=subprocess.PIPE,
+                            text=True)
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        assert echo.stdout is not None and echo.stdout.readline().strip() == "ready"
+        node = Node("bench_round_trip", context=context)
+        publisher = node.create_publisher(Observation, "/pacman_test/Observation/in", 10)
+        echoed: list[Observation] = []
+        node.create_subscription(Observation, "/pacman_test/Observation/out", echoed.append, 10)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 30
+        while not (publisher.get_subscription_count() and node.count_publishers("/pacman_test/Observation/out")):
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > deadline:
+                raise SystemExit("the echo node did not match within 30 s")
+        msg = Observation(observation=to_wire(np.zeros(17)))
+        times: list[float] = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            count, t0 = len(echoed), time.perf_counter()
+            publisher.publish(msg)
+            while len(echoed) == count:
+                executor.spin_once(timeout_sec=1.0)
+            times.append(time.perf_counter() - t0)
+        executor.shutdown()
+        node.destroy_node()
+        return times[10:]
+    finally:
+        echo.terminate()
+        echo.wait(timeout=10)
+        rclpy.try_shutdown(context=context)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--committee", type=Path, help="committee directory (default: a random-init one)")
@@ -90,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.switches < 1 or args.swaps < 1:
         parser.error("--seconds must be > 0, --switches and --swaps >= 1")
+    apply_ros_defaults()
     work = Path(tempfile.mkdtemp(prefix="bench_graph_"))
     try:
         committee = args.committee or build_committee(work / "committee")
@@ -101,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
 def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
     print(f"committee {committee}", file=sys.stderr)
     ref = reference(committee, min(args.seconds, 5.0))
+    bare = bare_round_trips(min(args.seconds, 5.0))
     params = write_params(work / "graph.yaml", committee, task_id="vel_1.500",
                           sim={"joint_states_every": args.joint_states_every})
     probe = Probe(control=False)
@@ -169,6 +217,8 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
     print(f"graph, lock-step, 3 members:     {rate:8.0f} steps/s   ratio graph/reference {rate / ref['rate']:.3f}"
           f"   goal >= 1000: {'met' if rate >= 1000 else 'NOT met'}")
     print(f"graph while this process also records the control stream: {rate_recorded:.0f} steps/s")
+    print(f"bare rclpy round trip (two processes, SingleThreadedExecutor): {percentiles(bare)}, "
+          f"{1 / np.mean(bare):.0f} round trips/s; a graph step takes {1 / (rate * np.mean(bare)):.2f} of them")
     print("per-hop latency (message stamps):")
     print(f"  observation -> action (hop + inference)   {percentiles(to_policy)}")
     print(f"  action -> next observation (hop + step)    {percentiles(to_sim)}")

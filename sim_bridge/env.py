@@ -4,11 +4,20 @@
 runs (changeable on the live environment), the family's reward and episode length, seeding of
 everything from one seed, ``info["success"]`` and ``info["task_id"]`` on every step, and the robot's
 joints for sensor_msgs/JointState.
+
+Simulator faults. When the state goes bad (NaN, inf or beyond 1e10 in qpos, qvel or qacc), MuJoCo
+counts a warning and silently resets the model to its initial pose, so the step returns finite numbers
+from a teleported robot. ``step()`` looks for that, and for a non-finite observation or reward. When it
+finds one it ends the episode: ``truncated=True``, and ``info["fault"]`` holds a one-line reason. The
+key is present only on that step. As after any episode end, ``step()`` then raises until ``reset()``.
+A consumer (the sim node) must check ``"fault" in info``. Checking the observation for finiteness
+cannot see MuJoCo's reset.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 from typing import Any, SupportsFloat
 
 import gymnasium
@@ -31,6 +40,13 @@ _ENVS: dict[str, str] = {
 # loose object) have 7 or 4 position values and are left out.
 _SCALAR_JOINTS = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
 
+# MuJoCo's instability warnings -> the state vector each one checks. Every MuJoCo reset (its auto-reset
+# and the env's reset()) clears the counters, so at the start of an episode they are zero. A step that
+# leaves one nonzero hit an instability: a before/after count would miss a repeat, which reads 1 -> 1.
+_UNSTABLE = {mujoco.mjtWarning.mjWARN_BADQPOS: "qpos", mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
+             mujoco.mjtWarning.mjWARN_BADQACC: "qacc"}  # fmt: skip
+_BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in _UNSTABLE)
+
 
 class TaskEnv(gymnasium.Wrapper):
     """A family's environment running one task; subclasses give the family's reward and task switch."""
@@ -50,6 +66,7 @@ class TaskEnv(gymnasium.Wrapper):
         if seed is not None:
             self.action_space.seed(seed)
         self._joint_index: tuple[int, list[str], np.ndarray, np.ndarray] | None = None
+        self._warnings: tuple[mujoco.MjData, np.ndarray] | None = None  # a live view of data.warning.number
 
     # -- the family-specific part -------------------------------------------------------------
     def _apply_task(self, task: Task) -> bool:
@@ -91,7 +108,7 @@ class TaskEnv(gymnasium.Wrapper):
         return np.asarray(obs, dtype=np.float64).copy(), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        """One step with the family's reward; truncates at the family's episode length."""
+        """One step with the family's reward; truncates at the family's episode length or on a simulator fault."""
         if self._needs_reset:
             raise RuntimeError(
                 "reset() must be called before step(): the environment is new, its episode ended, "
@@ -105,9 +122,32 @@ class TaskEnv(gymnasium.Wrapper):
         terminated = bool(terminated)
         info["success"] = bool(info.get("success", False)) if self.family.has_success else False
         info["task_id"] = self.task.task_id
+        counts = self._warning_counts()
+        if counts[_BADQPOS] or counts[_BADQVEL] or counts[_BADQACC] or not math.isfinite(reward) \
+                or not np.isfinite(obs).all():  # fmt: skip
+            info["fault"] = self._fault(counts, obs, reward)
+            truncated = True
         if terminated or truncated:
             self._needs_reset = True
         return np.asarray(obs, dtype=np.float64), reward, terminated, truncated, info
+
+    def _warning_counts(self) -> np.ndarray:
+        """MuJoCo's warning counters of the current model, a live view (kept: reading them afresh costs 5 us)."""
+        data = self.env.unwrapped.data
+        if self._warnings is None or self._warnings[0] is not data:
+            self._warnings = (data, data.warning.number)
+        return self._warnings[1]
+
+    def _fault(self, counts: np.ndarray, obs: np.ndarray, reward: float) -> str:
+        """Why the step just taken cannot be trusted, in one line."""
+        for warning, vector in _UNSTABLE.items():
+            if counts[int(warning)]:
+                index = self.env.unwrapped.data.warning[warning].lastinfo
+                return (f"simulator unstable: MuJoCo found NaN, inf or a value beyond 1e10 in {vector}[{index}] "
+                        f"({warning.name}) and reset the model to its initial pose")
+        if not math.isfinite(reward):
+            return f"simulator fault: the reward is {reward}"
+        return f"simulator fault: the observation holds {int(np.sum(~np.isfinite(obs)))} NaN or inf value(s)"
 
     @property
     def elapsed_steps(self) -> int:

@@ -124,8 +124,8 @@ def select_member(theta: np.ndarray, representatives: np.ndarray, epsilon: float
     reps = as_points(representatives, "representatives")
     vec = np.asarray(theta, dtype=np.float64) if _is_numeric(theta) else None
     if vec is None or vec.ndim != 1 or vec.shape[0] != reps.shape[1]:
-        got = np.shape(theta)
-        raise ValueError(f"task parameters must be a vector of length {reps.shape[1]}; got shape {got}")
+        got = f"shape {vec.shape}" if vec is not None else _kind(theta)
+        raise ValueError(f"task parameters must be a vector of length {reps.shape[1]}; got {got}")
     if not np.all(np.isfinite(vec)):
         raise ValueError("task parameters must be finite (no NaN or inf)")
     eps = check_epsilon(epsilon)
@@ -141,3 +141,14 @@ def _is_numeric(x: object) -> bool:
     except (TypeError, ValueError):
         return False
     return np.issubdtype(arr.dtype, np.number) and not np.issubdtype(arr.dtype, np.complexfloating)
+
+
+def _kind(x: object) -> str:
+    """What a non-numeric theta is, for the refusal: its shape when numpy can tell one, else its type.
+
+    A ragged list has no shape (numpy refuses to build it), so the message must not ask numpy for one.
+    """
+    try:
+        return f"shape {np.shape(x)}, dtype {np.asarray(x).dtype}"
+    except (TypeError, ValueError):
+        return f"a ragged or non-numeric {type(x).__name__}"

@@ -5,6 +5,10 @@
 yaml names together with its sha256. Everything is validated on load, including that the stored
 memberships really follow from the stored representatives and epsilon: a manifest that lies is
 refused, with the file, the field and what was expected.
+
+Two rules keep a hostile file cheap to refuse: YAML anchors and aliases are refused (the writer never
+emits them, and an alias is how a few hundred bytes expand to gigabytes), and every value a refusal
+quotes is cut to a short summary of its type, size and first items.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import io
 import math
 import os
 import re
+import reprlib
 import uuid
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -34,6 +39,9 @@ _TOP_KEYS = {"format", "family", "norm", "epsilon", "k", "method", "seed", "para
              "arrays", "members", "tasks", "uncovered"}  # fmt: skip
 _MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256"}
 _TASK_KEYS = {"task_id", "split", "params"}
+_SHORT = reprlib.Repr()  # quotes bad values in refusals: a few items, two levels deep, long strings cut
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict = 2, 6, 6
+_SHORT.maxstring, _SHORT.maxlong, _SHORT.maxother = 80, 40, 80
 
 
 class ManifestError(ValueError):
@@ -130,10 +138,29 @@ def manifest_from_cover(cover: Cover, family: str, tasks: list[TaskEntry], metho
 
 
 def checkpoint_path(directory: str | Path, member: MemberEntry) -> Path:
-    """Absolute location of a member's checkpoint inside the committee directory."""
+    """Location of a member's checkpoint inside the committee directory.
+
+    ManifestError if it has none, or if the path (symlinks followed) leads outside the directory.
+    """
     if member.checkpoint is None:
         raise ManifestError(f"member {member.index} ({member.name}) has no checkpoint yet")
-    return Path(directory) / member.checkpoint
+    file = Path(directory) / member.checkpoint
+    _inside(file, Path(directory), str(Path(directory) / MANIFEST_NAME), f"members[{member.index}].checkpoint")
+    return file
+
+
+def _inside(file: Path, directory: Path, where: str, field: str) -> None:
+    """Refuse ``file`` unless its real location (symlinks and '..' resolved) lies inside ``directory``."""
+    try:
+        real, root = file.resolve(), directory.resolve()
+    except (OSError, RuntimeError, ValueError) as err:  # a symlink loop, a NUL byte in the path
+        raise ManifestError(f"{where}: field '{field}': expected a file inside the committee directory; "
+                            f"{_quote(str(file))} cannot be resolved: {err}") from None
+    if not real.is_relative_to(root):
+        raise ManifestError(
+            f"{where}: field '{field}': expected a file inside the committee directory {root}; "
+            f"{file} leads to {real}"
+        )
 
 
 def sha256_file(path: str | Path) -> str:
@@ -180,7 +207,7 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
         for t in manifest.tasks
     ]
     doc["uncovered"] = list(manifest.uncovered)
-    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100)
+    text = yaml.dump(doc, Dumper=_AliasFreeDumper, sort_keys=False, default_flow_style=None, width=100)
     path = directory / MANIFEST_NAME
     atomic_write(path, text.encode())
     return path
@@ -194,14 +221,23 @@ def load_manifest(directory: str | Path) -> Manifest:
     if not path.is_file():
         raise ManifestError(f"{where}: no such file (expected a committee directory holding {MANIFEST_NAME})")
     try:
-        doc = yaml.safe_load(path.read_text())
+        loader = _AliasFreeLoader(path.read_text())
+        try:
+            doc = loader.get_single_data()
+        finally:
+            loader.dispose()
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise ManifestError(f"{where}: not readable YAML: {err}") from None
+    except ValueError as err:  # an integer of more than 4300 digits: Python refuses to convert it
+        raise ManifestError(f"{where}: not readable YAML: {_SHORT.repr(str(err))}") from None
     if not isinstance(doc, dict):
         raise ManifestError(f"{where}: expected a mapping at the top level; got {type(doc).__name__}")
     _no_unknown_keys(doc, _TOP_KEYS, where, "top level")
+    if loader.alias_found is not None:
+        raise ManifestError(f"{where}: field '{loader.alias_found[0]}': expected no YAML anchors or aliases "
+                            f"(committee.yaml is written without them); found {loader.alias_found[1]}")
     if doc.get("format") != FORMAT:
-        raise ManifestError(f"{where}: field 'format': expected {FORMAT!r}; got {doc.get('format')!r}")
+        raise ManifestError(f"{where}: field 'format': expected {FORMAT!r}; got {_quote(doc.get('format'))}")
     k = _int(doc, "k", where)
     dim = _int(doc, "param_dim", where)
     if k < 1 or dim < 1:
@@ -247,7 +283,7 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
     """Check a manifest's consistency; with ``directory``, also existing checkpoints against their sha256."""
 
     def fail(field: str, expected: str, got: object) -> None:
-        raise ManifestError(f"{where}: field '{field}': expected {expected}; got {got!r}")
+        raise ManifestError(f"{where}: field '{field}': expected {expected}; got {_quote(got)}")
 
     if not isinstance(m.family, str) or not m.family:
         fail("family", "a non-empty family name", m.family)
@@ -271,13 +307,15 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
             fail(f"{field}.index", f"{i} (members are listed in index order)", mem.index)
         rep = np.asarray(mem.representative)
         if rep.shape != (dim,) or not np.issubdtype(rep.dtype, np.number) or not np.all(np.isfinite(rep)):
-            fail(f"{field}.representative", f"{dim} finite numbers (param_dim)", f"shape {rep.shape}, dtype {rep.dtype}")
+            fail(f"{field}.representative", f"{dim} finite numbers (param_dim)", rep)
         if not isinstance(mem.name, str) or not mem.name:
             fail(f"{field}.name", "a non-empty name", mem.name)
         if mem.checkpoint is not None:
             pure = PurePosixPath(mem.checkpoint)
             if not mem.checkpoint or pure.is_absolute() or ".." in pure.parts:
                 fail(f"{field}.checkpoint", "a path relative to the committee directory, inside it", mem.checkpoint)
+            if directory is not None:
+                _inside(directory / mem.checkpoint, directory, where, f"{field}.checkpoint")
         if mem.sha256 is not None:
             if not isinstance(mem.sha256, str) or not _SHA256.match(mem.sha256):
                 fail(f"{field}.sha256", "64 lowercase hex digits", mem.sha256)
@@ -298,7 +336,7 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
             fail(f"tasks[{i}].split", f"one of {', '.join(SPLITS)}", t.split)
         p = np.asarray(t.params)
         if p.shape != (dim,) or not np.issubdtype(p.dtype, np.number) or not np.all(np.isfinite(p)):
-            fail(f"tasks[{i}].params", f"{dim} finite numbers (param_dim)", f"shape {p.shape}, dtype {p.dtype}")
+            fail(f"tasks[{i}].params", f"{dim} finite numbers (param_dim)", p)
     if len(set(ids)) != len(ids):
         fail("tasks[].task_id", "unique task ids", sorted({x for x in ids if ids.count(x) > 1}))
     known = set(ids)
@@ -313,10 +351,11 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
     for i, mem in enumerate(m.members):
         expected = [ids[j] for j in truth.memberships[i]]
         if sorted(mem.tasks) != sorted(expected):
-            fail(f"members[{i}].tasks", f"the tasks within epsilon of its representative {expected}", mem.tasks)
+            fail(f"members[{i}].tasks", f"the tasks within epsilon of its representative {_SHORT.repr(expected)}",
+                 mem.tasks)
     expected_uncovered = [ids[j] for j in truth.uncovered]
     if sorted(m.uncovered) != sorted(expected_uncovered):
-        fail("uncovered", f"the tasks no representative covers {expected_uncovered}", m.uncovered)
+        fail("uncovered", f"the tasks no representative covers {_SHORT.repr(expected_uncovered)}", m.uncovered)
     if isinstance(m.coverage, bool) or not isinstance(m.coverage, (int, float)) \
             or not math.isclose(m.coverage, truth.coverage, abs_tol=1e-9):  # fmt: skip
         fail("coverage", f"{truth.coverage} (the covered fraction of tasks)", m.coverage)
@@ -330,13 +369,18 @@ def _arrays(doc: dict, directory: Path, where: str, k: int, dim: int, n: int) ->
         return None, None
     ref = doc["arrays"]
     if not isinstance(ref, dict) or set(ref) != {"file", "sha256"}:
-        raise ManifestError(f"{where}: field 'arrays': expected a mapping with 'file' and 'sha256'; got {ref!r}")
+        raise ManifestError(f"{where}: field 'arrays': expected a mapping with 'file' and 'sha256'; "
+                            f"got {_quote(ref)}")
     name, digest = ref["file"], ref["sha256"]
     if not isinstance(name, str) or PurePosixPath(name).name != name or name in ("", ".", ".."):
-        raise ManifestError(f"{where}: field 'arrays.file': expected a file name in the committee directory; got {name!r}")
+        raise ManifestError(f"{where}: field 'arrays.file': expected a file name in the committee directory; "
+                            f"got {_quote(name)}")
     if not isinstance(digest, str) or not _SHA256.match(digest):
-        raise ManifestError(f"{where}: field 'arrays.sha256': expected 64 lowercase hex digits; got {digest!r}")
+        raise ManifestError(f"{where}: field 'arrays.sha256': expected 64 lowercase hex digits; got {_quote(digest)}")
     file = directory / name
+    _inside(file, directory, where, "arrays.file")
+    if not file.is_file():  # a FIFO would block the read, a device would never end
+        raise ManifestError(f"{where}: field 'arrays.file': expected a regular file; {file} is not one")
     try:
         data = file.read_bytes()
     except OSError as err:
@@ -394,9 +438,10 @@ def _mapping(x: object, allowed: set[str], where: str, field: str) -> str:
 
 
 def _no_unknown_keys(d: dict, allowed: set[str], where: str, field: str) -> None:
-    unknown = sorted(str(x) for x in set(d) - allowed)
+    unknown = sorted(str(x)[:_SHORT.maxstring] for x in set(d) - allowed)
     if unknown:
-        raise ManifestError(f"{where}: {field}: unknown field(s) {unknown}; expected only {sorted(allowed)}")
+        raise ManifestError(f"{where}: {field}: unknown field(s) {_SHORT.repr(unknown)}; "
+                            f"expected only {sorted(allowed)}")
 
 
 def _name(field: str | None, key: str) -> str:
@@ -415,21 +460,25 @@ def _get(d: dict, key: str, where: str, field: str | None, optional: bool = Fals
 def _int(d: dict, key: str, where: str, field: str | None = None) -> int:
     v = _get(d, key, where, field)
     if isinstance(v, bool) or not isinstance(v, int):
-        raise ManifestError(f"{where}: field '{_name(field, key)}': expected an integer; got {v!r}")
+        raise ManifestError(f"{where}: field '{_name(field, key)}': expected an integer; got {_quote(v)}")
     return v
 
 
 def _float(d: dict, key: str, where: str, field: str | None = None) -> float:
     v = _get(d, key, where, field)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a number; got {v!r}")
-    return float(v)
+        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a number; got {_quote(v)}")
+    try:
+        return float(v)
+    except OverflowError:  # YAML reads 1 followed by 400 zeros as an int that no float can hold
+        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a number within float64 range; "
+                            f"got {_quote(v)}") from None
 
 
 def _str(d: dict, key: str, where: str, field: str | None = None, optional: bool = False) -> Any:
     v = _get(d, key, where, field, optional)
     if v is not None and not isinstance(v, str):
-        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a string; got {v!r}")
+        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a string; got {_quote(v)}")
     return v
 
 
@@ -438,7 +487,7 @@ def _str_list(d: dict, key: str, where: str, field: str | None = None) -> list[s
     if v is None:
         v = []
     if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
-        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a list of task ids; got {v!r}")
+        raise ManifestError(f"{where}: field '{_name(field, key)}': expected a list of task ids; got {_quote(v)}")
     return list(v)
 
 
@@ -452,7 +501,64 @@ def _list(d: dict, key: str, where: str) -> list:
 def _vector(d: dict, key: str, where: str, field: str, dim: int) -> np.ndarray:
     v = _get(d, key, where, field)
     ok = isinstance(v, list) and len(v) == dim and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-    arr = np.asarray(v, dtype=np.float64) if ok else None
+    try:
+        arr = np.asarray(v, dtype=np.float64) if ok else None
+    except OverflowError:  # an integer beyond float64 range
+        arr = None
     if arr is None or not np.all(np.isfinite(arr)):
-        raise ManifestError(f"{where}: field '{field}.{key}': expected a list of {dim} finite numbers (param_dim); got {v!r}")
+        raise ManifestError(f"{where}: field '{field}.{key}': expected a list of {dim} finite numbers (param_dim); "
+                            f"got {_quote(v)}")
     return arr
+
+
+def _quote(v: object) -> str:
+    """A bad value as a refusal shows it: type, size and the first few items, never longer than a line.
+
+    repr() grows with its input: a list of a million ids, an integer of 400 digits.
+    """
+    if isinstance(v, np.ndarray):
+        return f"an array of shape {v.shape}, dtype {v.dtype}"
+    size = f" of {len(v)} item(s)" if isinstance(v, (list, dict)) else ""
+    return f"{type(v).__name__}{size} {_SHORT.repr(v)}"
+
+
+class _AliasFreeLoader(yaml.SafeLoader):
+    """A SafeLoader that never follows an alias: the first anchor or alias is recorded, with where it is,
+    and each alias is read as null, so nothing can expand while the rest of the file is checked.
+
+    load_manifest refuses a file that had one (after the top-level field check, which names unknown
+    fields first). Recording instead of raising at once lets the refusal name the field it sits in.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.alias_found: tuple[str, str] | None = None  # (dotted field, "alias *a at line 3, column 9")
+        self._path: list[str] = []
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
+        if parent is not None:
+            key = index.value if isinstance(index, yaml.ScalarNode) else "<key>"
+            self._path.append(f"[{index}]" if isinstance(index, int) else f".{key[:_SHORT.maxstring]}")
+        try:
+            event = self.peek_event()
+            if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+                if self.alias_found is None:
+                    what = "alias *" if isinstance(event, yaml.AliasEvent) else "anchor &"
+                    mark = event.start_mark
+                    self.alias_found = ("".join(self._path).lstrip(".") or "<document>",
+                                        f"{what}{event.anchor[:_SHORT.maxstring]} at line {mark.line + 1}, "
+                                        f"column {mark.column + 1}")
+                if isinstance(event, yaml.AliasEvent):
+                    self.get_event()
+                    return yaml.ScalarNode("tag:yaml.org,2002:null", "", event.start_mark, event.end_mark)
+            return super().compose_node(parent, index)
+        finally:
+            if parent is not None:
+                self._path.pop()
+
+
+class _AliasFreeDumper(yaml.SafeDumper):
+    """SafeDumper that writes a shared object twice rather than as an anchor and alias (which the loader refuses)."""
+
+    def ignore_aliases(self, data: object) -> bool:
+        return True

@@ -15,6 +15,15 @@ from dataclasses import dataclass
 import numpy as np
 
 SPLITS = ("train", "test", "all")
+MAX_DESCRIPTION_CHARS = 4096  # far above any real task description; the text model reads only ~256 word pieces
+MAX_QUOTED_CHARS = 64  # how much of a caller's text a refusal repeats (refusals are logged and published)
+
+
+def quoted(text: str) -> str:
+    """repr() of a caller's text, cut to a short prefix: a refusal must not echo a megabyte into every log."""
+    if len(text) <= MAX_QUOTED_CHARS:
+        return repr(text)
+    return f"{text[:MAX_QUOTED_CHARS]!r}... ({len(text)} characters)"
 
 
 class DescriptorError(ValueError):
@@ -65,7 +74,7 @@ class TaskFamily(ABC):
             return list(self._test)
         if split == "all":
             return self._train + self._test
-        raise DescriptorError(f"split must be one of {', '.join(SPLITS)}; got {split!r}")
+        raise DescriptorError(f"split must be one of {', '.join(SPLITS)}; got {quoted(split)}")
 
     def split_of(self, task_id: str) -> str:
         """"train" or "test" for a known task, "" for a task outside both splits."""
@@ -82,17 +91,19 @@ class TaskFamily(ABC):
                 return task
         known = [t.task_id for t in self.tasks("all")]
         shown = ", ".join(known[:6]) + (", ..." if len(known) > 6 else "")
-        raise DescriptorError(f"unknown task id {task_id!r} for family {self.name!r}; expected one of: {shown}")
+        raise DescriptorError(f"unknown task id {quoted(task_id)} for family {self.name!r}; expected one of: {shown}")
 
     def resolve(self, task_id: str = "", params: Sequence[float] | None = None, description: str = "") -> Task:
         """The task a descriptor names, by priority: task_id, then params, then description.
 
-        Validates dimension, finiteness and range; never changes any state. Raises DescriptorError.
+        Validates dimension, finiteness and range, and the length of a description that would be kept or
+        embedded (MAX_DESCRIPTION_CHARS); never changes any state. Raises DescriptorError.
         """
         if task_id:
             return self.get_task(task_id)
-        if params is not None and np.size(params) > 0:
-            return self.task_from_params(self.check_params(params), description)
+        if params is not None and _carries_values(params):
+            theta = self.check_params(params)
+            return self.task_from_params(theta, self.check_description(description))
         if description.strip():
             return self.task_from_description(description.strip())
         raise DescriptorError(
@@ -104,8 +115,11 @@ class TaskFamily(ABC):
         """The parameters as a float64 vector, after checking shape, finiteness and range."""
         try:
             theta = np.asarray(params, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise DescriptorError(f"parameters for {self.name!r} must be {self.param_dim} numbers: {exc}") from None
+        except (TypeError, ValueError):  # ragged, or not numbers (numpy's message would quote the input)
+            raise DescriptorError(
+                f"family {self.name!r} expects {self.param_dim} parameter(s), a flat sequence of numbers; "
+                f"got a {type(params).__name__} that is ragged or not numeric"
+            ) from None
         if theta.ndim != 1 or theta.shape[0] != self.param_dim:
             raise DescriptorError(
                 f"family {self.name!r} expects {self.param_dim} parameter(s); got shape {tuple(theta.shape)}"
@@ -119,6 +133,15 @@ class TaskFamily(ABC):
                 f"parameters for {self.name!r} must lie in [{low}, {high}]; got min {theta.min():.6g}, max {theta.max():.6g}"
             )
         return theta
+
+    def check_description(self, description: str) -> str:
+        """The description itself if it is short enough to keep on a Task or to embed."""
+        if len(description) > MAX_DESCRIPTION_CHARS:
+            raise DescriptorError(
+                f"a description for {self.name!r} must be at most {MAX_DESCRIPTION_CHARS} characters; "
+                f"got {len(description)}"
+            )
+        return description
 
     def check_task(self, task: Task) -> Task:
         """The task itself if it belongs to this family (valid params; a known id where ids matter)."""
@@ -150,3 +173,12 @@ class TaskFamily(ABC):
             f"{type(self).__name__}(name={self.name!r}, param_dim={self.param_dim}, "
             f"train={len(self._train)}, test={len(self._test)})"
         )
+
+
+def _carries_values(params: object) -> bool:
+    """Whether a descriptor's params field holds anything: empty means "no parameters, read on"; a ragged
+    list has no size for numpy, but it is not empty, so check_params gets to say what was expected."""
+    try:
+        return np.size(params) > 0
+    except ValueError:
+        return True

@@ -6,9 +6,10 @@ import re
 
 import numpy as np
 
-from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily, quoted
 
 _ID = re.compile(r"^vel_(\d+(?:\.\d+)?)$")
+_ID_RESOLUTION = 1e-3  # m/s: ids carry the target to 3 decimals, so a task's target may be up to half of it off
 
 
 def velocity_task_id(target: float) -> str:
@@ -58,7 +59,8 @@ class HalfCheetahVelFamily(TaskFamily):
         match = _ID.match(task_id)
         if match is None:
             raise DescriptorError(
-                f"unknown task id {task_id!r} for {self.name!r}: expected 'vel_<target>' with target in [0, 3], e.g. 'vel_1.250'"
+                f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'vel_<target>' with target in [0, 3], "
+                "e.g. 'vel_1.250'"
             )
         target = float(self.check_params([float(match.group(1))])[0])
         for task in self.tasks("all"):
@@ -72,6 +74,18 @@ class HalfCheetahVelFamily(TaskFamily):
             if task.params[0] == target:
                 return task
         return self._make(target, description)
+
+    def check_task(self, task: Task) -> Task:
+        """Valid params and an id that names the same target (to the id's 1 mm/s): the env reports the id."""
+        super().check_task(task)
+        named = float(self.get_task(task.task_id).params[0])
+        target = float(task.params[0])
+        if abs(named - target) > _ID_RESOLUTION / 2 + 1e-9:
+            raise DescriptorError(
+                f"task id {quoted(task.task_id)} of {self.name!r} names target {named:.3f} m/s but its params say "
+                f"{target:.6g}: expected an id and params that agree (as resolve() builds them)"
+            )
+        return task
 
     def target_velocity(self, task: Task) -> float:
         """The target in m/s of a task of this family."""

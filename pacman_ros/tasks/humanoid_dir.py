@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily, quoted
 
 _ID = re.compile(r"^dir_(\d{1,3})$")
 _UNIT_TOLERANCE = 1e-3  # how far |(cos, sin)| may stray from 1 (float32 senders, rounding) before it is refused
@@ -50,7 +50,8 @@ class HumanoidDirFamily(TaskFamily):
         match = _ID.match(task_id)
         if match is None or int(match.group(1)) >= 360:
             raise DescriptorError(
-                f"unknown task id {task_id!r} for {self.name!r}: expected 'dir_<degrees>' with degrees 0 to 359, e.g. 'dir_090'"
+                f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'dir_<degrees>' with degrees 0 to 359, "
+                "e.g. 'dir_090'"
             )
         return self._make(int(match.group(1)))
 
@@ -66,6 +67,20 @@ class HumanoidDirFamily(TaskFamily):
     def task_from_params(self, params: np.ndarray, description: str = "") -> Task:
         degrees = math.degrees(math.atan2(params[1], params[0])) % 360.0
         return Task(direction_task_id(degrees), params, description or f"walk towards {degrees:.1f} degrees")
+
+    def check_task(self, task: Task) -> Task:
+        """Valid params and an id that names the same direction (to the id's whole degree): the env reports the id."""
+        super().check_task(task)
+        self.get_task(task.task_id)  # DescriptorError unless the id is 'dir_<degrees>'
+        named = int(_ID.match(task.task_id).group(1))  # type: ignore[union-attr]
+        degrees = math.degrees(math.atan2(task.params[1], task.params[0]))
+        off = (degrees - named + 180.0) % 360.0 - 180.0
+        if abs(off) > 0.5 + 1e-9:
+            raise DescriptorError(
+                f"task id {quoted(task.task_id)} of {self.name!r} names {named} degrees but its params point to "
+                f"{degrees % 360.0:.1f}: expected an id and params that agree (as resolve() builds them)"
+            )
+        return task
 
     def direction(self, task: Task) -> np.ndarray:
         """The unit vector of a task's direction."""

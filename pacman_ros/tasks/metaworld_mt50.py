@@ -156,7 +156,7 @@ class MetaWorldMT50Family(TaskFamily):
 
     def task_from_description(self, description: str) -> Task:
         """A shipped description gives its task (no model needed); new text is embedded with MiniLM."""
-        known = self._known_description(description)
+        known = self._known_description(self.check_description(description))
         if known is not None:
             return known
         params = self.check_params(default_embedder().embed([description])[0].astype(np.float64))
@@ -185,7 +185,7 @@ class MetaWorldMT50Phi3Family(MetaWorldMT50Family):
 
     def task_from_description(self, description: str) -> Task:
         """New text cannot be embedded with Phi-3 here: it goes to the nearest known task under MiniLM."""
-        known = self._known_description(description)
+        known = self._known_description(self.check_description(description))
         if known is not None:
             return known
         from pacman_ros.tasks.registry import get_family  # the registry imports this module lazily

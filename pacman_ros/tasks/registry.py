@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from functools import lru_cache
 
-from pacman_ros.tasks.family import DescriptorError, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, TaskFamily, quoted
 
 # name -> "module:class"; modules load on first use, so asking for one family never imports another's data.
 _FAMILIES: dict[str, str] = {
@@ -25,7 +25,7 @@ def family_names() -> list[str]:
 def get_family(name: str) -> TaskFamily:
     """The family registered under ``name`` with its default (seeded) configuration; one shared instance per name."""
     if name not in _FAMILIES:
-        raise DescriptorError(f"unknown task family {name!r}; expected one of: {', '.join(family_names())}")
+        raise DescriptorError(f"unknown task family {quoted(name)}; expected one of: {', '.join(family_names())}")
     module_name, class_name = _FAMILIES[name].split(":")
     family_cls = getattr(importlib.import_module(module_name), class_name)
     return family_cls()

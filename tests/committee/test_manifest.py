@@ -203,3 +203,57 @@ def test_a_sidecar_with_pickled_objects_is_refused(tmp_path: Path, phi3_train: t
     path.write_text(yaml.safe_dump(doc))
     with pytest.raises(ManifestError, match="representatives"):
         load_manifest(tmp_path)
+
+
+def test_yaml_anchors_and_aliases_are_refused_and_never_written(tmp_path: Path) -> None:
+    path = write_manifest(tmp_path, velocity_manifest())
+    text = path.read_text()
+    assert "&" not in text and "*" not in text
+    path.write_text(text.replace("norm: linf", "norm: &n linf").replace("method: gia", "method: *n"))
+    with pytest.raises(ManifestError, match=r"field 'norm': expected no YAML anchors or aliases.*anchor &n at line"):
+        load_manifest(tmp_path)
+    path.write_text(text.replace("method: gia", "method: *n"))  # an alias without its anchor
+    with pytest.raises(ManifestError, match=r"field 'method': .*alias \*n"):
+        load_manifest(tmp_path)
+
+
+def test_refusals_quote_a_bounded_summary_of_the_value(tmp_path: Path) -> None:
+    path = write_manifest(tmp_path, velocity_manifest())
+    text = path.read_text()
+    path.write_text(text.replace("family: halfcheetah_vel", "family: [" + "'abc', " * 50_000 + "]"))
+    with pytest.raises(ManifestError, match=r"field 'family': expected a string; got list of 50000 item\(s\)") as err:
+        load_manifest(tmp_path)
+    assert len(str(err.value)) < 500
+    path.write_text(text.replace("epsilon: 0.3", "epsilon: 1" + "0" * 400))
+    with pytest.raises(ManifestError, match="'epsilon': expected a number within float64 range") as err:
+        load_manifest(tmp_path)
+    assert len(str(err.value)) < 500
+
+
+@pytest.mark.parametrize("link", ["file", "directory"])
+def test_a_checkpoint_that_leads_outside_the_committee_is_refused(link: str, tmp_path: Path) -> None:
+    outside, committee = tmp_path / "outside", tmp_path / "committee"
+    (outside / "members").mkdir(parents=True)
+    (outside / "members" / "member_0.safetensors").write_bytes(b"weights")
+    m = velocity_manifest()
+    m.members[0].checkpoint = "members/member_0.safetensors"
+    write_manifest(committee, m)
+    if link == "directory":
+        (committee / "members").symlink_to(outside / "members")
+    else:
+        (committee / "members").mkdir()
+        (committee / "members" / "member_0.safetensors").symlink_to(outside / "members" / "member_0.safetensors")
+    with pytest.raises(ManifestError, match=r"members\[0\]\.checkpoint.*inside the committee directory"):
+        load_manifest(committee)
+    with pytest.raises(ManifestError, match=r"members\[0\]\.checkpoint"):
+        checkpoint_path(committee, m.members[0])
+
+
+def test_a_checkpoint_symlink_that_stays_inside_the_committee_is_accepted(tmp_path: Path) -> None:
+    m = velocity_manifest()
+    m.members[0].checkpoint = "members/latest.safetensors"
+    (tmp_path / "members").mkdir()
+    (tmp_path / "members" / "step_100.safetensors").write_bytes(b"weights")
+    (tmp_path / "members" / "latest.safetensors").symlink_to("step_100.safetensors")
+    write_manifest(tmp_path, m)
+    assert checkpoint_path(tmp_path, load_manifest(tmp_path).members[0]) == tmp_path / m.members[0].checkpoint

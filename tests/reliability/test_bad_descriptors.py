@@ -160,11 +160,6 @@ NEW_PARAMS = {  # valid parameters of no known task: resolve() builds a new Task
 }
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "tasks: resolve() puts no limit on description length: with valid new params a 1 MB description is kept on "
-    "the Task (and travels on with it); for metaworld_mt50 a new 1 MB description goes to the text model "
-    "(about 0.7 s of CPU each, and MiniLM silently keeps only its first 256 word pieces). Expected: "
-    "DescriptorError naming the limit, before any embedding."))
 @pytest.mark.parametrize("name, with_params", [
     ("halfcheetah_vel", True), ("humanoid_dir", True), ("metaworld_mt50", True), ("metaworld_mt50", False),
 ])
@@ -179,10 +174,6 @@ def test_a_one_megabyte_description_is_refused_before_embedding(name: str, with_
     assert_reason(caught.value, family.name)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "tasks: the refusal of an unknown task id echoes the whole id (get_task: {task_id!r}), so a 1 MB id gives a "
-    "1 MB error message, logged and sent as a diagnostic at every refusal (a flood fills logs at MB/s). "
-    "Expected: the reason quotes a bounded prefix of the id."))
 def test_the_reason_for_a_huge_unknown_id_stays_small(family: TaskFamily) -> None:
     with pytest.raises(DescriptorError) as caught:
         family.resolve(task_id="#" * ONE_MB)
@@ -192,19 +183,11 @@ def test_the_reason_for_a_huge_unknown_id_stays_small(family: TaskFamily) -> Non
 RAGGED = [[1.0], [0.0, 1.0]]  # not possible from a ROS float64[] field; possible from a Python caller
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "tasks: TaskFamily.resolve(params=[[1.0], [0.0, 1.0]]) (ragged) raises numpy's own ValueError "
-    "('inhomogeneous shape') from np.size() before check_params runs, with no word of what was expected. "
-    "Expected: DescriptorError 'expects 2 parameter(s)'."))
 def test_ragged_params_get_a_descriptor_error() -> None:
     with pytest.raises(DescriptorError, match="expects 2 parameter"):
         get_family("humanoid_dir").resolve(params=RAGGED)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "committee: select_member(theta=[[1.0], [0.0, 1.0]]) (ragged) refuses it, but building the message calls "
-    "np.shape(theta), which raises numpy's own ValueError ('inhomogeneous shape') instead. Expected: the usual "
-    "'task parameters must be a vector of length d' ValueError."))
 def test_ragged_theta_gets_the_usual_reason() -> None:
     with pytest.raises(ValueError, match="vector of length 2"):
         select_member(RAGGED, get_family("humanoid_dir").params_matrix()[:3], 0.5)  # type: ignore[arg-type]
@@ -372,12 +355,6 @@ def test_after_bad_tasks_the_env_steps_exactly_like_one_that_never_saw_them(sim_
     twin.close()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "tasks: check_task() validates a Task's params but not that its id agrees with them, for the families whose "
-    "ids encode the parameter (halfcheetah_vel 'vel_<m/s>', humanoid_dir 'dir_<deg>'). TaskEnv.set_task(Task("
-    "'vel_1.000', [2.5])) is accepted: the env rewards 2.5 m/s and reports task_id vel_1.000 on every step. "
-    "Only reachable by a caller that builds Task itself (resolve() always builds consistent ones). Expected: "
-    "DescriptorError naming the id and the params."))
 @pytest.mark.parametrize("name, task", [
     ("halfcheetah_vel", Task("vel_1.000", [2.5])),
     ("humanoid_dir", Task("dir_000", [0.0, 1.0])),

@@ -259,11 +259,6 @@ def test_generated_damage_is_refused_or_loads_a_consistent_committee(committee: 
     check()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "committee: an integer too large for a float64 (YAML reads 1 followed by 400 zeros as a Python int) in "
-    "epsilon or coverage (_float: float(v)) or in a representative or task params (_vector: np.asarray) "
-    "escapes load_manifest as OverflowError 'int too large to convert to float', which is not a ValueError, "
-    "so a node that catches ManifestError/ValueError crashes. Expected: ManifestError naming the field."))
 @pytest.mark.parametrize("place", [
     ("epsilon",), ("coverage",), ("members", 0, "representative"), ("tasks", 0, "params"),
 ])
@@ -324,11 +319,6 @@ def test_a_yaml_alias_bomb_in_an_unknown_field_is_refused_quickly(committee: Pat
     assert time.monotonic() - start < 2.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "committee: refusals quote the offending value with repr() (e.g. _str_list: 'got {v!r}'), and repr() "
-    "expands YAML aliases: an 'uncovered:' alias bomb of 261 bytes (6 levels) gives a 2.8 MB message, 7 levels "
-    "25 MB in 2.4 s; 10 levels (under 500 bytes of YAML) would take about 30 min and 18 GB for the message alone. "
-    "Expected: a bounded message (quote a type and a length, or a truncated repr)."))
 def test_a_yaml_alias_bomb_in_a_checked_field_gets_a_bounded_reason(committee: Path) -> None:
     text = (committee / MANIFEST_NAME).read_text()
     start = text.index("uncovered:")
@@ -372,12 +362,6 @@ def test_a_member_file_that_is_a_pickle_passes_the_hash_but_never_loads(committe
     assert not marker.exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "committee: the manifest refuses checkpoint paths that are absolute or use '..' ('a path relative to the "
-    "committee directory, inside it') but follows symlinks: members/member_0.safetensors -> a file outside the "
-    "directory passes load_manifest (its sha256 is computed through the link) and checkpoint_path() returns it. "
-    "Expected: ManifestError unless the resolved path lies inside the committee directory (the graph's "
-    "allowed-directories check must resolve symlinks too)."))
 def test_a_member_symlinked_outside_the_committee_is_refused(committee: Path, tmp_path: Path) -> None:
     outside = tmp_path / "outside.safetensors"
     member_file = committee / "members" / "member_0.safetensors"

@@ -1,12 +1,11 @@
 """A simulator whose state goes NaN (or beyond MuJoCo's 1e10 limit) in the middle of an episode.
 
 The product requirement is "episode ended and reported, never a crash"; the sim node builds on what
-TaskEnv.step returns. What holds today: MuJoCo notices the bad state, counts a warning and silently resets
-the model to its initial pose (its auto-reset), so step() does not crash and its observation is finite
-(the reward too, but for one case noted below). What does not:
-TaskEnv does not look at those warnings, so the episode goes on from a teleported state, with nothing in
-terminated / truncated / info to say so (and the sim node's finiteness check on obs and reward cannot see
-it either). That half is written as a strict xfail until TaskEnv reports it.
+TaskEnv.step returns. MuJoCo notices the bad state, counts a warning and silently resets the model to its
+initial pose (its auto-reset), so step() does not crash and its observation is finite (the reward too, but
+for one case noted below): a finiteness check on obs and reward cannot see it. TaskEnv reads those
+warnings: the step ends the episode (truncated, with info["fault"] saying why) and the next one needs a
+reset.
 """
 
 from __future__ import annotations
@@ -62,22 +61,16 @@ def test_a_bad_state_never_crashes_the_step_and_mujoco_detects_it(sim_family_nam
     env.close()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "sim_bridge: TaskEnv.step() does not detect MuJoCo's instability warnings (mjWARN_BADQPOS / BADQVEL / "
-    "BADQACC): MuJoCo resets the model to its initial pose and the episode goes on with terminated=False, "
-    "truncated=False and nothing in info; the sim node's isfinite(obs, reward) check cannot see it. Expected: "
-    "the step that hit the instability ends the episode (terminated or truncated, and info saying why) and "
-    "step() then needs a reset. E.g. compare data.warning[...].number before and after the inner step, or "
-    "disable MuJoCo's auto-reset (mjDSBL_AUTORESET) so NaN reaches obs and reward."))
 @pytest.mark.parametrize("case", sorted(CORRUPTIONS))
 def test_a_bad_state_ends_the_episode(sim_family_name: str, case: str, mujoco_log_here: Path,
                                       start_episode: Callable) -> None:
     corrupt, _ = CORRUPTIONS[case]
     env = start_episode(sim_family_name, 0, 5)
     corrupt(env.unwrapped.data)
-    _, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape))
+    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
     try:
         assert terminated or truncated, "the episode went on from MuJoCo's silent reset"
+        assert isinstance(info.get("fault"), str) and "unstable" in info["fault"], info.get("fault")
         with pytest.raises(RuntimeError, match="reset"):
             env.step(np.zeros(env.action_space.shape))
     finally:

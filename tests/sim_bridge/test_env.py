@@ -150,3 +150,26 @@ def test_make_env_defaults_to_the_first_training_task_and_refuses_unknown_famili
     assert env.task.task_id == get_family("humanoid_dir").tasks()[0].task_id
     with pytest.raises(DescriptorError, match="unknown task family"):
         make_env("ant_goal")
+
+
+@pytest.mark.parametrize("name", ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50"])
+def test_simulator_faults_end_the_episode_with_a_reason_every_time(name: str, tmp_path, monkeypatch) -> None:
+    """MuJoCo's auto-reset clears its warning counter and counts again (1 -> 1): a repeat fault is still seen."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to MUJOCO_LOG.TXT in the working directory
+    env = make_env(name, seed=0)
+    zero = np.zeros(env.action_space.shape)
+    env.reset()
+    for _ in range(3):
+        assert "fault" not in env.step(zero)[4]  # a healthy step carries no fault
+    for _ in range(2):  # the same fault in two episodes running
+        env.unwrapped.data.qvel[:] = np.nan
+        _, _, _, truncated, info = env.step(zero)
+        assert truncated and "qvel" in info["fault"] and "mjWARN_BADQVEL" in info["fault"]
+        with pytest.raises(RuntimeError, match="reset"):
+            env.step(zero)
+        env.reset()
+    nan_action = zero.copy()
+    nan_action[0] = np.nan  # the Gymnasium families turn it into a NaN reward, Meta-World into a bad qacc
+    _, _, _, truncated, info = env.step(nan_action)
+    assert truncated and info["fault"].startswith("simulator")
+    env.close()

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pacman_ros.tasks.family import DescriptorError, Task
+from pacman_ros.tasks.family import MAX_DESCRIPTION_CHARS, DescriptorError, Task
 from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
 from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
@@ -124,3 +124,26 @@ def test_check_task_refuses_a_task_of_another_family() -> None:
         get_family("humanoid_dir").check_task(get_family("halfcheetah_vel").tasks()[0])
     with pytest.raises(DescriptorError, match="expected a Task"):
         get_family("halfcheetah_vel").check_task("vel_1.000")  # type: ignore[arg-type]
+
+
+def test_descriptions_are_limited_where_they_are_kept() -> None:
+    family = get_family("halfcheetah_vel")
+    ok = "x" * MAX_DESCRIPTION_CHARS
+    assert family.resolve(params=[1.2345], description=ok).description == ok
+    with pytest.raises(DescriptorError, match=f"at most {MAX_DESCRIPTION_CHARS} characters"):
+        family.resolve(params=[1.2345], description=ok + "x")
+    assert family.resolve(task_id="vel_1.000", description=ok + "x").task_id == "vel_1.000"  # the id wins
+
+
+def test_tasks_built_by_resolve_agree_with_their_ids_and_hand_built_ones_must_too() -> None:
+    cheetah, humanoid = get_family("halfcheetah_vel"), get_family("humanoid_dir")
+    rng = np.random.default_rng(0)
+    for v in np.concatenate([rng.uniform(0.0, 3.0, 500), [0.0, 0.0005, 2.9995, 3.0]]):
+        cheetah.check_task(cheetah.resolve(params=[v]))
+    for a in np.concatenate([rng.uniform(0.0, 2 * np.pi, 500), np.radians([0.5, 359.5, 359.99])]):
+        humanoid.check_task(humanoid.resolve(params=[np.cos(a), np.sin(a)]))
+    assert cheetah.check_task(Task("vel_1.5", [1.5])).task_id == "vel_1.5"  # same target, another spelling
+    for family, task in [(cheetah, Task("vel_1.000", [1.0006])), (humanoid, Task("dir_090", [1.0, 0.0])),
+                         (cheetah, Task("custom", [1.0]))]:  # fmt: skip
+        with pytest.raises(DescriptorError, match=family.name):
+            family.check_task(task)

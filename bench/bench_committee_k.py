@@ -28,7 +28,8 @@ FAMILY = "halfcheetah_vel"
 
 
 def run(k: int, epsilon: float, steps: int, out: Path, args: argparse.Namespace) -> dict:
-    cfg = SACConfig(learning_starts=args.learning_starts, threads=args.threads, seed=args.seed)
+    cfg = SACConfig(learning_starts=args.learning_starts, threads=args.threads, seed=args.seed,
+                    matmul_dtype=args.matmul_dtype)
     start = time.perf_counter()
     report = train_committee(FAMILY, k, epsilon, "gia", steps, out, seed=args.seed, config=cfg,
                              progress=not args.no_progress, force=True)
@@ -50,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=3, help="evaluation episodes per member and test target")
     p.add_argument("--threads", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--matmul-dtype", choices=("auto", "float32", "bfloat16"), default="auto")
     p.add_argument("--out", type=Path, help="keep the committees here (default: a temporary directory)")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = [run(3, args.epsilon, args.total_steps // 3, base / "k3", args),
                 run(1, 1.5, args.total_steps, base / "k1", args)]
     print(f"\n{FAMILY}, {args.total_steps} env steps per committee, {args.episodes} episodes per test target, "
-          f"seed {args.seed}, load 1m {os.getloadavg()[0]:.2f}")
+          f"seed {args.seed}, matmul {args.matmul_dtype}, load 1m {os.getloadavg()[0]:.2f}")
     print(f"{'K':>2} {'steps/member':>12} {'train s':>8} {'steps/s':>8} {'test covered':>12} "
           f"{'selector':>9} {'oracle':>9}")
     for r in rows:

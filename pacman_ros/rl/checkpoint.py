@@ -18,8 +18,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -29,6 +27,7 @@ import torch
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
+from pacman_ros.committee.manifest import atomic_write
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
 FORMAT = "pacman-policy/1"
@@ -172,16 +171,7 @@ def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np
     header = {"format": FORMAT, "meta": meta.to_dict(), "weights_sha256": weights_sha256(tensors)}
     data = st_save(tensors, metadata={METADATA_KEY: json.dumps(header, sort_keys=True, allow_nan=False)})
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, data)
     return path
 
 

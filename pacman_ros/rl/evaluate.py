@@ -105,15 +105,20 @@ def select_tasks(family: TaskFamily, split: str, task_ids: Sequence[str] | None)
     return family.tasks(split) if task_ids is None else [family.get_task(t) for t in task_ids]
 
 
-def evaluate_committee(directory: str | Path, split: str = "test", episodes: int = 5, seed: int = 0,
-                       task_ids: Sequence[str] | None = None,
-                       on_task: Callable[[TaskEvaluation], None] | None = None) -> list[TaskEvaluation]:
-    """Selector and oracle on every task of `split` (or of `task_ids`), covered or not."""
+def _setup(directory: str | Path, split: str, task_ids: Sequence[str] | None, seed: int):
+    """The committee, its family, the member policies, the tasks to score and one env to score them in."""
     from sim_bridge.env import make_env
 
     manifest, family, policies = load_committee(directory)
     tasks = select_tasks(family, split, task_ids)
-    env = make_env(family, tasks[0] if tasks else None, seed=seed)
+    return manifest, family, policies, tasks, make_env(family, tasks[0] if tasks else None, seed=seed)
+
+
+def evaluate_committee(directory: str | Path, split: str = "test", episodes: int = 5, seed: int = 0,
+                       task_ids: Sequence[str] | None = None,
+                       on_task: Callable[[TaskEvaluation], None] | None = None) -> list[TaskEvaluation]:
+    """Selector and oracle on every task of `split` (or of `task_ids`), covered or not."""
+    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
     results = []
     for task in tasks:
         scores = [run_episodes(p, env, task, episodes, seed + EVAL_SEED_OFFSET) for p in policies]
@@ -132,11 +137,7 @@ def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetun
              episodes: int = 5, seed: int = 0, config: SACConfig | None = None, task_ids: Sequence[str] | None = None,
              on_task: Callable[[FewShotResult], None] | None = None) -> list[FewShotResult]:
     """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after."""
-    from sim_bridge.env import make_env
-
-    manifest, family, policies = load_committee(directory)
-    tasks = select_tasks(family, split, task_ids)
-    env = make_env(family, tasks[0] if tasks else None, seed=seed)
+    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
     results = []
     for task in tasks:
         trials = [run_episodes(p, env, task, shots, seed + FEW_SHOT_SEED_OFFSET) for p in policies]

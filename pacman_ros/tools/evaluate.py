@@ -19,16 +19,7 @@ from pacman_ros.rl.checkpoint import CheckpointError
 from pacman_ros.rl.evaluate import as_json, evaluate_committee, few_shot, summarize
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.tasks.family import DescriptorError
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text}")
-    return value
+from pacman_ros.tools.train import positive_int
 
 
 def parser() -> argparse.ArgumentParser:
@@ -38,13 +29,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--split", choices=("train", "test", "all"), default="test", help="which tasks (default test)")
     p.add_argument("--tasks", metavar="ID,ID", type=lambda t: [x for x in t.split(",") if x],
                    help="evaluate these task ids instead of a split")
-    p.add_argument("--episodes", type=_positive_int, default=5, help="evaluation episodes per member and task (default 5)")
-    p.add_argument("--few-shot", type=_positive_int, metavar="N",
+    p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes per member and task (default 5)")
+    p.add_argument("--few-shot", type=positive_int, metavar="N",
                    help="few-shot mode: try every member N episodes per task, keep the best")
-    p.add_argument("--finetune-steps", type=_positive_int, metavar="M",
+    p.add_argument("--finetune-steps", type=positive_int, metavar="M",
                    help="with --few-shot: fine-tune the kept member M env steps on the task")
     p.add_argument("--seed", type=int, default=0, help="episode reset seeds start here (default 0)")
-    p.add_argument("--threads", type=_positive_int, default=min(2, os.cpu_count() or 1), help="torch threads for fine-tuning")
+    p.add_argument("--threads", type=positive_int, default=min(2, os.cpu_count() or 1), help="torch threads for fine-tuning")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p

@@ -23,7 +23,8 @@ from pacman_ros.rl.trainer import TrainingError, train_committee
 from pacman_ros.tasks.family import DescriptorError
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (shared by pacman-train and pacman-eval)."""
     try:
         value = int(text)
     except ValueError:
@@ -33,7 +34,8 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
     try:
         value = float(text)
     except ValueError:
@@ -57,24 +59,24 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pacman-train", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
     p.add_argument("--family", required=True, help="task family (e.g. halfcheetah_vel)")
-    p.add_argument("--k", type=_positive_int, required=True, help="committee size")
-    p.add_argument("--epsilon", type=_positive_float, required=True, help="cover radius")
+    p.add_argument("--k", type=positive_int, required=True, help="committee size")
+    p.add_argument("--epsilon", type=positive_float, required=True, help="cover radius")
     p.add_argument("--method", choices=METHODS, default="gia", help="cover method (default gia)")
     p.add_argument("--norm", choices=NORMS, default="linf", help="cover distance (default linf)")
-    p.add_argument("--steps", type=_positive_int, required=True, help="env steps per member")
+    p.add_argument("--steps", type=positive_int, required=True, help="env steps per member")
     p.add_argument("--out", required=True, help="committee directory to write (or resume)")
     p.add_argument("--seed", type=int, default=0, help="seed of the cover method, networks and envs (default 0)")
     p.add_argument("--force", action="store_true", help="start afresh even if --out holds another committee")
-    p.add_argument("--learning-starts", type=_positive_int, default=SACConfig.learning_starts,
+    p.add_argument("--learning-starts", type=positive_int, default=SACConfig.learning_starts,
                    help=f"random-action steps per member before updates (default {SACConfig.learning_starts})")
-    p.add_argument("--batch-size", type=_positive_int, default=SACConfig.batch_size, help="default 256")
+    p.add_argument("--batch-size", type=positive_int, default=SACConfig.batch_size, help="default 256")
     p.add_argument("--hidden", type=_hidden, default=SACConfig.hidden, help="hidden widths (default 256,256)")
     p.add_argument("--matmul-dtype", choices=("auto", "float32", "bfloat16"), default="auto",
                    help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)")
     p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
-    p.add_argument("--threads", type=_positive_int, default=min(2, os.cpu_count() or 1),
-                   help="torch threads (default min(2, cores): 2 were fastest on a 2-core machine)")
-    p.add_argument("--save-every", type=_positive_int, default=None, help="checkpoint interval in steps per member")
+    p.add_argument("--threads", type=positive_int, default=min(2, os.cpu_count() or 1),
+                   help="torch threads (default min(2, cores): fastest on an idle 2-core machine; 1 when other work shares the cores)")
+    p.add_argument("--save-every", type=positive_int, default=None, help="checkpoint interval in steps per member")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     return p

@@ -18,7 +18,7 @@ import csv
 import sys
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,10 +60,21 @@ def member_checkpoint_name(index: int) -> str:
     return f"{MEMBERS_DIR}/member_{index}.safetensors"
 
 
-def cover_manifest(family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int) -> Manifest:
-    """The untrained committee: a cover of the family's training tasks as a manifest."""
-    tasks = family.tasks("train")
-    cover = build_cover(family.params_matrix("train"), k, epsilon, method=method, norm=norm, seed=seed)  # type: ignore[arg-type]
+def training_tasks(family: TaskFamily, task_ids: Sequence[str] | None = None) -> list[Task]:
+    """The family's training split, or the named tasks (any the family knows; DescriptorError otherwise)."""
+    if task_ids is None:
+        return family.tasks("train")
+    if len(set(task_ids)) != len(task_ids) or not task_ids:
+        raise TrainingError(f"expected distinct task ids to train on; got {list(task_ids)}")
+    return [family.get_task(t) for t in task_ids]
+
+
+def cover_manifest(family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,
+                   task_ids: Sequence[str] | None = None) -> Manifest:
+    """The untrained committee: a cover of the family's training tasks (or of `task_ids`) as a manifest."""
+    tasks = training_tasks(family, task_ids)
+    params = np.stack([t.params for t in tasks])
+    cover = build_cover(params, k, epsilon, method=method, norm=norm, seed=seed)  # type: ignore[arg-type]
     entries = [TaskEntry(t.task_id, t.params, "train") for t in tasks]
     manifest = manifest_from_cover(cover, family.name, entries, method, seed)
     empty = [m.index for m in manifest.members if not m.tasks]
@@ -73,17 +84,21 @@ def cover_manifest(family: TaskFamily, k: int, epsilon: float, method: str, norm
     return manifest
 
 
-def _same_settings(m: Manifest, family: str, k: int, epsilon: float, method: str, norm: str, seed: int) -> bool:
-    return (m.family, m.k, m.method, m.norm, m.seed) == (family, k, method, norm, seed) and np.isclose(m.epsilon, epsilon)
+def _same_settings(m: Manifest, family: str, k: int, epsilon: float, method: str, norm: str, seed: int,
+                   task_ids: list[str]) -> bool:
+    return ((m.family, m.k, m.method, m.norm, m.seed) == (family, k, method, norm, seed)
+            and np.isclose(m.epsilon, epsilon) and [t.task_id for t in m.tasks] == task_ids)
 
 
 def train_committee(family_name: str, k: int, epsilon: float, method: str, steps: int, out: str | Path, *,
                     seed: int = 0, norm: str = "linf", config: SACConfig | None = None, save_every: int = 0,
                     progress: bool = True, force: bool = False,
-                    on_episode: Callable[[EpisodeRecord], None] | None = None) -> TrainReport:
+                    on_episode: Callable[[EpisodeRecord], None] | None = None,
+                    task_ids: Sequence[str] | None = None) -> TrainReport:
     """Cover, train `steps` env steps per member (resuming if `out` holds this committee), write everything.
 
     force: start afresh even if `out` holds a committee trained with other settings.
+    task_ids: train on these tasks of the family instead of its training split (small pipelines, tests).
     """
     from sim_bridge.env import make_env  # the simulators load only when training actually starts
 
@@ -91,8 +106,8 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         raise TrainingError(f"steps must be >= 1; got {steps}")
     out = Path(out)
     family = get_family(family_name)
-    manifest = _existing_or_new(out, family, k, epsilon, method, norm, seed, force)
-    tasks: list[Task] = family.tasks("train")
+    tasks: list[Task] = training_tasks(family, task_ids)
+    manifest = _existing_or_new(out, family, k, epsilon, method, norm, seed, force, task_ids)
     index_of = {t.task_id: i for i, t in enumerate(tasks)}
     member_tasks = [[index_of[t] for t in m.tasks] for m in manifest.members]
 
@@ -103,7 +118,7 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
     resumed = any(m.checkpoint for m in manifest.members)
     done = min(read_checkpoint(checkpoint_path(out, m))[0].steps for m in manifest.members) if resumed else 0
     remaining = max(steps - done, 0)
-    learner = EnsembleSAC(k, obs_dim, space.shape[0], family.params_matrix("train"), space.low, space.high, cfg,
+    learner = EnsembleSAC(k, obs_dim, space.shape[0], np.stack([t.params for t in tasks]), space.low, space.high, cfg,
                           capacity=max(remaining, 1))
     if resumed:
         for j, m in enumerate(manifest.members):
@@ -158,11 +173,12 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
 
 
 def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,
-                     force: bool) -> Manifest:
+                     force: bool, task_ids: Sequence[str] | None = None) -> Manifest:
     """The committee in `out` when it was made with these settings, else a new cover (written right away)."""
     if (out / MANIFEST_NAME).exists() and not force:
         existing = load_manifest(out)
-        if not _same_settings(existing, family.name, k, epsilon, method, norm, seed):
+        wanted = [t.task_id for t in training_tasks(family, task_ids)]
+        if not _same_settings(existing, family.name, k, epsilon, method, norm, seed, wanted):
             raise TrainingError(
                 f"{out} holds a committee made with other settings (family={existing.family}, k={existing.k}, "
                 f"epsilon={existing.epsilon}, method={existing.method}, norm={existing.norm}, seed={existing.seed}); "
@@ -170,7 +186,7 @@ def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, meth
         if all(m.checkpoint for m in existing.members) or not any(m.checkpoint for m in existing.members):
             return existing
         raise TrainingError(f"{out}: only some members have checkpoints; use --force to start afresh")
-    manifest = cover_manifest(family, k, epsilon, method, norm, seed)
+    manifest = cover_manifest(family, k, epsilon, method, norm, seed, task_ids)
     write_manifest(out, manifest)
     return manifest
 

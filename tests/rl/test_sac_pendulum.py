@@ -42,4 +42,5 @@ def test_pendulum_learns(tmp_path: Path) -> None:
                 done = terminated or truncated
             returns.append(total)
         scores.append(float(np.mean(returns)))
+    print(f"deterministic mean return per member: {scores}")
     assert np.mean(scores) > -400, f"members scored {scores}"

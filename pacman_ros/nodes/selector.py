@@ -5,7 +5,7 @@ embeds) and the committee manifest's cover picks the member (nearest representat
 manifest's norm; ``covered`` says whether it lies within epsilon). The node publishes the answer on
 /pacman/selection, latched, with a sequence that grows by one per selection. A descriptor that does
 not describe a task is refused: the reason is logged and published on /diagnostics, and the current
-selection stays.
+selection stays. A selector restarted in a running graph resumes the task the sim reports.
 """
 
 from __future__ import annotations
@@ -13,18 +13,22 @@ from __future__ import annotations
 from pathlib import Path
 
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_ros.nodes.committee_loader import load_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics
 from pacman_ros.nodes.parameters import declare
-from pacman_ros.nodes.qos import SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.wire import stamp_now, to_wire
 from pacman_ros.tasks.family import DescriptorError, Task
 
 STATUS_PERIOD_S = 1.0
+START_POLL_S = 0.25
+START_MAX_WAIT_S = 5.0  # with no sim reporting by then, select the start-up task anyway
+SIM_TASK_KEY, SIM_MEMBER_KEY = "task_id", "selected_member"  # what pacman-sim's status reports
 
 
 class SelectorNode(Node):
@@ -35,9 +39,15 @@ class SelectorNode(Node):
         directory = declare(self, "committee", "", "Committee directory (committee.yaml plus one checkpoint per member).",
                             read_only=True)
         initial = declare(self, "task_id", "", "Task selected at start-up before any /pacman/task descriptor "
-                          "(a task id of the committee's family); empty: wait for a descriptor.", read_only=True)
+                          "(a task id of the committee's family); empty: wait for a descriptor. A selector that "
+                          "restarts in a running graph resumes the sim's current task instead.", read_only=True)
         self.committee_dir = str(Path(directory).resolve()) if directory else ""
         self.manifest, self.family = load_committee(directory)
+        try:
+            self.initial_task = self.family.resolve(task_id=initial) if initial else None
+        except DescriptorError as err:
+            raise ConfigurationError(f"parameter 'task_id': {err}") from None
+        self.sim_task: str | None = None  # the task a sim reports following ("" for none yet); None: no report yet
         self.sequence = 0
         self.current: CommitteeSelection | None = None
         self.refused = 0
@@ -46,14 +56,43 @@ class SelectorNode(Node):
         self.publisher = self.create_publisher(CommitteeSelection, SELECTION_TOPIC, TOPIC_QOS[SELECTION_TOPIC])
         self.create_subscription(TaskDescriptor, TASK_TOPIC, self.on_descriptor, TOPIC_QOS[TASK_TOPIC])
         self.create_timer(STATUS_PERIOD_S, self.report_status)
+        # The selection is latched by this process alone: after a restart it must be published again, and
+        # it must be the task the graph is running, not the start-up one. The sim's status tells which.
+        self.sim_status = self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status,
+                                                   TOPIC_QOS[DIAGNOSTICS_TOPIC])
+        self.start_deadline = self.get_clock().now().nanoseconds + int(START_MAX_WAIT_S * 1e9)
+        self.start_timer = self.create_timer(START_POLL_S, self.start)
         self.get_logger().info(
             f"committee {self.committee_dir}: family {self.manifest.family}, K={self.manifest.k}, "
             f"epsilon={self.manifest.epsilon:g} ({self.manifest.norm})")
-        if initial:
+
+    def on_status(self, statuses: DiagnosticArray) -> None:
+        """Note what a sim reports: the task of the selection it follows, or none yet."""
+        for status in statuses.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if SIM_MEMBER_KEY in values and SIM_TASK_KEY in values:
+                self.sim_task = values[SIM_TASK_KEY] if values[SIM_MEMBER_KEY] != "None" else ""
+
+    def start(self) -> None:
+        """Polled until decided: resume the task a sim follows (this selector restarted in a live graph), or
+        select the start-up task (the sim follows no selection yet, or no sim reported in time)."""
+        waited_out = self.get_clock().now().nanoseconds >= self.start_deadline
+        if self.current is None and self.sim_task is None and not waited_out:
+            return
+        self.start_timer.cancel()
+        self.destroy_subscription(self.sim_status)
+        if self.current is not None:  # a descriptor came first
+            return
+        if self.sim_task:
             try:
-                self.select(self.family.resolve(task_id=initial))
-            except (DescriptorError, ValueError) as err:
-                raise ConfigurationError(f"parameter 'task_id': {err}") from None
+                task = self.family.resolve(task_id=self.sim_task)
+            except DescriptorError as err:
+                self.get_logger().error(f"cannot resume the sim's task {self.sim_task!r}: {err}")
+                return
+            self.get_logger().info(f"resuming the task the sim is running, {task.task_id} (this selector restarted)")
+            self.select(task)
+        elif self.initial_task is not None:
+            self.select(self.initial_task)
 
     def on_descriptor(self, descriptor: TaskDescriptor) -> None:
         """Resolve and select, or refuse with the reason; a refusal leaves the current selection as it is."""

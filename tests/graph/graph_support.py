@@ -200,6 +200,11 @@ class Probe:
             self.clients[node] = client
         return self.clients[node]
 
+    def withdraw_task(self) -> None:
+        """Drop the latched descriptor this probe holds (a node starting later must not get it)."""
+        self.node.destroy_publisher(self.task_pub)
+        self.task_pub = self.node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
+
     def set_checkpoint(self, member: int, path: str, timeout_s: float = 20.0) -> Any:
         """Set pacman_policy_<member>'s checkpoint parameter; the SetParametersResult."""
         future = self.parameter_client(f"pacman_policy_{member}").set_parameters(

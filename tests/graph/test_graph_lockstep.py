@@ -32,6 +32,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
         yield g
     finally:
         g.kill()
+        probe.withdraw_task()
 
 
 def policy_of(committee: Path, member: int, name: str | None = None):

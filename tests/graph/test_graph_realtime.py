@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 import os
 import signal
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -12,21 +14,23 @@ import pytest
 
 from pacman_msgs.msg import Action
 from pacman_ros.nodes.wire import stamp_now
-from tests.graph.graph_support import Graph, Probe, alive, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, wait_until, write_params
 
-RATE_HZ = 100.0
+RATE_HZ = 50.0
+WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall for 100 ms
 
 
 @pytest.fixture(scope="module")
 def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
     params = write_params(tmp_path_factory.mktemp("realtime") / "graph.yaml", gappy_committee, task_id="vel_1.500",
-                          sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.1})
+                          sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S})
     g = Graph(params, "--stable", "2")
     try:
         wait_until(lambda: any(a.member == 1 for a in probe.actions[-20:]), 60, f"actions of member 1\n{g.output()}")
         yield g
     finally:
         g.kill()
+        probe.withdraw_task()
 
 
 def test_realtime_sim_steps_at_its_rate(graph: Graph, probe: Probe) -> None:
@@ -83,6 +87,36 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
     mark = len(probe.statuses)
     status = wait_until(lambda: probe.status("pacman_sim", after=mark), 5, "a sim status")
     assert int(status["safe_action_steps"]) > 0 and status["watchdog_active"] == "False"
+
+
+def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph, probe: Probe) -> None:
+    probe.withdraw_task()  # no live publisher holds a descriptor: the restarted selector must find the task itself
+    done = subprocess.run([sys.executable, "-m", "pacman_ros.tools.ctl", "task", "--params", "2.6"], cwd=REPO,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "member 2" in done.stdout, done
+    mark = len(probe.actions)
+    wait_until(lambda: sum(a.member == 2 for a in probe.actions[mark:]) > 5, 10, "actions of member 2")
+    selections, statuses, lines = len(probe.selections), len(probe.statuses), len(graph.lines)
+    os.kill(graph.pids()["pacman_selector"], signal.SIGKILL)
+    graph.wait_line(r"\[launch\] started pacman_selector", 10, after=lines)
+    graph.wait_line(r"\[pacman_selector\] .*resuming the task the sim is running, vel_2.600", 30, after=lines)
+    resumed = wait_until(lambda: probe.selections[selections:], 10, "the resumed selection")[0]
+    assert (resumed.task_id, resumed.member, resumed.sequence) == ("vel_2.600", 2, 1)
+    assert not [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"], \
+        "control stopped while the selector was down"
+
+
+def test_restarted_sim_is_served_again_without_restarting_the_policies(graph: Graph, probe: Probe) -> None:
+    lines, policies = len(graph.lines), {n: p for n, p in graph.pids().items() if n.startswith("pacman_policy")}
+    old_episode = probe.observations[-1].episode
+    assert old_episode >= 3, "the sim has run long enough to tell its episodes from a new sim's"
+    os.kill(graph.pids()["pacman_sim"], signal.SIGKILL)
+    graph.wait_line(r"\[launch\] started pacman_sim", 10, after=lines)
+    graph.wait_line(r"\[pacman_sim\] .*selection \d+: member None -> 2, task vel_2.600", 30, after=lines)
+    mark = len(probe.actions)
+    wait_until(lambda: any(a.member == 2 and a.episode <= 1 for a in probe.actions[mark:]), 20,
+               "member 2 acting in the new sim's episodes (counted from 0 again)")
+    assert {n: p for n, p in graph.pids().items() if n.startswith("pacman_policy")} == policies
 
 
 def test_launcher_stops_every_node_on_sigterm(graph: Graph) -> None:

@@ -47,7 +47,6 @@ class LockstepRunner:
         self._ret = np.zeros(learner.k)
         self._len = np.zeros(learner.k, dtype=np.int64)
         self._success = np.zeros(learner.k, dtype=bool)
-        self._seed = seed
         for k in range(learner.k):
             self._start_episode(k, seed=seed + k)
 

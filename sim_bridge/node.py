@@ -92,6 +92,7 @@ class SimNode(Node):
         self.episode_return = 0.0
         self.episode_success = False
         self.last_member = -1
+        self.episode_task_id = ""  # what the episode reports; a switch needing a reset ends it under the old task
         self.gate: int | None = None  # the selected member; None until the first selection
         self.held: Action | None = None  # realtime: the action being held
         self.held_at = 0.0
@@ -270,6 +271,7 @@ class SimNode(Node):
                 self.end_episode(f"task changed to {task.task_id}", fault=False)
                 self.start_episode()
                 return
+            self.episode_task_id = task.task_id  # a live switch: the episode goes on under the new task
         self.publish_observation(0.0, False, False, False)
 
     def apply(self, action: np.ndarray, member: int) -> None:
@@ -328,6 +330,7 @@ class SimNode(Node):
         self.episode_return = 0.0
         self.episode_success = False
         self.last_member = -1
+        self.episode_task_id = self.env.task.task_id
         self.publish_observation(0.0, False, False, False)
 
     def end_episode(self, reason: str, fault: bool = True) -> None:
@@ -355,7 +358,7 @@ class SimNode(Node):
         self.joint_pub.publish(msg)
 
     def publish_result(self) -> None:
-        result = EpisodeResult(task_id=self.env.task.task_id, member=self.last_member,
+        result = EpisodeResult(task_id=self.episode_task_id, member=self.last_member,
                                episode_return=self.episode_return, success=self.episode_success, length=self.step)
         self.episode_pub.publish(result)
         self.episodes_done += 1

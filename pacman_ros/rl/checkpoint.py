@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import stat
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -33,6 +34,7 @@ from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 FORMAT = "pacman-policy/1"
 METADATA_KEY = "pacman_checkpoint"
 ACTIVATION = "relu"
+MAX_CHECKPOINT_BYTES = 1 << 30  # 1 GiB: far above any member (a 256x256 member with critics is 1.5 MB)
 MAX_HEADER_BYTES = 100_000_000  # safetensors' own limit on the JSON header
 
 
@@ -182,11 +184,18 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
     path = Path(path)
     where = str(path)
     try:
+        info = path.stat()
+        # A FIFO or device would block or never end; a huge file would be read whole. Stat first.
+        if stat.S_ISDIR(info.st_mode):
+            raise CheckpointError(f"{where}: expected a checkpoint file, found a directory")
+        if not stat.S_ISREG(info.st_mode):
+            raise CheckpointError(f"{where}: expected a regular checkpoint file, found a special file")
+        if info.st_size > MAX_CHECKPOINT_BYTES:
+            raise CheckpointError(f"{where}: {info.st_size} bytes is larger than any member checkpoint "
+                                  f"(at most {MAX_CHECKPOINT_BYTES})")
         data = path.read_bytes()
     except FileNotFoundError:
         raise CheckpointError(f"{where}: checkpoint file does not exist") from None
-    except IsADirectoryError:
-        raise CheckpointError(f"{where}: expected a checkpoint file, found a directory") from None
     except OSError as exc:
         raise CheckpointError(f"{where}: cannot read checkpoint ({exc.strerror})") from None
     if not data:

@@ -335,11 +335,6 @@ def test_the_loaded_member_keeps_acting_while_bad_files_are_refused(good: Path, 
     assert not marker.exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "rl: read_checkpoint() reads any path with Path.read_bytes(), so a FIFO (or a character device: /dev/zero "
-    "would be read until memory runs out; likewise a huge sparse file) blocks the loader until its writer goes "
-    "away. Expected: CheckpointError at once for anything that is not a regular file of a bounded size "
-    "(stat before reading)."))
 def test_a_fifo_is_refused_without_blocking(tmp_path: Path) -> None:
     fifo = tmp_path / "member.safetensors"
     os.mkfifo(fifo)

@@ -2,8 +2,9 @@
 
 Measured here (docs/graph.md): one ``SingleThreadedExecutor.spin_once`` costs about 140 us of Python
 per message, because it rebuilds a wait set over every entity of the node (seven parameter and type
-services, timers, subscriptions) each time. A lock-step control loop pays that twice per step, which
-alone caps it near 1,000 steps/s. The control path therefore bypasses the executor:
+services, timers, subscriptions) each time. A lock-step control loop pays that on both sides of every
+step: a bare round trip between two processes on SingleThreadedExecutors already takes 0.55-0.7 ms
+here, before any simulation or inference. The control path therefore bypasses the executor:
 
 - the control subscriptions (observations or actions, and the selection, which must switch the acting
   member within one step) go in a ``HotPathGroup``, a callback group the executor never waits on;

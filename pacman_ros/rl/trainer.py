@@ -54,6 +54,7 @@ class TrainReport:
     env_steps_per_s: float    # this run's throughput, all members together
     uncovered: list[str]      # training task ids no member covers
     final_returns: list[float | None]  # per member, mean return of its last 10 episodes (None if none finished)
+    final_success: list[float | None]  # per member, success rate of its last 10 episodes (None: no success signal)
 
 
 def member_checkpoint_name(index: int) -> str:
@@ -133,6 +134,7 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
     runner = LockstepRunner(learner, envs, member_tasks, assign, seed=seed * 1000 + done)
     save_every = save_every or max(steps // 10, 1000)
     recent = [deque(maxlen=10) for _ in range(k)]
+    recent_success = [deque(maxlen=10) for _ in range(k)]  # the metric of families with success (Meta-World)
     log_path = out / LOG_NAME
     new_log = not log_path.exists() or not resumed
     start = time.perf_counter()
@@ -145,6 +147,7 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
             for step in range(1, remaining + 1):
                 for r in runner.step():
                     recent[r.member].append(r.ret)
+                    recent_success[r.member].append(float(r.success))
                     writer.writerow((r.member, tasks[r.task].task_id, f"{r.ret:.4f}", r.length, r.member_step,
                                      int(r.success), f"{time.perf_counter() - start:.2f}"))
                     if on_episode is not None:
@@ -152,7 +155,10 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
                 if bar is not None:
                     bar.update(k)
                     if step % 200 == 0:
-                        bar.set_postfix_str("ret " + " ".join(f"{np.mean(q):.0f}" if q else "-" for q in recent))
+                        text = "ret " + " ".join(f"{np.mean(q):.0f}" if q else "-" for q in recent)
+                        if family.has_success:
+                            text += " succ " + " ".join(f"{np.mean(q):.0%}" if q else "-" for q in recent_success)
+                        bar.set_postfix_str(text)
                 if step % save_every == 0 and step < remaining:
                     manifest = _save(learner, manifest, out, family.name)
                     log_file.flush()
@@ -169,7 +175,8 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         env.close()
     return TrainReport(out, manifest, int(learner.steps.min()), remaining,
                        remaining * k / elapsed if remaining else 0.0, list(manifest.uncovered),
-                       [float(np.mean(q)) if q else None for q in recent])
+                       [float(np.mean(q)) if q else None for q in recent],
+                       [float(np.mean(q)) if q and family.has_success else None for q in recent_success])
 
 
 def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,

@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         "steps_per_member": report.steps_per_member, "steps_this_run": report.steps_this_run,
         "env_steps_per_s": round(report.env_steps_per_s, 1),
         "members": [{"index": m.index, "tasks": len(m.tasks), "checkpoint": m.checkpoint,
-                     "recent_return": report.final_returns[m.index]} for m in report.manifest.members],
+                     "recent_return": report.final_returns[m.index], "recent_success": report.final_success[m.index]}
+                    for m in report.manifest.members],
     }
     if args.json:
         print(json.dumps(summary))
@@ -113,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{summary['steps_per_member']} steps per member ({summary['env_steps_per_s']} env steps/s this run)")
         for m in summary["members"]:
             recent = "-" if m["recent_return"] is None else f"{m['recent_return']:.1f}"
-            print(f"  member {m['index']}: {m['tasks']} tasks, recent return {recent}, {m['checkpoint']}")
+            success = "" if m["recent_success"] is None else f", recent success {m['recent_success']:.0%}"
+            print(f"  member {m['index']}: {m['tasks']} tasks, recent return {recent}{success}, {m['checkpoint']}")
         print("  uncovered: " + (", ".join(report.uncovered) if report.uncovered else "none"))
     return 0
 

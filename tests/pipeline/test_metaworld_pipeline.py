@@ -43,6 +43,7 @@ def committee(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "--method", "gradient", "--steps", "500", "--learning-starts", "100", "--batch-size", "32",
         "--hidden", "32,32", "--threads", "1", "--device", "auto", "--out", str(out), "--no-progress", "--json"))
     assert summary["coverage"] == 1.0 and summary["uncovered"] == []
+    assert all(0.0 <= m["recent_success"] <= 1.0 for m in summary["members"])  # success tracked while training
     return out
 
 

@@ -48,11 +48,15 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
     apply_ros_defaults()
     # SIGINT must not raise KeyboardInterrupt: raised inside a Python call made from rclpy's C++ (a message
     # conversion in take_message, say) it corrupts that call. rclpy's own handler, installed by init and
-    # chained to this one, shuts the context down and wakes every wait; the nodes' loops then end.
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
+    # chained to this one, shuts the context down and wakes every wait; the nodes' loops then end. This
+    # handler only notes a Ctrl-C that comes before init.
+    interrupted: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
     rclpy.init(args=[prog, *argv])
     node: RunnableNode | None = None
     try:
+        if interrupted:
+            return EXIT_OK
         node = factory()
         return EXIT_OK if node.run() else EXIT_FAILURE
     except ConfigurationError as err:

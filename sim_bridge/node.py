@@ -5,9 +5,10 @@ Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions
 
 - ``lockstep``: one env step per Action that answers the current (episode, step). If none comes within
   ``action_timeout``, the observation is sent again (a policy that started late gets it).
-- ``realtime``: a step every 1/``rate_hz`` seconds with the last action held (zero-order hold); when no
-  action has come for ``watchdog_timeout`` the safe action (zeros, clipped to the action space) is
-  applied and reported (log and /diagnostics) until actions come back.
+- ``realtime``: a step every 1/``rate_hz`` seconds with the last action held (zero-order hold, also
+  across a member switch until the new member's first action); when no action has come for
+  ``watchdog_timeout`` the safe action (zeros, clipped to the action space) is applied and reported
+  (log and /diagnostics) until actions come back.
 
 Why the task comes from /pacman/selection and not /pacman/task: the selection carries the task the
 selector resolved (its id and parameters) together with the member that serves it, so the sim

@@ -55,6 +55,8 @@ def test_task_outside_every_ball_is_served_by_the_nearest_member_with_a_warning(
 
 
 def test_nan_action_ends_the_episode_not_the_sim(graph: Graph, probe: Probe) -> None:
+    mark = len(probe.actions)  # member 1 acting for a while: the episode's last valid action is its own
+    wait_until(lambda: sum(a.member == 1 for a in probe.actions[mark:]) > 5, 10, "actions of member 1")
     episodes, lines = len(probe.episodes), len(graph.lines)
     latest = probe.observations[-1]
     # A command "newer" than any the member sends in this episode, so the sim holds it at the next tick.

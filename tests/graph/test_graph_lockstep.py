@@ -56,9 +56,10 @@ def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe:
 
 
 def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
-    lines, actions = len(graph.lines), len(probe.actions)
+    lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
     probe.publish_task(parameters=[2.5])
-    selection = wait_until(lambda: next((s for s in probe.selections if s.member == 2), None), 20, "selection of member 2")
+    selection = wait_until(lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20,
+                           "selection of member 2")
     assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
     switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
     episode, step = int(switch.group(3)), int(switch.group(4))

@@ -8,7 +8,9 @@ Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions
 - ``realtime``: a step every 1/``rate_hz`` seconds with the last action held (zero-order hold, also
   across a member switch until the new member's first action); when no action has come for
   ``watchdog_timeout`` the safe action (zeros, clipped to the action space) is applied and reported
-  (log and /diagnostics) until actions come back.
+  (log and /diagnostics) until actions come back. Simulated time follows the wall clock: a tick that
+  comes late (the process was not scheduled in time, common on a loaded machine) is made up at once,
+  up to ``MAX_CATCH_UP_S`` behind; a longer stall drops its ticks and counts them (``skipped_ticks``).
 
 Why the task comes from /pacman/selection and not /pacman/task: the selection carries the task the
 selector resolved (its id and parameters) together with the member that serves it, so the sim
@@ -46,6 +48,7 @@ from pacman_ros.tasks.registry import get_family
 from sim_bridge.env import make_env
 
 MODES = ("lockstep", "realtime")
+MAX_CATCH_UP_S = 0.1  # realtime: late ticks within this are made up; a longer stall is skipped, not burst through
 STATUS_PERIOD_S = 1.0
 LOG_THROTTLE_S = 5.0
 RESET_WAIT_S = 5.0
@@ -102,6 +105,7 @@ class SimNode(Node):
         self.steps = 0
         self.timeouts = 0
         self.safe_steps = 0
+        self.skipped_ticks = 0
         self.ignored = 0
         self.refused = 0
         self.faults = 0
@@ -197,6 +201,7 @@ class SimNode(Node):
     def run_realtime(self) -> None:
         next_tick = time.monotonic() + 1.0 / self.rate_hz
         while self.hot.ok():
+            period = 1.0 / self.rate_hz  # rate_hz may be set at run time
             taken, woken = self.hot.wait(next_tick - time.monotonic())
             if woken:
                 self.apply_resets()
@@ -212,9 +217,11 @@ class SimNode(Node):
             now = time.monotonic()
             if now >= next_tick:
                 self.tick(now)
-                next_tick += 1.0 / self.rate_hz
-                if next_tick < now:  # fell behind (a slow step): skip the missed ticks instead of bursting
-                    next_tick = now + 1.0 / self.rate_hz
+                next_tick += period
+                behind = now - next_tick
+                if behind > MAX_CATCH_UP_S:  # a long stall: drop its ticks rather than burst through them
+                    self.skipped_ticks += int(behind / period) + 1
+                    next_tick = now + period
 
     def tick(self, now: float) -> None:
         """One real-time step: the held action if fresh, else the safe action and a watchdog report."""
@@ -379,8 +386,8 @@ class SimNode(Node):
             "mode": self.mode, "family": self.family.name, "task_id": self.env.task.task_id,
             "episode": self.episode, "step": self.step, "selected_member": self.gate,
             "steps": self.steps, "steps_per_s": round(rate, 1), "timeouts": self.timeouts,
-            "safe_action_steps": self.safe_steps, "watchdog_active": self.watchdog_active,
-            "ignored_actions": self.ignored, "refused_actions": self.refused, "faults": self.faults,
+            "safe_action_steps": self.safe_steps, "skipped_ticks": self.skipped_ticks,
+            "watchdog_active": self.watchdog_active, "ignored_actions": self.ignored, "refused_actions": self.refused, "faults": self.faults,
             "last_fault": self.last_fault, "episodes": self.episodes_done}
         result = self.last_result
         if result is not None:

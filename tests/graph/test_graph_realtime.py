@@ -35,9 +35,12 @@ def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe
 
 def test_realtime_sim_steps_at_its_rate(graph: Graph, probe: Probe) -> None:
     mark = len(probe.statuses)
-    status = wait_until(lambda: probe.status("pacman_sim", after=mark), 5, "a sim status")
-    assert status["mode"] == "realtime"
-    assert abs(float(status["steps_per_s"]) - RATE_HZ) < 0.1 * RATE_HZ, status
+    for name in ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2"):
+        wait_until(lambda: probe.status(name, after=mark), 10, f"a status of {name}")  # every node up, none loading
+    assert probe.status("pacman_sim")["mode"] == "realtime"
+    # Three seconds of the sim's own step counter: simulated time follows the wall clock (late ticks are made up).
+    rate = probe.sim_rate(3.0)
+    assert abs(rate - RATE_HZ) < 0.1 * RATE_HZ, (rate, probe.status("pacman_sim"))
 
 
 def test_task_outside_every_ball_is_served_by_the_nearest_member_with_a_warning(graph: Graph, probe: Probe) -> None:

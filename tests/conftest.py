@@ -11,6 +11,8 @@ from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from tests.support.domain import claim_domain_id
 from tests.support.loopback_guard import LoopbackGuard
 
+pytest_plugins = ["tests.support.graph_fixtures"]  # one tiny committee and one probe for every test that runs the graph
+
 _state: dict[str, object] = {}
 
 

@@ -7,6 +7,7 @@ wrong (a refused descriptor, a watchdog that fired), so rqt_robot_monitor, a dia
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -34,3 +35,34 @@ class Diagnostics:
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(array)
+
+
+class EventBudget:
+    """At most ``per_s`` one-by-one reports (log line and /diagnostics) per second; the rest are counted.
+
+    A client that floods a node (say 1,000 descriptors a second) must not flood the log and /diagnostics in
+    turn: every event is still handled and counted, but past the budget it is reported in the node's
+    periodic status (``take_unreported``) instead of one by one.
+    """
+
+    def __init__(self, per_s: int) -> None:
+        self.per_s = per_s
+        self._window_start = time.monotonic()
+        self._used = 0
+        self._unreported = 0
+
+    def allow(self) -> bool:
+        """Whether this event may be reported one by one (thread-safe enough: one executor thread calls it)."""
+        now = time.monotonic()
+        if now - self._window_start >= 1.0:
+            self._window_start, self._used = now, 0
+        if self._used < self.per_s:
+            self._used += 1
+            return True
+        self._unreported += 1
+        return False
+
+    def take_unreported(self) -> int:
+        """How many events were past the budget since the last call."""
+        count, self._unreported = self._unreported, 0
+        return count

@@ -6,6 +6,11 @@ manifest's norm; ``covered`` says whether it lies within epsilon). The node publ
 /pacman/selection, latched, with a sequence that grows by one per selection. A descriptor that does
 not describe a task is refused: the reason is logged and published on /diagnostics, and the current
 selection stays. A selector restarted in a running graph resumes the task the sim reports.
+
+Every descriptor is handled, however fast they come (the latched depth-1 subscription hands over the
+newest when the node falls behind), but at most ``EVENTS_PER_S`` selections and refusals a second are
+logged and put on /diagnostics one by one; the rest are counted in the periodic status, so a client
+flooding /pacman/task does not flood the log and /diagnostics in turn.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_ros.nodes.committee_loader import load_committee
-from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics
+from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
@@ -26,6 +31,7 @@ from pacman_ros.nodes.wire import stamp_now, to_wire
 from pacman_ros.tasks.family import DescriptorError, Task
 
 STATUS_PERIOD_S = 1.0
+EVENTS_PER_S = 20  # selections and refusals logged one by one per second; past that, counted in the status
 START_POLL_S = 0.25
 START_MAX_WAIT_S = 5.0  # with no sim reporting by then, select the start-up task anyway
 SIM_TASK_KEY, SIM_MEMBER_KEY = "task_id", "selected_member"  # what pacman-sim's status reports
@@ -53,6 +59,8 @@ class SelectorNode(Node):
         self.refused = 0
         self.last_refusal = ""
         self.diagnostics = Diagnostics(self)
+        self.budget = EventBudget(EVENTS_PER_S)
+        self.unreported = 0
         self.publisher = self.create_publisher(CommitteeSelection, SELECTION_TOPIC, TOPIC_QOS[SELECTION_TOPIC])
         self.create_subscription(TaskDescriptor, TASK_TOPIC, self.on_descriptor, TOPIC_QOS[TASK_TOPIC])
         self.create_timer(STATUS_PERIOD_S, self.report_status)
@@ -118,6 +126,8 @@ class SelectorNode(Node):
         stamp_now(selection.header.stamp)
         self.publisher.publish(selection)
         self.current = selection
+        if not self.budget.allow():
+            return
         summary = f"selection {self.sequence}: task {task.task_id} -> member {choice.member} ({member.name}), " \
                   f"distance {choice.distance:.4g}"
         if choice.covered:
@@ -132,6 +142,8 @@ class SelectorNode(Node):
     def refuse(self, descriptor: TaskDescriptor, reason: str) -> None:
         self.refused += 1
         self.last_refusal = reason
+        if not self.budget.allow():
+            return
         kept = f"member {self.current.member} stays selected" if self.current else "no task is selected yet"
         self.get_logger().error(f"refused task descriptor: {reason} ({kept})")
         self.diagnostics.publish(ERROR, f"refused task descriptor: {reason}",
@@ -140,9 +152,16 @@ class SelectorNode(Node):
 
     def report_status(self) -> None:
         current = self.current
+        flood = self.budget.take_unreported()
+        self.unreported += flood
+        if flood:
+            self.get_logger().warning(f"{flood} selections and refusals in the last second were past the "
+                                      f"{EVENTS_PER_S}/s logged one by one (a flood of descriptors?); "
+                                      f"counted here: sequence {self.sequence}, refused {self.refused}")
         values: dict[str, object] = {"committee": self.committee_dir, "family": self.manifest.family,
                                      "k": self.manifest.k, "epsilon": self.manifest.epsilon, "norm": self.manifest.norm,
-                                     "sequence": self.sequence, "refused": self.refused, "last_refusal": self.last_refusal}
+                                     "sequence": self.sequence, "refused": self.refused, "last_refusal": self.last_refusal,
+                                     "unreported_events": self.unreported}
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
             return

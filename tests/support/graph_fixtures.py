@@ -1,4 +1,5 @@
-"""Fixtures of the graph tests: a tiny committee on disk and a probe node in the test process.
+"""Fixtures of the tests that run the graph (tests/graph, the load test in tests/reliability): a tiny
+committee on disk and one probe node in the test process, shared by the whole session.
 
 The tests run the real nodes in separate processes (through pacman-launch) over real DDS; they
 inherit ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST from tests/conftest.py.

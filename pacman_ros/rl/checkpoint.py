@@ -2,10 +2,12 @@
 
 One file per committee member. The safetensors header's "__metadata__" has one key,
 "pacman_checkpoint" (one key keeps the file bytes deterministic), a JSON object with
-  format          "pacman-policy/1"
-  meta            CheckpointMeta (family, dimensions, architecture, normalisation statistics,
-                  action bounds, steps trained)
-  weights_sha256  a hash of every tensor (name, shape, bytes): catches flipped bits in the weights
+  format  "pacman-policy/2"
+  meta    CheckpointMeta (family, dimensions, architecture, normalisation statistics,
+          action bounds, steps trained)
+  sha256  content_sha256: the canonical JSON of meta as stored, then every tensor (name, dtype, shape,
+          bytes). A flipped bit in the weights or in the metadata (a bound, a normalisation statistic)
+          that still parses is refused. "pacman-policy/1" hashed the tensors only and is refused.
 Tensors (float32, weights laid out (in, out) so a layer is x @ W + b):
   actor.hidden.{i}.weight/bias, actor.mean.weight/bias, actor.log_std.weight/bias
   train.*  optional training state for resuming: critic.{q}.{i}, target.{q}.{i}, log_alpha
@@ -31,7 +33,8 @@ from safetensors.numpy import save as st_save
 from pacman_ros.committee.manifest import atomic_write
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
-FORMAT = "pacman-policy/1"
+FORMAT = "pacman-policy/2"
+OLD_FORMAT = "pacman-policy/1"  # its hash did not cover the metadata: refused with a message saying so
 METADATA_KEY = "pacman_checkpoint"
 ACTIVATION = "relu"
 MAX_CHECKPOINT_BYTES = 1 << 30  # 1 GiB: far above any member (a 256x256 member with critics is 1.5 MB)
@@ -133,8 +136,13 @@ def training_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def weights_sha256(tensors: Mapping[str, np.ndarray]) -> str:
-    digest = hashlib.sha256()
+def content_sha256(meta: Mapping, tensors: Mapping[str, np.ndarray]) -> str:
+    """The stored "sha256": canonical JSON of the meta object, then every tensor sorted by name.
+
+    The loader hashes the meta dict parsed from the file (not CheckpointMeta re-serialised), so any
+    change to a stored value is caught, while key order and whitespace in the header do not matter.
+    """
+    digest = hashlib.sha256(json.dumps(meta, sort_keys=True, allow_nan=False, separators=(",", ":")).encode())
     for name in sorted(tensors):
         t = np.ascontiguousarray(tensors[name])
         digest.update(f"{name}:{t.dtype.str}:{t.shape};".encode())
@@ -170,7 +178,8 @@ def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np
     tensors = {n: np.ascontiguousarray(t, dtype=np.float32) for n, t in tensors.items()}
     meta.check(str(path))
     _check_tensors(meta, tensors, str(path))
-    header = {"format": FORMAT, "meta": meta.to_dict(), "weights_sha256": weights_sha256(tensors)}
+    meta_doc = meta.to_dict()
+    header = {"format": FORMAT, "meta": meta_doc, "sha256": content_sha256(meta_doc, tensors)}
     data = st_save(tensors, metadata={METADATA_KEY: json.dumps(header, sort_keys=True, allow_nan=False)})
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, data)
@@ -218,18 +227,23 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
         metadata = json.loads(st_meta[METADATA_KEY])
     except (json.JSONDecodeError, TypeError):
         raise CheckpointError(f"{where}: header metadata {METADATA_KEY!r} is not valid JSON") from None
+    if isinstance(metadata, dict) and metadata.get("format") == OLD_FORMAT:
+        raise CheckpointError(f"{where}: format {OLD_FORMAT!r} is no longer loaded: its hash covered the tensors "
+                              f"but not the metadata (normalisation statistics, action bounds), so damage there "
+                              f"went unnoticed; re-save the member with save_policy ({FORMAT!r}) or retrain it")
     if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
         raise CheckpointError(f"{where}: not a pacman policy checkpoint ('format' must be {FORMAT!r})")
-    if not isinstance(metadata.get("weights_sha256"), str):
-        raise CheckpointError(f"{where}: header metadata must hold a 'weights_sha256' string")
+    if not isinstance(metadata.get("sha256"), str):
+        raise CheckpointError(f"{where}: header metadata must hold a 'sha256' string")
+    # Every meta field is validated first, which also makes the parsed dict canonical JSON (no NaN).
     meta = CheckpointMeta.from_dict(metadata.get("meta"), where)
     try:
         tensors = st_load(data)
     except Exception as exc:  # safetensors raises its own error type (and others on odd input)
         raise CheckpointError(f"{where}: corrupt or truncated tensor data ({exc})") from None
+    if content_sha256(metadata["meta"], tensors) != metadata["sha256"]:
+        raise CheckpointError(f"{where}: corrupt: the metadata or tensors do not match the stored sha256")
     _check_tensors(meta, tensors, where)
-    if weights_sha256(tensors) != metadata["weights_sha256"]:
-        raise CheckpointError(f"{where}: corrupt: tensor bytes do not match the stored weights_sha256")
     for name, want in (("family", family), ("obs_dim", obs_dim), ("act_dim", act_dim), ("param_dim", param_dim)):
         if want is not None and getattr(meta, name) != want:
             raise CheckpointError(f"{where}: {name} is {getattr(meta, name)!r}, expected {want!r}")

@@ -9,6 +9,7 @@ actions would end every episode as a fault, while the refusal keeps the old memb
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import math
@@ -27,8 +28,8 @@ from hypothesis import strategies as st
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import (METADATA_KEY, CheckpointError, Policy, init_policy_checkpoint, load_policy,
-                                      weights_sha256)
+from pacman_ros.rl.checkpoint import (METADATA_KEY, CheckpointError, Policy, content_sha256, init_policy_checkpoint,
+                                      load_policy)
 from sim_bridge.env import make_env
 
 RELIABLE = settings.get_profile("reliability")
@@ -56,6 +57,11 @@ def parts(data: bytes) -> tuple[dict, dict[str, np.ndarray]]:
 def rebuild(meta_doc: dict, tensors: dict[str, np.ndarray]) -> bytes:
     """A well-formed safetensors file with exactly this metadata and these tensors (nothing recomputed)."""
     return st_save(tensors, metadata={METADATA_KEY: json.dumps(meta_doc)})
+
+
+def rehashed(doc: dict, tensors: dict[str, np.ndarray]) -> dict:
+    """``doc`` with the sha256 the loader computes for its meta and these tensors: a lie that hashes correctly."""
+    return {**doc, "sha256": content_sha256(doc["meta"], tensors)}
 
 
 def refused(path: Path, *words: str, **expect: object) -> CheckpointError:
@@ -130,18 +136,37 @@ def test_flipped_bits_in_the_size_or_the_tensors_are_refused(good: Path, tmp_pat
     check()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "rl: weights_sha256 covers the tensors only, so a flipped bit in the header's numbers that keeps the JSON "
-    "valid is loaded: 'action_high': [1.0] -> [9.0] gives actions up to 9 where the bound is 1; likewise obs/param "
-    "normalisation stats. Expected: CheckpointError (a hash over the metadata too). The committee manifest's "
-    "member sha256 does catch it: test_bad_manifests::test_a_member_file_changed_after_hashing_is_refused."))
 def test_a_flipped_digit_in_the_metadata_is_refused(good: Path, tmp_path: Path) -> None:
+    """'action_high': [1.0] -> [9.0] still parses and would give actions up to 9: the sha256 covers the meta."""
     data = good.read_bytes()
     spot = data.index(b'action_high\\": [1.0') + len(b'action_high\\": [')
     damaged = data[:spot] + b"9" + data[spot + 1 :]
     path = tmp_path / "flipped-meta.safetensors"
     path.write_bytes(damaged)
-    refused(path)
+    refused(path, "corrupt", "metadata or tensors", "sha256")
+
+
+def test_flipped_bits_in_the_header_are_refused_or_change_nothing(good: Path, tmp_path: Path) -> None:
+    """Anywhere in the JSON header. A flip may keep the meaning (an exponent's 'e' -> 'E'); then nothing differs."""
+    data = good.read_bytes()
+    reference = load_policy(good)
+    path = tmp_path / "flipped-header.safetensors"
+
+    @RELIABLE
+    @given(position=st.integers(8, 8 + header_size(data) - 1), bit=st.integers(0, 7))
+    def check(position: int, bit: int) -> None:
+        damaged = bytearray(data)
+        damaged[position] ^= 1 << bit
+        path.write_bytes(bytes(damaged))
+        try:
+            policy = load_policy(path)
+        except CheckpointError as exc:
+            assert str(path) in str(exc)
+            return
+        assert policy.meta == reference.meta, f"byte {position} bit {bit}: loaded with other metadata"
+        np.testing.assert_array_equal(sample_actions(policy), sample_actions(reference))
+
+    check()
 
 
 # -- valid safetensors that are the wrong thing or lie -----------------------------------------------
@@ -213,22 +238,41 @@ def test_metadata_that_lies_about_the_tensors_is_refused(case: str, good: Path, 
     change, words = LYING_META[case]
     doc, tensors = parts(good.read_bytes())
     change(doc["meta"])
+    try:
+        doc = rehashed(doc, tensors)
+    except ValueError:  # NaN or inf has no canonical JSON, so no sha256 can match: the field must be named anyway
+        pass
     path = tmp_path / "lying.safetensors"
     path.write_bytes(rebuild(doc, tensors))
     refused(path, *words)
 
 
-def test_a_false_weights_hash_and_a_foreign_format_are_refused(good: Path, tmp_path: Path) -> None:
+def test_a_false_or_missing_hash_and_a_foreign_format_are_refused(good: Path, tmp_path: Path) -> None:
     doc, tensors = parts(good.read_bytes())
     path = tmp_path / "lying.safetensors"
-    path.write_bytes(rebuild({**doc, "weights_sha256": "0" * 64}, tensors))
-    refused(path, "weights_sha256")
+    path.write_bytes(rebuild({**doc, "sha256": "0" * 64}, tensors))
+    refused(path, "corrupt", "sha256")
+    path.write_bytes(rebuild({k: v for k, v in doc.items() if k != "sha256"}, tensors))
+    refused(path, "'sha256' string")
     path.write_bytes(rebuild({**doc, "format": "pacman-policy/0"}, tensors))
     refused(path, "format")
     path.write_bytes(st_save(tensors))  # the right tensors, no metadata at all
     refused(path, "not a pacman policy checkpoint")
     path.write_bytes(st_save(tensors, metadata={METADATA_KEY: "{not json"}))
     refused(path, "not valid JSON")
+
+
+def test_a_format_1_checkpoint_is_refused_saying_why(good: Path, tmp_path: Path) -> None:
+    """A faithful pacman-policy/1 file (its hash covered the tensors only) is refused, not loaded unchecked."""
+    doc, tensors = parts(good.read_bytes())
+    tensors_only = hashlib.sha256()
+    for name in sorted(tensors):  # what the format-1 writer stored as weights_sha256
+        tensors_only.update(f"{name}:{tensors[name].dtype.str}:{tensors[name].shape};".encode())
+        tensors_only.update(tensors[name].tobytes())
+    old = {"format": "pacman-policy/1", "meta": doc["meta"], "weights_sha256": tensors_only.hexdigest()}
+    path = tmp_path / "member_0.safetensors"
+    path.write_bytes(st_save(tensors, metadata={METADATA_KEY: json.dumps(old, sort_keys=True)}))
+    refused(path, "'pacman-policy/1' is no longer loaded", "not the metadata", "re-save", "retrain")
 
 
 def _with_tensor(name: str, make: Callable[[np.ndarray], np.ndarray | None]) -> Callable[[dict], dict]:
@@ -251,7 +295,7 @@ def _poison(value: float) -> Callable[[np.ndarray], np.ndarray]:
     return make
 
 
-# name -> (change to the tensors, words); the stored weights hash is recomputed with the loader's own function,
+# name -> (change to the tensors, words); the stored sha256 is recomputed with the loader's own function,
 # so that only this change is under test
 BAD_TENSORS: dict[str, tuple[Callable[[dict], dict], tuple[str, ...]]] = {
     "wrong shape": (_with_tensor("actor.hidden.0.weight", lambda t: np.zeros((OBS + PAR, 17), np.float32)),
@@ -271,7 +315,7 @@ def test_valid_safetensors_with_the_wrong_tensors_are_refused(case: str, good: P
     doc, tensors = parts(good.read_bytes())
     tensors = change(tensors)
     path = tmp_path / "bad-tensors.safetensors"
-    path.write_bytes(rebuild({**doc, "weights_sha256": weights_sha256(tensors)}, tensors))
+    path.write_bytes(rebuild(rehashed(doc, tensors), tensors))
     refused(path, *words)
 
 
@@ -326,7 +370,7 @@ def test_the_loaded_member_keeps_acting_while_bad_files_are_refused(good: Path, 
     data = good.read_bytes()
     doc, tensors = parts(data)
     noise = np.random.default_rng(0).bytes(len(data))
-    bad_versions = [b"", data[:100], data[:-1], noise, rebuild({**doc, "weights_sha256": "0" * 64}, tensors),
+    bad_versions = [b"", data[:100], data[:-1], noise, rebuild({**doc, "sha256": "0" * 64}, tensors),
                     *_pickles(payload(marker)).values()]  # fmt: skip
     for bad in bad_versions:
         good.write_bytes(bad)  # the very file the member was loaded from

@@ -202,12 +202,13 @@ def test_a_missing_manifest_is_refused(tmp_path: Path) -> None:
 
 
 def test_a_member_file_changed_after_hashing_is_refused(committee: Path) -> None:
-    """The member sha256 is the integrity check over the whole file, metadata included."""
+    """The member sha256 covers the whole file, whatever the checkpoint's own sha256 would say."""
     member_file = committee / "members" / "member_1.safetensors"
     data = member_file.read_bytes()
     spot = data.index(b'action_high\\": [1.0') + len(b'action_high\\": [')
-    member_file.write_bytes(data[:spot] + b"9" + data[spot + 1 :])  # still a loadable checkpoint on its own
-    load_policy(member_file)
+    member_file.write_bytes(data[:spot] + b"9" + data[spot + 1 :])  # still valid JSON, a bound of 9
+    with pytest.raises(CheckpointError, match="corrupt"):
+        load_policy(member_file)  # the checkpoint's sha256 covers its metadata too
     refused(committee, "members[1].sha256")
 
 

@@ -10,9 +10,9 @@ import pytest
 import torch
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, actor_shapes, init_policy_checkpoint,
-                                      load_member_into, load_policy, member_tensors, read_checkpoint, save_policy,
-                                      weights_sha256)
+from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, actor_shapes, content_sha256,
+                                      init_policy_checkpoint, load_member_into, load_policy, member_tensors,
+                                      read_checkpoint, save_policy)
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
 OBS, ACT, PAR = 17, 6, 1
@@ -97,9 +97,9 @@ def test_wrong_expectations_refused(ckpt: Path) -> None:
             load_policy(ckpt, **kwargs)
 
 
-def _rewrite(path: Path, tensors: dict, meta: object, fmt: str = "pacman-policy/1") -> None:
-    """Write a file with hand-made metadata, bypassing save_policy's checks."""
-    header = {"format": fmt, "meta": meta, "weights_sha256": weights_sha256(tensors)}
+def _rewrite(path: Path, tensors: dict, meta: object, fmt: str = "pacman-policy/2") -> None:
+    """Write a file with hand-made metadata, bypassing save_policy's checks; the sha256 matches it."""
+    header = {"format": fmt, "meta": meta, "sha256": content_sha256(meta, tensors)}  # type: ignore[arg-type]
     path.write_bytes(st_save(tensors, metadata={"pacman_checkpoint": json.dumps(header)}))
 
 
@@ -142,6 +142,24 @@ def test_wrong_shapes_and_lying_metadata_refused(ckpt: Path) -> None:
     wrong_dtype = dict(tensors) | {"actor.mean.bias": tensors["actor.mean.bias"].astype(np.float64)}
     _rewrite(ckpt, wrong_dtype, good)
     with pytest.raises(CheckpointError, match="float32"):
+        load_policy(ckpt)
+
+
+def test_the_sha256_covers_the_metadata_as_stored(ckpt: Path) -> None:
+    """The hash is over the parsed meta: layout does not matter, any change to a stored value does."""
+    data = ckpt.read_bytes()
+    header = json.loads(data[8 : 8 + int.from_bytes(data[:8], "little")])
+    doc = json.loads(header["__metadata__"]["pacman_checkpoint"])
+    meta, tensors, _ = read_checkpoint(ckpt)
+    assert doc["format"] == "pacman-policy/2" and doc["sha256"] == content_sha256(doc["meta"], tensors)
+    relaid = json.dumps({"sha256": doc["sha256"], "meta": dict(reversed(doc["meta"].items())), "format": doc["format"]},
+                        indent=3)
+    ckpt.write_bytes(st_save(tensors, metadata={"pacman_checkpoint": relaid}))
+    assert load_policy(ckpt).meta == meta
+    # the same numbers, one of them written as an int: CheckpointMeta would be equal, the stored meta is not
+    doc["meta"]["action_high"][0] = 1
+    ckpt.write_bytes(st_save(tensors, metadata={"pacman_checkpoint": json.dumps(doc)}))
+    with pytest.raises(CheckpointError, match="corrupt: the metadata or tensors do not match the stored sha256"):
         load_policy(ckpt)
 
 

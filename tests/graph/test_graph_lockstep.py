@@ -79,7 +79,9 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
 
 
 def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, committee: Path) -> None:
-    wait_until(lambda: probe.selections and probe.selections[-1].member == 2, 20, "member 2 selected")
+    probe.publish_task(parameters=[2.5])  # on its own, not after the switch test: member 2 on 2.5 m/s
+    wait_until(lambda: probe.selections and probe.selections[-1].member == 2
+               and list(probe.selections[-1].parameters) == [2.5], 20, "member 2 selected on 2.5")
     fresh = member_checkpoint(committee / "members" / "member_2_v2.safetensors", seed=42)
     old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
     statuses = len(probe.statuses)

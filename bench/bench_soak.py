@@ -33,15 +33,10 @@ from pacman_msgs.msg import Action, Observation  # noqa: E402
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds  # noqa: E402
-from tests.graph.graph_support import RECORD, Graph, Probe, wait_until, write_params  # noqa: E402
+from tests.graph.graph_support import RECORD, Graph, Probe, rss_mb, wait_until, write_params  # noqa: E402
 
 NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")
 TARGETS = (0.2, 1.1, 2.7, 0.9, 1.9, 2.4, 0.5, 1.5, 3.0)  # HalfCheetahVel targets, in turn across the members
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as f:
-        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:")) / 1024
 
 
 def latencies(probe: Probe, seconds: float) -> tuple[np.ndarray, np.ndarray]:

@@ -9,10 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, pairwise_distance, select_member
-from pacman_ros.committee.gea import gea_cover
-from pacman_ros.committee.gia import gia_cover
-from pacman_ros.committee.gradient import gradient_cover
-from pacman_ros.committee.kmeans import kmeans_cover
 
 METHODS = ("gia", "gea", "gradient", "kmeans")
 
@@ -24,13 +20,19 @@ def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia",
     gia: exact greedy over R^d (L-inf, low d); gea: greedy over the tasks themselves; gradient: the
     official loss with Adam (any d); kmeans: the KMeans++ baseline. ``seed`` matters for gradient and kmeans.
     """
+    # Imported here, not with the package: the nodes read manifests through it and must not pay for
+    # torch (gradient) and scikit-learn (kmeans) at start-up (about 250 MB and a second per process).
     if method == "gia":
+        from pacman_ros.committee.gia import gia_cover
         return gia_cover(params, k, epsilon, norm)
     if method == "gea":
+        from pacman_ros.committee.gea import gea_cover
         return gea_cover(params, k, epsilon, norm)
     if method == "gradient":
+        from pacman_ros.committee.gradient import gradient_cover
         return gradient_cover(params, k, epsilon, norm, seed=seed)
     if method == "kmeans":
+        from pacman_ros.committee.kmeans import kmeans_cover
         return kmeans_cover(params, k, epsilon, norm, seed=seed)
     raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from pacman_ros.committee.cover import evaluate_cover
 from pacman_ros.committee.manifest import TaskEntry, manifest_from_cover, sha256_file, write_manifest
-from pacman_ros.rl.checkpoint import init_policy_checkpoint
+from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from sim_bridge.env import make_env
 

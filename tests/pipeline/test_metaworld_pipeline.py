@@ -87,7 +87,10 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
         first = wait_until(lambda: next((s for s in probe.selections if s.task_id == "reach-v3"), None), 60,
                            "the start-up selection of reach-v3")
         assert first.member == reach
-        wait_until(lambda: any(a.member == reach for a in probe.actions), 30, "actions from the reach member")
+        # Both streams recorded: the probe's observation reader may match after the policy's, so actions alone
+        # do not say that an observation before the switch is on record.
+        wait_until(lambda: probe.observations and any(a.member == reach for a in probe.actions), 30,
+                   "observations, and actions from the reach member")
         mark_obs, mark_joints = len(probe.observations), len(joints)
 
         probe.publish_task(description=DESCRIPTION)

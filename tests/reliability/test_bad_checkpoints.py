@@ -28,8 +28,8 @@ from hypothesis import strategies as st
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import (METADATA_KEY, CheckpointError, Policy, content_sha256, init_policy_checkpoint,
-                                      load_policy)
+from pacman_ros.rl.checkpoint import METADATA_KEY, CheckpointError, Policy, content_sha256, load_policy
+from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from sim_bridge.env import make_env
 
 RELIABLE = settings.get_profile("reliability")

@@ -23,7 +23,8 @@ from pacman_ros.committee.cover import evaluate_cover
 from pacman_ros.committee.manifest import (ARRAYS_NAME, MANIFEST_NAME, Manifest, ManifestError, TaskEntry,
                                            checkpoint_path, load_manifest, manifest_from_cover, sha256_file,
                                            write_manifest)  # fmt: skip
-from pacman_ros.rl.checkpoint import CheckpointError, init_policy_checkpoint, load_policy
+from pacman_ros.rl.checkpoint import CheckpointError, load_policy
+from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 
 RELIABLE = settings.get_profile("reliability")

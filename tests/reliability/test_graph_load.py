@@ -17,17 +17,12 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Graph, Probe, alive, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, rss_mb, wait_until, write_params
 
 RATE_HZ = 50.0
 FLOOD_RATE, FLOOD_S = 1000, 10
 NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")
 RSS_SLACK_MB = 25.0  # growth allowed per node: allocator and DDS history warm-up, not a leak of 10,000 messages
-
-
-def rss_mb(pid: int) -> float:
-    with open(f"/proc/{pid}/status") as f:
-        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:")) / 1024
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ import pytest
 import torch
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, actor_shapes, content_sha256,
-                                      init_policy_checkpoint, load_member_into, load_policy, member_tensors,
+from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, actor_shapes, content_sha256, load_policy,
                                       read_checkpoint, save_policy)
+from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint, load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
 OBS, ACT, PAR = 17, 6, 1

@@ -10,6 +10,11 @@ in turn, with its own environment and replay buffer. Checkpoints (with the criti
 can resume) are written every `save_every` steps; running again on the same directory with the
 same settings resumes from them. Tasks no representative covers are reported and written to the
 manifest; no member trains on them.
+
+``ball_tasks`` (continuous families): each member also trains on that many tasks spread over its
+whole epsilon-ball, not only its cluster's training tasks. The selector sends a member every task in
+its ball, held-out ones near the edge included, and a member that never saw that edge may not
+generalise to it (measured on HalfCheetahVel: docs/training.md).
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from pacman_ros.committee.manifest import (MANIFEST_NAME, Manifest, TaskEntry, c
 from pacman_ros.rl.checkpoint import read_checkpoint
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
-from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 LOG_NAME = "training_log.csv"
@@ -95,11 +100,12 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
                     seed: int = 0, norm: str = "linf", config: SACConfig | None = None, save_every: int = 0,
                     progress: bool = True, force: bool = False,
                     on_episode: Callable[[EpisodeRecord], None] | None = None,
-                    task_ids: Sequence[str] | None = None) -> TrainReport:
+                    task_ids: Sequence[str] | None = None, ball_tasks: int = 0) -> TrainReport:
     """Cover, train `steps` env steps per member (resuming if `out` holds this committee), write everything.
 
     force: start afresh even if `out` holds a committee trained with other settings.
     task_ids: train on these tasks of the family instead of its training split (small pipelines, tests).
+    ball_tasks: also train each member on this many tasks spread over its epsilon-ball (continuous families).
     """
     from sim_bridge.env import make_env  # the simulators load only when training actually starts
 
@@ -107,10 +113,21 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         raise TrainingError(f"steps must be >= 1; got {steps}")
     out = Path(out)
     family = get_family(family_name)
-    tasks: list[Task] = training_tasks(family, task_ids)
+    if ball_tasks < 0:
+        raise TrainingError(f"ball_tasks must be >= 0; got {ball_tasks}")
+    tasks: list[Task] = list(training_tasks(family, task_ids))
+    if ball_tasks:  # refuse a family without a continuous task space before anything is written
+        _spread(family, tasks[0].params, epsilon, ball_tasks)
     manifest = _existing_or_new(out, family, k, epsilon, method, norm, seed, force, task_ids)
     index_of = {t.task_id: i for i, t in enumerate(tasks)}
     member_tasks = [[index_of[t] for t in m.tasks] for m in manifest.members]
+    for j, member in enumerate(manifest.members if ball_tasks else []):
+        for task in _spread(family, member.representative, manifest.epsilon, ball_tasks):
+            if task.task_id not in index_of:
+                index_of[task.task_id] = len(tasks)
+                tasks.append(task)
+            if index_of[task.task_id] not in member_tasks[j]:
+                member_tasks[j].append(index_of[task.task_id])
 
     cfg = config or SACConfig(seed=seed)
     envs = [make_env(family, tasks[member_tasks[j][0]], seed=seed * 1000 + j) for j in range(k)]
@@ -177,6 +194,13 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
                        remaining * k / elapsed if remaining else 0.0, list(manifest.uncovered),
                        [float(np.mean(q)) if q else None for q in recent],
                        [float(np.mean(q)) if q and family.has_success else None for q in recent_success])
+
+
+def _spread(family: TaskFamily, center: np.ndarray, epsilon: float, n: int) -> list[Task]:
+    try:
+        return family.ball_tasks(center, epsilon, n)
+    except DescriptorError as err:
+        raise TrainingError(f"ball_tasks: {err}") from None
 
 
 def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,

@@ -161,6 +161,12 @@ class TaskFamily(ABC):
             "not a description"
         )
 
+    def ball_tasks(self, center: Sequence[float] | np.ndarray, epsilon: float, n: int) -> list[Task]:
+        """n tasks spread over the epsilon-ball around ``center`` (inside the family's range), for a member to
+        train on its whole ball, held-out tasks near its edge included. Only continuous families have them."""
+        raise DescriptorError(f"family {self.name!r} has no continuous task space to spread tasks over an "
+                              "epsilon-ball: train on its tasks only")
+
     def params_matrix(self, split: str = "train") -> np.ndarray:
         """The parameters of one split stacked as an (n, param_dim) float64 array (what a cover is built on)."""
         tasks = self.tasks(split)

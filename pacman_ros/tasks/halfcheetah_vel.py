@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import math
 import re
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -74,6 +76,20 @@ class HalfCheetahVelFamily(TaskFamily):
             if task.params[0] == target:
                 return task
         return self._make(target, description)
+
+    def ball_tasks(self, center: Sequence[float] | np.ndarray, epsilon: float, n: int) -> list[Task]:
+        """n targets evenly spaced over [center - epsilon, center + epsilon] within [0, 3], at id resolution."""
+        c = float(self.check_params(center)[0])
+        if not (epsilon > 0 and n >= 1):
+            raise ValueError(f"need epsilon > 0 and n >= 1; got {epsilon}, {n}")
+        low, high = max(self.param_low, c - epsilon), min(self.param_high, c + epsilon)
+        targets: set[float] = set()
+        for v in np.linspace(low, high, n):
+            v = min(max(round(float(v), 3), self.param_low), self.param_high)
+            if abs(v - c) > epsilon:  # rounding (or float error at the edge) stepped out: one id step back in
+                v = round(v - math.copysign(_ID_RESOLUTION, v - c), 3)
+            targets.add(v)
+        return [self.task_from_params(np.array([v])) for v in sorted(targets)]
 
     def check_task(self, task: Task) -> Task:
         """Valid params and an id that names the same target (to the id's 1 mm/s): the env reports the id."""

@@ -68,6 +68,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the cover method, networks and envs (default 0)")
     p.add_argument("--tasks", metavar="ID,ID", type=lambda t: [x for x in t.split(",") if x],
                    help="train on these task ids of the family instead of its training split")
+    p.add_argument("--ball-tasks", type=int, default=0, metavar="N",
+                   help="also train each member on N tasks spread over its epsilon-ball (continuous families; "
+                        "default 0: its cluster's tasks only)")
     p.add_argument("--force", action="store_true", help="start afresh even if --out holds another committee")
     p.add_argument("--learning-starts", type=positive_int, default=SACConfig.learning_starts,
                    help=f"random-action steps per member before updates (default {SACConfig.learning_starts})")
@@ -93,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         report = train_committee(args.family, args.k, args.epsilon, args.method, args.steps, args.out,
                                  seed=args.seed, norm=args.norm, config=config, save_every=args.save_every or 0,
                                  progress=not args.no_progress, force=args.force,
-                                 task_ids=args.tasks)
+                                 task_ids=args.tasks, ball_tasks=args.ball_tasks)
     except (TrainingError, ManifestError, CheckpointError, DescriptorError, ValueError) as err:
         p.exit(2, f"pacman-train: error: {err}\n")
     except KeyboardInterrupt:

@@ -139,3 +139,26 @@ def test_interrupt_saves_and_resumes(tmp_path: Path) -> None:
     assert read_checkpoint(checkpoint_path(tmp_path, manifest.members[0]))[0].steps == 200  # first episode's end
     report = train_committee("halfcheetah_vel", 1, 2.0, "gia", 400, tmp_path, config=cfg, progress=False)
     assert report.steps_this_run == 200 and report.steps_per_member == 400
+
+
+def test_ball_tasks_train_a_member_over_its_whole_ball(tmp_path: Path) -> None:
+    """One member on one training task (1.0 m/s, epsilon 0.5) plus 2 tasks spread over its ball: its
+    three episodes are the cluster task, then 0.5 and 1.5 m/s, the ball's edges."""
+    out = tmp_path / "ball"
+    args = ["--family", "halfcheetah_vel", "--steps", "600", "--learning-starts", "1000", "--hidden", "16,16",
+            "--threads", "1", "--no-progress", "--k", "1", "--epsilon", "0.5", "--tasks", "vel_1.000",
+            "--ball-tasks", "2", "--out", str(out)]
+    assert train_cli.main(args) == 0
+    with open(out / "training_log.csv", newline="") as f:
+        assert [r["task_id"] for r in csv.DictReader(f)] == ["vel_1.000", "vel_0.500", "vel_1.500"]
+    assert [t.task_id for t in load_manifest(out).tasks] == ["vel_1.000"]  # the manifest describes the cover
+
+
+def test_ball_tasks_of_a_family_without_a_continuous_task_space_write_nothing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "humanoid"
+    with pytest.raises(SystemExit) as exit_info:
+        train_cli.main(["--family", "humanoid_dir", "--k", "2", "--epsilon", "0.5", "--steps", "10",
+                        "--ball-tasks", "2", "--out", str(out), "--no-progress"])
+    assert exit_info.value.code == 2
+    assert "no continuous task space" in capsys.readouterr().err and not out.exists()

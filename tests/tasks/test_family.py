@@ -147,3 +147,17 @@ def test_tasks_built_by_resolve_agree_with_their_ids_and_hand_built_ones_must_to
                          (cheetah, Task("custom", [1.0]))]:  # fmt: skip
         with pytest.raises(DescriptorError, match=family.name):
             family.check_task(task)
+
+
+def test_ball_tasks_spread_over_the_ball_inside_the_range_and_resolve_like_any_task() -> None:
+    family = HalfCheetahVelFamily()
+    spread = family.ball_tasks([1.551], 0.5, 5)
+    assert [t.task_id for t in spread] == ["vel_1.051", "vel_1.301", "vel_1.551", "vel_1.801", "vel_2.050"]
+    for task in spread:
+        assert family.check_task(task) is task and abs(task.params[0] - 1.551) <= 0.5
+    edge = family.ball_tasks([2.9], 0.5, 3)  # clipped to [0, 3]
+    assert [t.params[0] for t in edge] == [2.4, 2.7, 3.0]
+    with pytest.raises(DescriptorError, match="no continuous task space"):
+        HumanoidDirFamily().ball_tasks([1.0, 0.0], 0.5, 3)
+    with pytest.raises(DescriptorError, match="must be finite"):
+        family.ball_tasks([math.nan], 0.5, 3)

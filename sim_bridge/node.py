@@ -387,8 +387,8 @@ class SimNode(Node):
             "episode": self.episode, "step": self.step, "selected_member": self.gate,
             "steps": self.steps, "steps_per_s": round(rate, 1), "timeouts": self.timeouts,
             "safe_action_steps": self.safe_steps, "skipped_ticks": self.skipped_ticks,
-            "watchdog_active": self.watchdog_active, "ignored_actions": self.ignored, "refused_actions": self.refused, "faults": self.faults,
-            "last_fault": self.last_fault, "episodes": self.episodes_done}
+            "watchdog_active": self.watchdog_active, "ignored_actions": self.ignored, "refused_actions": self.refused,
+            "faults": self.faults, "last_fault": self.last_fault, "episodes": self.episodes_done}
         result = self.last_result
         if result is not None:
             values.update(last_task_id=result.task_id, last_member=result.member,

@@ -158,10 +158,10 @@ class SelectorNode(Node):
             self.get_logger().warning(f"{flood} selections and refusals in the last second were past the "
                                       f"{EVENTS_PER_S}/s logged one by one (a flood of descriptors?); "
                                       f"counted here: sequence {self.sequence}, refused {self.refused}")
-        values: dict[str, object] = {"committee": self.committee_dir, "family": self.manifest.family,
-                                     "k": self.manifest.k, "epsilon": self.manifest.epsilon, "norm": self.manifest.norm,
-                                     "sequence": self.sequence, "refused": self.refused, "last_refusal": self.last_refusal,
-                                     "unreported_events": self.unreported}
+        values: dict[str, object] = {
+            "committee": self.committee_dir, "family": self.manifest.family, "k": self.manifest.k,
+            "epsilon": self.manifest.epsilon, "norm": self.manifest.norm, "sequence": self.sequence,
+            "refused": self.refused, "last_refusal": self.last_refusal, "unreported_events": self.unreported}
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
             return

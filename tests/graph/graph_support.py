@@ -10,7 +10,8 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +124,20 @@ def alive(pid: int) -> bool:
         return False
     with open(f"/proc/{pid}/stat") as f:  # a zombie is gone for our purposes
         return f.read().split(")")[-1].split()[0] != "Z"
+
+
+@contextmanager
+def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> Iterator[Graph]:
+    """``pacman-launch params`` once ``member`` is acting; on exit the graph is killed and the probe's latched
+    descriptor dropped (the next module's graph must not start on it)."""
+    graph = Graph(params, *args)
+    try:
+        wait_until(lambda: any(a.member == member for a in probe.actions[-50:]), 60,
+                   f"actions of member {member}\n{graph.output()}")
+        yield graph
+    finally:
+        graph.kill()
+        probe.withdraw_task()
 
 
 def rss_mb(pid: int) -> float:

@@ -16,7 +16,7 @@ from pacman_ros.rl.checkpoint import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import WILDCARDS, read_params_file
-from tests.graph.graph_support import REPO, Graph, Probe, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, serving_graph, wait_until, write_params
 from tests.graph.tiny_committee import member_checkpoint
 
 SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {task}, at episode (\d+) step (\d+)"
@@ -27,13 +27,8 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     # A long action timeout: the tests count the sim's timeouts, and a loaded machine must not cause one.
     params = write_params(tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500",
                           sim={"action_timeout": 2.0})
-    g = Graph(params)
-    try:
-        wait_until(lambda: any(a.member == 1 for a in probe.actions[-50:]), 60, f"actions of member 1\n{g.output()}")
+    with serving_graph(params, probe) as g:
         yield g
-    finally:
-        g.kill()
-        probe.withdraw_task()
 
 
 def policy_of(committee: Path, member: int, name: str | None = None):

@@ -14,7 +14,7 @@ import pytest
 
 from pacman_msgs.msg import Action
 from pacman_ros.nodes.wire import stamp_now
-from tests.graph.graph_support import REPO, Graph, Probe, alive, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 RATE_HZ = 50.0
 WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall for 100 ms
@@ -24,13 +24,8 @@ WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall
 def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
     params = write_params(tmp_path_factory.mktemp("realtime") / "graph.yaml", gappy_committee, task_id="vel_1.500",
                           sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S})
-    g = Graph(params, "--stable", "2")
-    try:
-        wait_until(lambda: any(a.member == 1 for a in probe.actions[-20:]), 60, f"actions of member 1\n{g.output()}")
+    with serving_graph(params, probe, "--stable", "2") as g:
         yield g
-    finally:
-        g.kill()
-        probe.withdraw_task()
 
 
 def test_realtime_sim_steps_at_its_rate(graph: Graph, probe: Probe) -> None:

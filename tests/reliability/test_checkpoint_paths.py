@@ -93,8 +93,8 @@ def test_a_checkpoint_in_an_allowed_directory_is_taken(policy: subprocess.Popen[
     result = probe.set_checkpoint(0, path)
     assert result.successful, result.reason
     resolved = Path(path if os.path.isabs(path) else places["committee"] / path).resolve()
-    wait_until(lambda: probe.status("pacman_policy_0") and probe.status("pacman_policy_0")["checkpoint"] == str(resolved),
-               10, f"the policy to report {resolved}")
+    wait_until(lambda: (probe.status("pacman_policy_0") or {}).get("checkpoint") == str(resolved), 10,
+               f"the policy to report {resolved}")
 
 
 def test_the_start_up_checkpoint_obeys_the_same_rule(places: dict[str, Path]) -> None:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Graph, Probe, alive, rss_mb, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, rss_mb, serving_graph, wait_until, write_params
 
 RATE_HZ = 50.0
 FLOOD_RATE, FLOOD_S = 1000, 10
@@ -29,16 +29,11 @@ RSS_SLACK_MB = 25.0  # growth allowed per node: allocator and DDS history warm-u
 def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
     params = write_params(tmp_path_factory.mktemp("load") / "graph.yaml", committee, task_id="vel_1.500",
                           sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5})
-    g = Graph(params)
-    try:
+    with serving_graph(params, probe) as g:
         mark = len(probe.statuses)
         for name in NODES:
-            wait_until(lambda: probe.status(name, after=mark), 60, f"a status of {name}\n{g.output()}")
-        wait_until(lambda: any(a.member == 1 for a in probe.actions[-20:]), 30, "actions of member 1")
+            wait_until(lambda: probe.status(name, after=mark), 10, f"a status of {name}\n{g.output()}")
         yield g
-    finally:
-        g.kill()
-        probe.withdraw_task()
 
 
 def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(graph: Graph, probe: Probe) -> None:

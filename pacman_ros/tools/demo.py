@@ -172,6 +172,9 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
                 raise RuntimeError(f"no selection for {run.task.task_id} within {GRAPH_TIMEOUT_S:g} s")
             selection = state["selection"]
             run.member, run.covered, run.distance = selection.member, selection.covered, selection.distance
+            if index == swap_at[0]:  # discover the parameter services first: at 1,000+ steps/s that takes an episode
+                client = AsyncParameterClient(node, f"pacman_policy_{run.member}")
+                client.wait_for_services(timeout_sec=GRAPH_TIMEOUT_S)
             future = reset.call_async(Trigger.Request())
             if not session.spin_until(future.done, GRAPH_TIMEOUT_S) or not future.result().success:
                 raise RuntimeError(f"the sim did not reset for {run.task.task_id}")
@@ -179,8 +182,6 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
             if index == swap_at[0]:
                 session.spin_until(lambda: len(run.velocities) >= swap_at[1], EPISODE_TIMEOUT_S)
                 swap["member"] = run.member
-                client = AsyncParameterClient(node, f"pacman_policy_{run.member}")
-                client.wait_for_services(timeout_sec=GRAPH_TIMEOUT_S)
                 answer = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, str(swap_file))])
                 session.spin_until(answer.done, GRAPH_TIMEOUT_S)
                 outcome = answer.result().results[0] if answer.done() else None

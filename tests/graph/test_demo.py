@@ -29,3 +29,15 @@ def test_demo_runs_the_graph_swaps_and_shuts_down_cleanly(gappy_committee: Path,
     assert result["launch_exit_code"] == 0 and result["swap"]["accepted"]
     assert all(t["length"] == 200 for t in result["tasks"])
     assert (tmp_path / "out" / "demo.png").stat().st_size > 10_000
+
+
+def test_the_shipped_committee_tracks_every_covered_demo_target(tmp_path: Path) -> None:
+    """Issue 7's bar on the real thing: `make demo`'s run, covered targets within 0.3 m/s over the second
+    half of each episode (held-out ones near a ball's edge included), the swap halfway through an episode."""
+    params = Path(__file__).parents[2] / "params" / "halfcheetah_vel.yaml"
+    assert demo.main(["--params", str(params), "--out", str(tmp_path / "out")]) == 0
+    result = json.loads((tmp_path / "out" / "demo.json").read_text())
+    covered = [t for t in result["tasks"] if t["covered"]]
+    assert len(covered) == 5 and {t["kind"] for t in covered} == {"train", "test"}
+    assert all(t["tracking_error"] < 0.3 for t in covered), [(t["task_id"], t["tracking_error"]) for t in covered]
+    assert result["swap"]["accepted"] and 100 <= result["swap"]["step"] < 190, result["swap"]  # inside the episode

@@ -60,6 +60,8 @@ class SACConfig:
                                           # CPU has native bf16, else "float32" (ours)
     device: str = "cpu"                   # "cpu", "cuda", or "auto" (cuda when available)
     threads: int = 0                      # torch intra-op threads for CPU work; 0 leaves torch's choice
+    flush_denormal: bool = True           # CPU: flush denormal floats to zero (process-wide, like threads): measured
+                                          # 11.2-11.9 -> 9.8-9.9 ms per K=3 update here; values below 1e-38 (ours)
     seed: int = 0                         # seeds torch (networks, sampling) and the warm-up actions
 
     def __post_init__(self) -> None:
@@ -97,6 +99,8 @@ class EnsembleSAC:
         self.config = cfg = config
         if cfg.threads:
             torch.set_num_threads(cfg.threads)
+        if cfg.flush_denormal:
+            torch.set_flush_denormal(True)
         self.device = dev = resolve_device(cfg.device)
         torch.manual_seed(cfg.seed)
         self.generator = torch.Generator(device=dev).manual_seed(cfg.seed)

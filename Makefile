@@ -28,8 +28,11 @@ test: setup
 demo: setup
 	$(PY) -m pacman_ros.tools.demo --params params/halfcheetah_vel.yaml --out out/demo
 
+# The benchmarks whose results are in the README, each printing its ratio against a reference measured in
+# the same run (about 15 min on 2 cores). The two training-heavy ones run on their own: see the README.
+BENCHES := bench_committee.py bench_envs.py bench_sac.py bench_graph.py bench_soak.py
 bench: setup
-	@echo "make bench: benchmarks are run one by one from bench/ (see README)" >&2; exit 2
+	@set -e; for b in $(BENCHES); do echo "== bench/$$b" >&2; $(PY) bench/$$b; done
 
 clean:
 	rm -rf $(VENV) build

@@ -79,6 +79,10 @@ class HotLoop:
         except (ExternalShutdownException, ShutdownException):
             pass
         except BaseException as err:  # a failed callback: make ok() false so the node exits and is restarted
+            if not self.node.context.ok():
+                # SIGINT/SIGTERM shut the context down while the executor was between two waits: rclpy then
+                # raises RCLError ("the given context is not valid") instead of ExternalShutdownException.
+                return
             self.background_error = err
             self.node.get_logger().error(f"background callback failed: {type(err).__name__}: {err}")
             self.wake()

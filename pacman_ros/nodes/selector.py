@@ -178,6 +178,10 @@ class SelectorNode(Node):
             executor.spin()
         except ExternalShutdownException:
             pass
+        except Exception:
+            if self.context.ok():
+                raise
+            # The context went down between two waits (SIGINT/SIGTERM): rclpy raises RCLError then. A shutdown.
         finally:
             executor.shutdown()
         return True

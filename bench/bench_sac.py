@@ -9,13 +9,16 @@ members (each with its own env and its own update), timed after the warm-up, whe
 updates. The reference runs at 1 and 2 torch threads, with and without denormals flushed to zero
 (ours flushes them by default, SACConfig.flush_denormal), and its best is the baseline; rounds
 alternate reference and ours so a change in machine load hits both, and the load average is
-printed beside every figure (other people's work on a shared machine moves these numbers).
+printed beside every figure (other people's work on a shared machine moves these numbers). Every
+measurement runs in a fresh interpreter, so no variant inherits another's process state.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -56,6 +59,15 @@ def ours(k: int, dtype: str, threads: int, warmup: int, settle: int, steps: int)
     return k * steps / (time.perf_counter() - start)
 
 
+def measure_in_fresh_process(spec: tuple, args: argparse.Namespace) -> float:
+    """One variant in its own interpreter: run in one process, later variants measured 7-15 % slower than the
+    same variant first (allocator and thread-pool state left behind), which skewed whichever ran last."""
+    command = [sys.executable, __file__, "--measure", json.dumps(spec), "--warmup", str(args.warmup),
+               "--settle", str(args.settle), "--steps", str(args.steps)]
+    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    return float(json.loads(done.stdout.strip().splitlines()[-1])["rate"])
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--k", type=int, default=3, help="committee size of our batched ensemble (default 3)")
@@ -68,7 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--threads", default="1,2", help="thread counts to try for every variant (default 1,2)")
     p.add_argument("--dtypes", default="bfloat16,float32", help="our matmul precisions to measure")
     p.add_argument("--with-k1", action="store_true", help="also measure ours with K=1 (no batching across members)")
+    p.add_argument("--measure", help=argparse.SUPPRESS)  # internal: one variant as JSON, run in a fresh process
     args = p.parse_args(argv)
+    if args.measure:
+        spec = json.loads(args.measure)
+        rate = reference(spec[1], args.warmup, args.settle, args.steps, spec[2]) if spec[0] == "ref" else \
+            ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps)
+        print(json.dumps({"rate": rate}))
+        return 0
     threads = [int(t) for t in args.threads.split(",")]
     # The reference also runs with denormals flushed (ours does by default): the baseline is the best of both.
     variants: list[tuple[str, tuple]] = [(f"reference{' ftz' if ftz else ''} t={t}", ("ref", t, ftz))
@@ -84,8 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in range(args.rounds):
         for name, spec in variants:
             load = os.getloadavg()[0]
-            rate = reference(spec[1], args.warmup, args.settle, args.steps, spec[2]) if spec[0] == "ref" else \
-                ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps)
+            rate = measure_in_fresh_process(spec, args)
             load = max(load, os.getloadavg()[0])
             print(f"{r:>5}  {name:<28} {rate:>11.1f}  {load:>7.2f}", flush=True)
             if rate > best.get(name, (0.0, 0.0))[0]:

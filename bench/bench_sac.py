@@ -6,8 +6,8 @@
 Both train HalfCheetah-v5 with 256x256 MLPs, batch 256 and one gradient step per env step per
 network (the same update-to-data ratio). Throughput = env steps per second summed over all
 members (each with its own env and its own update), timed after the warm-up, when every step also
-updates. The reference runs at 1 and 2 torch threads, with and without denormals flushed to zero
-(ours flushes them by default, SACConfig.flush_denormal), and its best is the baseline; rounds
+updates. The reference runs at 1 and 2 torch threads, plain (the baseline: its best thread count) and
+with denormals flushed to zero as ours does by default (SACConfig.flush_denormal: a second ratio); rounds
 alternate reference and ours so a change in machine load hits both, and the load average is
 printed beside every figure (other people's work on a shared machine moves these numbers). Every
 measurement runs in a fresh interpreter, so no variant inherits another's process state.
@@ -108,11 +108,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r:>5}  {name:<28} {rate:>11.1f}  {load:>7.2f}", flush=True)
             if rate > best.get(name, (0.0, 0.0))[0]:
                 best[name] = (rate, load)
-    ref_best = max(v[0] for n, v in best.items() if n.startswith("reference"))
-    print(f"\nbest of {args.rounds} rounds (reference baseline = its best thread count, {ref_best:.1f} env steps/s)")
-    print(f"{'variant':<28} {'env steps/s':>11}  {'vs reference':>12}  {'load 1m':>7}")
+    # The reference is the plain one at its best thread count; the flushed one is shown beside it.
+    ref_best = max(v[0] for n, v in best.items() if n.startswith("reference t="))
+    ftz_best = max(v[0] for n, v in best.items() if n.startswith("reference ftz"))
+    print(f"\nbest of {args.rounds} rounds; baselines: the plain reference at its best thread count "
+          f"({ref_best:.1f} env steps/s) and the reference with denormals flushed ({ftz_best:.1f})")
+    print(f"{'variant':<28} {'env steps/s':>11}  {'vs reference':>12}  {'vs ref ftz':>10}  {'load 1m':>7}")
     for name, (rate, load) in best.items():
-        print(f"{name:<28} {rate:>11.1f}  {rate / ref_best:>11.2f}x  {load:>7.2f}")
+        print(f"{name:<28} {rate:>11.1f}  {rate / ref_best:>11.2f}x  {rate / ftz_best:>9.2f}x  {load:>7.2f}")
     return 0
 
 

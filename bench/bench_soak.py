@@ -33,9 +33,9 @@ from pacman_msgs.msg import Action, Observation  # noqa: E402
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds  # noqa: E402
-from tests.graph.graph_support import RECORD, Graph, Probe, rss_mb, wait_until, write_params  # noqa: E402
+from tests.graph.graph_support import (GRAPH_NODES, RECORD, Graph, Probe, rss_mb, wait_until,  # noqa: E402
+                                       write_params)
 
-NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")
 TARGETS = (0.2, 1.1, 2.7, 0.9, 1.9, 2.4, 0.5, 1.5, 3.0)  # HalfCheetahVel targets, in turn across the members
 
 
@@ -59,7 +59,7 @@ def measure(probe: Probe, pids: dict[str, int], seconds: float) -> dict[str, obj
     steps, hops = latencies(probe, seconds)
     return {"rate": probe.sim_rate(seconds), "step_p50": np.percentile(steps, 50) * 1e3,
             "step_p99": np.percentile(steps, 99) * 1e3, "hop_p50": np.percentile(hops, 50) * 1e3,
-            "hop_p99": np.percentile(hops, 99) * 1e3, "rss": {n: rss_mb(pids[n]) for n in NODES}}
+            "hop_p99": np.percentile(hops, 99) * 1e3, "rss": {n: rss_mb(pids[n]) for n in GRAPH_NODES}}
 
 
 class Switcher:
@@ -112,8 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     graph = Graph(params)
     switcher: Switcher | None = None
     try:
-        wait_until(lambda: all(probe.status(n) for n in NODES) and counters(probe)["steps"] > 2000, 120,
-                   f"the graph to run (warm-up)\n{graph.output()[-2000:]}")
+        probe.wait_all_reporting(120, what=f"\n{graph.output()[-2000:]}")
+        wait_until(lambda: counters(probe)["steps"] > 2000, 120, f"the warm-up\n{graph.output()[-2000:]}")
         pids = graph.pids()
         switcher = Switcher(probe)
         start = measure(probe, pids, args.window)
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                        ("hop_p99", "obs -> action p99 (ms)")):
         a, b = float(start[key]), float(end[key])  # type: ignore[arg-type]
         print(f"{label:28s} {a:10.3f} {b:10.3f} {b / a:10.2f}")
-    for name in NODES:
+    for name in GRAPH_NODES:
         a, b = start["rss"][name], end["rss"][name]  # type: ignore[index]
         print(f"{'RSS ' + name + ' (MB)':28s} {a:10.1f} {b:10.1f} {b / a:10.2f}")
     return 1 if restarted or delta["faults"] or switcher.unserved else 0

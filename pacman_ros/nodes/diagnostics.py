@@ -50,6 +50,7 @@ class EventBudget:
         self._window_start = time.monotonic()
         self._used = 0
         self._unreported = 0
+        self.unreported_total = 0  # every event past the budget since the start
 
     def allow(self) -> bool:
         """Whether this event may be reported one by one (thread-safe enough: one executor thread calls it)."""
@@ -60,6 +61,7 @@ class EventBudget:
             self._used += 1
             return True
         self._unreported += 1
+        self.unreported_total += 1
         return False
 
     def take_unreported(self) -> int:

@@ -60,7 +60,6 @@ class SelectorNode(Node):
         self.last_refusal = ""
         self.diagnostics = Diagnostics(self)
         self.budget = EventBudget(EVENTS_PER_S)
-        self.unreported = 0
         self.publisher = self.create_publisher(CommitteeSelection, SELECTION_TOPIC, TOPIC_QOS[SELECTION_TOPIC])
         self.create_subscription(TaskDescriptor, TASK_TOPIC, self.on_descriptor, TOPIC_QOS[TASK_TOPIC])
         self.create_timer(STATUS_PERIOD_S, self.report_status)
@@ -153,7 +152,6 @@ class SelectorNode(Node):
     def report_status(self) -> None:
         current = self.current
         flood = self.budget.take_unreported()
-        self.unreported += flood
         if flood:
             self.get_logger().warning(f"{flood} selections and refusals in the last second were past the "
                                       f"{EVENTS_PER_S}/s logged one by one (a flood of descriptors?); "
@@ -161,7 +159,8 @@ class SelectorNode(Node):
         values: dict[str, object] = {
             "committee": self.committee_dir, "family": self.manifest.family, "k": self.manifest.k,
             "epsilon": self.manifest.epsilon, "norm": self.manifest.norm, "sequence": self.sequence,
-            "refused": self.refused, "last_refusal": self.last_refusal, "unreported_events": self.unreported}
+            "refused": self.refused, "last_refusal": self.last_refusal,
+            "unreported_events": self.budget.unreported_total}
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
             return
@@ -178,10 +177,6 @@ class SelectorNode(Node):
             executor.spin()
         except ExternalShutdownException:
             pass
-        except Exception:
-            if self.context.ok():
-                raise
-            # The context went down between two waits (SIGINT/SIGTERM): rclpy raises RCLError then. A shutdown.
         finally:
             executor.shutdown()
         return True

@@ -33,6 +33,7 @@ from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 REPO = Path(__file__).resolve().parents[2]
 STARTED = re.compile(r"\[launch\] started (\S+) \(pid (\d+)\)")
+GRAPH_NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")  # k=3
 # Deep reader queues: the test process may fall behind a 1 kHz control stream without losing messages.
 RECORD = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100_000, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
@@ -250,6 +251,12 @@ class Probe:
         wait_until(future.done, timeout_s, "the reset answer")
         self.node.destroy_client(client)
         return future.result()
+
+    def wait_all_reporting(self, timeout_s: float = 10.0, names: tuple[str, ...] = GRAPH_NODES, what: str = "") -> None:
+        """Until every node in ``names`` publishes a status from now on: all up, none still loading."""
+        mark = len(self.statuses)
+        for name in names:
+            wait_until(lambda: self.status(name, after=mark), timeout_s, f"a status of {name}{what}")
 
     def status(self, name: str, after: int = 0) -> dict[str, str] | None:
         """The values of the latest periodic status of node ``name`` (from index ``after``)."""

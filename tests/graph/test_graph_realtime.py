@@ -29,9 +29,7 @@ def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe
 
 
 def test_realtime_sim_steps_at_its_rate(graph: Graph, probe: Probe) -> None:
-    mark = len(probe.statuses)
-    for name in ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2"):
-        wait_until(lambda: probe.status(name, after=mark), 10, f"a status of {name}")  # every node up, none loading
+    probe.wait_all_reporting()
     assert probe.status("pacman_sim")["mode"] == "realtime"
     # Three seconds of the sim's own step counter: simulated time follows the wall clock (late ticks are made up).
     rate = probe.sim_rate(3.0)

@@ -17,11 +17,11 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Graph, Probe, alive, rss_mb, serving_graph, wait_until, write_params
+from tests.graph.graph_support import (GRAPH_NODES, REPO, Graph, Probe, alive, rss_mb, serving_graph, wait_until,
+                                       write_params)
 
 RATE_HZ = 50.0
 FLOOD_RATE, FLOOD_S = 1000, 10
-NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")
 RSS_SLACK_MB = 25.0  # growth allowed per node: allocator and DDS history warm-up, not a leak of 10,000 messages
 
 
@@ -30,16 +30,14 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     params = write_params(tmp_path_factory.mktemp("load") / "graph.yaml", committee, task_id="vel_1.500",
                           sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5})
     with serving_graph(params, probe) as g:
-        mark = len(probe.statuses)
-        for name in NODES:
-            wait_until(lambda: probe.status(name, after=mark), 10, f"a status of {name}\n{g.output()}")
+        probe.wait_all_reporting(what=f"\n{g.output()}")
         yield g
 
 
 def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(graph: Graph, probe: Probe) -> None:
     pids = graph.pids()
     before_rate = probe.sim_rate(2.0)
-    before_rss = {name: rss_mb(pids[name]) for name in NODES}
+    before_rss = {name: rss_mb(pids[name]) for name in GRAPH_NODES}
     lines = len(graph.lines)
     sim_before = probe.status("pacman_sim")
     selector_before = probe.status("pacman_selector")
@@ -62,7 +60,7 @@ def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(grap
                            "the last descriptor's selection")
     assert selection.member == 1 and selection.covered
     after_rate = probe.sim_rate(2.0)
-    after_rss = {name: rss_mb(pids[name]) for name in NODES}
+    after_rss = {name: rss_mb(pids[name]) for name in GRAPH_NODES}
     sim_after = probe.status("pacman_sim")
     selector_after = probe.status("pacman_selector")
     report = (f"rate {before_rate:.1f} -> {during_rate:.1f} (flood) -> {after_rate:.1f} steps/s; "
@@ -84,5 +82,5 @@ def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(grap
     selector_lines = sum(line.startswith("[pacman_selector]") for line in graph.lines[lines:])
     assert selector_lines < 30 * (FLOOD_S + 5), f"{selector_lines} selector log lines: the flood flooded the log"
     assert int(selector_after["unreported_events"]) > 0, report  # counted, not logged one by one
-    for name in NODES:
+    for name in GRAPH_NODES:
         assert after_rss[name] - before_rss[name] < RSS_SLACK_MB, report

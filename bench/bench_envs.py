@@ -21,8 +21,8 @@ import metaworld  # noqa: F401  (importing it registers the Meta-World/* Gymnasi
 import numpy as np
 from tqdm import tqdm
 
+from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.registry import family_names, get_family
-from sim_bridge.env import make_env
 
 # What a user of each simulator would build without this project.
 RAW: dict[str, Callable[[str], gymnasium.Env]] = {

@@ -36,12 +36,13 @@ from rclpy.node import Node
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
 
-from pacman_ros.committee.manifest import checkpoint_path, load_manifest  # noqa: E402
 from pacman_msgs.msg import Observation  # noqa: E402
+from pacman_ros.committee.directory import checkpoint_path  # noqa: E402
+from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds, to_wire  # noqa: E402
-from pacman_ros.rl.checkpoint import load_policy  # noqa: E402
-from sim_bridge.env import make_env  # noqa: E402
+from pacman_ros.policy.inference import load_policy  # noqa: E402
+from pacman_ros.sim.env import make_env  # noqa: E402
 from tests.graph.graph_support import Graph, Probe, wait_until, write_params  # noqa: E402
 from tests.graph.tiny_committee import build_committee, member_checkpoint  # noqa: E402
 

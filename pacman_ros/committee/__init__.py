@@ -1,6 +1,6 @@
 """Committee construction: epsilon-parameter covers, the methods that build them, committee manifests.
 
-No ROS here. ``build_cover`` is the one entry point the tools use; each method lives in its own
+No ROS here (a ground package). ``build_cover`` is the one entry point the tools use; each method lives in its own
 file (gia.py, gea.py, gradient.py, kmeans.py), and cover.py defines what "covered" means for all.
 """
 
@@ -10,7 +10,7 @@ import numpy as np
 
 from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, pairwise_distance, select_member
 
-METHODS = ("gia", "gea", "gradient", "kmeans")
+METHODS = ("gia", "gea", "gradient", "kmeans")  # what build_cover takes
 
 
 def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia", norm: Norm = "linf",

@@ -15,8 +15,15 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pacman_ros.committee.cover import (Cover, Norm, as_points, check_epsilon, check_norm, evaluate_cover,
-                                        pairwise_distance)  # fmt: skip
+from pacman_ros.committee.cover import (
+    Cover,
+    Norm,
+    as_points,
+    check_epsilon,
+    check_norm,
+    evaluate_cover,
+    pairwise_distance,  # fmt: skip
+)
 from pacman_ros.committee.gea import check_k
 
 

@@ -8,7 +8,7 @@ from pacman_ros.tasks.family import DescriptorError, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 
-def load_committee(directory: str) -> tuple[Manifest, TaskFamily]:
+def open_committee(directory: str) -> tuple[Manifest, TaskFamily]:
     """The committee manifest and its task family, or ConfigurationError saying what is wrong."""
     if not directory:
         raise ConfigurationError("parameter 'committee' is empty: expected a committee directory (holding committee.yaml)")

@@ -23,16 +23,17 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
-from pacman_ros.committee.manifest import ManifestError, checkpoint_path
-from pacman_ros.nodes.committee_loader import load_committee
+from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.manifest import ManifestError
+from pacman_ros.nodes.committee_loader import open_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
-from pacman_ros.rl.checkpoint import CheckpointError, Policy, load_policy
-from sim_bridge.env import make_env
+from pacman_ros.policy.checkpoint import CheckpointError
+from pacman_ros.policy.inference import Policy, load_member
 
 STATUS_PERIOD_S = 1.0
 IDLE_WAIT_S = 0.5
@@ -52,7 +53,7 @@ class PolicyNode(Node):
                             read_only=True)
         self.member = declare(self, "member", 0, "Index of the committee member this node serves (0..K-1).",
                               read_only=True, int_range=(0, 1_000_000))
-        self.manifest, self.family = load_committee(directory)
+        self.manifest, self.family = open_committee(directory)
         self.committee_dir = Path(directory).resolve()
         if self.member >= self.manifest.k:
             raise ConfigurationError(f"parameter 'member' is {self.member}, but the committee has {self.manifest.k} "
@@ -66,10 +67,6 @@ class PolicyNode(Node):
         checkpoint = declare(self, "checkpoint", "",
                              "Checkpoint file of this member (relative paths are relative to the committee directory); "
                              "empty: the one the committee manifest names. Setting it at run time swaps the weights.")
-        env = make_env(self.family)
-        self.dims = {"family": self.manifest.family, "obs_dim": int(env.observation_space.shape[0]),
-                     "act_dim": int(env.action_space.shape[0]), "param_dim": self.family.param_dim}
-        env.close()
         if not checkpoint:
             try:
                 checkpoint = str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
@@ -79,10 +76,12 @@ class PolicyNode(Node):
         if isinstance(loaded, str):
             raise ConfigurationError(f"parameter 'checkpoint': {loaded}")
         self.policy, self.checkpoint = loaded
-        self.pending: tuple[Policy, str] | None = None
+        self.validated: tuple[Policy, str] | None = None  # accepted by on_set_parameters, not yet set
+        self.pending: tuple[Policy, str] | None = None  # set: the control loop swaps it in
         self.swap_lock = threading.Lock()
         self.swaps = 0
         self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.add_post_set_parameters_callback(self.on_parameters_set)
 
         self.sequence = 0
         self.selected = False
@@ -118,11 +117,13 @@ class PolicyNode(Node):
             allowed = ", ".join(str(d) for d in self.allowed_dirs)
             return f"{resolved} is outside the allowed checkpoint directories ({allowed})"
         try:
-            return load_policy(resolved, **self.dims), str(resolved)
+            return load_member(resolved, self.family), str(resolved)
         except CheckpointError as err:
             return str(err)
 
     def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Validate: load and check a new checkpoint here, off the control path. Nothing acts on it until
+        on_parameters_set (ROS 2 may still refuse the change after this callback)."""
         for parameter in parameters:
             if parameter.name != "checkpoint":
                 continue
@@ -131,11 +132,22 @@ class PolicyNode(Node):
                 self.get_logger().error(f"checkpoint refused, {self.policy.sha256[:12]} keeps acting: {loaded}")
                 return refuse(loaded)
             with self.swap_lock:
-                self.pending = loaded
-            self.hot.wake()
-            self.get_logger().info(f"checkpoint {loaded[1]} (sha256 {loaded[0].sha256[:12]}) validated; "
-                                   "swapping it in before the next control step")
+                self.validated = loaded
         return accept()
+
+    def on_parameters_set(self, parameters: list[Parameter]) -> None:
+        """Commit: hand the validated checkpoint to the control loop, which swaps it in between two steps."""
+        if not any(parameter.name == "checkpoint" for parameter in parameters):
+            return
+        with self.swap_lock:
+            taken, self.validated = self.validated, None
+            if taken is not None:
+                self.pending = taken
+        if taken is None:
+            return
+        self.hot.wake()
+        self.get_logger().info(f"checkpoint {taken[1]} (sha256 {taken[0].sha256[:12]}) validated; "
+                               "swapping it in before the next control step")
 
     # -- the control loop (main thread) --------------------------------------------------------
     def swap_pending(self) -> None:

@@ -17,16 +17,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
-from pacman_ros.nodes.committee_loader import load_committee
+from pacman_ros.nodes.committee_loader import open_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
+from pacman_ros.nodes.sim_status import following_task
 from pacman_ros.nodes.wire import stamp_now, to_wire
 from pacman_ros.tasks.family import DescriptorError, Task
 
@@ -34,7 +35,6 @@ STATUS_PERIOD_S = 1.0
 EVENTS_PER_S = 20  # selections and refusals logged one by one per second; past that, counted in the status
 START_POLL_S = 0.25
 START_MAX_WAIT_S = 5.0  # with no sim reporting by then, select the start-up task anyway
-SIM_TASK_KEY, SIM_MEMBER_KEY = "task_id", "selected_member"  # what pacman-sim's status reports
 
 
 class SelectorNode(Node):
@@ -48,7 +48,7 @@ class SelectorNode(Node):
                           "(a task id of the committee's family); empty: wait for a descriptor. A selector that "
                           "restarts in a running graph resumes the sim's current task instead.", read_only=True)
         self.committee_dir = str(Path(directory).resolve()) if directory else ""
-        self.manifest, self.family = load_committee(directory)
+        self.manifest, self.family = open_committee(directory)
         try:
             self.initial_task = self.family.resolve(task_id=initial) if initial else None
         except DescriptorError as err:
@@ -76,9 +76,9 @@ class SelectorNode(Node):
     def on_status(self, statuses: DiagnosticArray) -> None:
         """Note what a sim reports: the task of the selection it follows, or none yet."""
         for status in statuses.status:
-            values = {kv.key: kv.value for kv in status.values}
-            if SIM_MEMBER_KEY in values and SIM_TASK_KEY in values:
-                self.sim_task = values[SIM_TASK_KEY] if values[SIM_MEMBER_KEY] != "None" else ""
+            task = following_task({kv.key: kv.value for kv in status.values})
+            if task is not None:
+                self.sim_task = task
 
     def start(self) -> None:
         """Polled until decided: resume the task a sim follows (this selector restarted in a live graph), or

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pacman_ros.rl.checkpoint import CheckpointMeta, save_policy
+from pacman_ros.policy.checkpoint import CheckpointMeta, save_policy
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
 

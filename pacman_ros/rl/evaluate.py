@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pacman_ros.committee.manifest import Manifest, checkpoint_path, load_manifest
-from pacman_ros.rl.checkpoint import CheckpointError, Policy, load_policy
+from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.tasks.family import Task, TaskFamily
-from pacman_ros.tasks.registry import get_family
 
 EVAL_SEED_OFFSET = 10_000     # evaluation episodes reset with seed + offset + episode
 FEW_SHOT_SEED_OFFSET = 20_000  # few-shot trial episodes use other initial states than the final evaluation
@@ -64,24 +63,6 @@ class FewShotResult:
     finetune_steps: int
 
 
-def load_committee(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy]]:
-    """The manifest, its family and every member's policy, each validated against the family's env."""
-    from sim_bridge.env import make_env
-
-    manifest = load_manifest(directory)
-    family = get_family(manifest.family)
-    env = make_env(family)
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    env.close()
-    policies = []
-    for m in manifest.members:
-        if m.checkpoint is None:
-            raise CheckpointError(f"{directory}: member {m.index} has no checkpoint (is the committee trained?)")
-        policies.append(load_policy(checkpoint_path(directory, m), family=family.name, obs_dim=obs_dim,
-                                    act_dim=act_dim, param_dim=family.param_dim))
-    return manifest, family, policies
-
-
 def run_episodes(policy: Policy, env, task: Task, episodes: int, seed: int) -> Score:
     """Deterministic episodes of one policy on one task; episode e resets with seed + e."""
     env.set_task(task)
@@ -107,9 +88,9 @@ def select_tasks(family: TaskFamily, split: str, task_ids: Sequence[str] | None)
 
 def _setup(directory: str | Path, split: str, task_ids: Sequence[str] | None, seed: int):
     """The committee, its family, the member policies, the tasks to score and one env to score them in."""
-    from sim_bridge.env import make_env
+    from pacman_ros.sim.env import make_env
 
-    manifest, family, policies = load_committee(directory)
+    manifest, family, policies = load_committee_members(directory)
     tasks = select_tasks(family, split, task_ids)
     return manifest, family, policies, tasks, make_env(family, tasks[0] if tasks else None, seed=seed)
 
@@ -160,7 +141,7 @@ def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetun
 def finetune(path: Path, policy: Policy, family: TaskFamily, task: Task, steps: int, seed: int,
              config: SACConfig | None = None) -> Policy:
     """A copy of one member trained `steps` more env steps on `task` alone (the checkpoint is not changed)."""
-    from sim_bridge.env import make_env
+    from pacman_ros.sim.env import make_env
 
     meta = policy.meta
     cfg = replace(config or SACConfig(seed=seed, learning_starts=max(min(1000, steps // 2), 1)), hidden=meta.hidden)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pacman_ros.rl.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint, save_policy
+from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint, save_policy
 from pacman_ros.rl.ensemble_checkpoint import load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
 from pacman_ros.rl.replay import EnsembleReplay

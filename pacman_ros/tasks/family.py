@@ -2,7 +2,7 @@
 
 A family knows its parameter space (dimension and valid range), its training and test tasks, and how
 a task descriptor (an id, a parameter vector or a description in words) turns into one validated
-task. It knows nothing of simulators or ROS: ``sim_bridge`` builds the environment for a task.
+task. It knows nothing of ROS and imports no simulator: ``pacman_ros.sim`` builds the environment for a task.
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SPLITS = ("train", "test", "all")
+TASK_SPLITS = ("train", "test")  # the split a task belongs to (what a committee manifest records)
+SPLITS = (*TASK_SPLITS, "all")  # what a caller may ask for
 MAX_DESCRIPTION_CHARS = 4096  # far above any real task description; the text model reads only ~256 word pieces
 MAX_QUOTED_CHARS = 64  # how much of a caller's text a refusal repeats (refusals are logged and published)
 
@@ -52,15 +53,21 @@ class Task:
 class TaskFamily(ABC):
     """Abstract base of every family: the training, test and descriptor-resolution interface.
 
-    Subclasses fill ``name``, ``param_dim``, ``has_success``, ``max_episode_steps``, the bounds of the
-    parameter space (``param_low`` / ``param_high``, ``None`` where unbounded) and, in ``__init__``, the
-    training and test tasks (``_train`` / ``_test``, fixed order, disjoint).
+    Subclasses fill ``name``, ``param_dim``, ``has_success``, ``max_episode_steps``, the simulator's
+    ``obs_dim`` and ``action_dim`` (so that loading a member checks its shapes without building a
+    simulator), ``env_class`` (the "module:class" of its ``pacman_ros.sim`` environment, imported only
+    when one is built), the bounds of the parameter space (``param_low`` / ``param_high``, ``None``
+    where unbounded) and, in ``__init__``, the training and test tasks (``_train`` / ``_test``, fixed
+    order, disjoint).
     """
 
     name: str
     param_dim: int
     has_success: bool
     max_episode_steps: int
+    obs_dim: int
+    action_dim: int
+    env_class: str
     param_low: float | None = None
     param_high: float | None = None
     _train: list[Task]

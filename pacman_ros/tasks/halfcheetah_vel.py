@@ -38,6 +38,9 @@ class HalfCheetahVelFamily(TaskFamily):
     param_dim = 1
     has_success = False
     max_episode_steps = 200
+    obs_dim = 17  # Gymnasium HalfCheetah-v5
+    action_dim = 6
+    env_class = "pacman_ros.sim.halfcheetah_vel:HalfCheetahVelEnv"
     param_low = 0.0
     param_high = 3.0
     ctrl_cost_weight = 0.05

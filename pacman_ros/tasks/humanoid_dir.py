@@ -29,6 +29,9 @@ class HumanoidDirFamily(TaskFamily):
     param_dim = 2
     has_success = False
     max_episode_steps = 200
+    obs_dim = 348  # Gymnasium Humanoid-v5
+    action_dim = 17
+    env_class = "pacman_ros.sim.humanoid_dir:HumanoidDirEnv"
     param_low = -1.0
     param_high = 1.0
 

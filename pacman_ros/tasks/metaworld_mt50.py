@@ -106,6 +106,9 @@ class MetaWorldMT50Family(TaskFamily):
     name = "metaworld_mt50"
     has_success = True
     max_episode_steps = MAX_EPISODE_STEPS
+    obs_dim = 39  # Meta-World v3, goal visible (as in its MT benchmarks)
+    action_dim = 4
+    env_class = "pacman_ros.sim.metaworld_mt50:MetaWorldMT50Env"
 
     def __init__(self) -> None:
         descriptions = load_descriptions()

@@ -21,9 +21,9 @@ import numpy as np
 from pacman_ros.committee import METHODS, build_cover
 from pacman_ros.committee.choose import smallest_epsilon, smallest_k
 from pacman_ros.committee.cover import NORMS, Cover
+from pacman_ros.committee.directory import MANIFEST_NAME
 from pacman_ros.committee.kmeans import kmeans_cover
-from pacman_ros.committee.manifest import (MANIFEST_NAME, ManifestError, TaskEntry, load_manifest,
-                                           manifest_from_cover, write_manifest)  # fmt: skip
+from pacman_ros.committee.manifest import ManifestError, TaskEntry, load_manifest, manifest_from_cover, write_manifest
 from pacman_ros.committee.plot import plot_cover
 
 PLOT_NAME = "cover.png"
@@ -63,10 +63,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pacman-cluster", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--tasks", type=Path, metavar="FILE.npz",
-                     help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'")  # fmt: skip
+                     help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'")
     src.add_argument("--family", metavar="NAME", help="a registered task family (see pacman_ros.tasks.registry)")
     p.add_argument("--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)")
     p.add_argument("--k", type=_positive_int, help="committee size; omitted: the smallest K reaching --target")
@@ -108,7 +108,7 @@ def _from_family(name: str, split: str) -> TaskSet:
     family = get_family(name)
     chosen = [(t, s) for s in (("train", "test") if split == "all" else (split,)) for t in family.tasks(s)]
     return TaskSet(family=family.name, params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
-                   ids=[t.task_id for t, _ in chosen], splits=[s for _, s in chosen])  # fmt: skip
+                   ids=[t.task_id for t, _ in chosen], splits=[s for _, s in chosen])
 
 
 def _from_file(path: Path, split: str) -> TaskSet:
@@ -137,7 +137,7 @@ def _from_file(path: Path, split: str) -> TaskSet:
         raise UsageError(f"{path}: 'split' values must be 'train' or 'test'; got {bad}")
     keep = [i for i in range(n) if split == "all" or splits[i] == split]
     return TaskSet(family=family, params=params[keep].astype(np.float64), ids=[names[i] for i in keep],
-                   splits=[splits[i] for i in keep])  # fmt: skip
+                   splits=[splits[i] for i in keep])
 
 
 def _cover(args: argparse.Namespace, tasks: TaskSet) -> Cover:
@@ -163,12 +163,12 @@ def _write(args: argparse.Namespace, tasks: TaskSet, cover: Cover) -> dict[str, 
     manifest = manifest_from_cover(cover, tasks.family, entries, args.method, args.seed)
     path = write_manifest(out, manifest)
     plot = plot_cover(out / PLOT_NAME, tasks.params, cover, title=f"{tasks.family}: {args.method}, " +
-                      f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}")  # fmt: skip
+                      f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}")
     return {"manifest": str(path), "plot": str(plot)}
 
 
 def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: Cover,
-             written: dict[str, str] | None) -> dict:  # fmt: skip
+             written: dict[str, str] | None) -> dict:
     n = len(tasks.ids)
     uncovered = set(cover.uncovered)
     return {
@@ -191,7 +191,7 @@ def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: C
 
 def _print_table(s: dict) -> None:
     print(f"{s['family']} ({s['split']}, {s['n_tasks']} tasks): method {s['method']}, norm {s['norm']}, "
-          f"K={s['k']}, epsilon={s['epsilon']:g}")  # fmt: skip
+          f"K={s['k']}, epsilon={s['epsilon']:g}")
     print(f"coverage {s['coverage']:.3f} ({len(s['covered'])}/{s['n_tasks']}); KMeans++ baseline {s['baseline']['coverage']:.3f}")
     print(f"{'member':>6}  {'tasks':>5}  {'representative':<28}  cluster")
     for k, (members, rep) in enumerate(zip(s["clusters"], s["representatives"])):

@@ -30,8 +30,17 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
-from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, EVENTS, JOINT_STATES_TOPIC,
-                                  OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS)
+from pacman_ros.nodes.qos import (
+    ACTION_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    EPISODE_TOPIC,
+    EVENTS,
+    JOINT_STATES_TOPIC,
+    OBSERVATION_TOPIC,
+    SELECTION_TOPIC,
+    TASK_TOPIC,
+    TOPIC_QOS,
+)
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 

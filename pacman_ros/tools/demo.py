@@ -21,13 +21,13 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from pacman_ros.committee.manifest import Manifest, checkpoint_path, load_manifest
+from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.manifest import Manifest, load_manifest
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import read_params_file
 
@@ -135,8 +135,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
     from std_srvs.srv import Trigger
 
     from pacman_msgs.msg import CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
-    from pacman_ros.nodes.qos import (EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC,
-                                      TOPIC_QOS)
+    from pacman_ros.nodes.qos import EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
     from pacman_ros.tools.ctl import Session
 
     session = Session()

@@ -15,7 +15,7 @@ import os
 import sys
 
 from pacman_ros.committee.manifest import ManifestError
-from pacman_ros.rl.checkpoint import CheckpointError
+from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.evaluate import as_json, evaluate_committee, few_shot, summarize
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.tasks.family import DescriptorError

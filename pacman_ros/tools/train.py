@@ -17,7 +17,7 @@ import sys
 from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS
 from pacman_ros.committee.manifest import ManifestError
-from pacman_ros.rl.checkpoint import CheckpointError
+from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import TrainingError, train_committee
 from pacman_ros.tasks.family import DescriptorError

@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from pacman_ros.committee.cover import evaluate_cover
 from pacman_ros.committee.gia import gia_cover, grid_size
 
 

@@ -10,8 +10,15 @@ import pytest
 import yaml
 
 from pacman_ros.committee import build_cover, evaluate_cover
-from pacman_ros.committee.manifest import (ARRAYS_NAME, MANIFEST_NAME, Manifest, ManifestError, TaskEntry,
-                                           checkpoint_path, load_manifest, manifest_from_cover, write_manifest)  # fmt: skip
+from pacman_ros.committee.directory import ARRAYS_NAME, MANIFEST_NAME, checkpoint_path
+from pacman_ros.committee.manifest import (
+    Manifest,
+    ManifestError,
+    TaskEntry,
+    load_manifest,
+    manifest_from_cover,
+    write_manifest,
+)
 
 
 def velocity_manifest() -> Manifest:
@@ -25,7 +32,7 @@ def embedding_manifest(phi3_train: tuple[np.ndarray, list[str]]) -> Manifest:
     params, names = phi3_train
     cover = evaluate_cover(params, params[[0, 10, 20]], 0.8)
     return manifest_from_cover(cover, "metaworld_mt50_phi3", [TaskEntry(n, p, "train") for n, p in zip(names, params)],
-                               "manual", 0)  # fmt: skip
+                               "manual", 0)
 
 
 def assert_same(a: Manifest, b: Manifest) -> None:
@@ -155,7 +162,7 @@ CORRUPTIONS = {
     "nan_param": r"'tasks\[0\]\.params'", "duplicate_task": "task_id", "bad_split": r"'tasks\[0\]\.split'",
     "unknown_key": "unknown field", "index_order": r"'members\[0\]\.index'", "seed_float": "'seed'", "format": "'format'",
     "missing_members": "'members'",
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("change", sorted(CORRUPTIONS))

@@ -27,8 +27,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
-from pacman_ros.nodes.qos import (ACTION_TOPIC, DIAGNOSTICS_TOPIC, EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC,
-                                  TASK_TOPIC, TOPIC_QOS)
+from pacman_ros.nodes.qos import (
+    ACTION_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    EPISODE_TOPIC,
+    OBSERVATION_TOPIC,
+    SELECTION_TOPIC,
+    TASK_TOPIC,
+    TOPIC_QOS,
+)
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 REPO = Path(__file__).resolve().parents[2]

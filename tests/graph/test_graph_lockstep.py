@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pacman_ros.rl.checkpoint import load_policy
+from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import WILDCARDS, read_params_file

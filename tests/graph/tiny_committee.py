@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.cover import evaluate_cover
-from pacman_ros.committee.manifest import TaskEntry, manifest_from_cover, sha256_file, write_manifest
+from pacman_ros.committee.directory import sha256_file
+from pacman_ros.committee.manifest import TaskEntry, manifest_from_cover, write_manifest
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
+from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.registry import get_family
-from sim_bridge.env import make_env
 
 FAMILY = "halfcheetah_vel"
 

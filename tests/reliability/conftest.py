@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
 
+from pacman_ros.sim.env import TaskEnv, make_env
 from pacman_ros.tasks import embedding
 from pacman_ros.tasks.family import TaskFamily
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import get_family
-from sim_bridge.env import TaskEnv, make_env
 
 _COMMON = dict(
     deadline=None,  # a shared 2-core machine: timing is noise, the outcome is what is asserted

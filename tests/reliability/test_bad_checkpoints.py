@@ -28,9 +28,10 @@ from hypothesis import strategies as st
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import METADATA_KEY, CheckpointError, Policy, content_sha256, load_policy
+from pacman_ros.policy.checkpoint import METADATA_KEY, CheckpointError, content_sha256
+from pacman_ros.policy.inference import Policy, load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
-from sim_bridge.env import make_env
+from pacman_ros.sim.env import make_env
 
 RELIABLE = settings.get_profile("reliability")
 FAMILY, OBS, ACT, PAR = "halfcheetah_vel", 17, 6, 1

@@ -22,9 +22,9 @@ from hypothesis.extra.numpy import arrays
 
 from pacman_ros.committee.cover import evaluate_cover, select_member
 from pacman_ros.committee.manifest import Manifest, TaskEntry, manifest_from_cover
+from pacman_ros.sim.env import TaskEnv, make_env
 from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
-from sim_bridge.env import TaskEnv, make_env
 
 RELIABLE = settings.get_profile("reliability")
 NON_FINITE = [math.nan, math.inf, -math.inf]
@@ -63,7 +63,10 @@ def bad_params(family: TaskFamily) -> st.SearchStrategy[np.ndarray]:
         lambda n: arrays(np.float64, n, elements=st.floats(-2.0, 2.0), fill=st.just(0.5)))
     very_long = st.sampled_from([10 * d + 1, 100_000]).map(lambda n: np.full(n, 0.5))
     non_finite = st.tuples(index, st.sampled_from(NON_FINITE)).map(with_value)
-    beyond = (st.floats(min_value=high, exclude_min=True) | st.floats(max_value=low, exclude_max=True)
+    # Bounds one part in a million past the range, not exclude_min/max: next to 0.0 those are subnormal, which
+    # flush to zero once a SAC learner in the same process has turned on torch's flush_denormal.
+    beyond = (st.floats(min_value=high + 1e-6 * max(1.0, abs(high)))
+              | st.floats(max_value=low - 1e-6 * max(1.0, abs(low)))
               | st.sampled_from([1e300, -1e300, np.finfo(np.float64).max, -np.finfo(np.float64).max]))
     out_of_range = st.tuples(index, beyond).map(with_value)
     choices = [wrong_length, very_long, non_finite, out_of_range]

@@ -20,10 +20,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pacman_ros.committee.cover import evaluate_cover
-from pacman_ros.committee.manifest import (ARRAYS_NAME, MANIFEST_NAME, Manifest, ManifestError, TaskEntry,
-                                           checkpoint_path, load_manifest, manifest_from_cover, sha256_file,
-                                           write_manifest)  # fmt: skip
-from pacman_ros.rl.checkpoint import CheckpointError, load_policy
+from pacman_ros.committee.directory import ARRAYS_NAME, MANIFEST_NAME, checkpoint_path, sha256_file
+from pacman_ros.committee.manifest import (
+    Manifest,
+    ManifestError,
+    TaskEntry,
+    load_manifest,
+    manifest_from_cover,
+    write_manifest,
+)
+from pacman_ros.policy.checkpoint import CheckpointError
+from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 
@@ -46,7 +53,7 @@ def committee_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
     for member in manifest.members:
         member.checkpoint = f"members/{member.name}.safetensors"
         path = init_policy_checkpoint(directory / member.checkpoint, family=family.name, obs_dim=17, act_dim=6,
-                                      param_dim=1, seed=member.index, hidden=(8,))  # fmt: skip
+                                      param_dim=1, seed=member.index, hidden=(8,))
         member.sha256 = sha256_file(path)
     write_manifest(directory, manifest)
     load_manifest(directory)  # the starting point is valid
@@ -127,7 +134,7 @@ def _move_task(doc: dict) -> None:
 
 
 REQUIRED_TOP = ["format", "family", "norm", "epsilon", "k", "method", "seed", "param_dim", "members", "tasks",
-                "coverage"]  # fmt: skip
+                "coverage"]
 BAD_FIELDS: dict[str, tuple[Callable[[dict], None], tuple[str, ...]]] = {
     **{f"missing {key}": (_delete(key), (f"'{key}'",)) for key in REQUIRED_TOP},
     **{f"missing members[1].{key}": (_delete("members", 1, key), (f"members[1].{key}",))
@@ -173,7 +180,7 @@ BAD_FIELDS: dict[str, tuple[Callable[[dict], None], tuple[str, ...]]] = {
     "sha256 short": (_set("members", 0, "sha256", "abc"), ("64 lowercase hex",)),
     "sha256 of another file": (_set("members", 0, "sha256", "0" * 64), ("members[0].sha256",)),
     "sha256 without checkpoint": (_delete("members", 0, "checkpoint"), ("since sha256 is given",)),
-}  # fmt: skip
+}
 
 
 @pytest.mark.parametrize("case", sorted(BAD_FIELDS))

@@ -17,8 +17,17 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import (GRAPH_NODES, REPO, Graph, Probe, alive, rss_mb, serving_graph, wait_until,
-                                       write_params)
+from tests.graph.graph_support import (
+    GRAPH_NODES,
+    REPO,
+    Graph,
+    Probe,
+    alive,
+    rss_mb,
+    serving_graph,
+    wait_until,
+    write_params,
+)
 
 RATE_HZ = 50.0
 FLOOD_RATE, FLOOD_S = 1000, 10

@@ -17,7 +17,6 @@ import mujoco
 import numpy as np
 import pytest
 
-
 W = mujoco.mjtWarning
 
 

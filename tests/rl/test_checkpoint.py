@@ -10,8 +10,15 @@ import pytest
 import torch
 from safetensors.numpy import save as st_save
 
-from pacman_ros.rl.checkpoint import (CheckpointError, CheckpointMeta, actor_shapes, content_sha256, load_policy,
-                                      read_checkpoint, save_policy)
+from pacman_ros.policy.checkpoint import (
+    CheckpointError,
+    CheckpointMeta,
+    actor_shapes,
+    content_sha256,
+    read_checkpoint,
+    save_policy,
+)
+from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint, load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 

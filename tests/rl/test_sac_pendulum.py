@@ -12,7 +12,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from pacman_ros.rl.checkpoint import load_policy
+from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 

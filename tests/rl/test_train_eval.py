@@ -9,8 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pacman_ros.committee.manifest import checkpoint_path, load_manifest, sha256_file
-from pacman_ros.rl.checkpoint import CheckpointError, load_policy, read_checkpoint
+from pacman_ros.committee.directory import checkpoint_path, sha256_file
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.policy.checkpoint import CheckpointError, read_checkpoint
+from pacman_ros.policy.inference import load_policy
 from pacman_ros.tools import evaluate as eval_cli
 from pacman_ros.tools import train as train_cli
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from metaworld.policies import SawyerDrawerCloseV3Policy, SawyerReachV3Policy
 
+from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.registry import get_family
-from sim_bridge.env import make_env
 
 
 def rollout(env, policy, steps: int, seed: int | None = None) -> tuple[list[float], bool]:

@@ -21,7 +21,7 @@ import hashlib
 import json
 import math
 import stat
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -29,7 +29,7 @@ import numpy as np
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.committee.manifest import atomic_write
+from pacman_ros.committee.directory import atomic_write
 
 FORMAT = "pacman-policy/2"
 OLD_FORMAT = "pacman-policy/1"  # its hash did not cover the metadata: refused with a message saying so
@@ -246,52 +246,3 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
         if want is not None and getattr(meta, name) != want:
             raise CheckpointError(f"{where}: {name} is {getattr(meta, name)!r}, expected {want!r}")
     return meta, tensors, hashlib.sha256(data).hexdigest()
-
-
-class Policy:
-    """One committee member for inference: deterministic action = tanh(mean), scaled to the bounds.
-
-    Pure numpy in float64, so a ROS node runs it without torch threads and gets the same action
-    for the same input every time.
-    """
-
-    def __init__(self, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], sha256: str) -> None:
-        self.meta = meta
-        self.sha256 = sha256
-        f64 = {n: np.asarray(t, dtype=np.float64) for n, t in tensors.items()}
-        self._hidden = [(f64[f"actor.hidden.{i}.weight"], f64[f"actor.hidden.{i}.bias"]) for i in range(len(meta.hidden))]
-        self._mean = (f64["actor.mean.weight"], f64["actor.mean.bias"])
-        self._obs_mean, self._obs_std = np.array(meta.obs_mean), np.array(meta.obs_std)
-        self._param_mean, self._param_std = np.array(meta.param_mean), np.array(meta.param_std)
-        low, high = np.array(meta.action_low), np.array(meta.action_high)
-        self._scale, self._bias = (high - low) / 2, (high + low) / 2
-
-    def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
-        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64."""
-        obs = np.asarray(obs, dtype=np.float64)
-        params = np.asarray(params, dtype=np.float64)
-        m = self.meta
-        if obs.ndim not in (1, 2) or obs.shape[-1] != m.obs_dim:
-            raise ValueError(f"observation must have shape ({m.obs_dim},) or (n, {m.obs_dim}), got {obs.shape}")
-        if params.ndim not in (1, 2) or params.shape[-1] != m.param_dim:
-            raise ValueError(f"task params must have shape ({m.param_dim},) or (n, {m.param_dim}), got {params.shape}")
-        if not (np.isfinite(obs).all() and np.isfinite(params).all()):
-            raise ValueError("observation and task params must be finite")
-        single = obs.ndim == 1 and params.ndim == 1
-        obs2, params2 = np.atleast_2d(obs), np.atleast_2d(params)
-        if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
-            raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
-        n = max(obs2.shape[0], params2.shape[0])
-        x = np.concatenate([np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
-                            np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim))], axis=1)
-        for w, b in self._hidden:
-            x = np.maximum(x @ w + b, 0.0)
-        action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias
-        return action[0] if single else action
-
-
-def load_policy(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
-                act_dim: int | None = None, param_dim: int | None = None) -> Policy:
-    """Load and validate one member; CheckpointError says what is wrong and nothing is returned."""
-    meta, tensors, sha = read_checkpoint(path, family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim)
-    return Policy(meta, tensors, sha)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from pacman_ros.sim.env import TaskEnv, make_env
 from pacman_ros.tasks.family import DescriptorError, Task
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import get_family
-from sim_bridge.env import TaskEnv, make_env
 
 needs_phi3 = pytest.mark.skipif(not default_phi3_path().is_file(), reason=f"no {default_phi3_path()}")
 FAMILIES = ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50", pytest.param("metaworld_mt50_phi3", marks=needs_phi3)]

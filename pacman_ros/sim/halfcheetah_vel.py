@@ -7,9 +7,9 @@ from typing import Any
 import numpy as np
 from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 
+from pacman_ros.sim.env import TaskEnv
 from pacman_ros.tasks.family import Task
 from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
-from sim_bridge.env import TaskEnv
 
 
 class HalfCheetahVelEnv(TaskEnv):

@@ -7,9 +7,9 @@ from typing import Any
 import numpy as np
 from gymnasium.envs.mujoco.humanoid_v5 import HumanoidEnv
 
+from pacman_ros.sim.env import TaskEnv
 from pacman_ros.tasks.family import Task
 from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
-from sim_bridge.env import TaskEnv
 
 
 class HumanoidDirEnv(TaskEnv):

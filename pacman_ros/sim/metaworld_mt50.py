@@ -15,9 +15,9 @@ from gymnasium.spaces import Box
 from metaworld.env_dict import ALL_V3_ENVIRONMENTS
 from metaworld.sawyer_xyz_env import SawyerXYZEnv
 
+from pacman_ros.sim.env import TaskEnv
 from pacman_ros.tasks.family import Task
 from pacman_ros.tasks.metaworld_mt50 import MetaWorldMT50Family
-from sim_bridge.env import TaskEnv
 
 _GOAL = slice(36, 39)  # the goal position closes a Meta-World observation
 

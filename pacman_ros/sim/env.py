@@ -1,4 +1,4 @@
-"""One MuJoCo environment per family behind one interface: the sim node's simulator (no ROS here).
+"""One MuJoCo environment per family behind one interface: the simulator of the sim node and of training (no ROS).
 
 ``TaskEnv`` adds to a raw Gymnasium / Meta-World environment what the deployment needs: the task it
 runs (changeable on the live environment), the family's reward and episode length, seeding of
@@ -27,14 +27,6 @@ from gymnasium.spaces import Box
 
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
-
-# family name -> "module:TaskEnv subclass"; imported on first use (Meta-World takes a while to import).
-_ENVS: dict[str, str] = {
-    "halfcheetah_vel": "sim_bridge.halfcheetah_vel:HalfCheetahVelEnv",
-    "humanoid_dir": "sim_bridge.humanoid_dir:HumanoidDirEnv",
-    "metaworld_mt50": "sim_bridge.metaworld_mt50:MetaWorldMT50Env",
-    "metaworld_mt50_phi3": "sim_bridge.metaworld_mt50:MetaWorldMT50Env",
-}
 
 # Joints that JointState can carry: one scalar position each. Free and ball joints (a floating base, a
 # loose object) have 7 or 4 position values and are left out.
@@ -182,9 +174,8 @@ class TaskEnv(gymnasium.Wrapper):
 def make_env(family: str | TaskFamily, task: Task | None = None, seed: int | None = None) -> TaskEnv:
     """The environment of a family (by name or instance) running ``task`` (default: the first training task)."""
     fam = get_family(family) if isinstance(family, str) else family
-    if fam.name not in _ENVS:
-        raise ValueError(f"no simulator for family {fam.name!r}; expected one of: {', '.join(sorted(_ENVS))}")
     task = fam.tasks("train")[0] if task is None else fam.check_task(task)
-    module_name, class_name = _ENVS[fam.name].split(":")
+    # The family names its environment class; imported on first use (Meta-World takes a while to import).
+    module_name, class_name = fam.env_class.split(":")
     env_cls = getattr(importlib.import_module(module_name), class_name)
     return env_cls(fam, task, seed=seed)

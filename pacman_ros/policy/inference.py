@@ -1,0 +1,86 @@
+"""The inference side of a member: deterministic actions from a validated checkpoint, in numpy.
+
+A policy node loads one member through ``load_member``; evaluation loads a whole committee through
+``load_committee_members``. Both check the checkpoint against the family's declared sizes, so nothing
+builds a simulator to learn them, and neither needs torch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+
+from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.manifest import Manifest, load_manifest
+from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint
+from pacman_ros.tasks.family import TaskFamily
+from pacman_ros.tasks.registry import get_family
+
+
+class Policy:
+    """One committee member for inference: deterministic action = tanh(mean), scaled to the bounds.
+
+    Pure numpy in float64, so a ROS node runs it without torch threads and gets the same action
+    for the same input every time.
+    """
+
+    def __init__(self, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], sha256: str) -> None:
+        self.meta = meta
+        self.sha256 = sha256
+        f64 = {n: np.asarray(t, dtype=np.float64) for n, t in tensors.items()}
+        self._hidden = [(f64[f"actor.hidden.{i}.weight"], f64[f"actor.hidden.{i}.bias"]) for i in range(len(meta.hidden))]
+        self._mean = (f64["actor.mean.weight"], f64["actor.mean.bias"])
+        self._obs_mean, self._obs_std = np.array(meta.obs_mean), np.array(meta.obs_std)
+        self._param_mean, self._param_std = np.array(meta.param_mean), np.array(meta.param_std)
+        low, high = np.array(meta.action_low), np.array(meta.action_high)
+        self._scale, self._bias = (high - low) / 2, (high + low) / 2
+
+    def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
+        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64."""
+        obs = np.asarray(obs, dtype=np.float64)
+        params = np.asarray(params, dtype=np.float64)
+        m = self.meta
+        if obs.ndim not in (1, 2) or obs.shape[-1] != m.obs_dim:
+            raise ValueError(f"observation must have shape ({m.obs_dim},) or (n, {m.obs_dim}), got {obs.shape}")
+        if params.ndim not in (1, 2) or params.shape[-1] != m.param_dim:
+            raise ValueError(f"task params must have shape ({m.param_dim},) or (n, {m.param_dim}), got {params.shape}")
+        if not (np.isfinite(obs).all() and np.isfinite(params).all()):
+            raise ValueError("observation and task params must be finite")
+        single = obs.ndim == 1 and params.ndim == 1
+        obs2, params2 = np.atleast_2d(obs), np.atleast_2d(params)
+        if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
+            raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
+        n = max(obs2.shape[0], params2.shape[0])
+        x = np.concatenate([np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
+                            np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim))], axis=1)
+        for w, b in self._hidden:
+            x = np.maximum(x @ w + b, 0.0)
+        action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias
+        return action[0] if single else action
+
+
+def load_policy(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
+                act_dim: int | None = None, param_dim: int | None = None) -> Policy:
+    """Load and validate one member; CheckpointError says what is wrong and nothing is returned."""
+    meta, tensors, sha = read_checkpoint(path, family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim)
+    return Policy(meta, tensors, sha)
+
+
+def load_member(path: str | Path, family: TaskFamily) -> Policy:
+    """A member checkpoint validated against ``family`` (its name and declared sizes)."""
+    return load_policy(path, family=family.name, obs_dim=family.obs_dim, act_dim=family.action_dim,
+                       param_dim=family.param_dim)
+
+
+def load_committee_members(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy]]:
+    """The manifest, its family and every member's policy, each validated against the family."""
+    manifest = load_manifest(directory)
+    family = get_family(manifest.family)
+    policies = []
+    for m in manifest.members:
+        if m.checkpoint is None:
+            raise CheckpointError(f"{directory}: member {m.index} has no checkpoint (is the committee trained?)")
+        policies.append(load_member(checkpoint_path(directory, m), family))
+    return manifest, family, policies

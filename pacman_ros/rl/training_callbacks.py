@@ -1,0 +1,123 @@
+"""What a training run does around its loop: the episode log, the progress bar, saving the committee.
+
+The loop in trainer.py calls these and nothing else, so that each can be read (and changed) alone.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+import time
+from collections import deque
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from pacman_ros.committee.directory import LOG_NAME, member_checkpoint_name, sha256_file
+from pacman_ros.committee.manifest import Manifest, write_manifest
+from pacman_ros.rl.rollout import EpisodeRecord
+from pacman_ros.rl.sac import EnsembleSAC
+from pacman_ros.tasks.family import Task
+
+LOG_FIELDS = ("member", "task_id", "episode_return", "length", "member_step", "success", "wall_s")
+RECENT_EPISODES = 10  # the window of the progress bar's and the report's per-member figures
+POSTFIX_EVERY = 200  # steps between two updates of the progress bar's per-member figures
+
+
+class RecentEpisodes:
+    """Each member's last few episode returns and successes (what the bar shows and the report ends with)."""
+
+    def __init__(self, k: int, has_success: bool) -> None:
+        self.has_success = has_success
+        self.returns: list[deque[float]] = [deque(maxlen=RECENT_EPISODES) for _ in range(k)]
+        self.successes: list[deque[float]] = [deque(maxlen=RECENT_EPISODES) for _ in range(k)]
+
+    def add(self, record: EpisodeRecord) -> None:
+        self.returns[record.member].append(record.ret)
+        self.successes[record.member].append(float(record.success))
+
+    def mean_returns(self) -> list[float | None]:
+        return [float(np.mean(q)) if q else None for q in self.returns]
+
+    def success_rates(self) -> list[float | None]:
+        """None per member without a finished episode, or for a family without a success signal."""
+        return [float(np.mean(q)) if q and self.has_success else None for q in self.successes]
+
+    def summary(self) -> str:
+        text = "ret " + " ".join(f"{np.mean(q):.0f}" if q else "-" for q in self.returns)
+        if self.has_success:
+            text += " succ " + " ".join(f"{np.mean(q):.0%}" if q else "-" for q in self.successes)
+        return text
+
+
+class EpisodeLog:
+    """training_log.csv: one row per finished episode; a resumed run appends to the log it continues."""
+
+    def __init__(self, directory: Path, tasks: list[Task], resume: bool) -> None:
+        path = directory / LOG_NAME
+        append = resume and path.exists()
+        self._tasks = tasks
+        self._file = open(path, "a" if append else "w", newline="")  # noqa: SIM115 (closed in close())
+        self._writer = csv.writer(self._file)
+        if not append:
+            self._writer.writerow(LOG_FIELDS)
+        self._start = time.perf_counter()
+
+    def write(self, r: EpisodeRecord) -> None:
+        self._writer.writerow((r.member, self._tasks[r.task].task_id, f"{r.ret:.4f}", r.length, r.member_step,
+                               int(r.success), f"{time.perf_counter() - self._start:.2f}"))
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def __enter__(self) -> EpisodeLog:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, err: BaseException | None, tb: TracebackType | None) -> None:
+        self._file.close()
+
+
+class Progress:
+    """A tqdm bar on stderr over all members' env steps, with each member's recent figures; silent if disabled."""
+
+    def __init__(self, total: int, enabled: bool, recent: RecentEpisodes) -> None:
+        self._recent = recent
+        self._bar: Any = None
+        if enabled:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=total, unit="step", unit_scale=True, desc="pacman-train", file=sys.stderr,
+                             smoothing=0.05)
+
+    def advance(self, step: int, members: int) -> None:
+        """One loop step done (``members`` env steps)."""
+        if self._bar is None:
+            return
+        self._bar.update(members)
+        if step % POSTFIX_EVERY == 0:
+            self._bar.set_postfix_str(self._recent.summary())
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, err: BaseException | None, tb: TracebackType | None) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def save_committee(learner: EnsembleSAC, manifest: Manifest, out: Path, family: str) -> Manifest:
+    """Every member's checkpoint, then the manifest naming them with their sha256."""
+    for j, m in enumerate(manifest.members):
+        rel = member_checkpoint_name(j)
+        path = learner.save_member(j, out / rel, family)
+        m.checkpoint, m.sha256 = rel, sha256_file(path)
+    write_manifest(out, manifest)
+    return manifest
+
+
+def read_training_log(directory: str | Path) -> list[dict[str, str]]:
+    """The rows of a committee's training_log.csv."""
+    with open(Path(directory) / LOG_NAME, newline="") as f:
+        return list(csv.DictReader(f))

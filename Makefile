@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.pacman-installed
 MSGS_STAMP := $(VENV)/.pacman-msgs-built
 
-.PHONY: setup test demo bench clean
+.PHONY: setup lint test demo bench clean
 
 setup: $(STAMP) $(MSGS_STAMP)
 
@@ -22,7 +22,13 @@ $(MSGS_STAMP): $(STAMP) $(wildcard msgs/msg/*.msg msgs/srv/*.srv) msgs/CMakeList
 	bash tools/build_msgs.sh $(VENV)
 	touch $@
 
-test: setup
+# ruff (lint and format) and mypy, configured in pyproject.toml; part of `make test`.
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
+test: lint
 	$(PY) -m pytest
 
 demo: setup

@@ -52,8 +52,12 @@ def timed(build: Callable[[], gymnasium.Env]) -> tuple[gymnasium.Env, float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="TaskEnv vs raw environment throughput")
-    parser.add_argument("--families", nargs="+", default=["halfcheetah_vel", "humanoid_dir", "metaworld_mt50"],
-                        help=f"families to measure, from: {', '.join(family_names())}")
+    parser.add_argument(
+        "--families",
+        nargs="+",
+        default=["halfcheetah_vel", "humanoid_dir", "metaworld_mt50"],
+        help=f"families to measure, from: {', '.join(family_names())}",
+    )
     parser.add_argument("--steps", type=int, default=2000, help="steps per measurement")
     parser.add_argument("--repeats", type=int, default=5, help="alternating measurements of each env (median kept)")
     args = parser.parse_args(argv)
@@ -70,9 +74,13 @@ def main(argv: list[str] | None = None) -> int:
         task = family.tasks("train")[0]
         raw, raw_build = timed(lambda: RAW[name](task.task_id))
         wrapped, task_build = timed(lambda: make_env(family, task, seed=0))
-        actions = np.random.default_rng(0).uniform(
-            wrapped.action_space.low, wrapped.action_space.high, size=(args.steps, *wrapped.action_space.shape)
-        ).astype(wrapped.action_space.dtype)
+        actions = (
+            np.random.default_rng(0)
+            .uniform(
+                wrapped.action_space.low, wrapped.action_space.high, size=(args.steps, *wrapped.action_space.shape)
+            )
+            .astype(wrapped.action_space.dtype)
+        )
         raw_rates, task_rates = [], []
         for _ in tqdm(range(args.repeats), desc=name, file=sys.stderr, leave=False):
             raw_rates.append(steps_per_second(raw, actions))
@@ -81,16 +89,30 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         needs_reset = wrapped.set_task(other)
         switch = time.perf_counter() - start
-        rows.append((name, task.task_id, statistics.median(raw_rates), statistics.median(task_rates),
-                     raw_build, task_build, switch, needs_reset))
+        rows.append(
+            (
+                name,
+                task.task_id,
+                statistics.median(raw_rates),
+                statistics.median(task_rates),
+                raw_build,
+                task_build,
+                switch,
+                needs_reset,
+            )
+        )
         raw.close()
         wrapped.close()
 
-    print(f"{'family':20s} {'task':16s} {'raw steps/s':>12s} {'TaskEnv steps/s':>16s} {'ratio':>6s} "
-          f"{'raw build s':>11s} {'make_env s':>10s} {'set_task ms':>11s} reset")
+    print(
+        f"{'family':20s} {'task':16s} {'raw steps/s':>12s} {'TaskEnv steps/s':>16s} {'ratio':>6s} "
+        f"{'raw build s':>11s} {'make_env s':>10s} {'set_task ms':>11s} reset"
+    )
     for name, task_id, raw_rate, task_rate, raw_build, task_build, switch, needs_reset in rows:
-        print(f"{name:20s} {task_id:16s} {raw_rate:12.0f} {task_rate:16.0f} {task_rate / raw_rate:6.2f} "
-              f"{raw_build:11.3f} {task_build:10.3f} {switch * 1e3:11.2f} {needs_reset}")
+        print(
+            f"{name:20s} {task_id:16s} {raw_rate:12.0f} {task_rate:16.0f} {task_rate / raw_rate:6.2f} "
+            f"{raw_build:11.3f} {task_build:10.3f} {switch * 1e3:11.2f} {needs_reset}"
+        )
     return 0
 
 

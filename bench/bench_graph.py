@@ -38,7 +38,7 @@ sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph 
 
 from pacman_msgs.msg import Observation  # noqa: E402
 from pacman_ros.committee.directory import checkpoint_path  # noqa: E402
-from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.committee.manifest import load_manifest  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds, to_wire  # noqa: E402
 from pacman_ros.policy.inference import load_policy  # noqa: E402
@@ -83,8 +83,9 @@ def first_action_of(probe: Probe, policy, theta: np.ndarray, mark_obs: int, mark
     states = {(o.episode, o.step): o for o in probe.observations[mark_obs:] if not (o.terminated or o.truncated)}
     for action in probe.actions[mark_act:]:
         state = states.get((action.episode, action.step))
-        if state is not None and np.allclose(np.array(action.action), policy.act(np.array(state.observation), theta),
-                                             rtol=0, atol=1e-12):
+        if state is not None and np.allclose(
+            np.array(action.action), policy.act(np.array(state.observation), theta), rtol=0, atol=1e-12
+        ):
             return action
     return None
 
@@ -92,8 +93,9 @@ def first_action_of(probe: Probe, policy, theta: np.ndarray, mark_obs: int, mark
 def bare_round_trips(seconds: float) -> list[float]:
     """Round trips of one Observation to tests/support/echo_node.py (another process) and back, both sides
     on a plain SingleThreadedExecutor: what rclpy itself costs on this machine right now."""
-    echo = subprocess.Popen([sys.executable, str(REPO / "tests" / "support" / "echo_node.py")], stdout=subprocess.PIPE,
-                            text=True)
+    echo = subprocess.Popen(
+        [sys.executable, str(REPO / "tests" / "support" / "echo_node.py")], stdout=subprocess.PIPE, text=True
+    )
     context = Context()
     rclpy.init(context=context)
     try:
@@ -150,13 +152,21 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
     print(f"committee {committee}", file=sys.stderr)
     ref = reference(committee, min(args.seconds, 5.0))
     bare = bare_round_trips(min(args.seconds, 5.0))
-    params = write_params(work / "graph.yaml", committee, task_id="vel_1.500",
-                          sim={"joint_states_every": args.joint_states_every})
+    params = write_params(
+        work / "graph.yaml", committee, task_id="vel_1.500", sim={"joint_states_every": args.joint_states_every}
+    )
     probe = Probe(control=False)
     graph = Graph(params)
     try:
-        wait_until(lambda: probe.status("pacman_policy_1") and probe.status("pacman_policy_1")["actions"] != "0"
-                   and probe.status("pacman_sim"), 60, "the graph to run")
+        wait_until(
+            lambda: (
+                probe.status("pacman_policy_1")
+                and probe.status("pacman_policy_1")["actions"] != "0"
+                and probe.status("pacman_sim")
+            ),
+            60,
+            "the graph to run",
+        )
         rate = probe.sim_rate(args.seconds)
 
         probe.record_control()
@@ -178,17 +188,24 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
             target, member = ((0.5, 0), (2.5, 2))[i % 2]
             mark_sel, mark_act = len(probe.selections), len(probe.actions)
             sent = probe.publish_task(parameters=[target])
-            first = wait_until(lambda: next((a for a in probe.actions[mark_act:] if a.member == member), None), 10,
-                               "the new member's first action", poll_s=0.001)
-            selection = wait_until(lambda: next((s for s in probe.selections[mark_sel:] if s.member == member), None),
-                                   5, "the selection")
+            first = wait_until(
+                lambda: next((a for a in probe.actions[mark_act:] if a.member == member), None),
+                10,
+                "the new member's first action",
+                poll_s=0.001,
+            )
+            selection = wait_until(
+                lambda: next((s for s in probe.selections[mark_sel:] if s.member == member), None), 5, "the selection"
+            )
             switch_ms.append(stamp_seconds(first.header.stamp) - sent)
             select_ms.append(stamp_seconds(selection.header.stamp) - sent)
             time.sleep(0.05)
 
         member, theta = 2, np.array([2.5])  # the last switch selected member 2 on 2.5 m/s
-        files = [checkpoint_path(committee, load_manifest(committee).members[member]),
-                 member_checkpoint(committee / "members" / "bench_swap.safetensors", seed=99)]
+        files = [
+            checkpoint_path(committee, load_manifest(committee).members[member]),
+            member_checkpoint(committee / "members" / "bench_swap.safetensors", seed=99),
+        ]
         answer_ms, act_ms, worst_gap, median_gap = [], [], [], []
         probe.parameter_client(f"pacman_policy_{member}")
         for i in range(args.swaps):
@@ -200,8 +217,12 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
             t1 = time.time()
             if not result.successful:
                 raise SystemExit(f"swap refused: {result.reason}")
-            first_new = wait_until(lambda: first_action_of(probe, policy, theta, mark_obs, mark_act), 20,
-                                   "an action from the new weights", poll_s=0.05)
+            first_new = wait_until(
+                lambda: first_action_of(probe, policy, theta, mark_obs, mark_act),
+                20,
+                "an action from the new weights",
+                poll_s=0.05,
+            )
             answer_ms.append(t1 - t0)
             act_ms.append(stamp_seconds(first_new.header.stamp) - t0)
             stamps = np.array([stamp_seconds(o.header.stamp) for o in probe.observations[mark_obs:]])
@@ -213,24 +234,34 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
         graph.kill()
         probe.close()
 
-    print(f"\nreference (one process, no ROS): {ref['rate']:8.0f} steps/s   "
-          f"(act {ref['act_us']:.1f} us + step {ref['step_us']:.1f} us)")
-    print(f"graph, lock-step, 3 members:     {rate:8.0f} steps/s   ratio graph/reference {rate / ref['rate']:.3f}"
-          f"   goal >= 1000: {'met' if rate >= 1000 else 'NOT met'}")
+    print(
+        f"\nreference (one process, no ROS): {ref['rate']:8.0f} steps/s   "
+        f"(act {ref['act_us']:.1f} us + step {ref['step_us']:.1f} us)"
+    )
+    print(
+        f"graph, lock-step, 3 members:     {rate:8.0f} steps/s   ratio graph/reference {rate / ref['rate']:.3f}"
+        f"   goal >= 1000: {'met' if rate >= 1000 else 'NOT met'}"
+    )
     print(f"graph while this process also records the control stream: {rate_recorded:.0f} steps/s")
-    print(f"bare rclpy round trip (two processes, SingleThreadedExecutor): {percentiles(bare)}, "
-          f"{1 / np.mean(bare):.0f} round trips/s; a graph step takes {1 / (rate * np.mean(bare)):.2f} of them")
+    print(
+        f"bare rclpy round trip (two processes, SingleThreadedExecutor): {percentiles(bare)}, "
+        f"{1 / np.mean(bare):.0f} round trips/s; a graph step takes {1 / (rate * np.mean(bare)):.2f} of them"
+    )
     print("per-hop latency (message stamps):")
     print(f"  observation -> action (hop + inference)   {percentiles(to_policy)}")
     print(f"  action -> next observation (hop + step)    {percentiles(to_sim)}")
-    print(f"  (one hop, estimated: observation -> action minus the reference's act time: "
-          f"p50 {np.percentile(to_policy, 50) * 1e3 - ref['act_us'] / 1e3:.3f} ms)")
+    print(
+        f"  (one hop, estimated: observation -> action minus the reference's act time: "
+        f"p50 {np.percentile(to_policy, 50) * 1e3 - ref['act_us'] / 1e3:.3f} ms)"
+    )
     print(f"task switch: descriptor -> selection          {percentiles(select_ms)}")
     print(f"task switch: descriptor -> new member's action {percentiles(switch_ms)}")
     print(f"checkpoint swap: set -> accepted               {percentiles(answer_ms)}")
     print(f"checkpoint swap: set -> first new action       {percentiles(act_ms)}")
-    print(f"checkpoint swap: longest step interval around a swap {percentiles(worst_gap)}"
-          f" (median interval {np.median(median_gap) * 1e3:.3f} ms)")
+    print(
+        f"checkpoint swap: longest step interval around a swap {percentiles(worst_gap)}"
+        f" (median interval {np.median(median_gap) * 1e3:.3f} ms)"
+    )
     print(f"launcher exit code {rc}")
     if rc != 0:
         print(graph.output()[-5000:], file=sys.stderr)

@@ -53,8 +53,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="bench_metaworld", description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=8000, help="env steps per member (default 8000)")
     p.add_argument("--k", type=int, default=3, help="committee size (default 3)")
-    p.add_argument("--epsilon", type=float, default=0.10,
-                   help="cover radius on the MiniLM embeddings (default 0.10: the smallest full gradient cover at K=3)")
+    p.add_argument(
+        "--epsilon",
+        type=float,
+        default=0.10,
+        help="cover radius on the MiniLM embeddings (default 0.10: the smallest full gradient cover at K=3)",
+    )
     p.add_argument("--phi3-epsilon", type=float, default=0.8, help="cover radius on the Phi-3 embeddings (default 0.8)")
     p.add_argument("--episodes", type=int, default=1, help="evaluation episodes per member and task (default 1)")
     p.add_argument("--hidden", default="64,64", help="hidden widths (default 64,64)")
@@ -68,8 +72,10 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--steps, --k, --episodes, --batch-size, --learning-starts and --threads must be >= 1")
     hidden = tuple(int(w) for w in args.hidden.split(","))
     out = Path(args.out)
-    doc: dict = {"settings": vars(args), "hardware": {"cpu": cpu_name(), "cores": os.cpu_count(),
-                                                     "load_avg_start": os.getloadavg()[0]}}
+    doc: dict = {
+        "settings": vars(args),
+        "hardware": {"cpu": cpu_name(), "cores": os.cpu_count(), "load_avg_start": os.getloadavg()[0]},
+    }
 
     try:
         doc["phi3_clusters"] = cluster_sizes("metaworld_mt50_phi3", args.k, args.phi3_epsilon, args.seed)
@@ -78,20 +84,38 @@ def main(argv: list[str] | None = None) -> int:
     doc["minilm_clusters"] = cluster_sizes("metaworld_mt50", args.k, args.epsilon, args.seed)
     print(f"Phi-3 clusters, K={args.k}, epsilon {args.phi3_epsilon} (paper's released: {PAPER_PHI3_SIZES}):")
     for method, c in doc["phi3_clusters"].items():
-        print(f"  {method:<9} {c}" if method == "skipped" else
-              f"  {method:<9} sizes {sorted(c['sizes'], reverse=True)}, coverage {c['coverage']:.2f}")
+        print(
+            f"  {method:<9} {c}"
+            if method == "skipped"
+            else f"  {method:<9} sizes {sorted(c['sizes'], reverse=True)}, coverage {c['coverage']:.2f}"
+        )
     print(f"MiniLM clusters, K={args.k}, epsilon {args.epsilon}:")
     for method, c in doc["minilm_clusters"].items():
         print(f"  {method:<9} sizes {sorted(c['sizes'], reverse=True)}, coverage {c['coverage']:.2f}")
 
     results: dict[str, dict] = {}
     for method in METHODS:
-        config = SACConfig(hidden=hidden, batch_size=args.batch_size, learning_starts=args.learning_starts,
-                           threads=args.threads, seed=args.seed)
+        config = SACConfig(
+            hidden=hidden,
+            batch_size=args.batch_size,
+            learning_starts=args.learning_starts,
+            threads=args.threads,
+            seed=args.seed,
+        )
         start = time.perf_counter()
         try:
-            report = train_committee("metaworld_mt50", args.k, args.epsilon, method, args.steps, out / method,
-                                     seed=args.seed, config=config, progress=True, force=True)
+            report = train_committee(
+                "metaworld_mt50",
+                args.k,
+                args.epsilon,
+                method,
+                args.steps,
+                out / method,
+                seed=args.seed,
+                config=config,
+                progress=True,
+                force=True,
+            )
         except TrainingError as err:
             results[method] = {"error": str(err)}
             print(f"{method}: no committee: {err}", file=sys.stderr)
@@ -100,13 +124,23 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         evals = evaluate_committee(out / method, "all", args.episodes, args.seed)
         results[method] = {
-            "train_s": train_s, "eval_s": time.perf_counter() - start, "env_steps_per_s": report.env_steps_per_s,
+            "train_s": train_s,
+            "eval_s": time.perf_counter() - start,
+            "env_steps_per_s": report.env_steps_per_s,
             "uncovered_train": report.uncovered,
-            "tasks": {r.task_id: {"split": r.split, "covered": r.covered, "selected": r.selected, "oracle": r.oracle,
-                                  "selector_success": r.selected_score.success_rate,
-                                  "oracle_success": r.oracle_score.success_rate,
-                                  "selector_return": r.selected_score.mean_return,
-                                  "oracle_return": r.oracle_score.mean_return} for r in evals},
+            "tasks": {
+                r.task_id: {
+                    "split": r.split,
+                    "covered": r.covered,
+                    "selected": r.selected,
+                    "oracle": r.oracle,
+                    "selector_success": r.selected_score.success_rate,
+                    "oracle_success": r.oracle_score.success_rate,
+                    "selector_return": r.selected_score.mean_return,
+                    "oracle_return": r.oracle_score.mean_return,
+                }
+                for r in evals
+            },
             "summary": {split: summarize([r for r in evals if r.split == split]) for split in ("train", "test")},
         }
     doc["committees"] = results
@@ -126,22 +160,31 @@ def main(argv: list[str] | None = None) -> int:
                 cells.append(f"{t['selector_success']:>12.0%}{mark or ' '} {t['oracle_success']:>13.0%}")
             print(f"{task_id:<26} {first['split']:<5} " + " ".join(cells))
     print("(* the task lies outside every epsilon-ball of that committee; the selector still picks the nearest)")
-    print(f"\n{'committee':<10} {'split':<5} {'covered':>7} {'selector':>9} {'oracle':>7} {'train s':>8} {'steps/s':>8}")
+    print(
+        f"\n{'committee':<10} {'split':<5} {'covered':>7} {'selector':>9} {'oracle':>7} {'train s':>8} {'steps/s':>8}"
+    )
     for m in METHODS:
         r = results[m]
         if "summary" not in r:
             print(f"{m:<10} no committee: {r['error']}")
             continue
         for split, s in r["summary"].items():
-            print(f"{m:<10} {split:<5} {s['covered']:>3}/{s['tasks']:<3} {s['selector_success']:>9.3f} "
-                  f"{s['oracle_success']:>7.3f} {r['train_s']:>8.0f} {r['env_steps_per_s']:>8.0f}")
+            print(
+                f"{m:<10} {split:<5} {s['covered']:>3}/{s['tasks']:<3} {s['selector_success']:>9.3f} "
+                f"{s['oracle_success']:>7.3f} {r['train_s']:>8.0f} {r['env_steps_per_s']:>8.0f}"
+            )
     if len(trained) == 2:
         for split in ("train", "test"):
             g, k = (results[m]["summary"][split] for m in METHODS)
-            print(f"{split}: gradient - kmeans success, selector {g['selector_success'] - k['selector_success']:+.3f}, "
-                  f"oracle {g['oracle_success'] - k['oracle_success']:+.3f}")
-    print(f"hardware: {doc['hardware']['cpu']}, {doc['hardware']['cores']} cores, load average "
-          f"{doc['hardware']['load_avg_start']:.1f} -> {doc['hardware']['load_avg_end']:.1f}; results: {out / 'results.json'}")
+            print(
+                f"{split}: gradient - kmeans success, selector {g['selector_success'] - k['selector_success']:+.3f}, "
+                f"oracle {g['oracle_success'] - k['oracle_success']:+.3f}"
+            )
+    print(
+        f"hardware: {doc['hardware']['cpu']}, {doc['hardware']['cores']} cores, load average "
+        f"{doc['hardware']['load_avg_start']:.1f} -> {doc['hardware']['load_avg_end']:.1f}; "
+        f"results: {out / 'results.json'}"
+    )
     return 0
 
 

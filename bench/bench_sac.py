@@ -50,8 +50,16 @@ def ours(k: int, dtype: str, threads: int, warmup: int, settle: int, steps: int)
     envs = [gym.make(ENV_ID) for _ in range(k)]
     space = envs[0].action_space
     cfg = SACConfig(learning_starts=warmup, matmul_dtype=dtype, threads=threads)
-    learner = EnsembleSAC(k, envs[0].observation_space.shape[0], space.shape[0], np.zeros((1, 0)),
-                          space.low, space.high, cfg, capacity=warmup + settle + steps + 10)
+    learner = EnsembleSAC(
+        k,
+        envs[0].observation_space.shape[0],
+        space.shape[0],
+        np.zeros((1, 0)),
+        space.low,
+        space.high,
+        cfg,
+        capacity=warmup + settle + steps + 10,
+    )
     runner = LockstepRunner(learner, envs, [[0]] * k, lambda env, i: None)
     runner.run(warmup + 1 + settle)
     start = time.perf_counter()
@@ -62,8 +70,18 @@ def ours(k: int, dtype: str, threads: int, warmup: int, settle: int, steps: int)
 def measure_in_fresh_process(spec: tuple, args: argparse.Namespace) -> float:
     """One variant in its own interpreter: run in one process, later variants measured 7-15 % slower than the
     same variant first (allocator and thread-pool state left behind), which skewed whichever ran last."""
-    command = [sys.executable, __file__, "--measure", json.dumps(spec), "--warmup", str(args.warmup),
-               "--settle", str(args.settle), "--steps", str(args.steps)]
+    command = [
+        sys.executable,
+        __file__,
+        "--measure",
+        json.dumps(spec),
+        "--warmup",
+        str(args.warmup),
+        "--settle",
+        str(args.settle),
+        "--steps",
+        str(args.steps),
+    ]
     done = subprocess.run(command, capture_output=True, text=True, check=True)
     return float(json.loads(done.stdout.strip().splitlines()[-1])["rate"])
 
@@ -73,9 +91,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--k", type=int, default=3, help="committee size of our batched ensemble (default 3)")
     p.add_argument("--steps", type=int, default=1000, help="timed training steps per run (default 1000)")
     p.add_argument("--warmup", type=int, default=500, help="random-action steps before timing (default 500)")
-    p.add_argument("--settle", type=int, default=1500,
-                   help="training steps after the warm-up, not timed (default 1500): the first updates run faster "
-                        "than a long run's, before small values in the optimiser state turn denormal")
+    p.add_argument(
+        "--settle",
+        type=int,
+        default=1500,
+        help="training steps after the warm-up, not timed (default 1500): the first updates run faster "
+        "than a long run's, before small values in the optimiser state turn denormal",
+    )
     p.add_argument("--rounds", type=int, default=2, help="alternating rounds; the best of each is kept (default 2)")
     p.add_argument("--threads", default="1,2", help="thread counts to try for every variant (default 1,2)")
     p.add_argument("--dtypes", default="bfloat16,float32", help="our matmul precisions to measure")
@@ -84,21 +106,27 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.measure:
         spec = json.loads(args.measure)
-        rate = reference(spec[1], args.warmup, args.settle, args.steps, spec[2]) if spec[0] == "ref" else \
-            ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps)
+        rate = (
+            reference(spec[1], args.warmup, args.settle, args.steps, spec[2])
+            if spec[0] == "ref"
+            else ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps)
+        )
         print(json.dumps({"rate": rate}))
         return 0
     threads = [int(t) for t in args.threads.split(",")]
     # The reference also runs with denormals flushed (ours does by default): the baseline is the best of both.
-    variants: list[tuple[str, tuple]] = [(f"reference{' ftz' if ftz else ''} t={t}", ("ref", t, ftz))
-                                         for ftz in (False, True) for t in threads]
+    variants: list[tuple[str, tuple]] = [
+        (f"reference{' ftz' if ftz else ''} t={t}", ("ref", t, ftz)) for ftz in (False, True) for t in threads
+    ]
     for dtype in args.dtypes.split(","):
         ks = [args.k, 1] if args.with_k1 and args.k != 1 else [args.k]
         variants += [(f"ours K={k} {dtype} t={t}", ("ours", k, dtype, t)) for k in ks for t in threads]
     best: dict[str, tuple[float, float]] = {}
-    print(f"{ENV_ID}: {args.steps} timed steps after {args.warmup} warm-up and {args.settle} untimed training steps, "
-          f"torch {torch.__version__}, "
-          f"{os.cpu_count()} cores")
+    print(
+        f"{ENV_ID}: {args.steps} timed steps after {args.warmup} warm-up and {args.settle} untimed training steps, "
+        f"torch {torch.__version__}, "
+        f"{os.cpu_count()} cores"
+    )
     print(f"{'round':>5}  {'variant':<28} {'env steps/s':>11}  {'load 1m':>7}")
     for r in range(args.rounds):
         for name, spec in variants:
@@ -111,8 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     # The issue's reference is the plain one at its best thread count; the flushed one is shown beside it.
     ref_best = max(v[0] for n, v in best.items() if n.startswith("reference t="))
     ftz_best = max(v[0] for n, v in best.items() if n.startswith("reference ftz"))
-    print(f"\nbest of {args.rounds} rounds; baselines: the plain reference at its best thread count "
-          f"({ref_best:.1f} env steps/s) and the reference with denormals flushed ({ftz_best:.1f})")
+    print(
+        f"\nbest of {args.rounds} rounds; baselines: the plain reference at its best thread count "
+        f"({ref_best:.1f} env steps/s) and the reference with denormals flushed ({ftz_best:.1f})"
+    )
     print(f"{'variant':<28} {'env steps/s':>11}  {'vs reference':>12}  {'vs ref ftz':>10}  {'load 1m':>7}")
     for name, (rate, load) in best.items():
         print(f"{name:<28} {rate:>11.1f}  {rate / ref_best:>11.2f}x  {rate / ftz_best:>9.2f}x  {load:>7.2f}")

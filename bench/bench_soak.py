@@ -42,23 +42,31 @@ def latencies(probe: Probe, seconds: float) -> tuple[np.ndarray, np.ndarray]:
     """Control-step intervals and observation -> action hops (seconds) over a window of ``seconds``."""
     observations: list[Observation] = []
     actions: list[Action] = []
-    subs = [probe.node.create_subscription(Observation, OBSERVATION_TOPIC, observations.append, RECORD),
-            probe.node.create_subscription(Action, ACTION_TOPIC, actions.append, RECORD)]
+    subs = [
+        probe.node.create_subscription(Observation, OBSERVATION_TOPIC, observations.append, RECORD),
+        probe.node.create_subscription(Action, ACTION_TOPIC, actions.append, RECORD),
+    ]
     time.sleep(seconds)
     for sub in subs:
         probe.node.destroy_subscription(sub)
     stamps = {(o.episode, o.step): stamp_seconds(o.header.stamp) for o in observations}
     steps = [stamps[(e, s + 1)] - t for (e, s), t in stamps.items() if (e, s + 1) in stamps]
-    hops = [stamp_seconds(a.header.stamp) - stamps[(a.episode, a.step)] for a in actions
-            if (a.episode, a.step) in stamps]
+    hops = [
+        stamp_seconds(a.header.stamp) - stamps[(a.episode, a.step)] for a in actions if (a.episode, a.step) in stamps
+    ]
     return np.array(steps), np.array(hops)
 
 
 def measure(probe: Probe, pids: dict[str, int], seconds: float) -> dict[str, object]:
     steps, hops = latencies(probe, seconds)
-    return {"rate": probe.sim_rate(seconds), "step_p50": np.percentile(steps, 50) * 1e3,
-            "step_p99": np.percentile(steps, 99) * 1e3, "hop_p50": np.percentile(hops, 50) * 1e3,
-            "hop_p99": np.percentile(hops, 99) * 1e3, "rss": {n: rss_mb(pids[n]) for n in GRAPH_NODES}}
+    return {
+        "rate": probe.sim_rate(seconds),
+        "step_p50": np.percentile(steps, 50) * 1e3,
+        "step_p99": np.percentile(steps, 99) * 1e3,
+        "hop_p50": np.percentile(hops, 50) * 1e3,
+        "hop_p99": np.percentile(hops, 99) * 1e3,
+        "rss": {n: rss_mb(pids[n]) for n in GRAPH_NODES},
+    }
 
 
 class Switcher:
@@ -78,7 +86,7 @@ class Switcher:
             if len(probe.episodes) == seen:
                 continue
             seen = len(probe.episodes)
-            if pending and not any(s.task_id == pending[0] for s in probe.selections[pending[1]:]):
+            if pending and not any(s.task_id == pending[0] for s in probe.selections[pending[1] :]):
                 self.unserved += 1
             target = TARGETS[self.switches % len(TARGETS)]
             pending = (f"vel_{target:.3f}", len(probe.selections))
@@ -97,8 +105,12 @@ def counters(probe: Probe) -> dict[str, int]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--committee", type=Path, default=REPO / "committees" / "halfcheetah_vel",
-                        help="a three-member HalfCheetahVel committee directory (default: the shipped one)")
+    parser.add_argument(
+        "--committee",
+        type=Path,
+        default=REPO / "committees" / "halfcheetah_vel",
+        help="a three-member HalfCheetahVel committee directory (default: the shipped one)",
+    )
     parser.add_argument("--steps", type=int, default=100_000, help="lock-step steps to run")
     parser.add_argument("--window", type=float, default=3.0, help="seconds of each start/end measurement")
     args = parser.parse_args(argv)
@@ -139,15 +151,21 @@ def main(argv: list[str] | None = None) -> int:
 
     delta = {key: last[key] - first[key] for key in last}
     steps = delta["steps"]
-    print(f"\nsoak: {steps:,} lock-step steps in {elapsed:.0f} s ({steps / elapsed:,.0f} steps/s), "
-          f"{delta['episodes']} episodes, {switcher.switches} task switches in all ({switcher.unserved} not served "
-          f"within an episode); during the soak: faults {delta['faults']}, action timeouts {delta['timeouts']}, "
-          f"ignored actions {delta['ignored_actions']}; restarts {'yes' if restarted else 'none'}; episode length "
-          f"min {lengths.min()}, median {np.median(lengths):g}, max {lengths.max()}")
+    print(
+        f"\nsoak: {steps:,} lock-step steps in {elapsed:.0f} s ({steps / elapsed:,.0f} steps/s), "
+        f"{delta['episodes']} episodes, {switcher.switches} task switches in all ({switcher.unserved} not served "
+        f"within an episode); during the soak: faults {delta['faults']}, action timeouts {delta['timeouts']}, "
+        f"ignored actions {delta['ignored_actions']}; restarts {'yes' if restarted else 'none'}; episode length "
+        f"min {lengths.min()}, median {np.median(lengths):g}, max {lengths.max()}"
+    )
     print(f"{'':28s} {'start':>10s} {'end':>10s} {'end/start':>10s}")
-    for key, label in (("rate", "control rate (steps/s)"), ("step_p50", "control step p50 (ms)"),
-                       ("step_p99", "control step p99 (ms)"), ("hop_p50", "obs -> action p50 (ms)"),
-                       ("hop_p99", "obs -> action p99 (ms)")):
+    for key, label in (
+        ("rate", "control rate (steps/s)"),
+        ("step_p50", "control step p50 (ms)"),
+        ("step_p99", "control step p99 (ms)"),
+        ("hop_p50", "obs -> action p50 (ms)"),
+        ("hop_p99", "obs -> action p99 (ms)"),
+    ):
         a, b = float(start[key]), float(end[key])  # type: ignore[arg-type]
         print(f"{label:28s} {a:10.3f} {b:10.3f} {b / a:10.2f}")
     for name in GRAPH_NODES:

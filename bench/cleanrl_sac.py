@@ -78,14 +78,17 @@ class ReplayBuffer:
 
     def sample(self, n: int, rng: np.random.Generator):
         idx = rng.integers(0, self.size_ if self.full else self.pos, n)
-        return tuple(torch.from_numpy(a[idx]) for a in (self.obs, self.actions, self.next_obs, self.rewards, self.dones))
+        return tuple(
+            torch.from_numpy(a[idx]) for a in (self.obs, self.actions, self.next_obs, self.rewards, self.dones)
+        )
 
 
 class CleanRLSAC:
     """CleanRL's update loop, step for step; `run(steps)` trains one env for that many env steps."""
 
-    def __init__(self, env_id: str = "HalfCheetah-v5", seed: int = 0, learning_starts: int = 5000,
-                 buffer_size: int = 1_000_000) -> None:
+    def __init__(
+        self, env_id: str = "HalfCheetah-v5", seed: int = 0, learning_starts: int = 5000, buffer_size: int = 1_000_000
+    ) -> None:
         torch.manual_seed(seed)
         self.env = gym.make(env_id)
         self.env.action_space.seed(seed)

@@ -67,21 +67,47 @@ class SimNode(Node):
 
     def __init__(self) -> None:
         super().__init__("pacman_sim")
-        family = declare(self, "family", "halfcheetah_vel", "Task family of the simulated environment "
-                         "(a registry name, e.g. halfcheetah_vel, metaworld_mt50).", read_only=True)
+        family = declare(
+            self,
+            "family",
+            "halfcheetah_vel",
+            "Task family of the simulated environment (a registry name, e.g. halfcheetah_vel, metaworld_mt50).",
+            read_only=True,
+        )
         seed = declare(self, "seed", 0, "Seed of the environment's first reset.", read_only=True)
-        self.mode = declare(self, "mode", "lockstep", "Clock: 'lockstep' (one step per answering action, for "
-                            "evaluation) or 'realtime' (fixed rate, zero-order hold, watchdog).", read_only=True)
-        self.action_timeout = declare(self, "action_timeout", 0.5, "lockstep: seconds to wait for the action that "
-                                      "answers the current step before sending the observation again.",
-                                      float_range=(0.001, 3600.0))
-        self.rate_hz = declare(self, "rate_hz", 50.0, "realtime: control rate in steps per second.",
-                               float_range=(0.1, 10_000.0))
-        self.watchdog_timeout = declare(self, "watchdog_timeout", 0.1, "realtime: seconds without a new action "
-                                        "after which the safe action (zeros) is applied and reported.",
-                                        float_range=(0.0001, 3600.0))
-        self.joint_states_every = declare(self, "joint_states_every", 1, "Publish /sim/joint_states every N env "
-                                          "steps (0: never).", int_range=(0, 1_000_000))
+        self.mode = declare(
+            self,
+            "mode",
+            "lockstep",
+            "Clock: 'lockstep' (one step per answering action, for "
+            "evaluation) or 'realtime' (fixed rate, zero-order hold, watchdog).",
+            read_only=True,
+        )
+        self.action_timeout = declare(
+            self,
+            "action_timeout",
+            0.5,
+            "lockstep: seconds to wait for the action that "
+            "answers the current step before sending the observation again.",
+            float_range=(0.001, 3600.0),
+        )
+        self.rate_hz = declare(
+            self, "rate_hz", 50.0, "realtime: control rate in steps per second.", float_range=(0.1, 10_000.0)
+        )
+        self.watchdog_timeout = declare(
+            self,
+            "watchdog_timeout",
+            0.1,
+            "realtime: seconds without a new action after which the safe action (zeros) is applied and reported.",
+            float_range=(0.0001, 3600.0),
+        )
+        self.joint_states_every = declare(
+            self,
+            "joint_states_every",
+            1,
+            "Publish /sim/joint_states every N env steps (0: never).",
+            int_range=(0, 1_000_000),
+        )
         if self.mode not in MODES:
             raise ConfigurationError(f"parameter 'mode' is {self.mode!r}: expected one of {', '.join(MODES)}")
         if self.mode == "realtime" and self.watchdog_timeout < 1.0 / self.rate_hz:
@@ -114,20 +140,34 @@ class SimNode(Node):
         self.episode_pub = self.create_publisher(EpisodeResult, EPISODE_TOPIC, TOPIC_QOS[EPISODE_TOPIC])
         self.obs_msg = Observation()
         self.joint_msg = JointState()
-        self.selection_sub = self.hot.add(self.create_subscription(
-            CommitteeSelection, SELECTION_TOPIC, lambda _: None, TOPIC_QOS[SELECTION_TOPIC], callback_group=self.hot.group))
-        self.hot.add(self.create_subscription(Action, ACTION_TOPIC, lambda _: None, TOPIC_QOS[ACTION_TOPIC],
-                                              callback_group=self.hot.group))
+        self.selection_sub = self.hot.add(
+            self.create_subscription(
+                CommitteeSelection,
+                SELECTION_TOPIC,
+                lambda _: None,
+                TOPIC_QOS[SELECTION_TOPIC],
+                callback_group=self.hot.group,
+            )
+        )
+        self.hot.add(
+            self.create_subscription(
+                Action, ACTION_TOPIC, lambda _: None, TOPIC_QOS[ACTION_TOPIC], callback_group=self.hot.group
+            )
+        )
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
-        self.get_logger().info(f"{self.mode} sim of {self.family.name}: obs {self.family.obs_dim}, "
-                               f"action {self.family.action_dim}, task {self.env.task.task_id}")
+        self.get_logger().info(
+            f"{self.mode} sim of {self.family.name}: obs {self.family.obs_dim}, "
+            f"action {self.family.action_dim}, task {self.env.task.task_id}"
+        )
 
     # -- parameters (executor thread) ----------------------------------------------------------
     @staticmethod
     def _watchdog_problem(timeout: float, rate: float) -> str:
-        return (f"watchdog_timeout {timeout:g} s is shorter than one control period ({1.0 / rate:g} s at "
-                f"{rate:g} Hz): expected watchdog_timeout >= 1 / rate_hz")
+        return (
+            f"watchdog_timeout {timeout:g} s is shorter than one control period ({1.0 / rate:g} s at "
+            f"{rate:g} Hz): expected watchdog_timeout >= 1 / rate_hz"
+        )
 
     def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Validate only (ROS 2 may still refuse the change after this callback): state changes in on_parameters_set."""
@@ -151,8 +191,11 @@ class SimNode(Node):
             self.reset_requests.append(done)
         self.hot.wake()
         response.success = done.wait(RESET_WAIT_S)
-        response.message = (f"episode {self.episodes.episode} started" if response.success
-                            else f"the control loop did not reset within {RESET_WAIT_S:g} s")
+        response.message = (
+            f"episode {self.episodes.episode} started"
+            if response.success
+            else f"the control loop did not reset within {RESET_WAIT_S:g} s"
+        )
         return response
 
     # -- the control loop (main thread) --------------------------------------------------------
@@ -176,8 +219,11 @@ class SimNode(Node):
                 if sub is self.selection_sub:  # selections come first: they were added first
                     self.take_selection(action)
                     deadline = time.monotonic() + self.action_timeout
-                elif (action.episode == episodes.episode and action.step == episodes.step
-                      and episodes.member_ok(action.member)):
+                elif (
+                    action.episode == episodes.episode
+                    and action.step == episodes.step
+                    and episodes.member_ok(action.member)
+                ):
                     self.apply(from_wire(action.action), action.member)
                     deadline = time.monotonic() + self.action_timeout
                 else:
@@ -185,13 +231,15 @@ class SimNode(Node):
             if time.monotonic() >= deadline:
                 self.timeouts += 1
                 if episodes.gate is None:
-                    self.get_logger().info("waiting for a selection on /pacman/selection",
-                                           throttle_duration_sec=LOG_THROTTLE_S)
+                    self.get_logger().info(
+                        "waiting for a selection on /pacman/selection", throttle_duration_sec=LOG_THROTTLE_S
+                    )
                 else:
                     self.get_logger().warning(
                         f"no action from member {episodes.gate} for episode {episodes.episode} step {episodes.step} "
                         f"within {self.action_timeout:g} s: sending the observation again",
-                        throttle_duration_sec=LOG_THROTTLE_S)
+                        throttle_duration_sec=LOG_THROTTLE_S,
+                    )
                 episodes.resend()
                 deadline = time.monotonic() + self.action_timeout
 
@@ -228,19 +276,29 @@ class SimNode(Node):
             if self.watchdog_active:
                 self.watchdog_active = False
                 self.get_logger().info(f"watchdog: actions from member {self.held.member} are back")
-                self.diagnostics.publish(OK, f"watchdog: actions from member {self.held.member} are back",
-                                         {"safe_action_steps": self.safe_steps}, part="watchdog")
+                self.diagnostics.publish(
+                    OK,
+                    f"watchdog: actions from member {self.held.member} are back",
+                    {"safe_action_steps": self.safe_steps},
+                    part="watchdog",
+                )
             self.apply(from_wire(self.held.action), self.held.member)
             return
         self.safe_steps += 1
         if not self.watchdog_active:
             self.watchdog_active = True
             waited = f"for {age:.3f} s" if self.held_at else "yet"
-            message = (f"watchdog: no valid action from member {gate} {waited} (timeout {self.watchdog_timeout:g} s): "
-                       "applying the safe action (zeros)")
+            message = (
+                f"watchdog: no valid action from member {gate} {waited} (timeout {self.watchdog_timeout:g} s): "
+                "applying the safe action (zeros)"
+            )
             self.get_logger().warning(message)
-            self.diagnostics.publish(WARN, message, {"episode": self.episodes.episode, "step": self.episodes.step,
-                                                     "selected_member": gate}, part="watchdog")
+            self.diagnostics.publish(
+                WARN,
+                message,
+                {"episode": self.episodes.episode, "step": self.episodes.step, "selected_member": gate},
+                part="watchdog",
+            )
         self.apply(self.episodes.safe_action, -1)
 
     def apply(self, action: np.ndarray, member: int) -> None:
@@ -259,16 +317,18 @@ class SimNode(Node):
         return True
 
     def take_selection(self, selection: CommitteeSelection) -> None:
-        self.episodes.take_selection(selection.member, selection.task_id, from_wire(selection.parameters),
-                                     selection.sequence)
+        self.episodes.take_selection(
+            selection.member, selection.task_id, from_wire(selection.parameters), selection.sequence
+        )
 
     def close(self) -> None:
         self.hot.close()
         self.env.close()
 
     # -- what the episodes report (main thread) --------------------------------------------------
-    def publish_observation(self, obs: np.ndarray, reward: float, terminated: bool, truncated: bool,
-                            success: bool) -> None:
+    def publish_observation(
+        self, obs: np.ndarray, reward: float, terminated: bool, truncated: bool, success: bool
+    ) -> None:
         msg = self.obs_msg
         msg.episode, msg.step = self.episodes.episode, self.episodes.step
         msg.observation = to_wire(obs)
@@ -288,14 +348,21 @@ class SimNode(Node):
         self.joint_pub.publish(msg)
 
     def publish_result(self, outcome: EpisodeOutcome) -> None:
-        self.episode_pub.publish(EpisodeResult(task_id=outcome.task_id, member=outcome.member,
-                                               episode_return=outcome.episode_return, success=outcome.success,
-                                               length=outcome.length))
+        self.episode_pub.publish(
+            EpisodeResult(
+                task_id=outcome.task_id,
+                member=outcome.member,
+                episode_return=outcome.episode_return,
+                success=outcome.success,
+                length=outcome.length,
+            )
+        )
 
     def report_fault(self, reason: str) -> None:
         self.get_logger().error(reason)
-        self.diagnostics.publish(WARN, reason, {"episode": self.episodes.episode, "step": self.episodes.step},
-                                 part="fault")
+        self.diagnostics.publish(
+            WARN, reason, {"episode": self.episodes.episode, "step": self.episodes.step}, part="fault"
+        )
 
     # -- status (executor thread) --------------------------------------------------------------
     def report_status(self) -> None:
@@ -305,18 +372,32 @@ class SimNode(Node):
         rate = (episodes.steps - steps) / max(now - then, 1e-9)
         self.rate_mark = (episodes.steps, now)
         values: dict[str, object] = {
-            "mode": self.mode, "family": self.family.name, **sim_status_values(self.env.task.task_id, episodes.gate),
-            "episode": episodes.episode, "step": episodes.step,
-            "steps": episodes.steps, "steps_per_s": round(rate, 1), "timeouts": self.timeouts,
-            "safe_action_steps": self.safe_steps, "skipped_ticks": self.skipped_ticks,
-            "watchdog_active": self.watchdog_active, "ignored_actions": self.ignored,
-            "refused_actions": episodes.refused, "faults": episodes.faults, "last_fault": episodes.last_fault,
-            "episodes": episodes.episodes_done}
+            "mode": self.mode,
+            "family": self.family.name,
+            **sim_status_values(self.env.task.task_id, episodes.gate),
+            "episode": episodes.episode,
+            "step": episodes.step,
+            "steps": episodes.steps,
+            "steps_per_s": round(rate, 1),
+            "timeouts": self.timeouts,
+            "safe_action_steps": self.safe_steps,
+            "skipped_ticks": self.skipped_ticks,
+            "watchdog_active": self.watchdog_active,
+            "ignored_actions": self.ignored,
+            "refused_actions": episodes.refused,
+            "faults": episodes.faults,
+            "last_fault": episodes.last_fault,
+            "episodes": episodes.episodes_done,
+        }
         result = episodes.last_result
         if result is not None:
-            values.update(last_task_id=result.task_id, last_member=result.member,
-                          last_return=round(result.episode_return, 4), last_length=result.length,
-                          last_success=result.success)
+            values.update(
+                last_task_id=result.task_id,
+                last_member=result.member,
+                last_return=round(result.episode_return, 4),
+                last_length=result.length,
+                last_success=result.success,
+            )
         level = WARN if self.watchdog_active else OK
         summary = f"{self.mode}, {rate:.0f} steps/s, episode {episodes.episode}, task {self.env.task.task_id}"
         if self.watchdog_active:
@@ -342,8 +423,12 @@ class _Messages:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(SimNode, argv, "pacman-sim",
-                    "Simulation node: one MuJoCo environment stepped by /pacman/action, publishing /sim/observation.")
+    return run_node(
+        SimNode,
+        argv,
+        "pacman-sim",
+        "Simulation node: one MuJoCo environment stepped by /pacman/action, publishing /sim/observation.",
+    )
 
 
 if __name__ == "__main__":

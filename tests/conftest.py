@@ -31,10 +31,15 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_report_header(config: pytest.Config) -> list[str]:
     guard = _state.get("guard")
-    watch = (f"watching {', '.join(guard.interfaces) or 'no interfaces'} for DDS packets"
-             if isinstance(guard, LoopbackGuard) else f"loopback guard off ({_state.get('guard_skipped')})")
-    return [f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
-            f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; {watch}"]
+    watch = (
+        f"watching {', '.join(guard.interfaces) or 'no interfaces'} for DDS packets"
+        if isinstance(guard, LoopbackGuard)
+        else f"loopback guard off ({_state.get('guard_skipped')})"
+    )
+    return [
+        f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']} "
+        f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}; {watch}"
+    ]
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:

@@ -24,12 +24,33 @@ def header(sec: int) -> Header:
 
 
 SAMPLES = [
-    TaskDescriptor(header=header(1), task_id="vel_1.250", family="halfcheetah_vel",
-                   parameters=[1.25], description="run forward at 1.25 m/s"),
-    CommitteeSelection(header=header(2), task_id="vel_1.250", member=2, member_name="member_2",
-                       distance=0.0625, covered=True, parameters=[1.25], sequence=2**40 + 7),
-    Observation(header=header(3), episode=4, step=199, observation=[0.5, -1.5, 3.0e-9, 1.0e12],
-                reward=-0.75, terminated=False, truncated=True, success=True),
+    TaskDescriptor(
+        header=header(1),
+        task_id="vel_1.250",
+        family="halfcheetah_vel",
+        parameters=[1.25],
+        description="run forward at 1.25 m/s",
+    ),
+    CommitteeSelection(
+        header=header(2),
+        task_id="vel_1.250",
+        member=2,
+        member_name="member_2",
+        distance=0.0625,
+        covered=True,
+        parameters=[1.25],
+        sequence=2**40 + 7,
+    ),
+    Observation(
+        header=header(3),
+        episode=4,
+        step=199,
+        observation=[0.5, -1.5, 3.0e-9, 1.0e12],
+        reward=-0.75,
+        terminated=False,
+        truncated=True,
+        success=True,
+    ),
     Action(header=header(4), episode=4, step=198, member=1, action=[-1.0, 0.0, 0.25, 1.0, -0.5, 0.125]),
     EpisodeResult(task_id="drawer-open-v3", member=0, episode_return=-123.5, success=True, length=500),
 ]
@@ -67,12 +88,13 @@ def test_every_message_round_trips_between_processes(echo_process: subprocess.Po
         for sample in SAMPLES:
             name = type(sample).__name__
             publishers[name] = node.create_publisher(type(sample), f"/pacman_test/{name}/in", 10)
-            node.create_subscription(type(sample), f"/pacman_test/{name}/out",
-                                     lambda m, n=name: received.__setitem__(n, m), 10)
+            node.create_subscription(
+                type(sample), f"/pacman_test/{name}/out", lambda m, n=name: received.__setitem__(n, m), 10
+            )
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline and not all(
-                p.get_subscription_count() and node.count_publishers(f"/pacman_test/{n}/out")
-                for n, p in publishers.items()):
+            p.get_subscription_count() and node.count_publishers(f"/pacman_test/{n}/out") for n, p in publishers.items()
+        ):
             rclpy.spin_once(node, timeout_sec=0.05)
         for sample in SAMPLES:
             publishers[type(sample).__name__].publish(sample)

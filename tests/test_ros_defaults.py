@@ -21,8 +21,9 @@ def test_defaults_to_localhost_and_keeps_a_user_choice() -> None:
 
 
 def run_venv_python(environ: dict[str, str]) -> str:
-    return subprocess.run([sys.executable, "-c", PRINT_RANGE], env=environ, check=True,
-                          capture_output=True, text=True).stdout.strip()
+    return subprocess.run(
+        [sys.executable, "-c", PRINT_RANGE], env=environ, check=True, capture_output=True, text=True
+    ).stdout.strip()
 
 
 def test_every_venv_interpreter_starts_on_loopback() -> None:

@@ -24,15 +24,19 @@ def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia",
     # torch (gradient) and scikit-learn (kmeans) at start-up (about 250 MB and a second per process).
     if method == "gia":
         from pacman_ros.committee.gia import gia_cover
+
         return gia_cover(params, k, epsilon, norm)
     if method == "gea":
         from pacman_ros.committee.gea import gea_cover
+
         return gea_cover(params, k, epsilon, norm)
     if method == "gradient":
         from pacman_ros.committee.gradient import gradient_cover
+
         return gradient_cover(params, k, epsilon, norm, seed=seed)
     if method == "kmeans":
         from pacman_ros.committee.kmeans import kmeans_cover
+
         return kmeans_cover(params, k, epsilon, norm, seed=seed)
     raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 

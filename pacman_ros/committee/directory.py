@@ -55,12 +55,13 @@ def require_inside(file: Path, directory: Path, where: str, field: str) -> None:
     try:
         real, root = file.resolve(), directory.resolve()
     except (OSError, RuntimeError, ValueError) as err:  # a symlink loop, a NUL byte in the path
-        raise ManifestError(f"{where}: field '{field}': expected a file inside the committee directory; "
-                            f"{quote(str(file))} cannot be resolved: {err}") from None
+        raise ManifestError(
+            f"{where}: field '{field}': expected a file inside the committee directory; "
+            f"{quote(str(file))} cannot be resolved: {err}"
+        ) from None
     if not real.is_relative_to(root):
         raise ManifestError(
-            f"{where}: field '{field}': expected a file inside the committee directory {root}; "
-            f"{file} leads to {real}"
+            f"{where}: field '{field}': expected a file inside the committee directory {root}; {file} leads to {real}"
         )
 
 

@@ -41,7 +41,9 @@ def greedy_max_coverage(covers: np.ndarray, k: int) -> list[int]:
     uncovered = np.ones(n, dtype=np.float32)
     picks: list[int] = []
     for _ in range(k):
-        score = (uncovered @ as_float).astype(np.float64) * (n + 1) + total  # lexicographic: new tasks first, then all tasks
+        score = (uncovered @ as_float).astype(np.float64) * (
+            n + 1
+        ) + total  # lexicographic: new tasks first, then all tasks
         score[picks] = -1.0
         best = int(np.argmax(score))
         picks.append(best)
@@ -100,7 +102,9 @@ def return_coverage(returns: np.ndarray, epsilon: float) -> np.ndarray:
     """covers[i, j] = policy j is epsilon-optimal on task i, against the best evaluated return on task i."""
     r = np.asarray(returns, dtype=np.float64)
     if r.ndim != 2 or r.size == 0 or not np.all(np.isfinite(r)):
-        raise ValueError(f"returns must be a non-empty 2-D array (tasks x policies) of finite numbers; got shape {r.shape}")
+        raise ValueError(
+            f"returns must be a non-empty 2-D array (tasks x policies) of finite numbers; got shape {r.shape}"
+        )
     return r >= r.max(axis=1, keepdims=True) - check_epsilon(epsilon)
 
 

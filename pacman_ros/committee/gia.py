@@ -67,7 +67,9 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
             for box in boxes:
                 score[_grid_in_box(grids, *box)] = -1.0
             if score.max() < 0:
-                raise ValueError(f"k={k} is more members than there are distinct ways to cover these tasks; use a smaller k")
+                raise ValueError(
+                    f"k={k} is more members than there are distinct ways to cover these tasks; use a smaller k"
+                )
         box = _box_at(grids, np.unravel_index(int(np.argmax(score)), score.shape), lo, hi)
         boxes.append(box)
         uncovered &= ~_in_box(lo, hi, box)

@@ -49,6 +49,7 @@ _TOP_KEYS = {"format", "family", "norm", "epsilon", "k", "method", "seed", "para
 _MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256"}
 _TASK_KEYS = {"task_id", "split", "params"}
 
+
 @dataclass
 class MemberEntry:
     """One committee member: its representative, the task ids of its cluster and (once trained) its checkpoint."""
@@ -127,8 +128,12 @@ def manifest_from_cover(cover: Cover, family: str, tasks: list[TaskEntry], metho
         method=method,
         seed=seed,
         members=[
-            MemberEntry(index=k, name=member_name(k), representative=check.representatives[k].copy(),
-                        tasks=[ids[i] for i in members])  # fmt: skip
+            MemberEntry(
+                index=k,
+                name=member_name(k),
+                representative=check.representatives[k].copy(),
+                tasks=[ids[i] for i in members],
+            )  # fmt: skip
             for k, members in enumerate(check.memberships)
         ],
         tasks=[TaskEntry(t.task_id, np.asarray(t.params, dtype=np.float64).reshape(-1).copy(), t.split) for t in tasks],
@@ -164,7 +169,9 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     if not inline:
         buf = io.BytesIO()
-        np.savez(buf, representatives=manifest.representatives, task_params=np.stack([t.params for t in manifest.tasks]))
+        np.savez(
+            buf, representatives=manifest.representatives, task_params=np.stack([t.params for t in manifest.tasks])
+        )
         data = buf.getvalue()
         atomic_write(directory / ARRAYS_NAME, data)
         doc["arrays"] = {"file": ARRAYS_NAME, "sha256": hashlib.sha256(data).hexdigest()}
@@ -201,8 +208,10 @@ def load_manifest(directory: str | Path) -> Manifest:
         raise ManifestError(f"{where}: expected a mapping at the top level; got {type(doc).__name__}")
     no_unknown_keys(doc, _TOP_KEYS, where, "top level")
     if loader.alias_found is not None:
-        raise ManifestError(f"{where}: field '{loader.alias_found[0]}': expected no YAML anchors or aliases "
-                            f"(committee.yaml is written without them); found {loader.alias_found[1]}")
+        raise ManifestError(
+            f"{where}: field '{loader.alias_found[0]}': expected no YAML anchors or aliases "
+            f"(committee.yaml is written without them); found {loader.alias_found[1]}"
+        )
     if doc.get("format") != FORMAT:
         raise ManifestError(f"{where}: field 'format': expected {FORMAT!r}; got {quote(doc.get('format'))}")
     k = int_field(doc, "k", where)
@@ -318,8 +327,11 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
     for i, mem in enumerate(m.members):
         expected = [ids[j] for j in truth.memberships[i]]
         if sorted(mem.tasks) != sorted(expected):
-            fail(f"members[{i}].tasks", f"the tasks within epsilon of its representative {SHORT.repr(expected)}",
-                 mem.tasks)
+            fail(
+                f"members[{i}].tasks",
+                f"the tasks within epsilon of its representative {SHORT.repr(expected)}",
+                mem.tasks,
+            )
     expected_uncovered = [ids[j] for j in truth.uncovered]
     if sorted(m.uncovered) != sorted(expected_uncovered):
         fail("uncovered", f"the tasks no representative covers {SHORT.repr(expected_uncovered)}", m.uncovered)
@@ -328,7 +340,9 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
         fail("coverage", f"{truth.coverage} (the covered fraction of tasks)", m.coverage)
 
 
-def _arrays(doc: dict, directory: Path, where: str, k: int, dim: int, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+def _arrays(
+    doc: dict, directory: Path, where: str, k: int, dim: int, n: int
+) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Load the sidecar arrays named by the yaml, if any, checking their sha256 and shapes."""
     if "arrays" not in doc:
         if dim > INLINE_MAX_DIM:
@@ -336,12 +350,12 @@ def _arrays(doc: dict, directory: Path, where: str, k: int, dim: int, n: int) ->
         return None, None
     ref = doc["arrays"]
     if not isinstance(ref, dict) or set(ref) != {"file", "sha256"}:
-        raise ManifestError(f"{where}: field 'arrays': expected a mapping with 'file' and 'sha256'; "
-                            f"got {quote(ref)}")
+        raise ManifestError(f"{where}: field 'arrays': expected a mapping with 'file' and 'sha256'; got {quote(ref)}")
     name, digest = ref["file"], ref["sha256"]
     if not isinstance(name, str) or PurePosixPath(name).name != name or name in ("", ".", ".."):
-        raise ManifestError(f"{where}: field 'arrays.file': expected a file name in the committee directory; "
-                            f"got {quote(name)}")
+        raise ManifestError(
+            f"{where}: field 'arrays.file': expected a file name in the committee directory; got {quote(name)}"
+        )
     if not isinstance(digest, str) or not _SHA256.match(digest):
         raise ManifestError(f"{where}: field 'arrays.sha256': expected 64 lowercase hex digits; got {quote(digest)}")
     file = directory / name
@@ -361,7 +375,9 @@ def _arrays(doc: dict, directory: Path, where: str, k: int, dim: int, n: int) ->
         raise ManifestError(f"{file}: expected arrays 'representatives' and 'task_params': {err}") from None
     for label, arr, shape in (("representatives", reps, (k, dim)), ("task_params", params, (n, dim))):
         if arr.shape != shape or not np.issubdtype(arr.dtype, np.floating) or not np.all(np.isfinite(arr)):
-            raise ManifestError(f"{file}: array '{label}': expected finite floats of shape {shape}; got {arr.dtype} {arr.shape}")
+            raise ManifestError(
+                f"{file}: array '{label}': expected finite floats of shape {shape}; got {arr.dtype} {arr.shape}"
+            )
     return reps.astype(np.float64), params.astype(np.float64)
 
 
@@ -380,5 +396,3 @@ def _member_doc(m: MemberEntry, inline: bool) -> dict[str, Any]:
 def _floats(x: np.ndarray) -> list[float]:
     """Plain Python floats: yaml writes them with repr, so they read back bit for bit."""
     return [float(v) for v in np.asarray(x, dtype=np.float64).reshape(-1)]
-
-

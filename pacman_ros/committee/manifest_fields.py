@@ -31,10 +31,11 @@ def check_mapping(x: object, allowed: set[str], where: str, field: str) -> str:
 
 
 def no_unknown_keys(d: dict, allowed: set[str], where: str, field: str) -> None:
-    unknown = sorted(str(x)[:SHORT.maxstring] for x in set(d) - allowed)
+    unknown = sorted(str(x)[: SHORT.maxstring] for x in set(d) - allowed)
     if unknown:
-        raise ManifestError(f"{where}: {field}: unknown field(s) {SHORT.repr(unknown)}; "
-                            f"expected only {sorted(allowed)}")
+        raise ManifestError(
+            f"{where}: {field}: unknown field(s) {SHORT.repr(unknown)}; expected only {sorted(allowed)}"
+        )
 
 
 def field_name(field: str | None, key: str) -> str:
@@ -64,8 +65,9 @@ def float_field(d: dict, key: str, where: str, field: str | None = None) -> floa
     try:
         return float(v)
     except OverflowError:  # YAML reads 1 followed by 400 zeros as an int that no float can hold
-        raise ManifestError(f"{where}: field '{field_name(field, key)}': expected a number within float64 range; "
-                            f"got {quote(v)}") from None
+        raise ManifestError(
+            f"{where}: field '{field_name(field, key)}': expected a number within float64 range; got {quote(v)}"
+        ) from None
 
 
 def str_field(d: dict, key: str, where: str, field: str | None = None, optional: bool = False) -> Any:
@@ -93,14 +95,19 @@ def list_field(d: dict, key: str, where: str) -> list:
 
 def vector_field(d: dict, key: str, where: str, field: str, dim: int) -> np.ndarray:
     v = get_field(d, key, where, field)
-    ok = isinstance(v, list) and len(v) == dim and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    ok = (
+        isinstance(v, list)
+        and len(v) == dim
+        and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+    )
     try:
         arr = np.asarray(v, dtype=np.float64) if ok else None
     except OverflowError:  # an integer beyond float64 range
         arr = None
     if arr is None or not np.all(np.isfinite(arr)):
-        raise ManifestError(f"{where}: field '{field}.{key}': expected a list of {dim} finite numbers (param_dim); "
-                            f"got {quote(v)}")
+        raise ManifestError(
+            f"{where}: field '{field}.{key}': expected a list of {dim} finite numbers (param_dim); got {quote(v)}"
+        )
     return arr
 
 
@@ -131,16 +138,17 @@ class AliasFreeLoader(yaml.SafeLoader):
     def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
         if parent is not None:
             key = index.value if isinstance(index, yaml.ScalarNode) else "<key>"
-            self._path.append(f"[{index}]" if isinstance(index, int) else f".{key[:SHORT.maxstring]}")
+            self._path.append(f"[{index}]" if isinstance(index, int) else f".{key[: SHORT.maxstring]}")
         try:
             event = self.peek_event()
             if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
                 if self.alias_found is None:
                     what = "alias *" if isinstance(event, yaml.AliasEvent) else "anchor &"
                     mark = event.start_mark
-                    self.alias_found = ("".join(self._path).lstrip(".") or "<document>",
-                                        f"{what}{event.anchor[:SHORT.maxstring]} at line {mark.line + 1}, "
-                                        f"column {mark.column + 1}")
+                    self.alias_found = (
+                        "".join(self._path).lstrip(".") or "<document>",
+                        f"{what}{event.anchor[: SHORT.maxstring]} at line {mark.line + 1}, column {mark.column + 1}",
+                    )
                 if isinstance(event, yaml.AliasEvent):
                     self.get_event()
                     return yaml.ScalarNode("tag:yaml.org,2002:null", "", event.start_mark, event.end_mark)

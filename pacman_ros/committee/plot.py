@@ -57,8 +57,10 @@ def plot_cover(path: str | Path, params: np.ndarray, cover: Cover, title: str = 
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("theta[0]" if d == 2 else "PC 1")
         ax.set_ylabel("theta[1]" if d == 2 else "PC 2")
-    ax.set_title(title or f"{cover.k} members, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}",
-                 fontsize=9)
+    ax.set_title(
+        title or f"{cover.k} members, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}",
+        fontsize=9,
+    )
     ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     path = Path(path)

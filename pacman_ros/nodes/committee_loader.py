@@ -11,7 +11,9 @@ from pacman_ros.tasks.registry import get_family
 def open_committee(directory: str) -> tuple[Manifest, TaskFamily]:
     """The committee manifest and its task family, or ConfigurationError saying what is wrong."""
     if not directory:
-        raise ConfigurationError("parameter 'committee' is empty: expected a committee directory (holding committee.yaml)")
+        raise ConfigurationError(
+            "parameter 'committee' is empty: expected a committee directory (holding committee.yaml)"
+        )
     try:
         manifest = load_manifest(directory)
         return manifest, get_family(manifest.family)

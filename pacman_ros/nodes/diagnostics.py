@@ -30,8 +30,13 @@ class Diagnostics:
     def publish(self, level: bytes, message: str, values: Mapping[str, object] | None = None, part: str = "") -> None:
         """One status: level (OK/WARN/ERROR), a one-line message and key/value details."""
         name = self._node.get_name() + (f": {part}" if part else "")
-        status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=self._node.get_fully_qualified_name(),
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()])
+        status = DiagnosticStatus(
+            level=level,
+            name=name,
+            message=message,
+            hardware_id=self._node.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()],
+        )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(array)

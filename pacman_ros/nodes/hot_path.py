@@ -95,8 +95,9 @@ class HotLoop:
         """Make the main thread's current wait return (thread-safe): work is waiting for it."""
         self._wake.trigger()
 
-    def wait(self, timeout_s: float, only: Sequence[Subscription] | None = None
-             ) -> tuple[list[tuple[Subscription, Any]], bool]:
+    def wait(
+        self, timeout_s: float, only: Sequence[Subscription] | None = None
+    ) -> tuple[list[tuple[Subscription, Any]], bool]:
         """Wait up to ``timeout_s`` for messages on the hot subscriptions (or ``only`` those: the others' messages
         stay queued in DDS, at no cost to this process); returns every message taken, subscription by subscription
         in the order they were added, and whether ``wake()`` was called."""

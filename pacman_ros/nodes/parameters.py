@@ -12,14 +12,24 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 
 
-def declare(node: Node, name: str, default: Any, description: str, *, read_only: bool = False,
-            int_range: tuple[int, int] | None = None, float_range: tuple[float, float] | None = None) -> Any:
+def declare(
+    node: Node,
+    name: str,
+    default: Any,
+    description: str,
+    *,
+    read_only: bool = False,
+    int_range: tuple[int, int] | None = None,
+    float_range: tuple[float, float] | None = None,
+) -> Any:
     """Declare one parameter with its descriptor and return its value (from a params file or the default)."""
     descriptor = ParameterDescriptor(name=name, description=description, read_only=read_only)
     if int_range is not None:
         descriptor.integer_range = [IntegerRange(from_value=int_range[0], to_value=int_range[1], step=0)]
     if float_range is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=float_range[0], to_value=float_range[1], step=0.0)]
+        descriptor.floating_point_range = [
+            FloatingPointRange(from_value=float_range[0], to_value=float_range[1], step=0.0)
+        ]
     return node.declare_parameter(name, default, descriptor).value
 
 

@@ -49,24 +49,45 @@ class PolicyNode(Node):
 
     def __init__(self) -> None:
         super().__init__("pacman_policy")
-        directory = declare(self, "committee", "", "Committee directory (committee.yaml plus one checkpoint per member).",
-                            read_only=True)
-        self.member = declare(self, "member", 0, "Index of the committee member this node serves (0..K-1).",
-                              read_only=True, int_range=(0, 1_000_000))
+        directory = declare(
+            self,
+            "committee",
+            "",
+            "Committee directory (committee.yaml plus one checkpoint per member).",
+            read_only=True,
+        )
+        self.member = declare(
+            self,
+            "member",
+            0,
+            "Index of the committee member this node serves (0..K-1).",
+            read_only=True,
+            int_range=(0, 1_000_000),
+        )
         self.manifest, self.family = open_committee(directory)
         self.committee_dir = Path(directory).resolve()
         if self.member >= self.manifest.k:
-            raise ConfigurationError(f"parameter 'member' is {self.member}, but the committee has {self.manifest.k} "
-                                     f"members: expected 0..{self.manifest.k - 1}")
-        allowed = declare(self, "allowed_checkpoint_dirs", [str(self.committee_dir)],
-                          "Directories a checkpoint may be loaded from (a checkpoint outside them is refused).",
-                          read_only=True)
+            raise ConfigurationError(
+                f"parameter 'member' is {self.member}, but the committee has {self.manifest.k} "
+                f"members: expected 0..{self.manifest.k - 1}"
+            )
+        allowed = declare(
+            self,
+            "allowed_checkpoint_dirs",
+            [str(self.committee_dir)],
+            "Directories a checkpoint may be loaded from (a checkpoint outside them is refused).",
+            read_only=True,
+        )
         self.allowed_dirs = [Path(d).resolve() for d in allowed if d]
         if not self.allowed_dirs:
             raise ConfigurationError("parameter 'allowed_checkpoint_dirs' is empty: expected at least one directory")
-        checkpoint = declare(self, "checkpoint", "",
-                             "Checkpoint file of this member (relative paths are relative to the committee directory); "
-                             "empty: the one the committee manifest names. Setting it at run time swaps the weights.")
+        checkpoint = declare(
+            self,
+            "checkpoint",
+            "",
+            "Checkpoint file of this member (relative paths are relative to the committee directory); "
+            "empty: the one the committee manifest names. Setting it at run time swaps the weights.",
+        )
         if not checkpoint:
             try:
                 checkpoint = str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
@@ -98,13 +119,29 @@ class PolicyNode(Node):
         self.diagnostics = Diagnostics(self)
         self.action = Action(member=self.member)
         self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
-        self.selection_sub = self.hot.add(self.create_subscription(
-            CommitteeSelection, SELECTION_TOPIC, lambda _: None, TOPIC_QOS[SELECTION_TOPIC], callback_group=self.hot.group))
-        self.hot.add(self.create_subscription(Observation, OBSERVATION_TOPIC, lambda _: None,
-                                              TOPIC_QOS[OBSERVATION_TOPIC], callback_group=self.hot.group))
+        self.selection_sub = self.hot.add(
+            self.create_subscription(
+                CommitteeSelection,
+                SELECTION_TOPIC,
+                lambda _: None,
+                TOPIC_QOS[SELECTION_TOPIC],
+                callback_group=self.hot.group,
+            )
+        )
+        self.hot.add(
+            self.create_subscription(
+                Observation,
+                OBSERVATION_TOPIC,
+                lambda _: None,
+                TOPIC_QOS[OBSERVATION_TOPIC],
+                callback_group=self.hot.group,
+            )
+        )
         self.create_timer(STATUS_PERIOD_S, self.report_status)
-        self.get_logger().info(f"member {self.member} ({self.manifest.members[self.member].name}): "
-                               f"{self.checkpoint} sha256 {self.policy.sha256[:12]}")
+        self.get_logger().info(
+            f"member {self.member} ({self.manifest.members[self.member].name}): "
+            f"{self.checkpoint} sha256 {self.policy.sha256[:12]}"
+        )
 
     # -- checkpoints (parameter service thread) ------------------------------------------------
     def load(self, value: str) -> tuple[Policy, str] | str:
@@ -146,8 +183,10 @@ class PolicyNode(Node):
         if taken is None:
             return
         self.hot.wake()
-        self.get_logger().info(f"checkpoint {taken[1]} (sha256 {taken[0].sha256[:12]}) validated; "
-                               "swapping it in before the next control step")
+        self.get_logger().info(
+            f"checkpoint {taken[1]} (sha256 {taken[0].sha256[:12]}) validated; "
+            "swapping it in before the next control step"
+        )
 
     # -- the control loop (main thread) --------------------------------------------------------
     def swap_pending(self) -> None:
@@ -165,15 +204,19 @@ class PolicyNode(Node):
     def take_selection(self, selection: CommitteeSelection) -> None:
         params = np.array(selection.parameters, dtype=np.float64)
         if params.shape != (self.family.param_dim,) or not np.all(np.isfinite(params)):
-            self.get_logger().error(f"ignored selection {selection.sequence}: expected {self.family.param_dim} finite "
-                                    f"task parameter(s); got {list(selection.parameters)}")
+            self.get_logger().error(
+                f"ignored selection {selection.sequence}: expected {self.family.param_dim} finite "
+                f"task parameter(s); got {list(selection.parameters)}"
+            )
             return
         was_selected = self.selected
         self.selected, self.params, self.sequence = selection.member == self.member, params, selection.sequence
         if self.selected and not was_selected:
             self.get_logger().info(f"selected (sequence {selection.sequence}), task parameters {params[:4].tolist()}")
         elif was_selected and not self.selected:
-            self.get_logger().info(f"deselected (sequence {selection.sequence}): member {selection.member} serves the task")
+            self.get_logger().info(
+                f"deselected (sequence {selection.sequence}): member {selection.member} serves the task"
+            )
 
     def answer(self, observation: Observation) -> None:
         """Publish the action for one observation (not for an episode's last state: nothing follows it)."""
@@ -222,22 +265,35 @@ class PolicyNode(Node):
         now = self.get_clock().now().nanoseconds
         self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
         self.rate_mark = (self.actions, now)
-        values = {"member": self.member, "member_name": self.manifest.members[self.member].name,
-                  "selected": self.selected, "sequence": self.sequence,
-                  "checkpoint": self.checkpoint, "sha256": self.policy.sha256, "swaps": self.swaps,
-                  "actions": self.actions, "actions_per_s": round(self.rate, 1), "errors": self.errors,
-                  "last_error": self.last_error}
+        values = {
+            "member": self.member,
+            "member_name": self.manifest.members[self.member].name,
+            "selected": self.selected,
+            "sequence": self.sequence,
+            "checkpoint": self.checkpoint,
+            "sha256": self.policy.sha256,
+            "swaps": self.swaps,
+            "actions": self.actions,
+            "actions_per_s": round(self.rate, 1),
+            "errors": self.errors,
+            "last_error": self.last_error,
+        }
         state = "selected" if self.selected else "standing by"
         failing = self.errors > self.errors_reported
         self.errors_reported = self.errors
         message = f"member {self.member} {state}, {self.rate:.0f} actions/s"
-        self.diagnostics.publish(ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""),
-                                 values)
+        self.diagnostics.publish(
+            ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""), values
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(PolicyNode, argv, "pacman-policy",
-                    "One committee member: publishes /pacman/action while /pacman/selection selects it.")
+    return run_node(
+        PolicyNode,
+        argv,
+        "pacman-policy",
+        "One committee member: publishes /pacman/action while /pacman/selection selects it.",
+    )
 
 
 if __name__ == "__main__":

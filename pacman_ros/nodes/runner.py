@@ -41,9 +41,11 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
     """Parse the (non-ROS) command line, init rclpy, build the node with ``factory``, serve, shut down."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
-        prog=prog, description=description,
+        prog=prog,
+        description=description,
         epilog="Parameters come as ROS arguments, e.g. --ros-args --params-file params/halfcheetah_vel.yaml "
-               "(or -p name:=value); see docs/graph.md.")
+        "(or -p name:=value); see docs/graph.md.",
+    )
     parser.parse_args(remove_ros_args([prog, *argv])[1:])
     apply_ros_defaults()
     # SIGINT must not raise KeyboardInterrupt: raised inside a Python call made from rclpy's C++ (a message

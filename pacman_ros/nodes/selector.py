@@ -42,11 +42,22 @@ class SelectorNode(Node):
 
     def __init__(self) -> None:
         super().__init__("pacman_selector")
-        directory = declare(self, "committee", "", "Committee directory (committee.yaml plus one checkpoint per member).",
-                            read_only=True)
-        initial = declare(self, "task_id", "", "Task selected at start-up before any /pacman/task descriptor "
-                          "(a task id of the committee's family); empty: wait for a descriptor. A selector that "
-                          "restarts in a running graph resumes the sim's current task instead.", read_only=True)
+        directory = declare(
+            self,
+            "committee",
+            "",
+            "Committee directory (committee.yaml plus one checkpoint per member).",
+            read_only=True,
+        )
+        initial = declare(
+            self,
+            "task_id",
+            "",
+            "Task selected at start-up before any /pacman/task descriptor "
+            "(a task id of the committee's family); empty: wait for a descriptor. A selector that "
+            "restarts in a running graph resumes the sim's current task instead.",
+            read_only=True,
+        )
         self.committee_dir = str(Path(directory).resolve()) if directory else ""
         self.manifest, self.family = open_committee(directory)
         try:
@@ -65,13 +76,15 @@ class SelectorNode(Node):
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         # The selection is latched by this process alone: after a restart it must be published again, and
         # it must be the task the graph is running, not the start-up one. The sim's status tells which.
-        self.sim_status = self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status,
-                                                   TOPIC_QOS[DIAGNOSTICS_TOPIC])
+        self.sim_status = self.create_subscription(
+            DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status, TOPIC_QOS[DIAGNOSTICS_TOPIC]
+        )
         self.start_deadline = self.get_clock().now().nanoseconds + int(START_MAX_WAIT_S * 1e9)
         self.start_timer = self.create_timer(START_POLL_S, self.start)
         self.get_logger().info(
             f"committee {self.committee_dir}: family {self.manifest.family}, K={self.manifest.k}, "
-            f"epsilon={self.manifest.epsilon:g} ({self.manifest.norm})")
+            f"epsilon={self.manifest.epsilon:g} ({self.manifest.norm})"
+        )
 
     def on_status(self, statuses: DiagnosticArray) -> None:
         """Note what a sim reports: the task of the selection it follows, or none yet."""
@@ -105,10 +118,15 @@ class SelectorNode(Node):
         """Resolve and select, or refuse with the reason; a refusal leaves the current selection as it is."""
         try:
             if descriptor.family and descriptor.family != self.manifest.family:
-                raise DescriptorError(f"descriptor is for family {descriptor.family!r}, but this committee serves "
-                                      f"{self.manifest.family!r}")
-            task = self.family.resolve(task_id=descriptor.task_id, params=list(descriptor.parameters) or None,
-                                       description=descriptor.description)
+                raise DescriptorError(
+                    f"descriptor is for family {descriptor.family!r}, but this committee serves "
+                    f"{self.manifest.family!r}"
+                )
+            task = self.family.resolve(
+                task_id=descriptor.task_id,
+                params=list(descriptor.parameters) or None,
+                description=descriptor.description,
+            )
             self.select(task)
         except ValueError as err:  # DescriptorError, or the cover refusing a parameter vector
             self.refuse(descriptor, str(err))
@@ -118,25 +136,42 @@ class SelectorNode(Node):
         choice = self.manifest.select(task.params)
         member = self.manifest.members[choice.member]
         self.sequence += 1
-        selection = CommitteeSelection(task_id=task.task_id, member=choice.member, member_name=member.name,
-                                       distance=float(choice.distance), covered=bool(choice.covered),
-                                       sequence=self.sequence)
+        selection = CommitteeSelection(
+            task_id=task.task_id,
+            member=choice.member,
+            member_name=member.name,
+            distance=float(choice.distance),
+            covered=bool(choice.covered),
+            sequence=self.sequence,
+        )
         selection.parameters = to_wire(task.params)
         stamp_now(selection.header.stamp)
         self.publisher.publish(selection)
         self.current = selection
         if not self.budget.allow():
             return
-        summary = f"selection {self.sequence}: task {task.task_id} -> member {choice.member} ({member.name}), " \
-                  f"distance {choice.distance:.4g}"
+        summary = (
+            f"selection {self.sequence}: task {task.task_id} -> member {choice.member} ({member.name}), "
+            f"distance {choice.distance:.4g}"
+        )
         if choice.covered:
             self.get_logger().info(summary)
         else:
-            self.get_logger().warning(f"{summary}: outside every epsilon-ball (epsilon {self.manifest.epsilon:g}); "
-                                      "the nearest member serves it")
-            self.diagnostics.publish(WARN, f"task {task.task_id} not covered: nearest member {choice.member} used",
-                                     {"task_id": task.task_id, "member": choice.member,
-                                      "distance": choice.distance, "epsilon": self.manifest.epsilon}, part="selection")
+            self.get_logger().warning(
+                f"{summary}: outside every epsilon-ball (epsilon {self.manifest.epsilon:g}); "
+                "the nearest member serves it"
+            )
+            self.diagnostics.publish(
+                WARN,
+                f"task {task.task_id} not covered: nearest member {choice.member} used",
+                {
+                    "task_id": task.task_id,
+                    "member": choice.member,
+                    "distance": choice.distance,
+                    "epsilon": self.manifest.epsilon,
+                },
+                part="selection",
+            )
 
     def refuse(self, descriptor: TaskDescriptor, reason: str) -> None:
         self.refused += 1
@@ -145,30 +180,54 @@ class SelectorNode(Node):
             return
         kept = f"member {self.current.member} stays selected" if self.current else "no task is selected yet"
         self.get_logger().error(f"refused task descriptor: {reason} ({kept})")
-        self.diagnostics.publish(ERROR, f"refused task descriptor: {reason}",
-                                 {"task_id": descriptor.task_id, "parameters": list(descriptor.parameters),
-                                  "description": descriptor.description, "kept": kept}, part="descriptor")
+        self.diagnostics.publish(
+            ERROR,
+            f"refused task descriptor: {reason}",
+            {
+                "task_id": descriptor.task_id,
+                "parameters": list(descriptor.parameters),
+                "description": descriptor.description,
+                "kept": kept,
+            },
+            part="descriptor",
+        )
 
     def report_status(self) -> None:
         current = self.current
         flood = self.budget.take_unreported()
         if flood:
-            self.get_logger().warning(f"{flood} selections and refusals in the last second were past the "
-                                      f"{EVENTS_PER_S}/s logged one by one (a flood of descriptors?); "
-                                      f"counted here: sequence {self.sequence}, refused {self.refused}")
+            self.get_logger().warning(
+                f"{flood} selections and refusals in the last second were past the "
+                f"{EVENTS_PER_S}/s logged one by one (a flood of descriptors?); "
+                f"counted here: sequence {self.sequence}, refused {self.refused}"
+            )
         values: dict[str, object] = {
-            "committee": self.committee_dir, "family": self.manifest.family, "k": self.manifest.k,
-            "epsilon": self.manifest.epsilon, "norm": self.manifest.norm, "sequence": self.sequence,
-            "refused": self.refused, "last_refusal": self.last_refusal,
-            "unreported_events": self.budget.unreported_total}
+            "committee": self.committee_dir,
+            "family": self.manifest.family,
+            "k": self.manifest.k,
+            "epsilon": self.manifest.epsilon,
+            "norm": self.manifest.norm,
+            "sequence": self.sequence,
+            "refused": self.refused,
+            "last_refusal": self.last_refusal,
+            "unreported_events": self.budget.unreported_total,
+        }
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
             return
-        values.update(task_id=current.task_id, member=current.member, member_name=current.member_name,
-                      distance=current.distance, covered=current.covered)
+        values.update(
+            task_id=current.task_id,
+            member=current.member,
+            member_name=current.member_name,
+            distance=current.distance,
+            covered=current.covered,
+        )
         level = OK if current.covered else WARN
-        self.diagnostics.publish(level, f"task {current.task_id} -> member {current.member}"
-                                 + ("" if current.covered else " (not covered)"), values)
+        self.diagnostics.publish(
+            level,
+            f"task {current.task_id} -> member {current.member}" + ("" if current.covered else " (not covered)"),
+            values,
+        )
 
     def run(self) -> bool:
         executor = SingleThreadedExecutor(context=self.context)
@@ -186,8 +245,12 @@ class SelectorNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(SelectorNode, argv, "pacman-selector",
-                    "Committee selector: maps /pacman/task descriptors to a member on /pacman/selection.")
+    return run_node(
+        SelectorNode,
+        argv,
+        "pacman-selector",
+        "Committee selector: maps /pacman/task descriptors to a member on /pacman/selection.",
+    )
 
 
 if __name__ == "__main__":

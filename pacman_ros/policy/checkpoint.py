@@ -47,19 +47,19 @@ class CheckpointError(ValueError):
 class CheckpointMeta:
     """Everything needed to run a member without the code that trained it."""
 
-    family: str                      # task family registry name, e.g. "halfcheetah_vel"
-    obs_dim: int                     # environment observation size
-    act_dim: int                     # action size
-    param_dim: int                   # task parameter size (appended to the observation)
-    hidden: tuple[int, ...]          # actor/critic hidden layer widths
-    steps: int                       # env steps this member has trained for
-    obs_mean: tuple[float, ...]      # observation normalisation: (obs - mean) / std
+    family: str  # task family registry name, e.g. "halfcheetah_vel"
+    obs_dim: int  # environment observation size
+    act_dim: int  # action size
+    param_dim: int  # task parameter size (appended to the observation)
+    hidden: tuple[int, ...]  # actor/critic hidden layer widths
+    steps: int  # env steps this member has trained for
+    obs_mean: tuple[float, ...]  # observation normalisation: (obs - mean) / std
     obs_std: tuple[float, ...]
-    param_mean: tuple[float, ...]    # task parameter normalisation: (params - mean) / std
+    param_mean: tuple[float, ...]  # task parameter normalisation: (params - mean) / std
     param_std: tuple[float, ...]
-    action_low: tuple[float, ...]    # action bounds the tanh output is scaled to
+    action_low: tuple[float, ...]  # action bounds the tanh output is scaled to
     action_high: tuple[float, ...]
-    activation: str = ACTIVATION     # hidden-layer activation (only "relu" is implemented)
+    activation: str = ACTIVATION  # hidden-layer activation (only "relu" is implemented)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -82,8 +82,11 @@ class CheckpointMeta:
 
         def floats(name: str, length: int) -> tuple[float, ...]:
             v = raw[name]
-            if (not isinstance(v, list) or len(v) != length
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+            if (
+                not isinstance(v, list)
+                or len(v) != length
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+            ):
                 raise CheckpointError(f"{where}: meta.{name} must be a list of {length} finite numbers")
             return tuple(float(x) for x in v)
 
@@ -92,15 +95,27 @@ class CheckpointMeta:
         if raw["activation"] != ACTIVATION:
             raise CheckpointError(f"{where}: meta.activation must be {ACTIVATION!r}, got {raw['activation']!r}")
         hidden = raw["hidden"]
-        if (not isinstance(hidden, list) or not hidden
-                or not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in hidden)):
+        if (
+            not isinstance(hidden, list)
+            or not hidden
+            or not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in hidden)
+        ):
             raise CheckpointError(f"{where}: meta.hidden must be a non-empty list of positive integers, got {hidden!r}")
         obs_dim, act_dim, param_dim = integer("obs_dim", 1), integer("act_dim", 1), integer("param_dim", 0)
-        meta = cls(family=raw["family"], obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim,
-                   hidden=tuple(hidden), steps=integer("steps", 0),
-                   obs_mean=floats("obs_mean", obs_dim), obs_std=floats("obs_std", obs_dim),
-                   param_mean=floats("param_mean", param_dim), param_std=floats("param_std", param_dim),
-                   action_low=floats("action_low", act_dim), action_high=floats("action_high", act_dim))
+        meta = cls(
+            family=raw["family"],
+            obs_dim=obs_dim,
+            act_dim=act_dim,
+            param_dim=param_dim,
+            hidden=tuple(hidden),
+            steps=integer("steps", 0),
+            obs_mean=floats("obs_mean", obs_dim),
+            obs_std=floats("obs_std", obs_dim),
+            param_mean=floats("param_mean", param_dim),
+            param_std=floats("param_std", param_dim),
+            action_low=floats("action_low", act_dim),
+            action_high=floats("action_high", act_dim),
+        )
         meta.check(where)
         return meta
 
@@ -156,16 +171,19 @@ def _check_tensors(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], wher
     missing = sorted(set(expected) - set(tensors))
     extra = sorted(set(tensors) - set(expected))
     if missing or extra:
-        raise CheckpointError(f"{where}: tensors do not match the metadata's architecture "
-                              f"(missing {missing[:6]}, unexpected {extra[:6]})")
+        raise CheckpointError(
+            f"{where}: tensors do not match the metadata's architecture (missing {missing[:6]}, unexpected {extra[:6]})"
+        )
     for name, shape in expected.items():
         t = tensors[name]
         if t.dtype != np.float32:
             raise CheckpointError(f"{where}: tensor {name} must be float32, got {t.dtype}")
         if tuple(t.shape) != shape:
-            raise CheckpointError(f"{where}: tensor {name} has shape {tuple(t.shape)}, metadata implies {shape} "
-                                  f"(obs_dim={meta.obs_dim}, param_dim={meta.param_dim}, act_dim={meta.act_dim}, "
-                                  f"hidden={list(meta.hidden)})")
+            raise CheckpointError(
+                f"{where}: tensor {name} has shape {tuple(t.shape)}, metadata implies {shape} "
+                f"(obs_dim={meta.obs_dim}, param_dim={meta.param_dim}, act_dim={meta.act_dim}, "
+                f"hidden={list(meta.hidden)})"
+            )
         if not np.isfinite(t).all():
             raise CheckpointError(f"{where}: tensor {name} holds non-finite values")
 
@@ -184,9 +202,14 @@ def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np
     return path
 
 
-def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
-                    act_dim: int | None = None, param_dim: int | None = None
-                    ) -> tuple[CheckpointMeta, dict[str, np.ndarray], str]:
+def read_checkpoint(
+    path: str | Path,
+    *,
+    family: str | None = None,
+    obs_dim: int | None = None,
+    act_dim: int | None = None,
+    param_dim: int | None = None,
+) -> tuple[CheckpointMeta, dict[str, np.ndarray], str]:
     """Parse and fully validate a checkpoint: (meta, tensors, sha256 of the file)."""
     path = Path(path)
     where = str(path)
@@ -198,8 +221,9 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
         if not stat.S_ISREG(info.st_mode):
             raise CheckpointError(f"{where}: expected a regular checkpoint file, found a special file")
         if info.st_size > MAX_CHECKPOINT_BYTES:
-            raise CheckpointError(f"{where}: {info.st_size} bytes is larger than any member checkpoint "
-                                  f"(at most {MAX_CHECKPOINT_BYTES})")
+            raise CheckpointError(
+                f"{where}: {info.st_size} bytes is larger than any member checkpoint (at most {MAX_CHECKPOINT_BYTES})"
+            )
         data = path.read_bytes()
     except FileNotFoundError:
         raise CheckpointError(f"{where}: checkpoint file does not exist") from None
@@ -208,14 +232,16 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
     if not data:
         raise CheckpointError(f"{where}: checkpoint file is empty")
     if len(data) < 8:
-        raise CheckpointError(f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)")
+        raise CheckpointError(
+            f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)"
+        )
     n = int.from_bytes(data[:8], "little")
     if n > MAX_HEADER_BYTES:
         raise CheckpointError(f"{where}: not a safetensors file (header size {n} is implausible)")
     if 8 + n > len(data):
         raise CheckpointError(f"{where}: truncated (header claims {n} bytes, file has {len(data) - 8} after the size)")
     try:
-        header = json.loads(data[8:8 + n].decode("utf-8"))
+        header = json.loads(data[8 : 8 + n].decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError):
         raise CheckpointError(f"{where}: not a safetensors file (header is not JSON)") from None
     st_meta = header.get("__metadata__") if isinstance(header, dict) else None
@@ -226,9 +252,11 @@ def read_checkpoint(path: str | Path, *, family: str | None = None, obs_dim: int
     except (json.JSONDecodeError, TypeError):
         raise CheckpointError(f"{where}: header metadata {METADATA_KEY!r} is not valid JSON") from None
     if isinstance(metadata, dict) and metadata.get("format") == OLD_FORMAT:
-        raise CheckpointError(f"{where}: format {OLD_FORMAT!r} is no longer loaded: its hash covered the tensors "
-                              f"but not the metadata (normalisation statistics, action bounds), so damage there "
-                              f"went unnoticed; re-save the member with save_policy ({FORMAT!r}) or retrain it")
+        raise CheckpointError(
+            f"{where}: format {OLD_FORMAT!r} is no longer loaded: its hash covered the tensors "
+            f"but not the metadata (normalisation statistics, action bounds), so damage there "
+            f"went unnoticed; re-save the member with save_policy ({FORMAT!r}) or retrain it"
+        )
     if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
         raise CheckpointError(f"{where}: not a pacman policy checkpoint ('format' must be {FORMAT!r})")
     if not isinstance(metadata.get("sha256"), str):

@@ -30,7 +30,9 @@ class Policy:
         self.meta = meta
         self.sha256 = sha256
         f64 = {n: np.asarray(t, dtype=np.float64) for n, t in tensors.items()}
-        self._hidden = [(f64[f"actor.hidden.{i}.weight"], f64[f"actor.hidden.{i}.bias"]) for i in range(len(meta.hidden))]
+        self._hidden = [
+            (f64[f"actor.hidden.{i}.weight"], f64[f"actor.hidden.{i}.bias"]) for i in range(len(meta.hidden))
+        ]
         self._mean = (f64["actor.mean.weight"], f64["actor.mean.bias"])
         self._obs_mean, self._obs_std = np.array(meta.obs_mean), np.array(meta.obs_std)
         self._param_mean, self._param_std = np.array(meta.param_mean), np.array(meta.param_std)
@@ -53,16 +55,27 @@ class Policy:
         if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
             raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
         n = max(obs2.shape[0], params2.shape[0])
-        x = np.concatenate([np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
-                            np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim))], axis=1)
+        x = np.concatenate(
+            [
+                np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
+                np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim)),
+            ],
+            axis=1,
+        )
         for w, b in self._hidden:
             x = np.maximum(x @ w + b, 0.0)
         action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias
         return action[0] if single else action
 
 
-def load_policy(path: str | Path, *, family: str | None = None, obs_dim: int | None = None,
-                act_dim: int | None = None, param_dim: int | None = None) -> Policy:
+def load_policy(
+    path: str | Path,
+    *,
+    family: str | None = None,
+    obs_dim: int | None = None,
+    act_dim: int | None = None,
+    param_dim: int | None = None,
+) -> Policy:
     """Load and validate one member; CheckpointError says what is wrong and nothing is returned."""
     meta, tensors, sha = read_checkpoint(path, family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim)
     return Policy(meta, tensors, sha)
@@ -70,8 +83,9 @@ def load_policy(path: str | Path, *, family: str | None = None, obs_dim: int | N
 
 def load_member(path: str | Path, family: TaskFamily) -> Policy:
     """A member checkpoint validated against ``family`` (its name and declared sizes)."""
-    return load_policy(path, family=family.name, obs_dim=family.obs_dim, act_dim=family.action_dim,
-                       param_dim=family.param_dim)
+    return load_policy(
+        path, family=family.name, obs_dim=family.obs_dim, act_dim=family.action_dim, param_dim=family.param_dim
+    )
 
 
 def load_committee_members(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy]]:

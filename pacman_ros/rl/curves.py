@@ -27,7 +27,7 @@ def plot_learning_curves(directory: str | Path, k: int) -> list[Path]:
         ax.plot(x, y, ".", alpha=0.35, label="episode return")
         w = min(10, len(y))
         if w > 1:
-            ax.plot(x[w - 1:], np.convolve(y, np.ones(w) / w, mode="valid"), "-", label=f"mean of {w}")
+            ax.plot(x[w - 1 :], np.convolve(y, np.ones(w) / w, mode="valid"), "-", label=f"mean of {w}")
         ax.set_xlabel("member env steps")
         ax.set_ylabel("return")
         ax.set_title(f"member {j}")

@@ -17,10 +17,15 @@ from pacman_ros.policy.checkpoint import CheckpointMeta, save_policy
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 
 
-def member_tensors(actor: EnsembleActor, k: int, critic: EnsembleTwinCritic | None = None,
-                   target: EnsembleTwinCritic | None = None, log_alpha: torch.Tensor | None = None
-                   ) -> dict[str, np.ndarray]:
+def member_tensors(
+    actor: EnsembleActor,
+    k: int,
+    critic: EnsembleTwinCritic | None = None,
+    target: EnsembleTwinCritic | None = None,
+    log_alpha: torch.Tensor | None = None,
+) -> dict[str, np.ndarray]:
     """Member k's slice of the batched ensemble, in checkpoint names (critic parts optional)."""
+
     def arr(t: torch.Tensor) -> np.ndarray:
         return t.detach().to("cpu", torch.float32).numpy().copy()
 
@@ -43,10 +48,16 @@ def member_tensors(actor: EnsembleActor, k: int, critic: EnsembleTwinCritic | No
 
 
 @torch.no_grad()
-def load_member_into(tensors: Mapping[str, np.ndarray], k: int, actor: EnsembleActor,
-                     critic: EnsembleTwinCritic | None = None, target: EnsembleTwinCritic | None = None,
-                     log_alpha: torch.Tensor | None = None) -> None:
+def load_member_into(
+    tensors: Mapping[str, np.ndarray],
+    k: int,
+    actor: EnsembleActor,
+    critic: EnsembleTwinCritic | None = None,
+    target: EnsembleTwinCritic | None = None,
+    log_alpha: torch.Tensor | None = None,
+) -> None:
     """Inverse of member_tensors: copy a validated checkpoint into member k of the ensemble."""
+
     def put(dst: torch.Tensor, name: str) -> None:
         dst.copy_(torch.from_numpy(np.asarray(tensors[name])).reshape(dst.shape))
 
@@ -68,21 +79,37 @@ def load_member_into(tensors: Mapping[str, np.ndarray], k: int, actor: EnsembleA
         put(log_alpha[k], "train.log_alpha")
 
 
-def init_policy_checkpoint(path: str | Path, *, family: str, obs_dim: int, act_dim: int, param_dim: int,
-                           seed: int = 0, hidden: Sequence[int] = (256, 256),
-                           action_low: Sequence[float] | float = -1.0,
-                           action_high: Sequence[float] | float = 1.0) -> Path:
+def init_policy_checkpoint(
+    path: str | Path,
+    *,
+    family: str,
+    obs_dim: int,
+    act_dim: int,
+    param_dim: int,
+    seed: int = 0,
+    hidden: Sequence[int] = (256, 256),
+    action_low: Sequence[float] | float = -1.0,
+    action_high: Sequence[float] | float = 1.0,
+) -> Path:
     """Write an untrained (random-init) member: a valid checkpoint for graph tests, no training needed."""
     low = np.broadcast_to(np.asarray(action_low, dtype=np.float64), (act_dim,))
     high = np.broadcast_to(np.asarray(action_high, dtype=np.float64), (act_dim,))
-    meta = CheckpointMeta(family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim,
-                          hidden=tuple(int(h) for h in hidden), steps=0,
-                          obs_mean=(0.0,) * obs_dim, obs_std=(1.0,) * obs_dim,
-                          param_mean=(0.0,) * param_dim, param_std=(1.0,) * param_dim,
-                          action_low=tuple(low.tolist()), action_high=tuple(high.tolist()))
+    meta = CheckpointMeta(
+        family=family,
+        obs_dim=obs_dim,
+        act_dim=act_dim,
+        param_dim=param_dim,
+        hidden=tuple(int(h) for h in hidden),
+        steps=0,
+        obs_mean=(0.0,) * obs_dim,
+        obs_std=(1.0,) * obs_dim,
+        param_mean=(0.0,) * param_dim,
+        param_std=(1.0,) * param_dim,
+        action_low=tuple(low.tolist()),
+        action_high=tuple(high.tolist()),
+    )
     meta.check(str(path))
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        actor = EnsembleActor(1, obs_dim + param_dim, act_dim, meta.hidden,
-                              torch.tensor(low), torch.tensor(high))
+        actor = EnsembleActor(1, obs_dim + param_dim, act_dim, meta.hidden, torch.tensor(low), torch.tensor(high))
     return save_policy(path, meta, member_tensors(actor, 0))

@@ -22,7 +22,7 @@ from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.tasks.family import Task, TaskFamily
 
-EVAL_SEED_OFFSET = 10_000     # evaluation episodes reset with seed + offset + episode
+EVAL_SEED_OFFSET = 10_000  # evaluation episodes reset with seed + offset + episode
 FEW_SHOT_SEED_OFFSET = 20_000  # few-shot trial episodes use other initial states than the final evaluation
 
 
@@ -43,11 +43,11 @@ class Score:
 class TaskEvaluation:
     task_id: str
     split: str
-    covered: bool          # some representative within epsilon
-    distance: float        # to the selected member's representative
-    selected: int          # the member the selector picks (nearest representative)
+    covered: bool  # some representative within epsilon
+    distance: float  # to the selected member's representative
+    selected: int  # the member the selector picks (nearest representative)
     selected_score: Score
-    oracle: int            # the best member on this task
+    oracle: int  # the best member on this task
     oracle_score: Score
     member_returns: list[float]
 
@@ -56,10 +56,10 @@ class TaskEvaluation:
 class FewShotResult:
     task_id: str
     split: str
-    chosen: int            # best member over the trial episodes
+    chosen: int  # best member over the trial episodes
     trial_returns: list[float]  # every member's mean return over the trials
-    before: Score          # the chosen member, evaluation episodes
-    after: Score | None    # after fine-tuning (None without fine-tuning)
+    before: Score  # the chosen member, evaluation episodes
+    after: Score | None  # after fine-tuning (None without fine-tuning)
     finetune_steps: int
 
 
@@ -95,9 +95,14 @@ def _setup(directory: str | Path, split: str, task_ids: Sequence[str] | None, se
     return manifest, family, policies, tasks, make_env(family, tasks[0] if tasks else None, seed=seed)
 
 
-def evaluate_committee(directory: str | Path, split: str = "test", episodes: int = 5, seed: int = 0,
-                       task_ids: Sequence[str] | None = None,
-                       on_task: Callable[[TaskEvaluation], None] | None = None) -> list[TaskEvaluation]:
+def evaluate_committee(
+    directory: str | Path,
+    split: str = "test",
+    episodes: int = 5,
+    seed: int = 0,
+    task_ids: Sequence[str] | None = None,
+    on_task: Callable[[TaskEvaluation], None] | None = None,
+) -> list[TaskEvaluation]:
     """Selector and oracle on every task of `split` (or of `task_ids`), covered or not."""
     manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
     results = []
@@ -105,8 +110,17 @@ def evaluate_committee(directory: str | Path, split: str = "test", episodes: int
         scores = [run_episodes(p, env, task, episodes, seed + EVAL_SEED_OFFSET) for p in policies]
         sel = manifest.select(task.params)
         best = max(range(len(scores)), key=lambda j: scores[j].key())
-        result = TaskEvaluation(task.task_id, family.split_of(task.task_id), sel.covered, float(sel.distance),
-                                sel.member, scores[sel.member], best, scores[best], [s.mean_return for s in scores])
+        result = TaskEvaluation(
+            task.task_id,
+            family.split_of(task.task_id),
+            sel.covered,
+            float(sel.distance),
+            sel.member,
+            scores[sel.member],
+            best,
+            scores[best],
+            [s.mean_return for s in scores],
+        )
         results.append(result)
         if on_task is not None:
             on_task(result)
@@ -114,9 +128,17 @@ def evaluate_committee(directory: str | Path, split: str = "test", episodes: int
     return results
 
 
-def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetune_steps: int = 0,
-             episodes: int = 5, seed: int = 0, config: SACConfig | None = None, task_ids: Sequence[str] | None = None,
-             on_task: Callable[[FewShotResult], None] | None = None) -> list[FewShotResult]:
+def few_shot(
+    directory: str | Path,
+    split: str = "test",
+    shots: int = 3,
+    finetune_steps: int = 0,
+    episodes: int = 5,
+    seed: int = 0,
+    config: SACConfig | None = None,
+    task_ids: Sequence[str] | None = None,
+    on_task: Callable[[FewShotResult], None] | None = None,
+) -> list[FewShotResult]:
     """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after."""
     manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
     results = []
@@ -126,11 +148,25 @@ def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetun
         before = run_episodes(policies[chosen], env, task, episodes, seed + EVAL_SEED_OFFSET)
         after = None
         if finetune_steps:
-            tuned = finetune(checkpoint_path(directory, manifest.members[chosen]), policies[chosen], family, task,
-                             finetune_steps, seed, config)
+            tuned = finetune(
+                checkpoint_path(directory, manifest.members[chosen]),
+                policies[chosen],
+                family,
+                task,
+                finetune_steps,
+                seed,
+                config,
+            )
             after = run_episodes(tuned, env, task, episodes, seed + EVAL_SEED_OFFSET)
-        result = FewShotResult(task.task_id, family.split_of(task.task_id), chosen,
-                               [t.mean_return for t in trials], before, after, finetune_steps)
+        result = FewShotResult(
+            task.task_id,
+            family.split_of(task.task_id),
+            chosen,
+            [t.mean_return for t in trials],
+            before,
+            after,
+            finetune_steps,
+        )
         results.append(result)
         if on_task is not None:
             on_task(result)
@@ -138,28 +174,39 @@ def few_shot(directory: str | Path, split: str = "test", shots: int = 3, finetun
     return results
 
 
-def finetune(path: Path, policy: Policy, family: TaskFamily, task: Task, steps: int, seed: int,
-             config: SACConfig | None = None) -> Policy:
+def finetune(
+    path: Path, policy: Policy, family: TaskFamily, task: Task, steps: int, seed: int, config: SACConfig | None = None
+) -> Policy:
     """A copy of one member trained `steps` more env steps on `task` alone (the checkpoint is not changed)."""
     from pacman_ros.sim.env import make_env
 
     meta = policy.meta
     cfg = replace(config or SACConfig(seed=seed, learning_starts=max(min(1000, steps // 2), 1)), hidden=meta.hidden)
     env = make_env(family, task, seed=seed + FEW_SHOT_SEED_OFFSET)
-    learner = EnsembleSAC(1, meta.obs_dim, meta.act_dim, task.params.reshape(1, -1), np.array(meta.action_low),
-                          np.array(meta.action_high), cfg, capacity=steps,
-                          param_stats=(np.array(meta.param_mean), np.array(meta.param_std)))
+    learner = EnsembleSAC(
+        1,
+        meta.obs_dim,
+        meta.act_dim,
+        task.params.reshape(1, -1),
+        np.array(meta.action_low),
+        np.array(meta.action_high),
+        cfg,
+        capacity=steps,
+        param_stats=(np.array(meta.param_mean), np.array(meta.param_std)),
+    )
     learner.load_member(0, path, family.name)
     LockstepRunner(learner, [env], [[0]], lambda e, i: e.set_task(task), seed=seed).run(steps)
     env.close()
     with tempfile.TemporaryDirectory() as tmp:
-        return load_policy(learner.save_member(0, Path(tmp) / "finetuned.safetensors", family.name,
-                                               training_state=False))
+        return load_policy(
+            learner.save_member(0, Path(tmp) / "finetuned.safetensors", family.name, training_state=False)
+        )
 
 
 def summarize(results: list[TaskEvaluation]) -> dict:
     """Means over tasks: selector vs oracle, overall and on covered tasks."""
-    def mean(xs: list[float]) -> float | None:
+
+    def mean(xs: Sequence[float]) -> float | None:
         return float(np.mean(xs)) if xs else None
 
     covered = [r for r in results if r.covered]
@@ -172,8 +219,8 @@ def summarize(results: list[TaskEvaluation]) -> dict:
         "selector_is_oracle": mean([float(r.selected == r.oracle) for r in results]),
     }
     if results and results[0].selected_score.success_rate is not None:
-        out["selector_success"] = mean([r.selected_score.success_rate for r in results])
-        out["oracle_success"] = mean([r.oracle_score.success_rate for r in results])
+        out["selector_success"] = mean([s for r in results if (s := r.selected_score.success_rate) is not None])
+        out["oracle_success"] = mean([s for r in results if (s := r.oracle_score.success_rate) is not None])
     return out
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import cast
 
 import torch
 from torch import nn
@@ -43,7 +44,10 @@ class EnsembleMLP(nn.Module):
 
     def __init__(self, k: int, sizes: Sequence[int]) -> None:
         super().__init__()
-        self.layers = nn.ModuleList(EnsembleLinear(k, a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        # A ModuleList registers the layers; typed as what it holds.
+        self.layers = cast(
+            Sequence[EnsembleLinear], nn.ModuleList(EnsembleLinear(k, a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        )
         self.compute_dtype = torch.float32
 
     def weights(self, frozen: bool = False, compute_dtype: torch.dtype | None = None) -> Weights:
@@ -78,8 +82,18 @@ class EnsembleActor(nn.Module):
     The output layer holds the mean and the log-std heads side by side (2 * act_dim outputs).
     """
 
-    def __init__(self, k: int, in_dim: int, act_dim: int, hidden: Sequence[int],
-                 action_low: torch.Tensor, action_high: torch.Tensor) -> None:
+    action_scale: torch.Tensor  # buffers, (K, 1, act)
+    action_bias: torch.Tensor
+
+    def __init__(
+        self,
+        k: int,
+        in_dim: int,
+        act_dim: int,
+        hidden: Sequence[int],
+        action_low: torch.Tensor,
+        action_high: torch.Tensor,
+    ) -> None:
         super().__init__()
         self.act_dim = act_dim
         self.net = EnsembleMLP(k, (in_dim, *hidden, 2 * act_dim))
@@ -102,8 +116,12 @@ class EnsembleActor(nn.Module):
         u = mean + std * noise
         y = torch.tanh(u)
         # log N(u; mean, std) - log|d(scale * tanh(u))/du|, summed over action dimensions
-        log_prob = (-0.5 * noise.pow(2) - log_std - 0.5 * math.log(2 * math.pi)
-                    - torch.log(self.action_scale * (1 - y.pow(2)) + 1e-6)).sum(-1)
+        log_prob = (
+            -0.5 * noise.pow(2)
+            - log_std
+            - 0.5 * math.log(2 * math.pi)
+            - torch.log(self.action_scale * (1 - y.pow(2)) + 1e-6)
+        ).sum(-1)
         return y * self.action_scale + self.action_bias, log_prob
 
     def deterministic(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:

@@ -19,12 +19,12 @@ import torch
 class Batch(NamedTuple):
     """Views into one sampled block; every field has leading dims (K, B)."""
 
-    obs: torch.Tensor          # (K, B, obs_dim) raw observations
-    next_obs: torch.Tensor     # (K, B, obs_dim)
-    actions: torch.Tensor      # (K, B, act_dim)
-    rewards: torch.Tensor      # (K, B)
-    terminated: torch.Tensor   # (K, B) 1.0 where the episode ended in a terminal state (not a time limit)
-    tasks: torch.Tensor        # (K, B) int64 index into the task-parameter table
+    obs: torch.Tensor  # (K, B, obs_dim) raw observations
+    next_obs: torch.Tensor  # (K, B, obs_dim)
+    actions: torch.Tensor  # (K, B, act_dim)
+    rewards: torch.Tensor  # (K, B)
+    terminated: torch.Tensor  # (K, B) 1.0 where the episode ended in a terminal state (not a time limit)
+    tasks: torch.Tensor  # (K, B) int64 index into the task-parameter table
 
 
 class EnsembleReplay:
@@ -43,13 +43,20 @@ class EnsembleReplay:
         self.pos = 0
         self.size = 0
 
-    def add(self, obs: np.ndarray, next_obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
-            terminated: np.ndarray, tasks: np.ndarray) -> None:
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        tasks: np.ndarray,
+    ) -> None:
         """One transition per member: arrays with leading dimension K."""
         o, a, row = self.obs_dim, self.act_dim, self._row
         row[:, :o] = obs
-        row[:, o:2 * o] = next_obs
-        row[:, 2 * o:2 * o + a] = actions
+        row[:, o : 2 * o] = next_obs
+        row[:, 2 * o : 2 * o + a] = actions
         row[:, -3] = rewards
         row[:, -2] = terminated
         row[:, -1] = tasks  # exact in float32 below 2**24 tasks
@@ -64,9 +71,15 @@ class EnsembleReplay:
         idx = torch.randint(self.size, (self.k, batch_size), device=self.device, generator=generator)
         rows = self._flat.index_select(0, (idx + self._offsets).view(-1)).view(self.k, batch_size, self.width)
         o, a = self.obs_dim, self.act_dim
-        return Batch(rows[..., :o], rows[..., o:2 * o], rows[..., 2 * o:2 * o + a],
-                     rows[..., -3], rows[..., -2], rows[..., -1].long())
+        return Batch(
+            rows[..., :o],
+            rows[..., o : 2 * o],
+            rows[..., 2 * o : 2 * o + a],
+            rows[..., -3],
+            rows[..., -2],
+            rows[..., -1].long(),
+        )
 
     def observations(self) -> torch.Tensor:
         """Every stored observation, (K, size, obs_dim): what the normalisation statistics come from."""
-        return self.data[:, :self.size, :self.obs_dim]
+        return self.data[:, : self.size, : self.obs_dim]

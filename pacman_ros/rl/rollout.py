@@ -9,11 +9,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import gymnasium
 import numpy as np
 
 from pacman_ros.rl.sac import EnsembleSAC
+
+if TYPE_CHECKING:
+    from pacman_ros.sim.env import TaskEnv
 
 
 @dataclass(frozen=True)
@@ -21,27 +24,35 @@ class EpisodeRecord:
     """One finished training episode of one member."""
 
     member: int
-    task: int          # index into the learner's task table
-    ret: float         # undiscounted return
+    task: int  # index into the learner's task table
+    ret: float  # undiscounted return
     length: int
-    member_step: int   # the member's env steps when the episode ended
-    success: bool      # info["success"] at any step (False for families without success)
+    member_step: int  # the member's env steps when the episode ended
+    success: bool  # info["success"] at any step (False for families without success)
 
 
 class LockstepRunner:
     """Drives K envs for a K-member learner: act, step, store, update; one env step per member per call."""
 
-    def __init__(self, learner: EnsembleSAC, envs: Sequence[gymnasium.Env], member_tasks: Sequence[Sequence[int]],
-                 assign_task: Callable[[gymnasium.Env, int], None], seed: int = 0) -> None:
+    def __init__(
+        self,
+        learner: EnsembleSAC,
+        envs: Sequence[TaskEnv],
+        member_tasks: Sequence[Sequence[int]],
+        assign_task: Callable[[TaskEnv, int], object],
+        seed: int = 0,
+    ) -> None:
         """member_tasks[k]: task-table indices member k trains on; assign_task(env, index) switches an env's task."""
         if len(envs) != learner.k or len(member_tasks) != learner.k:
-            raise ValueError(f"need one env and one task list per member: k={learner.k}, "
-                             f"{len(envs)} envs, {len(member_tasks)} task lists")
+            raise ValueError(
+                f"need one env and one task list per member: k={learner.k}, "
+                f"{len(envs)} envs, {len(member_tasks)} task lists"
+            )
         if any(len(t) == 0 for t in member_tasks):
             raise ValueError("every member needs at least one task to train on")
         self.learner, self.envs, self.assign_task = learner, list(envs), assign_task
         self.member_tasks = [list(t) for t in member_tasks]
-        self._turn = [0] * learner.k                 # which of its tasks each member runs next
+        self._turn = [0] * learner.k  # which of its tasks each member runs next
         self.tasks = np.zeros(learner.k, dtype=np.int64)
         self.obs = np.zeros((learner.k, learner.obs_dim))
         self._ret = np.zeros(learner.k)
@@ -78,8 +89,16 @@ class LockstepRunner:
         self.obs = next_obs
         records = []
         for k in done:
-            records.append(EpisodeRecord(k, int(self.tasks[k]), float(self._ret[k]), int(self._len[k]),
-                                         int(learner.steps[k]), bool(self._success[k])))
+            records.append(
+                EpisodeRecord(
+                    k,
+                    int(self.tasks[k]),
+                    float(self._ret[k]),
+                    int(self._len[k]),
+                    int(learner.steps[k]),
+                    bool(self._success[k]),
+                )
+            )
             self._start_episode(k)
         if learner.ready:
             learner.update()

@@ -44,29 +44,31 @@ class SACConfig:
     """SAC hyper-parameters: CleanRL's defaults unless a comment says otherwise."""
 
     hidden: tuple[int, ...] = (256, 256)  # hidden widths of the actor and of each critic
-    batch_size: int = 256                 # transitions per member per gradient step
-    buffer_size: int = 1_000_000          # replay capacity per member (capped at the steps actually trained)
-    gamma: float = 0.99                   # discount factor
-    tau: float = 0.005                    # Polyak rate of the target critics
-    policy_lr: float = 3e-4               # actor Adam learning rate
-    q_lr: float = 1e-3                    # critic and temperature Adam learning rate
-    learning_starts: int = 5000           # env steps per member with uniform random actions before any update
-    alpha: float = 0.2                    # entropy temperature: the start value when autotune, else fixed
-    autotune: bool = True                 # learn the temperature so the policy entropy tracks target_entropy
-    target_entropy: float | None = None   # None means -act_dim (CleanRL)
-    normalize_obs: bool = True            # observation mean/std taken from the warm-up data, then frozen (ours)
-    matmul_dtype: str = "auto"            # "bfloat16": hidden layers multiply in bf16 (AMX on recent Xeons); parameters,
-                                          # optimiser, output layers and losses stay float32. "auto": bf16 where the
-                                          # CPU has native bf16, else "float32" (ours)
-    device: str = "cpu"                   # "cpu", "cuda", or "auto" (cuda when available)
-    threads: int = 0                      # torch intra-op threads for CPU work; 0 leaves torch's choice
-    flush_denormal: bool = True           # CPU: flush denormal floats to zero (process-wide, like threads): measured
-                                          # 11.2-11.9 -> 9.8-9.9 ms per K=3 update here; values below 1e-38 (ours)
-    seed: int = 0                         # seeds torch (networks, sampling) and the warm-up actions
+    batch_size: int = 256  # transitions per member per gradient step
+    buffer_size: int = 1_000_000  # replay capacity per member (capped at the steps actually trained)
+    gamma: float = 0.99  # discount factor
+    tau: float = 0.005  # Polyak rate of the target critics
+    policy_lr: float = 3e-4  # actor Adam learning rate
+    q_lr: float = 1e-3  # critic and temperature Adam learning rate
+    learning_starts: int = 5000  # env steps per member with uniform random actions before any update
+    alpha: float = 0.2  # entropy temperature: the start value when autotune, else fixed
+    autotune: bool = True  # learn the temperature so the policy entropy tracks target_entropy
+    target_entropy: float | None = None  # None means -act_dim (CleanRL)
+    normalize_obs: bool = True  # observation mean/std taken from the warm-up data, then frozen (ours)
+    matmul_dtype: str = "auto"  # "bfloat16": hidden layers multiply in bf16 (AMX on recent Xeons); parameters,
+    # optimiser, output layers and losses stay float32. "auto": bf16 where the
+    # CPU has native bf16, else "float32" (ours)
+    device: str = "cpu"  # "cpu", "cuda", or "auto" (cuda when available)
+    threads: int = 0  # torch intra-op threads for CPU work; 0 leaves torch's choice
+    flush_denormal: bool = True  # CPU: flush denormal floats to zero (process-wide, like threads): measured
+    # 11.2-11.9 -> 9.8-9.9 ms per K=3 update here; values below 1e-38 (ours)
+    seed: int = 0  # seeds torch (networks, sampling) and the warm-up actions
 
     def __post_init__(self) -> None:
         if self.matmul_dtype not in (*MATMUL_DTYPES, "auto"):
-            raise ValueError(f"matmul_dtype must be 'auto' or one of {sorted(MATMUL_DTYPES)}; got {self.matmul_dtype!r}")
+            raise ValueError(
+                f"matmul_dtype must be 'auto' or one of {sorted(MATMUL_DTYPES)}; got {self.matmul_dtype!r}"
+            )
         if self.device not in ("cpu", "cuda", "auto") and not self.device.startswith("cuda:"):
             raise ValueError(f"device must be 'cpu', 'cuda[:n]' or 'auto'; got {self.device!r}")
         if self.batch_size < 1 or self.learning_starts < 1 or not self.hidden:
@@ -88,9 +90,18 @@ def _normalisation_std(std: torch.Tensor) -> torch.Tensor:
 class EnsembleSAC:
     """K SAC learners in lock step: act for K envs, store K transitions, update K members."""
 
-    def __init__(self, k: int, obs_dim: int, act_dim: int, task_params: np.ndarray,
-                 action_low: np.ndarray, action_high: np.ndarray, config: SACConfig,
-                 capacity: int | None = None, param_stats: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    def __init__(
+        self,
+        k: int,
+        obs_dim: int,
+        act_dim: int,
+        task_params: np.ndarray,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        config: SACConfig,
+        capacity: int | None = None,
+        param_stats: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
         """task_params: (n_tasks, param_dim) raw parameters; rows are indexed by the `tasks` given to act/observe.
 
         param_stats: (mean, std) for normalising task parameters; default: those of task_params (a member
@@ -111,8 +122,9 @@ class EnsembleSAC:
         self.action_high = np.asarray(action_high, dtype=np.float64).reshape(act_dim)
         in_dim = obs_dim + self.param_dim
 
-        self.actor = EnsembleActor(k, in_dim, act_dim, cfg.hidden, torch.tensor(self.action_low),
-                                   torch.tensor(self.action_high)).to(dev)
+        self.actor = EnsembleActor(
+            k, in_dim, act_dim, cfg.hidden, torch.tensor(self.action_low), torch.tensor(self.action_high)
+        ).to(dev)
         self.critic = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden).to(dev)
         self.target = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden).to(dev)
         self.target.load_state_dict(self.critic.state_dict())
@@ -122,14 +134,14 @@ class EnsembleSAC:
         for net in (self.actor.net, self.critic.net, self.target.net):
             net.compute_dtype = resolve_matmul_dtype(cfg.matmul_dtype, dev)
 
-        fused = {"fused": True} if dev.type in ("cpu", "cuda") else {}
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.q_lr, **fused)
+        fused = True if dev.type in ("cpu", "cuda") else None  # None: torch's default implementation
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.q_lr, fused=fused)
         groups = [{"params": list(self.actor.parameters()), "lr": cfg.policy_lr}]
         if cfg.autotune:
             groups.append({"params": [self.log_alpha], "lr": cfg.q_lr})
-        self.actor_opt = torch.optim.Adam(groups, **fused)
-        self._critic_params = list(self.critic.parameters())
-        self._target_params = list(self.target.parameters())
+        self.actor_opt = torch.optim.Adam(groups, fused=fused)
+        self._critic_params: list[torch.Tensor] = list(self.critic.parameters())
+        self._target_params: list[torch.Tensor] = list(self.target.parameters())
 
         # normalisation: task params from the whole table, observations from the warm-up data
         if param_stats is None:
@@ -184,8 +196,15 @@ class EnsembleSAC:
             return self.random_actions()
         return self.act(obs, tasks)
 
-    def observe(self, obs: np.ndarray, next_obs: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
-                terminated: np.ndarray, tasks: np.ndarray) -> None:
+    def observe(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        actions: np.ndarray,
+        rewards: np.ndarray,
+        terminated: np.ndarray,
+        tasks: np.ndarray,
+    ) -> None:
         """Store one transition per member; count the env steps."""
         self.replay.add(obs, next_obs, actions, rewards, terminated, tasks)
         self.steps += 1
@@ -197,8 +216,16 @@ class EnsembleSAC:
         return self.replay.size >= min(self.config.learning_starts, self.replay.capacity)
 
     # -- learning --------------------------------------------------------------------------
-    def _critic_loss(self, x: torch.Tensor, nx: torch.Tensor, actions: torch.Tensor, rewards: torch.Tensor,
-                     terminated: torch.Tensor, alpha: torch.Tensor, actor_w: Weights) -> torch.Tensor:
+    def _critic_loss(
+        self,
+        x: torch.Tensor,
+        nx: torch.Tensor,
+        actions: torch.Tensor,
+        rewards: torch.Tensor,
+        terminated: torch.Tensor,
+        alpha: torch.Tensor,
+        actor_w: Weights,
+    ) -> torch.Tensor:
         """Soft TD loss of both critics of every member: per member the batch mean, summed over both
         critics (CleanRL's qf1_loss + qf2_loss) and over members, so each member's gradient is exactly
         what its own SAC run would compute."""
@@ -209,8 +236,9 @@ class EnsembleSAC:
         q = self.critic(torch.cat((x, actions), -1))
         return (q - y).pow(2).mean(-1).sum()
 
-    def _actor_loss(self, x: torch.Tensor, alpha: torch.Tensor,
-                    actor_w: Weights) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def _actor_loss(
+        self, x: torch.Tensor, alpha: torch.Tensor, actor_w: Weights
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Policy loss through a frozen view of the critics (no critic weight gradients), the temperature
         loss on the same log-probabilities (no extra policy pass), and the batch entropy estimate."""
         pi, logp = self.actor.sample(x, actor_w)
@@ -254,12 +282,19 @@ class EnsembleSAC:
     # -- checkpoints -----------------------------------------------------------------------
     def member_meta(self, k: int, family: str) -> CheckpointMeta:
         return CheckpointMeta(
-            family=family, obs_dim=self.obs_dim, act_dim=self.act_dim, param_dim=self.param_dim,
-            hidden=tuple(self.config.hidden), steps=int(self.steps[k]),
+            family=family,
+            obs_dim=self.obs_dim,
+            act_dim=self.act_dim,
+            param_dim=self.param_dim,
+            hidden=tuple(self.config.hidden),
+            steps=int(self.steps[k]),
             obs_mean=tuple(self.obs_mean[k, 0].double().cpu().tolist()),
             obs_std=tuple(self.obs_std[k, 0].double().cpu().tolist()),
-            param_mean=tuple(float(v) for v in self.param_mean), param_std=tuple(float(v) for v in self.param_std),
-            action_low=tuple(self.action_low.tolist()), action_high=tuple(self.action_high.tolist()))
+            param_mean=tuple(float(v) for v in self.param_mean),
+            param_std=tuple(float(v) for v in self.param_std),
+            action_low=tuple(self.action_low.tolist()),
+            action_high=tuple(self.action_high.tolist()),
+        )
 
     def save_member(self, k: int, path: str | Path, family: str, training_state: bool = True) -> Path:
         """Member k as a checkpoint; training_state adds critics, targets and temperature for resuming."""
@@ -272,16 +307,22 @@ class EnsembleSAC:
         Weights, temperature, normalisation and step count come back; the replay buffer and Adam moments
         do not (they are not saved), so the member refills its buffer with its own policy before updating.
         """
-        meta, tensors, _ = read_checkpoint(path, family=family, obs_dim=self.obs_dim, act_dim=self.act_dim,
-                                           param_dim=self.param_dim)
+        meta, tensors, _ = read_checkpoint(
+            path, family=family, obs_dim=self.obs_dim, act_dim=self.act_dim, param_dim=self.param_dim
+        )
         if meta.hidden != tuple(self.config.hidden):
-            raise CheckpointError(f"{path}: hidden {list(meta.hidden)} differs from the config's {list(self.config.hidden)}")
+            raise CheckpointError(
+                f"{path}: hidden {list(meta.hidden)} differs from the config's {list(self.config.hidden)}"
+            )
         if not (np.allclose(meta.param_mean, self.param_mean) and np.allclose(meta.param_std, self.param_std)):
-            raise CheckpointError(f"{path}: trained with other task-parameter normalisation than this learner's "
-                                  "(pass param_stats from the checkpoint)")
+            raise CheckpointError(
+                f"{path}: trained with other task-parameter normalisation than this learner's "
+                "(pass param_stats from the checkpoint)"
+            )
         has_train = "train.log_alpha" in tensors
-        load_member_into(tensors, k, self.actor, *((self.critic, self.target, self.log_alpha) if has_train else
-                                                   (None, None, None)))
+        load_member_into(
+            tensors, k, self.actor, *((self.critic, self.target, self.log_alpha) if has_train else (None, None, None))
+        )
         with torch.no_grad():
             self.obs_mean[k, 0] = torch.tensor(meta.obs_mean, dtype=torch.float32)
             self.obs_std[k, 0] = torch.tensor(meta.obs_std, dtype=torch.float32)

@@ -23,9 +23,10 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from gymnasium.spaces import Box
 
 from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import Manifest
@@ -48,19 +49,32 @@ class TrainReport:
 
     directory: Path
     manifest: Manifest
-    steps_per_member: int     # env steps each member has trained in total (including before a resume)
-    steps_this_run: int       # env steps per member taken by this run
-    env_steps_per_s: float    # this run's throughput, all members together
-    uncovered: list[str]      # training task ids no member covers
+    steps_per_member: int  # env steps each member has trained in total (including before a resume)
+    steps_this_run: int  # env steps per member taken by this run
+    env_steps_per_s: float  # this run's throughput, all members together
+    uncovered: list[str]  # training task ids no member covers
     final_returns: list[float | None]  # per member, mean return of its last 10 episodes (None if none finished)
     final_success: list[float | None]  # per member, success rate of its last 10 episodes (None: no success signal)
 
 
-def train_committee(family_name: str, k: int, epsilon: float, method: str, steps: int, out: str | Path, *,
-                    seed: int = 0, norm: str = "linf", config: SACConfig | None = None, save_every: int = 0,
-                    progress: bool = True, force: bool = False,
-                    on_episode: Callable[[EpisodeRecord], None] | None = None,
-                    task_ids: Sequence[str] | None = None, ball_tasks: int = 0) -> TrainReport:
+def train_committee(
+    family_name: str,
+    k: int,
+    epsilon: float,
+    method: str,
+    steps: int,
+    out: str | Path,
+    *,
+    seed: int = 0,
+    norm: str = "linf",
+    config: SACConfig | None = None,
+    save_every: int = 0,
+    progress: bool = True,
+    force: bool = False,
+    on_episode: Callable[[EpisodeRecord], None] | None = None,
+    task_ids: Sequence[str] | None = None,
+    ball_tasks: int = 0,
+) -> TrainReport:
     """Cover, train `steps` env steps per member (resuming if `out` holds this committee), write everything.
 
     force: start afresh even if `out` holds a committee trained with other settings.
@@ -73,22 +87,34 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
         raise TrainingError(f"steps must be >= 1; got {steps}")
     out = Path(out)
     family = get_family(family_name)
-    plan = plan_training(family, k, epsilon, method, out, seed=seed, norm=norm, force=force, task_ids=task_ids,
-                         ball_tasks=ball_tasks)
+    plan = plan_training(
+        family, k, epsilon, method, out, seed=seed, norm=norm, force=force, task_ids=task_ids, ball_tasks=ball_tasks
+    )
     manifest, tasks = plan.manifest, plan.tasks
     remaining = max(steps - plan.done, 0)
 
     cfg = config or SACConfig(seed=seed)
     envs = [make_env(family, tasks[plan.member_tasks[j][0]], seed=seed * 1000 + j) for j in range(k)]
-    space = envs[0].action_space
-    learner = EnsembleSAC(k, family.obs_dim, space.shape[0], np.stack([t.params for t in tasks]), space.low,
-                          space.high, cfg, capacity=max(remaining, 1))
+    space = cast(Box, envs[0].action_space)
+    learner = EnsembleSAC(
+        k,
+        family.obs_dim,
+        family.action_dim,
+        np.stack([t.params for t in tasks]),
+        space.low,
+        space.high,
+        cfg,
+        capacity=max(remaining, 1),
+    )
     if plan.resumed:
         for j, m in enumerate(manifest.members):
             learner.load_member(j, checkpoint_path(out, m), family.name)
     if manifest.uncovered:
-        print(f"pacman-train: {len(manifest.uncovered)} training task(s) not covered by any member, not trained on: "
-              f"{', '.join(manifest.uncovered)}", file=sys.stderr)
+        print(
+            f"pacman-train: {len(manifest.uncovered)} training task(s) not covered by any member, not trained on: "
+            f"{', '.join(manifest.uncovered)}",
+            file=sys.stderr,
+        )
 
     def assign(env: TaskEnv, i: int) -> None:
         env.set_task(tasks[i])
@@ -117,6 +143,13 @@ def train_committee(family_name: str, k: int, epsilon: float, method: str, steps
     plot_learning_curves(out, k)
     for env in envs:
         env.close()
-    return TrainReport(out, manifest, int(learner.steps.min()), remaining,
-                       remaining * k / elapsed if remaining else 0.0, list(manifest.uncovered),
-                       recent.mean_returns(), recent.success_rates())
+    return TrainReport(
+        out,
+        manifest,
+        int(learner.steps.min()),
+        remaining,
+        remaining * k / elapsed if remaining else 0.0,
+        list(manifest.uncovered),
+        recent.mean_returns(),
+        recent.success_rates(),
+    )

@@ -66,8 +66,17 @@ class EpisodeLog:
         self._start = time.perf_counter()
 
     def write(self, r: EpisodeRecord) -> None:
-        self._writer.writerow((r.member, self._tasks[r.task].task_id, f"{r.ret:.4f}", r.length, r.member_step,
-                               int(r.success), f"{time.perf_counter() - self._start:.2f}"))
+        self._writer.writerow(
+            (
+                r.member,
+                self._tasks[r.task].task_id,
+                f"{r.ret:.4f}",
+                r.length,
+                r.member_step,
+                int(r.success),
+                f"{time.perf_counter() - self._start:.2f}",
+            )
+        )
 
     def flush(self) -> None:
         self._file.flush()
@@ -88,8 +97,9 @@ class Progress:
         if enabled:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, unit="step", unit_scale=True, desc="pacman-train", file=sys.stderr,
-                             smoothing=0.05)
+            self._bar = tqdm(
+                total=total, unit="step", unit_scale=True, desc="pacman-train", file=sys.stderr, smoothing=0.05
+            )
 
     def advance(self, step: int, members: int) -> None:
         """One loop step done (``members`` env steps)."""

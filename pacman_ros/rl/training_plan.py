@@ -29,10 +29,10 @@ class TrainingPlan:
     """The committee to train and the task table its members train on."""
 
     family: TaskFamily
-    manifest: Manifest        # the cover (written to the directory already), checkpoints named if resuming
-    tasks: list[Task]         # the task table: training tasks, then any ball tasks
+    manifest: Manifest  # the cover (written to the directory already), checkpoints named if resuming
+    tasks: list[Task]  # the task table: training tasks, then any ball tasks
     member_tasks: list[list[int]]  # per member, indices into ``tasks``
-    done: int                 # env steps per member already trained (0 unless resuming)
+    done: int  # env steps per member already trained (0 unless resuming)
 
     @property
     def resumed(self) -> bool:
@@ -49,8 +49,9 @@ def training_tasks(family: TaskFamily, task_ids: Sequence[str] | None = None) ->
     return [family.get_task(t) for t in task_ids]
 
 
-def cover_manifest(family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,
-                   task_ids: Sequence[str] | None = None) -> Manifest:
+def cover_manifest(
+    family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int, task_ids: Sequence[str] | None = None
+) -> Manifest:
     """The untrained committee: a cover of the family's training tasks (or of `task_ids`) as a manifest."""
     tasks = training_tasks(family, task_ids)
     params = np.stack([t.params for t in tasks])
@@ -59,13 +60,26 @@ def cover_manifest(family: TaskFamily, k: int, epsilon: float, method: str, norm
     manifest = manifest_from_cover(cover, family.name, entries, method, seed)
     empty = [m.index for m in manifest.members if not m.tasks]
     if empty:
-        raise TrainingError(f"members {empty} cover no training task (K={k}, epsilon={epsilon}, method={method}): "
-                            "a member needs tasks to train on; use a larger epsilon, a smaller K or another method")
+        raise TrainingError(
+            f"members {empty} cover no training task (K={k}, epsilon={epsilon}, method={method}): "
+            "a member needs tasks to train on; use a larger epsilon, a smaller K or another method"
+        )
     return manifest
 
 
-def plan_training(family: TaskFamily, k: int, epsilon: float, method: str, out: Path, *, seed: int, norm: str,
-                  force: bool, task_ids: Sequence[str] | None, ball_tasks: int) -> TrainingPlan:
+def plan_training(
+    family: TaskFamily,
+    k: int,
+    epsilon: float,
+    method: str,
+    out: Path,
+    *,
+    seed: int,
+    norm: str,
+    force: bool,
+    task_ids: Sequence[str] | None,
+    ball_tasks: int,
+) -> TrainingPlan:
     """The plan for training ``out``: its existing committee when made with these settings, else a new cover."""
     if ball_tasks < 0:
         raise TrainingError(f"ball_tasks must be >= 0; got {ball_tasks}")
@@ -94,14 +108,27 @@ def _spread(family: TaskFamily, center: np.ndarray, epsilon: float, n: int) -> l
         raise TrainingError(f"ball_tasks: {err}") from None
 
 
-def _same_settings(m: Manifest, family: str, k: int, epsilon: float, method: str, norm: str, seed: int,
-                   task_ids: list[str]) -> bool:
-    return bool((m.family, m.k, m.method, m.norm, m.seed) == (family, k, method, norm, seed)
-                and np.isclose(m.epsilon, epsilon) and [t.task_id for t in m.tasks] == task_ids)
+def _same_settings(
+    m: Manifest, family: str, k: int, epsilon: float, method: str, norm: str, seed: int, task_ids: list[str]
+) -> bool:
+    return bool(
+        (m.family, m.k, m.method, m.norm, m.seed) == (family, k, method, norm, seed)
+        and np.isclose(m.epsilon, epsilon)
+        and [t.task_id for t in m.tasks] == task_ids
+    )
 
 
-def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, method: str, norm: str, seed: int,
-                     force: bool, task_ids: Sequence[str] | None = None) -> Manifest:
+def _existing_or_new(
+    out: Path,
+    family: TaskFamily,
+    k: int,
+    epsilon: float,
+    method: str,
+    norm: str,
+    seed: int,
+    force: bool,
+    task_ids: Sequence[str] | None = None,
+) -> Manifest:
     """The committee in `out` when it was made with these settings, else a new cover (written right away)."""
     if (out / MANIFEST_NAME).exists() and not force:
         existing = load_manifest(out)
@@ -110,7 +137,8 @@ def _existing_or_new(out: Path, family: TaskFamily, k: int, epsilon: float, meth
             raise TrainingError(
                 f"{out} holds a committee made with other settings (family={existing.family}, k={existing.k}, "
                 f"epsilon={existing.epsilon}, method={existing.method}, norm={existing.norm}, seed={existing.seed}); "
-                "use another --out or --force to start afresh")
+                "use another --out or --force to start afresh"
+            )
         if all(m.checkpoint for m in existing.members) or not any(m.checkpoint for m in existing.members):
             return existing
         raise TrainingError(f"{out}: only some members have checkpoints; use --force to start afresh")

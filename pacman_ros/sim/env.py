@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import importlib
 import math
-from typing import Any, SupportsFloat
+from typing import Any, SupportsFloat, cast
 
 import gymnasium
 import mujoco
 import numpy as np
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.spaces import Box
 
 from pacman_ros.tasks.family import Task, TaskFamily
@@ -125,7 +126,7 @@ class TaskEnv(gymnasium.Wrapper):
 
     def _warning_counts(self) -> np.ndarray:
         """MuJoCo's warning counters of the current model, a live view (kept: reading them afresh costs 5 us)."""
-        data = self.env.unwrapped.data
+        data = self.mujoco_env.data
         if self._warnings is None or self._warnings[0] is not data:
             self._warnings = (data, data.warning.number)
         return self._warnings[1]
@@ -134,12 +135,19 @@ class TaskEnv(gymnasium.Wrapper):
         """Why the step just taken cannot be trusted, in one line."""
         for warning, vector in _UNSTABLE.items():
             if counts[int(warning)]:
-                index = self.env.unwrapped.data.warning[warning].lastinfo
-                return (f"simulator unstable: MuJoCo found NaN, inf or a value beyond 1e10 in {vector}[{index}] "
-                        f"({warning.name}) and reset the model to its initial pose")
+                index = self.mujoco_env.data.warning[warning].lastinfo
+                return (
+                    f"simulator unstable: MuJoCo found NaN, inf or a value beyond 1e10 in {vector}[{index}] "
+                    f"({warning.name}) and reset the model to its initial pose"
+                )
         if not math.isfinite(reward):
             return f"simulator fault: the reward is {reward}"
         return f"simulator fault: the observation holds {int(np.sum(~np.isfinite(obs)))} NaN or inf value(s)"
+
+    @property
+    def mujoco_env(self) -> MujocoEnv:
+        """The raw MuJoCo environment being stepped (for Meta-World, the current task's)."""
+        return cast(MujocoEnv, self.env.unwrapped)
 
     @property
     def elapsed_steps(self) -> int:
@@ -148,7 +156,7 @@ class TaskEnv(gymnasium.Wrapper):
 
     def _joints(self) -> tuple[list[str], np.ndarray, np.ndarray]:
         """Names and qpos/qvel addresses of the current model's scalar joints, cached per model."""
-        model = self.env.unwrapped.model
+        model = self.mujoco_env.model
         if self._joint_index is None or self._joint_index[0] != id(model):
             ids = [j for j in range(model.njnt) if model.jnt_type[j] in _SCALAR_JOINTS]
             names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint_{j}" for j in ids]
@@ -163,12 +171,12 @@ class TaskEnv(gymnasium.Wrapper):
     def joint_positions(self) -> np.ndarray:
         """Positions of joint_names(), radians or metres, float64."""
         _, qpos_adr, _ = self._joints()
-        return np.array(self.env.unwrapped.data.qpos[qpos_adr], dtype=np.float64)
+        return np.array(self.mujoco_env.data.qpos[qpos_adr], dtype=np.float64)
 
     def joint_velocities(self) -> np.ndarray:
         """Velocities of joint_names(), rad/s or m/s, float64."""
         _, _, dof_adr = self._joints()
-        return np.array(self.env.unwrapped.data.qvel[dof_adr], dtype=np.float64)
+        return np.array(self.mujoco_env.data.qvel[dof_adr], dtype=np.float64)
 
 
 def make_env(family: str | TaskFamily, task: Task | None = None, seed: int | None = None) -> TaskEnv:

@@ -108,11 +108,14 @@ class SimEpisodes:
         try:
             task = self.family.resolve(task_id=task_id, params=params if params.size else None)
         except DescriptorError as err:
-            self.fault(f"selection {sequence} names no task of {self.family.name}: {err}; "
-                       f"keeping task {self.env.task.task_id}")
+            self.fault(
+                f"selection {sequence} names no task of {self.family.name}: {err}; keeping task {self.env.task.task_id}"
+            )
             task = self.env.task
-        self.sink.info(f"selection {sequence}: member {previous} -> {self.gate}, task {task.task_id}, "
-                       f"at episode {self.episode} step {self.step}")
+        self.sink.info(
+            f"selection {sequence}: member {previous} -> {self.gate}, task {task.task_id}, "
+            f"at episode {self.episode} step {self.step}"
+        )
         if task.task_id != self.env.task.task_id or not np.array_equal(task.params, self.env.task.params):
             if self.env.set_task(task):
                 self.end_episode(f"task changed to {task.task_id}", fault=False)
@@ -125,8 +128,9 @@ class SimEpisodes:
         """One env step with a member's action (clipped), or the end of the episode on a fault."""
         if action.shape != self.action_low.shape:
             self.refused += 1
-            self.sink.refusal(f"refused an action of size {action.size} from member {member}: expected "
-                              f"{self.action_low.size}")
+            self.sink.refusal(
+                f"refused an action of size {action.size} from member {member}: expected {self.action_low.size}"
+            )
             return StepOutcome.REFUSED
         if not np.all(np.isfinite(action)):
             self.fault(f"non-finite action from member {member} at episode {self.episode} step {self.step}")
@@ -189,8 +193,13 @@ class SimEpisodes:
         self.report_result()
 
     def report_result(self) -> None:
-        outcome = EpisodeOutcome(task_id=self.episode_task_id, member=self.last_member,
-                                 episode_return=self.episode_return, success=self.episode_success, length=self.step)
+        outcome = EpisodeOutcome(
+            task_id=self.episode_task_id,
+            member=self.last_member,
+            episode_return=self.episode_return,
+            success=self.episode_success,
+            length=self.step,
+        )
         self.sink.result(outcome)
         self.episodes_done += 1
         self.last_result = outcome

@@ -15,6 +15,8 @@ from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
 class HalfCheetahVelEnv(TaskEnv):
     """reward = -|forward velocity - target| - 0.05 * ||a||^2; a new target applies from the next step."""
 
+    family: HalfCheetahVelFamily
+
     def __init__(self, family: HalfCheetahVelFamily, task: Task, seed: int | None = None) -> None:
         # The class directly, not gymnasium.make: no checker wrappers on the hot path, and cheap to build.
         super().__init__(HalfCheetahEnv(), family, task, seed)

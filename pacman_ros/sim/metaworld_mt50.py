@@ -8,7 +8,7 @@ numpy state, so a seed fixes every goal. Built one task at a time: metaworld.MT5
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gymnasium.spaces import Box
@@ -43,8 +43,9 @@ def build_task_env(name: str, seed: int | None) -> SawyerXYZEnv:
 
 def _common_observation_space(env: SawyerXYZEnv) -> Box:
     """The same Box for all 50 tasks: their goal bounds differ, so the goal coordinates are left unbounded."""
-    low = env.observation_space.low.astype(np.float64).copy()
-    high = env.observation_space.high.astype(np.float64).copy()
+    space = cast(Box, env.observation_space)
+    low = space.low.astype(np.float64).copy()
+    high = space.high.astype(np.float64).copy()
     low[_GOAL], high[_GOAL] = -np.inf, np.inf
     return Box(low, high, dtype=np.float64)
 
@@ -76,8 +77,13 @@ class MetaWorldMT50Env(TaskEnv):
     def _reset_inner(self, seed: int | None, options: dict[str, Any] | None) -> tuple[np.ndarray, dict[str, Any]]:
         # Meta-World's reset() ignores its seed argument; seed() is its way to seed the goal sampling.
         if seed is not None:
-            self.env.seed(seed)
+            self.sawyer_env.seed(seed)
         return self.env.reset()
+
+    @property
+    def sawyer_env(self) -> SawyerXYZEnv:
+        """The current task's Meta-World environment."""
+        return cast(SawyerXYZEnv, self.env)
 
     def close(self) -> None:
         for env in self._envs.values():

@@ -11,6 +11,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -84,7 +85,7 @@ class TaskFamily(ABC):
         raise DescriptorError(f"split must be one of {', '.join(SPLITS)}; got {quoted(split)}")
 
     def split_of(self, task_id: str) -> str:
-        """"train" or "test" for a known task, "" for a task outside both splits."""
+        """ "train" or "test" for a known task, "" for a task outside both splits."""
         if any(t.task_id == task_id for t in self._train):
             return "train"
         if any(t.task_id == task_id for t in self._test):
@@ -100,7 +101,9 @@ class TaskFamily(ABC):
         shown = ", ".join(known[:6]) + (", ..." if len(known) > 6 else "")
         raise DescriptorError(f"unknown task id {quoted(task_id)} for family {self.name!r}; expected one of: {shown}")
 
-    def resolve(self, task_id: str = "", params: Sequence[float] | None = None, description: str = "") -> Task:
+    def resolve(
+        self, task_id: str = "", params: Sequence[float] | np.ndarray | None = None, description: str = ""
+    ) -> Task:
         """The task a descriptor names, by priority: task_id, then params, then description.
 
         Validates dimension, finiteness and range, and the length of a description that would be kept or
@@ -137,7 +140,8 @@ class TaskFamily(ABC):
         high = math.inf if self.param_high is None else self.param_high
         if np.any(theta < low) or np.any(theta > high):
             raise DescriptorError(
-                f"parameters for {self.name!r} must lie in [{low}, {high}]; got min {theta.min():.6g}, max {theta.max():.6g}"
+                f"parameters for {self.name!r} must lie in [{low}, {high}]; "
+                f"got min {theta.min():.6g}, max {theta.max():.6g}"
             )
         return theta
 
@@ -171,8 +175,10 @@ class TaskFamily(ABC):
     def ball_tasks(self, center: Sequence[float] | np.ndarray, epsilon: float, n: int) -> list[Task]:
         """n tasks spread over the epsilon-ball around ``center`` (inside the family's range), for a member to
         train on its whole ball, held-out tasks near its edge included. Only continuous families have them."""
-        raise DescriptorError(f"family {self.name!r} has no continuous task space to spread tasks over an "
-                              "epsilon-ball: train on its tasks only")
+        raise DescriptorError(
+            f"family {self.name!r} has no continuous task space to spread tasks over an "
+            "epsilon-ball: train on its tasks only"
+        )
 
     def params_matrix(self, split: str = "train") -> np.ndarray:
         """The parameters of one split stacked as an (n, param_dim) float64 array (what a cover is built on)."""
@@ -188,7 +194,7 @@ class TaskFamily(ABC):
         )
 
 
-def _carries_values(params: object) -> bool:
+def _carries_values(params: Any) -> bool:
     """Whether a descriptor's params field holds anything: empty means "no parameters, read on"; a ragged
     list has no size for numpy, but it is not empty, so check_params gets to say what was expected."""
     try:

@@ -46,7 +46,9 @@ class HumanoidDirFamily(TaskFamily):
     @staticmethod
     def _make(degrees: int) -> Task:
         angle = math.radians(degrees)
-        return Task(direction_task_id(degrees), np.array([math.cos(angle), math.sin(angle)]), f"walk towards {degrees} degrees")
+        return Task(
+            direction_task_id(degrees), np.array([math.cos(angle), math.sin(angle)]), f"walk towards {degrees} degrees"
+        )
 
     def get_task(self, task_id: str) -> Task:
         """A task for any "dir_<degrees>" id with whole degrees in [0, 360) (the family is continuous)."""

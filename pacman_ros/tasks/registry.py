@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import importlib
-from functools import lru_cache
+from functools import lru_cache, cache
 
 from pacman_ros.tasks.family import DescriptorError, TaskFamily, quoted
 
@@ -21,7 +21,7 @@ def family_names() -> list[str]:
     return sorted(_FAMILIES)
 
 
-@lru_cache(maxsize=None)
+@cache
 def get_family(name: str) -> TaskFamily:
     """The family registered under ``name`` with its default (seeded) configuration; one shared instance per name."""
     if name not in _FAMILIES:

@@ -49,7 +49,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         tasks = _load_tasks(args)
         cover = _cover(args, tasks)
-        baseline = cover if args.method == "kmeans" else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm, args.seed)
+        baseline = (
+            cover
+            if args.method == "kmeans"
+            else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm, args.seed)
+        )
         written = _write(args, tasks, cover) if args.out else None
     except (UsageError, ValueError, ManifestError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
@@ -62,17 +66,30 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pacman-cluster", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="pacman-cluster",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--tasks", type=Path, metavar="FILE.npz",
-                     help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'")
+    src.add_argument(
+        "--tasks",
+        type=Path,
+        metavar="FILE.npz",
+        help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'",
+    )
     src.add_argument("--family", metavar="NAME", help="a registered task family (see pacman_ros.tasks.registry)")
-    p.add_argument("--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)")
+    p.add_argument(
+        "--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)"
+    )
     p.add_argument("--k", type=_positive_int, help="committee size; omitted: the smallest K reaching --target")
-    p.add_argument("--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k")
+    p.add_argument(
+        "--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k"
+    )
     p.add_argument("--target", type=float, default=1.0, help="coverage target when --k is omitted (default 1.0)")
-    p.add_argument("--method", choices=METHODS, default="gia", help="gia (low d), gea, gradient (high d), kmeans; default gia")
+    p.add_argument(
+        "--method", choices=METHODS, default="gia", help="gia (low d), gea, gradient (high d), kmeans; default gia"
+    )
     p.add_argument("--norm", choices=NORMS, default="linf", help="distance (default linf, as in the paper)")
     p.add_argument("--seed", type=int, default=0, help="seed for gradient and kmeans (default 0)")
     p.add_argument("--out", type=Path, metavar="DIR", help=f"write DIR/{MANIFEST_NAME} and DIR/{PLOT_NAME}")
@@ -107,8 +124,12 @@ def _from_family(name: str, split: str) -> TaskSet:
 
     family = get_family(name)
     chosen = [(t, s) for s in (("train", "test") if split == "all" else (split,)) for t in family.tasks(s)]
-    return TaskSet(family=family.name, params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
-                   ids=[t.task_id for t, _ in chosen], splits=[s for _, s in chosen])
+    return TaskSet(
+        family=family.name,
+        params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
+        ids=[t.task_id for t, _ in chosen],
+        splits=[s for _, s in chosen],
+    )
 
 
 def _from_file(path: Path, split: str) -> TaskSet:
@@ -136,8 +157,12 @@ def _from_file(path: Path, split: str) -> TaskSet:
     if bad:
         raise UsageError(f"{path}: 'split' values must be 'train' or 'test'; got {bad}")
     keep = [i for i in range(n) if split == "all" or splits[i] == split]
-    return TaskSet(family=family, params=params[keep].astype(np.float64), ids=[names[i] for i in keep],
-                   splits=[splits[i] for i in keep])
+    return TaskSet(
+        family=family,
+        params=params[keep].astype(np.float64),
+        ids=[names[i] for i in keep],
+        splits=[splits[i] for i in keep],
+    )
 
 
 def _cover(args: argparse.Namespace, tasks: TaskSet) -> Cover:
@@ -162,13 +187,19 @@ def _write(args: argparse.Namespace, tasks: TaskSet, cover: Cover) -> dict[str, 
     entries = [TaskEntry(i, p, s) for i, p, s in zip(tasks.ids, tasks.params, tasks.splits)]
     manifest = manifest_from_cover(cover, tasks.family, entries, args.method, args.seed)
     path = write_manifest(out, manifest)
-    plot = plot_cover(out / PLOT_NAME, tasks.params, cover, title=f"{tasks.family}: {args.method}, " +
-                      f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}")
+    plot = plot_cover(
+        out / PLOT_NAME,
+        tasks.params,
+        cover,
+        title=f"{tasks.family}: {args.method}, "
+        + f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}",
+    )
     return {"manifest": str(path), "plot": str(plot)}
 
 
-def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: Cover,
-             written: dict[str, str] | None) -> dict:
+def _summary(
+    args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: Cover, written: dict[str, str] | None
+) -> dict:
     n = len(tasks.ids)
     uncovered = set(cover.uncovered)
     return {
@@ -190,9 +221,13 @@ def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: C
 
 
 def _print_table(s: dict) -> None:
-    print(f"{s['family']} ({s['split']}, {s['n_tasks']} tasks): method {s['method']}, norm {s['norm']}, "
-          f"K={s['k']}, epsilon={s['epsilon']:g}")
-    print(f"coverage {s['coverage']:.3f} ({len(s['covered'])}/{s['n_tasks']}); KMeans++ baseline {s['baseline']['coverage']:.3f}")
+    print(
+        f"{s['family']} ({s['split']}, {s['n_tasks']} tasks): method {s['method']}, norm {s['norm']}, "
+        f"K={s['k']}, epsilon={s['epsilon']:g}"
+    )
+    print(
+        f"coverage {s['coverage']:.3f} ({len(s['covered'])}/{s['n_tasks']}); KMeans++ baseline {s['baseline']['coverage']:.3f}"
+    )
     print(f"{'member':>6}  {'tasks':>5}  {'representative':<28}  cluster")
     for k, (members, rep) in enumerate(zip(s["clusters"], s["representatives"])):
         shown = ", ".join(f"{x:.3f}" for x in rep[:3]) + (f", ... ({len(rep)}-d)" if len(rep) > 3 else "")

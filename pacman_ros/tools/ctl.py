@@ -45,8 +45,12 @@ from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 KNOWN_TYPES: dict[str, type] = {
-    TASK_TOPIC: TaskDescriptor, SELECTION_TOPIC: CommitteeSelection, OBSERVATION_TOPIC: Observation,
-    ACTION_TOPIC: Action, JOINT_STATES_TOPIC: JointState, EPISODE_TOPIC: EpisodeResult,
+    TASK_TOPIC: TaskDescriptor,
+    SELECTION_TOPIC: CommitteeSelection,
+    OBSERVATION_TOPIC: Observation,
+    ACTION_TOPIC: Action,
+    JOINT_STATES_TOPIC: JointState,
+    EPISODE_TOPIC: EpisodeResult,
     DIAGNOSTICS_TOPIC: DiagnosticArray,
 }
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
@@ -103,16 +107,21 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
 
     def on_diagnostics(array_msg: DiagnosticArray) -> None:
         if stamp_seconds(array_msg.header.stamp) >= sent_at:
-            refusals.extend(s for s in array_msg.status if s.name.endswith(": descriptor") and s.level == DiagnosticStatus.ERROR)
+            refusals.extend(
+                s for s in array_msg.status if s.name.endswith(": descriptor") and s.level == DiagnosticStatus.ERROR
+            )
 
     node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
     publisher = node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
     if not session.spin_until(lambda: publisher.get_subscription_count() > 0, args.timeout):
-        print(f"pacman-ctl: nothing subscribes to {TASK_TOPIC} within {args.timeout:g} s (is pacman-selector running?)",
-              file=sys.stderr)
+        print(
+            f"pacman-ctl: nothing subscribes to {TASK_TOPIC} within {args.timeout:g} s (is pacman-selector running?)",
+            file=sys.stderr,
+        )
         return 1
-    descriptor = TaskDescriptor(task_id=args.task_id or "", family=args.family, parameters=args.params or [],
-                                description=args.description or "")
+    descriptor = TaskDescriptor(
+        task_id=args.task_id or "", family=args.family, parameters=args.params or [], description=args.description or ""
+    )
     stamp_now(descriptor.header.stamp)
     sent_at = stamp_seconds(descriptor.header.stamp)
     publisher.publish(descriptor)
@@ -128,8 +137,10 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
         return 1
     selection = next(s for s in selections if stamp_seconds(s.header.stamp) >= sent_at)
     cover = "covered" if selection.covered else "NOT covered (outside every epsilon-ball: nearest member)"
-    print(f"task {selection.task_id} -> member {selection.member} ({selection.member_name}), "
-          f"distance {selection.distance:.4g}, {cover}, sequence {selection.sequence}")
+    print(
+        f"task {selection.task_id} -> member {selection.member} ({selection.member_name}), "
+        f"distance {selection.distance:.4g}, {cover}, sequence {selection.sequence}"
+    )
     return 0
 
 
@@ -138,7 +149,9 @@ def cmd_swap(session: Session, args: argparse.Namespace) -> int:
     target = args.node or f"pacman_policy_{args.member}"
     client = AsyncParameterClient(session.node, target)
     if not client.wait_for_services(timeout_sec=args.timeout):
-        print(f"pacman-ctl: node {target} does not answer parameter requests within {args.timeout:g} s", file=sys.stderr)
+        print(
+            f"pacman-ctl: node {target} does not answer parameter requests within {args.timeout:g} s", file=sys.stderr
+        )
         return 1
     path = os.path.abspath(args.checkpoint)
     future = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, path)])
@@ -176,8 +189,10 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
         return 1
     if selections:
         s = selections[-1]
-        print(f"selection {s.sequence}: task {s.task_id} -> member {s.member} ({s.member_name}), "
-              f"distance {s.distance:.4g}, {'covered' if s.covered else 'NOT covered'}")
+        print(
+            f"selection {s.sequence}: task {s.task_id} -> member {s.member} ({s.member_name}), "
+            f"distance {s.distance:.4g}, {'covered' if s.covered else 'NOT covered'}"
+        )
     else:
         print("selection: none yet")
     for name in sorted(latest):
@@ -187,16 +202,22 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
         if "sha256" in v:
             print(f"    checkpoint {v['checkpoint']}\n    sha256 {v['sha256']}  (swaps {v.get('swaps', '0')})")
         if "timeouts" in v:
-            print(f"    timeouts {v['timeouts']}, safe-action steps {v['safe_action_steps']}, "
-                  f"ignored actions {v['ignored_actions']}, faults {v['faults']}")
+            print(
+                f"    timeouts {v['timeouts']}, safe-action steps {v['safe_action_steps']}, "
+                f"ignored actions {v['ignored_actions']}, faults {v['faults']}"
+            )
             if "last_return" in v:
-                print(f"    last episode: task {v['last_task_id']}, member {v['last_member']}, return "
-                      f"{v['last_return']}, length {v['last_length']}, success {v['last_success']}")
+                print(
+                    f"    last episode: task {v['last_task_id']}, member {v['last_member']}, return "
+                    f"{v['last_return']}, length {v['last_length']}, success {v['last_success']}"
+                )
     for status in events[-5:]:
         print(f"event {status.name} [{LEVELS.get(status.level[0], '?')}]: {status.message}")
     for result in episodes[-5:]:
-        print(f"episode: task {result.task_id}, member {result.member}, return {result.episode_return:.4f}, "
-              f"length {result.length}, success {result.success}")
+        print(
+            f"episode: task {result.task_id}, member {result.member}, return {result.episode_return:.4f}, "
+            f"length {result.length}, success {result.success}"
+        )
     return 0
 
 
@@ -231,8 +252,10 @@ def cmd_echo(session: Session, args: argparse.Namespace) -> int:
     session.node.create_subscription(msg_type, args.topic, on_message, TOPIC_QOS.get(args.topic, EVENTS))
     session.spin_until(lambda: args.count > 0 and seen[0] >= args.count, args.timeout)
     if args.count and seen[0] < args.count:
-        print(f"pacman-ctl: {seen[0]} of {args.count} message(s) on {args.topic} within {args.timeout:g} s",
-              file=sys.stderr)
+        print(
+            f"pacman-ctl: {seen[0]} of {args.count} message(s) on {args.topic} within {args.timeout:g} s",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

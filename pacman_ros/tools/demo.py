@@ -32,8 +32,8 @@ from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import read_params_file
 
 DEFAULT_PARAMS = "params/halfcheetah_vel.yaml"
-VELOCITY_INDEX = 8    # HalfCheetah-v5 observation: qpos[1:] (8 values), then qvel; qvel[0] is forward velocity
-CONTROL_DT = 0.05     # HalfCheetah's control step, in simulated seconds
+VELOCITY_INDEX = 8  # HalfCheetah-v5 observation: qpos[1:] (8 values), then qvel; qvel[0] is forward velocity
+CONTROL_DT = 0.05  # HalfCheetah's control step, in simulated seconds
 GRAPH_TIMEOUT_S = 60.0
 EPISODE_TIMEOUT_S = 60.0
 
@@ -63,7 +63,7 @@ class TaskRun:
     @property
     def tracking_error(self) -> float:
         """Mean |velocity - target| over the second half of the episode."""
-        half = np.asarray(self.velocities[len(self.velocities) // 2:])
+        half = np.asarray(self.velocities[len(self.velocities) // 2 :])
         return float(np.mean(np.abs(half - self.task.target))) if half.size else float("nan")
 
 
@@ -85,8 +85,10 @@ def script(manifest: Manifest) -> list[ScriptedTask]:
         if ids:
             task_id = ids[len(ids) // 2]
             chosen.append(ScriptedTask(task_id, params[task_id], "train"))
-    held_out = sorted((t for t in get_family(manifest.family).tasks("test") if manifest.select(t.params).covered),
-                      key=lambda t: float(t.params[0]))
+    held_out = sorted(
+        (t for t in get_family(manifest.family).tasks("test") if manifest.select(t.params).covered),
+        key=lambda t: float(t.params[0]),
+    )
     for t in (held_out[len(held_out) // 4], held_out[3 * len(held_out) // 4]) if held_out else ():
         chosen.append(ScriptedTask(t.task_id, float(t.params[0]), "test"))
     outside = out_of_cover_target(manifest)
@@ -109,8 +111,12 @@ class Graph:
 
     def __init__(self, params: Path, log_path: Path) -> None:
         self.log = open(log_path, "w")
-        self.process = subprocess.Popen([sys.executable, "-m", "pacman_ros.tools.launch", str(params)],
-                                        stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "pacman_ros.tools.launch", str(params)],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
     def alive(self) -> bool:
         return self.process.poll() is None
@@ -161,8 +167,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
     reset = node.create_client(Trigger, "/pacman_sim/reset")
     swap: dict = {"task": swap_at[0], "step": swap_at[1], "member": -1, "accepted": False, "reason": ""}
     try:
-        if not session.spin_until(lambda: reset.service_is_ready() and state["selection"] is not None,
-                                  GRAPH_TIMEOUT_S):
+        if not session.spin_until(lambda: reset.service_is_ready() and state["selection"] is not None, GRAPH_TIMEOUT_S):
             raise RuntimeError(f"the graph did not come up within {GRAPH_TIMEOUT_S:g} s (see the launch log)")
         for index, run in enumerate(runs):
             log(f"task {index + 1}/{len(runs)}: {run.task.task_id} ({run.task.kind})")
@@ -187,8 +192,10 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
                 swap["accepted"] = bool(outcome and outcome.successful)
                 swap["reason"] = outcome.reason if outcome else "no answer"
                 swap["step"] = len(run.velocities)
-                log(f"  checkpoint swap on member {run.member} at step {swap['step']}: "
-                    f"{'accepted' if swap['accepted'] else 'refused: ' + swap['reason']}")
+                log(
+                    f"  checkpoint swap on member {run.member} at step {swap['step']}: "
+                    f"{'accepted' if swap['accepted'] else 'refused: ' + swap['reason']}"
+                )
             if not session.spin_until(lambda: state["result"] is not None, EPISODE_TIMEOUT_S):
                 raise RuntimeError(f"episode of {run.task.task_id} did not finish within {EPISODE_TIMEOUT_S:g} s")
             state["run"] = None
@@ -199,13 +206,17 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
 
 
 def table(runs: list[TaskRun]) -> str:
-    header = (f"{'task':<11} {'kind':<13} {'member':>6} {'covered':>7} {'dist':>6} {'|v-target|':>10} "
-              f"{'return':>9} {'oracle':>6} {'oracle return':>13}")
+    header = (
+        f"{'task':<11} {'kind':<13} {'member':>6} {'covered':>7} {'dist':>6} {'|v-target|':>10} "
+        f"{'return':>9} {'oracle':>6} {'oracle return':>13}"
+    )
     lines = [header, "-" * len(header)]
     for r in runs:
-        lines.append(f"{r.task.task_id:<11} {r.task.kind:<13} {r.member:>6} {'yes' if r.covered else 'NO':>7} "
-                     f"{r.distance:>6.3f} {r.tracking_error:>10.3f} {r.episode_return:>9.1f} "
-                     f"{r.oracle_member:>6} {r.oracle_return:>13.1f}")
+        lines.append(
+            f"{r.task.task_id:<11} {r.task.kind:<13} {r.member:>6} {'yes' if r.covered else 'NO':>7} "
+            f"{r.distance:>6.3f} {r.tracking_error:>10.3f} {r.episode_return:>9.1f} "
+            f"{r.oracle_member:>6} {r.oracle_return:>13.1f}"
+        )
     return "\n".join(lines)
 
 
@@ -236,8 +247,12 @@ def plot(runs: list[TaskRun], swap: dict, path: Path) -> None:
             swap_time = (start + swap["step"]) * CONTROL_DT
         start += len(run.velocities) + 10
     if swap_time is not None:
-        ax.axvline(swap_time, color="purple", lw=1.5,
-                   label=f"checkpoint swap (member {swap['member']}, {'accepted' if swap['accepted'] else 'refused'})")
+        ax.axvline(
+            swap_time,
+            color="purple",
+            lw=1.5,
+            label=f"checkpoint swap (member {swap['member']}, {'accepted' if swap['accepted'] else 'refused'})",
+        )
     ax.set_xlabel("simulated time (s); one lock-step episode per task")
     ax.set_ylabel("forward velocity (m/s)")
     ax.set_ylim(-1.3, 3.8)
@@ -299,11 +314,29 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(table(runs))
     plot(runs, swap, out / "demo.png")
-    (out / "demo.json").write_text(json.dumps({
-        "tasks": [{**asdict(r.task), "member": r.member, "covered": r.covered, "distance": r.distance,
-                   "tracking_error": r.tracking_error, "return": r.episode_return, "length": r.length,
-                   "oracle_member": r.oracle_member, "oracle_return": r.oracle_return} for r in runs],
-        "swap": swap, "launch_exit_code": code}, indent=2))
+    (out / "demo.json").write_text(
+        json.dumps(
+            {
+                "tasks": [
+                    {
+                        **asdict(r.task),
+                        "member": r.member,
+                        "covered": r.covered,
+                        "distance": r.distance,
+                        "tracking_error": r.tracking_error,
+                        "return": r.episode_return,
+                        "length": r.length,
+                        "oracle_member": r.oracle_member,
+                        "oracle_return": r.oracle_return,
+                    }
+                    for r in runs
+                ],
+                "swap": swap,
+                "launch_exit_code": code,
+            },
+            indent=2,
+        )
+    )
     log(f"wrote {out / 'demo.png'} and {out / 'demo.json'}")
     complete = all(r.length > 0 for r in runs) and swap["accepted"]
     return 0 if code == 0 and complete else 1

@@ -16,26 +16,46 @@ import sys
 
 from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.policy.checkpoint import CheckpointError
-from pacman_ros.rl.evaluate import as_json, evaluate_committee, few_shot, summarize
+from pacman_ros.rl.evaluate import FewShotResult, TaskEvaluation, as_json, evaluate_committee, few_shot, summarize
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tools.train import positive_int
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pacman-eval", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    p = argparse.ArgumentParser(
+        prog="pacman-eval",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__.split("\n\n", 1)[1],
+    )
     p.add_argument("--committee", required=True, help="committee directory (committee.yaml + member checkpoints)")
     p.add_argument("--split", choices=("train", "test", "all"), default="test", help="which tasks (default test)")
-    p.add_argument("--tasks", metavar="ID,ID", type=lambda t: [x for x in t.split(",") if x],
-                   help="evaluate these task ids instead of a split")
-    p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes per member and task (default 5)")
-    p.add_argument("--few-shot", type=positive_int, metavar="N",
-                   help="few-shot mode: try every member N episodes per task, keep the best")
-    p.add_argument("--finetune-steps", type=positive_int, metavar="M",
-                   help="with --few-shot: fine-tune the kept member M env steps on the task")
+    p.add_argument(
+        "--tasks",
+        metavar="ID,ID",
+        type=lambda t: [x for x in t.split(",") if x],
+        help="evaluate these task ids instead of a split",
+    )
+    p.add_argument(
+        "--episodes", type=positive_int, default=5, help="evaluation episodes per member and task (default 5)"
+    )
+    p.add_argument(
+        "--few-shot",
+        type=positive_int,
+        metavar="N",
+        help="few-shot mode: try every member N episodes per task, keep the best",
+    )
+    p.add_argument(
+        "--finetune-steps",
+        type=positive_int,
+        metavar="M",
+        help="with --few-shot: fine-tune the kept member M env steps on the task",
+    )
     p.add_argument("--seed", type=int, default=0, help="episode reset seeds start here (default 0)")
-    p.add_argument("--threads", type=positive_int, default=min(2, os.cpu_count() or 1), help="torch threads for fine-tuning")
+    p.add_argument(
+        "--threads", type=positive_int, default=min(2, os.cpu_count() or 1), help="torch threads for fine-tuning"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -52,34 +72,51 @@ def main(argv: list[str] | None = None) -> int:
 
         bar = tqdm(desc="pacman-eval", unit="task", file=sys.stderr)
     tick = (lambda _r: bar.update(1)) if bar is not None else None
+    adapted: list[FewShotResult] = []
+    evaluated: list[TaskEvaluation] = []
     try:
         if args.few_shot:
             config = None
             if args.finetune_steps:
-                config = SACConfig(seed=args.seed, threads=args.threads,
-                                   learning_starts=max(min(1000, args.finetune_steps // 2), 1))
-            results = few_shot(args.committee, args.split, args.few_shot, args.finetune_steps or 0, args.episodes,
-                               args.seed, config, task_ids=args.tasks, on_task=tick)
+                config = SACConfig(
+                    seed=args.seed, threads=args.threads, learning_starts=max(min(1000, args.finetune_steps // 2), 1)
+                )
+            adapted = few_shot(
+                args.committee,
+                args.split,
+                args.few_shot,
+                args.finetune_steps or 0,
+                args.episodes,
+                args.seed,
+                config,
+                task_ids=args.tasks,
+                on_task=tick,
+            )
         else:
-            results = evaluate_committee(args.committee, args.split, args.episodes, args.seed, task_ids=args.tasks,
-                                         on_task=tick)
+            evaluated = evaluate_committee(
+                args.committee, args.split, args.episodes, args.seed, task_ids=args.tasks, on_task=tick
+            )
     except (ManifestError, CheckpointError, DescriptorError) as err:
         p.exit(2, f"pacman-eval: error: {err}\n")
     finally:
         if bar is not None:
             bar.close()
-    doc = {"committee": args.committee, "split": args.split, "episodes": args.episodes,
-           "tasks": [as_json(r) for r in results]}
+    doc = {
+        "committee": args.committee,
+        "split": args.split,
+        "episodes": args.episodes,
+        "tasks": [as_json(r) for r in (adapted if args.few_shot else evaluated)],
+    }
     if args.few_shot:
         doc |= {"few_shot": args.few_shot, "finetune_steps": args.finetune_steps or 0}
     else:
-        doc["summary"] = summarize(results)
+        doc["summary"] = summarize(evaluated)
     if args.json:
         print(json.dumps(doc))
     elif args.few_shot:
-        _print_few_shot(results)
+        _print_few_shot(adapted)
     else:
-        _print_table(results, doc["summary"])
+        _print_table(evaluated, doc["summary"])
     return 0
 
 
@@ -89,14 +126,21 @@ def _fmt(score) -> str:
 
 
 def _print_table(results, summary: dict) -> None:
-    print(f"{'task':<24} {'split':<5} {'covered':<7} {'dist':>6}  {'selector':>8} {'return':>9}  {'oracle':>6} {'return':>9}")
+    print(
+        f"{'task':<24} {'split':<5} {'covered':<7} {'dist':>6}  "
+        f"{'selector':>8} {'return':>9}  {'oracle':>6} {'return':>9}"
+    )
     for r in results:
-        print(f"{r.task_id:<24} {r.split:<5} {'yes' if r.covered else 'NO':<7} {r.distance:6.3f}  "
-              f"{r.selected:>8} {_fmt(r.selected_score)}  {r.oracle:>6} {_fmt(r.oracle_score)}")
+        print(
+            f"{r.task_id:<24} {r.split:<5} {'yes' if r.covered else 'NO':<7} {r.distance:6.3f}  "
+            f"{r.selected:>8} {_fmt(r.selected_score)}  {r.oracle:>6} {_fmt(r.oracle_score)}"
+        )
     if summary["tasks"]:
-        print(f"mean return: selector {summary['selector_return']:.1f}, oracle {summary['oracle_return']:.1f}; "
-              f"covered {summary['covered']}/{summary['tasks']}; selector picked the oracle's member on "
-              f"{summary['selector_is_oracle']:.0%} of tasks")
+        print(
+            f"mean return: selector {summary['selector_return']:.1f}, oracle {summary['oracle_return']:.1f}; "
+            f"covered {summary['covered']}/{summary['tasks']}; selector picked the oracle's member on "
+            f"{summary['selector_is_oracle']:.0%} of tasks"
+        )
 
 
 def _print_few_shot(results) -> None:

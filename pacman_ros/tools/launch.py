@@ -57,8 +57,17 @@ class NodeSpec:
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
 
     def command(self, params_file: Path) -> list[str]:
-        return [sys.executable, "-m", self.module, "--ros-args", "-r", f"__node:={self.name}",
-                "--params-file", str(params_file), *self.extra_args]
+        return [
+            sys.executable,
+            "-m",
+            self.module,
+            "--ros-args",
+            "-r",
+            f"__node:={self.name}",
+            "--params-file",
+            str(params_file),
+            *self.extra_args,
+        ]
 
 
 def read_params_file(path: Path) -> dict[str, dict[str, Any]]:
@@ -113,13 +122,19 @@ def plan(path: Path) -> list[NodeSpec]:
     committee = value(SELECTOR, "committee")
     if not committee:
         raise LaunchError(f"{path}: {SELECTOR} has no 'committee' parameter (a committee directory)")
-    check_committee(path, Path(committee), members, value(SIM, "family", "halfcheetah_vel"),
-                    {name: value(name, "committee") for name in members.values()})
+    check_committee(
+        path,
+        Path(committee),
+        members,
+        value(SIM, "family", "halfcheetah_vel"),
+        {name: value(name, "committee") for name in members.values()},
+    )
     return specs
 
 
-def check_committee(path: Path, committee: Path, members: dict[int, str], sim_family: str,
-                    policy_committees: dict[str, Any]) -> None:
+def check_committee(
+    path: Path, committee: Path, members: dict[int, str], sim_family: str, policy_committees: dict[str, Any]
+) -> None:
     """One policy per member of the selector's committee, all on that committee, the sim on its family."""
     from pacman_ros.committee.manifest import ManifestError, load_manifest  # keeps --help fast
 
@@ -130,16 +145,21 @@ def check_committee(path: Path, committee: Path, members: dict[int, str], sim_fa
     expected = set(range(manifest.k))
     if set(members) != expected:
         missing, extra = sorted(expected - set(members)), sorted(set(members) - expected)
-        raise LaunchError(f"{path}: the committee has {manifest.k} members: expected pacman_policy_0.."
-                          f"pacman_policy_{manifest.k - 1}" + (f"; missing {missing}" if missing else "")
-                          + (f"; no member {extra}" if extra else ""))
+        raise LaunchError(
+            f"{path}: the committee has {manifest.k} members: expected pacman_policy_0.."
+            f"pacman_policy_{manifest.k - 1}"
+            + (f"; missing {missing}" if missing else "")
+            + (f"; no member {extra}" if extra else "")
+        )
     for name, directory in policy_committees.items():
         if not directory or Path(directory).resolve() != committee.resolve():
-            raise LaunchError(f"{path}: {name} parameter 'committee' is {directory!r}: expected the selector's "
-                              f"{str(committee)!r}")
+            raise LaunchError(
+                f"{path}: {name} parameter 'committee' is {directory!r}: expected the selector's {str(committee)!r}"
+            )
     if sim_family != manifest.family:
-        raise LaunchError(f"{path}: {SIM} parameter 'family' is {sim_family!r} but the committee serves "
-                          f"{manifest.family!r}")
+        raise LaunchError(
+            f"{path}: {SIM} parameter 'family' is {sim_family!r} but the committee serves {manifest.family!r}"
+        )
 
 
 class Child:
@@ -160,8 +180,17 @@ class Child:
 class Launcher:
     """Starts, watches, restarts and stops the graph's processes."""
 
-    def __init__(self, specs: list[NodeSpec], params_file: Path, *, max_restarts: int, backoff_s: float,
-                 stable_s: float, shutdown_timeout_s: float, out: IO[str] = sys.stdout) -> None:
+    def __init__(
+        self,
+        specs: list[NodeSpec],
+        params_file: Path,
+        *,
+        max_restarts: int,
+        backoff_s: float,
+        stable_s: float,
+        shutdown_timeout_s: float,
+        out: IO[str] = sys.stdout,
+    ) -> None:
         self.children = [Child(s) for s in specs]
         self.params_file = params_file
         self.max_restarts, self.backoff_s, self.stable_s = max_restarts, backoff_s, stable_s
@@ -178,9 +207,16 @@ class Launcher:
             self.out.flush()
 
     def start(self, child: Child) -> None:
-        child.process = subprocess.Popen(child.spec.command(self.params_file), env=self.env, stdout=subprocess.PIPE,
-                                         stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True, bufsize=1,
-                                         start_new_session=True)  # Ctrl-C reaches the launcher only: it orders the stop
+        child.process = subprocess.Popen(
+            child.spec.command(self.params_file),
+            env=self.env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+            start_new_session=True,
+        )  # Ctrl-C reaches the launcher only: it orders the stop
         child.started_at, child.restart_at = time.monotonic(), None
         child.reader = threading.Thread(target=self.relay, args=(child.spec.name, child.process.stdout), daemon=True)
         child.reader.start()
@@ -227,10 +263,13 @@ class Launcher:
             if child.restarts >= self.max_restarts:
                 self.say("launch", f"{name} exited with code {rc}: giving up after {child.restarts} restarts")
                 return False
-            delay = min(self.backoff_s * 2 ** child.restarts, MAX_BACKOFF_S)
+            delay = min(self.backoff_s * 2**child.restarts, MAX_BACKOFF_S)
             child.restart_at = now + delay
-            self.say("launch", f"{name} exited with code {rc}: restarting it in {delay:g} s "
-                     f"(restart {child.restarts + 1} of at most {self.max_restarts})")
+            self.say(
+                "launch",
+                f"{name} exited with code {rc}: restarting it in {delay:g} s "
+                f"(restart {child.restarts + 1} of at most {self.max_restarts})",
+            )
         elif now >= child.restart_at:
             child.restarts += 1
             self.start(child)
@@ -283,14 +322,22 @@ class Launcher:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="pacman-launch", description="Start the pacman graph (sim, selector, one "
-                                     "policy per member) from one ROS 2 parameter file.")
+    parser = argparse.ArgumentParser(
+        prog="pacman-launch",
+        description="Start the pacman graph (sim, selector, one policy per member) from one ROS 2 parameter file.",
+    )
     parser.add_argument("params", type=Path, help="ROS 2 parameter file, e.g. params/halfcheetah_vel.yaml")
     parser.add_argument("--max-restarts", type=int, default=5, help="restarts of one node before giving up (default 5)")
     parser.add_argument("--backoff", type=float, default=0.5, help="seconds before the first restart, doubled at each")
-    parser.add_argument("--stable", type=float, default=30.0, help="seconds of running that reset a node's restart count")
-    parser.add_argument("--shutdown-timeout", type=float, default=10.0,
-                        help="seconds a node gets to exit after SIGINT before SIGTERM, then SIGKILL")
+    parser.add_argument(
+        "--stable", type=float, default=30.0, help="seconds of running that reset a node's restart count"
+    )
+    parser.add_argument(
+        "--shutdown-timeout",
+        type=float,
+        default=10.0,
+        help="seconds a node gets to exit after SIGINT before SIGTERM, then SIGKILL",
+    )
     parser.add_argument("--dry-run", action="store_true", help="check the file and print the commands; start nothing")
     args = parser.parse_args(argv)
     if args.max_restarts < 0 or args.backoff < 0 or args.stable <= 0 or args.shutdown_timeout <= 0:
@@ -306,8 +353,14 @@ def main(argv: list[str] | None = None) -> int:
         for spec in specs:
             print(" ".join(spec.command(params_file)))
         return 0
-    return Launcher(specs, params_file, max_restarts=args.max_restarts, backoff_s=args.backoff, stable_s=args.stable,
-                    shutdown_timeout_s=args.shutdown_timeout).run()
+    return Launcher(
+        specs,
+        params_file,
+        max_restarts=args.max_restarts,
+        backoff_s=args.backoff,
+        stable_s=args.stable,
+        shutdown_timeout_s=args.shutdown_timeout,
+    ).run()
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ import json
 import math
 import os
 import sys
+from typing import Any
 
 from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS
@@ -56,8 +57,12 @@ def _hidden(text: str) -> tuple[int, ...]:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pacman-train", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    p = argparse.ArgumentParser(
+        prog="pacman-train",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__.split("\n\n", 1)[1],
+    )
     p.add_argument("--family", required=True, help="task family (e.g. halfcheetah_vel)")
     p.add_argument("--k", type=positive_int, required=True, help="committee size")
     p.add_argument("--epsilon", type=positive_float, required=True, help="cover radius")
@@ -66,21 +71,43 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=positive_int, required=True, help="env steps per member")
     p.add_argument("--out", required=True, help="committee directory to write (or resume)")
     p.add_argument("--seed", type=int, default=0, help="seed of the cover method, networks and envs (default 0)")
-    p.add_argument("--tasks", metavar="ID,ID", type=lambda t: [x for x in t.split(",") if x],
-                   help="train on these task ids of the family instead of its training split")
-    p.add_argument("--ball-tasks", type=int, default=0, metavar="N",
-                   help="also train each member on N tasks spread over its epsilon-ball (continuous families; "
-                        "default 0: its cluster's tasks only)")
+    p.add_argument(
+        "--tasks",
+        metavar="ID,ID",
+        type=lambda t: [x for x in t.split(",") if x],
+        help="train on these task ids of the family instead of its training split",
+    )
+    p.add_argument(
+        "--ball-tasks",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also train each member on N tasks spread over its epsilon-ball (continuous families; "
+        "default 0: its cluster's tasks only)",
+    )
     p.add_argument("--force", action="store_true", help="start afresh even if --out holds another committee")
-    p.add_argument("--learning-starts", type=positive_int, default=SACConfig.learning_starts,
-                   help=f"random-action steps per member before updates (default {SACConfig.learning_starts})")
+    p.add_argument(
+        "--learning-starts",
+        type=positive_int,
+        default=SACConfig.learning_starts,
+        help=f"random-action steps per member before updates (default {SACConfig.learning_starts})",
+    )
     p.add_argument("--batch-size", type=positive_int, default=SACConfig.batch_size, help="default 256")
     p.add_argument("--hidden", type=_hidden, default=SACConfig.hidden, help="hidden widths (default 256,256)")
-    p.add_argument("--matmul-dtype", choices=("auto", "float32", "bfloat16"), default="auto",
-                   help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)")
+    p.add_argument(
+        "--matmul-dtype",
+        choices=("auto", "float32", "bfloat16"),
+        default="auto",
+        help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)",
+    )
     p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
-    p.add_argument("--threads", type=positive_int, default=min(2, os.cpu_count() or 1),
-                   help="torch threads (default min(2, cores): fastest on an idle 2-core machine; 1 when other work shares the cores)")
+    p.add_argument(
+        "--threads",
+        type=positive_int,
+        default=min(2, os.cpu_count() or 1),
+        help="torch threads (default min(2, cores): fastest on an idle 2-core machine; "
+        "1 when other work shares the cores)",
+    )
     p.add_argument("--save-every", type=positive_int, default=None, help="checkpoint interval in steps per member")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -91,30 +118,62 @@ def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)
     try:
-        config = SACConfig(hidden=args.hidden, batch_size=args.batch_size, learning_starts=args.learning_starts,
-                           matmul_dtype=args.matmul_dtype, device=args.device, threads=args.threads, seed=args.seed)
-        report = train_committee(args.family, args.k, args.epsilon, args.method, args.steps, args.out,
-                                 seed=args.seed, norm=args.norm, config=config, save_every=args.save_every or 0,
-                                 progress=not args.no_progress, force=args.force,
-                                 task_ids=args.tasks, ball_tasks=args.ball_tasks)
+        config = SACConfig(
+            hidden=args.hidden,
+            batch_size=args.batch_size,
+            learning_starts=args.learning_starts,
+            matmul_dtype=args.matmul_dtype,
+            device=args.device,
+            threads=args.threads,
+            seed=args.seed,
+        )
+        report = train_committee(
+            args.family,
+            args.k,
+            args.epsilon,
+            args.method,
+            args.steps,
+            args.out,
+            seed=args.seed,
+            norm=args.norm,
+            config=config,
+            save_every=args.save_every or 0,
+            progress=not args.no_progress,
+            force=args.force,
+            task_ids=args.tasks,
+            ball_tasks=args.ball_tasks,
+        )
     except (TrainingError, ManifestError, CheckpointError, DescriptorError, ValueError) as err:
         p.exit(2, f"pacman-train: error: {err}\n")
     except KeyboardInterrupt:
         p.exit(130, f"pacman-train: interrupted; checkpoints saved in {args.out}, run again to resume\n")
-    summary = {
-        "directory": str(report.directory), "family": report.manifest.family, "k": report.manifest.k,
-        "coverage": report.manifest.coverage, "uncovered": report.uncovered,
-        "steps_per_member": report.steps_per_member, "steps_this_run": report.steps_this_run,
+    summary: dict[str, Any] = {
+        "directory": str(report.directory),
+        "family": report.manifest.family,
+        "k": report.manifest.k,
+        "coverage": report.manifest.coverage,
+        "uncovered": report.uncovered,
+        "steps_per_member": report.steps_per_member,
+        "steps_this_run": report.steps_this_run,
         "env_steps_per_s": round(report.env_steps_per_s, 1),
-        "members": [{"index": m.index, "tasks": len(m.tasks), "checkpoint": m.checkpoint,
-                     "recent_return": report.final_returns[m.index], "recent_success": report.final_success[m.index]}
-                    for m in report.manifest.members],
+        "members": [
+            {
+                "index": m.index,
+                "tasks": len(m.tasks),
+                "checkpoint": m.checkpoint,
+                "recent_return": report.final_returns[m.index],
+                "recent_success": report.final_success[m.index],
+            }
+            for m in report.manifest.members
+        ],
     }
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{summary['directory']}: {summary['k']} members, coverage {summary['coverage']:.3f}, "
-              f"{summary['steps_per_member']} steps per member ({summary['env_steps_per_s']} env steps/s this run)")
+        print(
+            f"{summary['directory']}: {summary['k']} members, coverage {summary['coverage']:.3f}, "
+            f"{summary['steps_per_member']} steps per member ({summary['env_steps_per_s']} env steps/s this run)"
+        )
         for m in summary["members"]:
             recent = "-" if m["recent_return"] is None else f"{m['recent_return']:.1f}"
             success = "" if m["recent_success"] is None else f", recent success {m['recent_success']:.0%}"

@@ -42,8 +42,12 @@ REPO = Path(__file__).resolve().parents[2]
 STARTED = re.compile(r"\[launch\] started (\S+) \(pid (\d+)\)")
 GRAPH_NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")  # k=3
 # Deep reader queues: the test process may fall behind a 1 kHz control stream without losing messages.
-RECORD = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100_000, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+RECORD = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100_000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 
 def wait_until(condition: Callable[[], Any], timeout_s: float, what: str, poll_s: float = 0.02) -> Any:
@@ -57,8 +61,15 @@ def wait_until(condition: Callable[[], Any], timeout_s: float, what: str, poll_s
     raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
 
 
-def write_params(path: Path, committee: Path, *, task_id: str = "vel_1.500", sim: dict | None = None,
-                 policies: dict[int, dict] | None = None, k: int = 3) -> Path:
+def write_params(
+    path: Path,
+    committee: Path,
+    *,
+    task_id: str = "vel_1.500",
+    sim: dict | None = None,
+    policies: dict[int, dict] | None = None,
+    k: int = 3,
+) -> Path:
     """A ROS 2 parameter file for the whole graph (shared committee under /**)."""
     doc: dict[str, Any] = {
         "/**": {"ros__parameters": {"committee": str(committee)}},
@@ -78,7 +89,13 @@ class Graph:
         self.lines: list[str] = []
         self.process = subprocess.Popen(
             [sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--backoff", "0.2", *args],
-            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
+            cwd=REPO,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+            start_new_session=True,
+        )
         self.reader = threading.Thread(target=self._read, daemon=True)
         self.reader.start()
 
@@ -97,7 +114,9 @@ class Graph:
         def found() -> re.Match[str] | None:
             return next((m for line in self.lines[after:] if (m := regex.search(line))), None)
 
-        return wait_until(found, timeout_s, f"a launcher line matching {pattern!r}; output so far:\n{self.output()[-3000:]}")
+        return wait_until(
+            found, timeout_s, f"a launcher line matching {pattern!r}; output so far:\n{self.output()[-3000:]}"
+        )
 
     def pids(self) -> dict[str, int]:
         """The latest pid of every node the launcher started."""
@@ -140,8 +159,11 @@ def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> It
     descriptor dropped (the next module's graph must not start on it)."""
     graph = Graph(params, *args)
     try:
-        wait_until(lambda: any(a.member == member for a in probe.actions[-50:]), 60,
-                   f"actions of member {member}\n{graph.output()}")
+        wait_until(
+            lambda: any(a.member == member for a in probe.actions[-50:]),
+            60,
+            f"actions of member {member}\n{graph.output()}",
+        )
         yield graph
     finally:
         graph.kill()
@@ -192,6 +214,7 @@ class Probe:
 
     def sim_rate(self, seconds: float) -> float:
         """The sim's steps/s over about ``seconds``, from its step counter in two status reports."""
+
         def report(after: int) -> tuple[int, float] | None:
             for i in range(len(self.statuses) - 1, after - 1, -1):
                 if self.statuses[i].name == "pacman_sim":
@@ -212,8 +235,9 @@ class Probe:
         except (ExternalShutdownException, Exception):
             pass
 
-    def publish_task(self, task_id: str = "", parameters: list[float] | None = None, description: str = "",
-                     family: str = "") -> float:
+    def publish_task(
+        self, task_id: str = "", parameters: list[float] | None = None, description: str = "", family: str = ""
+    ) -> float:
         """Publish a descriptor (once something subscribes); its stamp in seconds."""
         wait_until(lambda: self.task_pub.get_subscription_count() > 0, 30, "a subscriber on /pacman/task")
         msg = TaskDescriptor(task_id=task_id, parameters=parameters or [], description=description, family=family)
@@ -237,7 +261,8 @@ class Probe:
     def set_checkpoint(self, member: int, path: str, timeout_s: float = 20.0) -> Any:
         """Set pacman_policy_<member>'s checkpoint parameter; the SetParametersResult."""
         future = self.parameter_client(f"pacman_policy_{member}").set_parameters(
-            [Parameter("checkpoint", Parameter.Type.STRING, path)])
+            [Parameter("checkpoint", Parameter.Type.STRING, path)]
+        )
         wait_until(future.done, timeout_s, "the parameter set to be answered", poll_s=0.0005)
         return future.result().results[0]
 

@@ -1,10 +1,10 @@
 """Stand-in node processes for the launcher's own tests (no ROS): how each behaves is in its node name.
 
-    python -m tests.graph.stub_nodes --ros-args -r __node:=NAME ...
-      calm_*      run until SIGINT, then exit 0
-      stubborn_*  ignore SIGINT and SIGTERM (the launcher must SIGKILL it)
-      crash_*     exit 1 at once
-      misconfig_* exit 2 at once (a configuration error)
+python -m tests.graph.stub_nodes --ros-args -r __node:=NAME ...
+  calm_*      run until SIGINT, then exit 0
+  stubborn_*  ignore SIGINT and SIGTERM (the launcher must SIGKILL it)
+  crash_*     exit 1 at once
+  misconfig_* exit 2 at once (a configuration error)
 """
 
 from __future__ import annotations

@@ -8,8 +8,11 @@ from tests.graph.graph_support import Graph, alive, write_params
 
 
 def test_a_node_with_a_bad_checkpoint_stops_the_graph_without_restarts(committee: Path, tmp_path: Path) -> None:
-    params = write_params(tmp_path / "graph.yaml", committee,
-                          policies={0: {"checkpoint": str(committee / "members" / "absent.safetensors")}})
+    params = write_params(
+        tmp_path / "graph.yaml",
+        committee,
+        policies={0: {"checkpoint": str(committee / "members" / "absent.safetensors")}},
+    )
     graph = Graph(params)
     try:
         assert graph.process.wait(timeout=60) == 1, graph.output()

@@ -14,8 +14,13 @@ from tests.graph.graph_support import write_params
 def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp_path: Path) -> None:
     params = write_params(tmp_path / "graph.yaml", committee)
     specs = plan(params)
-    assert [s.name for s in specs] == ["pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1",
-                                       "pacman_policy_2"]
+    assert [s.name for s in specs] == [
+        "pacman_sim",
+        "pacman_selector",
+        "pacman_policy_0",
+        "pacman_policy_1",
+        "pacman_policy_2",
+    ]
     command = specs[2].command(params)
     assert command[1:3] == ["-m", "pacman_ros.nodes.policy"]
     assert command[3:] == ["--ros-args", "-r", "__node:=pacman_policy_0", "--params-file", str(params)]
@@ -30,15 +35,21 @@ def test_a_policy_section_without_member_gets_it_from_its_name(committee: Path, 
     assert spec.extra_args == ["-p", "member:=2"]
 
 
-@pytest.mark.parametrize("edit, expected", [
-    (lambda d: d.update(pacman_planner={"ros__parameters": {}}), "unknown node 'pacman_planner'"),
-    (lambda d: d["pacman_policy_1"]["ros__parameters"].update(member=2), "sets member 2: expected 1"),
-    (lambda d: d.pop("pacman_policy_2"), "missing [2]"),
-    (lambda d: d["pacman_sim"]["ros__parameters"].update(family="humanoid_dir"), "committee serves 'halfcheetah_vel'"),
-    (lambda d: d.pop("pacman_selector"), "no pacman_selector section"),
-    (lambda d: d["pacman_sim"].update(extra=1), "exactly one key 'ros__parameters'"),
-    (lambda d: d["/**"]["ros__parameters"].update(committee="/nonexistent"), "no such file"),
-])
+@pytest.mark.parametrize(
+    "edit, expected",
+    [
+        (lambda d: d.update(pacman_planner={"ros__parameters": {}}), "unknown node 'pacman_planner'"),
+        (lambda d: d["pacman_policy_1"]["ros__parameters"].update(member=2), "sets member 2: expected 1"),
+        (lambda d: d.pop("pacman_policy_2"), "missing [2]"),
+        (
+            lambda d: d["pacman_sim"]["ros__parameters"].update(family="humanoid_dir"),
+            "committee serves 'halfcheetah_vel'",
+        ),
+        (lambda d: d.pop("pacman_selector"), "no pacman_selector section"),
+        (lambda d: d["pacman_sim"].update(extra=1), "exactly one key 'ros__parameters'"),
+        (lambda d: d["/**"]["ros__parameters"].update(committee="/nonexistent"), "no such file"),
+    ],
+)
 def test_inconsistent_graphs_are_refused_with_the_reason(committee: Path, tmp_path: Path, edit, expected: str) -> None:
     params = write_params(tmp_path / "graph.yaml", committee)
     doc = yaml.safe_load(params.read_text())

@@ -25,8 +25,9 @@ SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {tas
 @pytest.fixture(scope="module")
 def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
     # A long action timeout: the tests count the sim's timeouts, and a loaded machine must not cause one.
-    params = write_params(tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500",
-                          sim={"action_timeout": 2.0})
+    params = write_params(
+        tmp_path_factory.mktemp("lockstep") / "graph.yaml", committee, task_id="vel_1.500", sim={"action_timeout": 2.0}
+    )
     with serving_graph(params, probe) as g:
         yield g
 
@@ -38,14 +39,20 @@ def policy_of(committee: Path, member: int, name: str | None = None):
 
 def observation_at(probe: Probe, episode: int, step: int):
     """The recorded observation (episode, step) that a policy answers, or None (not recorded yet)."""
-    return next((o for o in reversed(probe.observations)
-                 if o.episode == episode and o.step == step and not (o.terminated or o.truncated)), None)
+    return next(
+        (
+            o
+            for o in reversed(probe.observations)
+            if o.episode == episode and o.step == step and not (o.terminated or o.truncated)
+        ),
+        None,
+    )
 
 
 def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe: Probe) -> None:
     start = len(probe.episodes)
     wait_until(lambda: len(probe.episodes) - start >= 2, 30, "two episode results")
-    for result in probe.episodes[start:start + 2]:
+    for result in probe.episodes[start : start + 2]:
         assert result.length == get_family("halfcheetah_vel").max_episode_steps
         assert result.member == 1 and result.task_id == "vel_1.500"
         assert np.isfinite(result.episode_return)
@@ -54,8 +61,9 @@ def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe:
 def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
     lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
     probe.publish_task(parameters=[2.5])
-    selection = wait_until(lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20,
-                           "selection of member 2")
+    selection = wait_until(
+        lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20, "selection of member 2"
+    )
     assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
     switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
     episode, step = int(switch.group(3)), int(switch.group(4))
@@ -76,8 +84,13 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
 
 def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, committee: Path) -> None:
     probe.publish_task(parameters=[2.5])  # on its own, not after the switch test: member 2 on 2.5 m/s
-    wait_until(lambda: probe.selections and probe.selections[-1].member == 2
-               and list(probe.selections[-1].parameters) == [2.5], 20, "member 2 selected on 2.5")
+    wait_until(
+        lambda: (
+            probe.selections and probe.selections[-1].member == 2 and list(probe.selections[-1].parameters) == [2.5]
+        ),
+        20,
+        "member 2 selected on 2.5",
+    )
     fresh = member_checkpoint(committee / "members" / "member_2_v2.safetensors", seed=42)
     old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
     statuses = len(probe.statuses)
@@ -89,8 +102,13 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
 
     def weights(action, state) -> str:
         obs, act = np.array(state.observation), np.array(action.action)
-        return ("new" if np.allclose(act, new.act(obs, theta), rtol=0, atol=1e-12)
-                else "old" if np.allclose(act, old.act(obs, theta), rtol=0, atol=1e-12) else "?")
+        return (
+            "new"
+            if np.allclose(act, new.act(obs, theta), rtol=0, atol=1e-12)
+            else "old"
+            if np.allclose(act, old.act(obs, theta), rtol=0, atol=1e-12)
+            else "?"
+        )
 
     # The recorder may lag the graph: find the swap in the recorded stream, then let its episode finish.
     cursor = [mark]
@@ -124,36 +142,50 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
 
 
-def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(graph: Graph, probe: Probe, committee: Path,
-                                                                  tmp_path: Path) -> None:
+def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(
+    graph: Graph, probe: Probe, committee: Path, tmp_path: Path
+) -> None:
     current = load_policy(committee / "members" / "member_2_v2.safetensors")
     truncated = committee / "members" / "truncated.safetensors"
     data = (committee / "members" / "member_2.safetensors").read_bytes()
     truncated.write_bytes(data[: len(data) // 2])
-    wrong_dims = init_policy_checkpoint(committee / "members" / "wrong_dims.safetensors", family="halfcheetah_vel",
-                                        obs_dim=5, act_dim=6, param_dim=1)
+    wrong_dims = init_policy_checkpoint(
+        committee / "members" / "wrong_dims.safetensors", family="halfcheetah_vel", obs_dim=5, act_dim=6, param_dim=1
+    )
     outside = member_checkpoint(tmp_path / "elsewhere.safetensors", seed=7)
-    for path, reason in ((truncated, ""), (wrong_dims, "obs_dim"), (outside, "outside the allowed"),
-                         (committee / "members" / "missing.safetensors", "")):
+    for path, reason in (
+        (truncated, ""),
+        (wrong_dims, "obs_dim"),
+        (outside, "outside the allowed"),
+        (committee / "members" / "missing.safetensors", ""),
+    ):
         result = probe.set_checkpoint(2, str(path))
         assert not result.successful and reason in result.reason and result.reason, (path, result.reason)
     start = len(probe.actions)
     wait_until(lambda: len(probe.actions) - start > 20, 10, "more actions")
     action = probe.actions[start + 10]
     observation = wait_until(lambda: observation_at(probe, action.episode, action.step), 5, "its observation")
-    np.testing.assert_allclose(np.array(action.action), current.act(np.array(observation.observation), np.array([2.5])),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        np.array(action.action), current.act(np.array(observation.observation), np.array([2.5])), atol=1e-12
+    )
 
 
 def test_malformed_descriptors_are_refused_and_the_selection_stays(graph: Graph, probe: Probe) -> None:
     selections, statuses = len(probe.selections), len(probe.statuses)
-    for descriptor, reason in ((dict(parameters=[float("nan")]), "finite"), (dict(parameters=[1.0, 2.0]), "expects 1"),
-                               (dict(task_id="run-fast"), "unknown task id"), (dict(), "empty task descriptor"),
-                               (dict(parameters=[1.0], family="humanoid_dir"), "this committee serves")):
+    for descriptor, reason in (
+        (dict(parameters=[float("nan")]), "finite"),
+        (dict(parameters=[1.0, 2.0]), "expects 1"),
+        (dict(task_id="run-fast"), "unknown task id"),
+        (dict(), "empty task descriptor"),
+        (dict(parameters=[1.0], family="humanoid_dir"), "this committee serves"),
+    ):
         count = len(probe.events("pacman_selector: descriptor", after=statuses))
         probe.publish_task(**descriptor)
-        wait_until(lambda: len(probe.events("pacman_selector: descriptor", after=statuses)) > count, 10,
-                   f"the refusal of {descriptor}")
+        wait_until(
+            lambda: len(probe.events("pacman_selector: descriptor", after=statuses)) > count,
+            10,
+            f"the refusal of {descriptor}",
+        )
         event = probe.events("pacman_selector: descriptor", after=statuses)[-1]
         assert event.level == b"\x02" and reason in event.message, event.message
     mark = len(probe.statuses)
@@ -163,8 +195,9 @@ def test_malformed_descriptors_are_refused_and_the_selection_stays(graph: Graph,
 
 
 def ctl(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) -> None:
@@ -193,9 +226,13 @@ def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe:
     response = probe.reset_sim()
     assert response.success, response.message
     started = int(re.search(r"episode (\d+) started", response.message).group(1))
-    cut = wait_until(lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode")
+    cut = wait_until(
+        lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode"
+    )
     assert 0 < cut.length < 200
-    wait_until(lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 10, "the new episode")
+    wait_until(
+        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 10, "the new episode"
+    )
 
 
 ROS_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself

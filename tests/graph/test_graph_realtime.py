@@ -22,8 +22,12 @@ WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall
 
 @pytest.fixture(scope="module")
 def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
-    params = write_params(tmp_path_factory.mktemp("realtime") / "graph.yaml", gappy_committee, task_id="vel_1.500",
-                          sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S})
+    params = write_params(
+        tmp_path_factory.mktemp("realtime") / "graph.yaml",
+        gappy_committee,
+        task_id="vel_1.500",
+        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S},
+    )
     with serving_graph(params, probe, "--stable", "2") as g:
         yield g
 
@@ -39,8 +43,9 @@ def test_realtime_sim_steps_at_its_rate(graph: Graph, probe: Probe) -> None:
 def test_task_outside_every_ball_is_served_by_the_nearest_member_with_a_warning(graph: Graph, probe: Probe) -> None:
     marks = len(probe.statuses)
     probe.publish_task(parameters=[2.9])
-    selection = wait_until(lambda: next((s for s in probe.selections if s.task_id == "vel_2.900"), None), 20,
-                           "the selection of vel_2.900")
+    selection = wait_until(
+        lambda: next((s for s in probe.selections if s.task_id == "vel_2.900"), None), 20, "the selection of vel_2.900"
+    )
     assert selection.member == 2 and not selection.covered and math.isclose(selection.distance, 0.4)
     warning = wait_until(lambda: probe.events("pacman_selector: selection", after=marks), 10, "the warning")
     assert warning[-1].level == b"\x01" and "not covered" in warning[-1].message
@@ -56,13 +61,15 @@ def test_nan_action_ends_the_episode_not_the_sim(graph: Graph, probe: Probe) -> 
     episodes, lines = len(probe.episodes), len(graph.lines)
     latest = probe.observations[-1]
     # A command "newer" than any the member sends in this episode, so the sim holds it at the next tick.
-    bad = Action(episode=latest.episode, step=latest.step + 10_000, member=probe.selections[-1].member,
-                 action=[math.nan] * 6)
+    bad = Action(
+        episode=latest.episode, step=latest.step + 10_000, member=probe.selections[-1].member, action=[math.nan] * 6
+    )
     stamp_now(bad.header.stamp)
     probe.action_pub.publish(bad)
     graph.wait_line(r"\[pacman_sim\] .*non-finite action from member 1", 10, after=lines)
-    result = wait_until(lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10,
-                        "the cut episode's result")
+    result = wait_until(
+        lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode's result"
+    )
     assert result.member == 1
     mark = len(probe.observations)
     wait_until(lambda: len(probe.observations) - mark > 20, 5, "the sim to keep stepping")
@@ -73,14 +80,20 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
     statuses, lines = len(probe.statuses), len(graph.lines)
     pid = graph.pids()["pacman_policy_1"]
     os.kill(pid, signal.SIGKILL)
-    fired = wait_until(lambda: [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"],
-                       10, "the watchdog warning")
+    fired = wait_until(
+        lambda: [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"],
+        10,
+        "the watchdog warning",
+    )
     assert "applying the safe action (zeros)" in fired[0].message
     graph.wait_line(r"\[launch\] pacman_policy_1 exited with code -9: restarting it", 10, after=lines)
     restarted = graph.wait_line(r"\[launch\] started pacman_policy_1 \(pid (\d+)\)", 10, after=lines)
     assert int(restarted.group(1)) != pid
-    back = wait_until(lambda: [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x00"],
-                      60, "actions to come back")
+    back = wait_until(
+        lambda: [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x00"],
+        60,
+        "actions to come back",
+    )
     assert "actions from member 1 are back" in back[0].message
     mark = len(probe.statuses)
     status = wait_until(lambda: probe.status("pacman_sim", after=mark), 5, "a sim status")
@@ -89,8 +102,13 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
 
 def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph, probe: Probe) -> None:
     probe.withdraw_task()  # no live publisher holds a descriptor: the restarted selector must find the task itself
-    done = subprocess.run([sys.executable, "-m", "pacman_ros.tools.ctl", "task", "--params", "2.6"], cwd=REPO,
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.ctl", "task", "--params", "2.6"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0 and "member 2" in done.stdout, done
     mark = len(probe.actions)
     wait_until(lambda: sum(a.member == 2 for a in probe.actions[mark:]) > 5, 10, "actions of member 2")
@@ -100,8 +118,9 @@ def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph,
     graph.wait_line(r"\[pacman_selector\] .*resuming the task the sim is running, vel_2.600", 30, after=lines)
     resumed = wait_until(lambda: probe.selections[selections:], 10, "the resumed selection")[0]
     assert (resumed.task_id, resumed.member, resumed.sequence) == ("vel_2.600", 2, 1)
-    assert not [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"], \
+    assert not [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"], (
         "control stopped while the selector was down"
+    )
 
 
 def test_restarted_sim_is_served_again_without_restarting_the_policies(graph: Graph, probe: Probe) -> None:
@@ -112,8 +131,11 @@ def test_restarted_sim_is_served_again_without_restarting_the_policies(graph: Gr
     graph.wait_line(r"\[launch\] started pacman_sim", 10, after=lines)
     graph.wait_line(r"\[pacman_sim\] .*selection \d+: member None -> 2, task vel_2.600", 30, after=lines)
     mark = len(probe.actions)
-    wait_until(lambda: any(a.member == 2 and a.episode <= 1 for a in probe.actions[mark:]), 20,
-               "member 2 acting in the new sim's episodes (counted from 0 again)")
+    wait_until(
+        lambda: any(a.member == 2 and a.episode <= 1 for a in probe.actions[mark:]),
+        20,
+        "member 2 acting in the new sim's episodes (counted from 0 again)",
+    )
     assert {n: p for n, p in graph.pids().items() if n.startswith("pacman_policy")} == policies
 
 

@@ -27,13 +27,21 @@ def member_checkpoint(path: Path, seed: int) -> Path:
     env = make_env(family)
     space = env.action_space
     path.parent.mkdir(parents=True, exist_ok=True)
-    return init_policy_checkpoint(path, family=FAMILY, obs_dim=env.observation_space.shape[0],
-                                  act_dim=space.shape[0], param_dim=family.param_dim, seed=seed,
-                                  action_low=space.low.tolist(), action_high=space.high.tolist())
+    return init_policy_checkpoint(
+        path,
+        family=FAMILY,
+        obs_dim=env.observation_space.shape[0],
+        act_dim=space.shape[0],
+        param_dim=family.param_dim,
+        seed=seed,
+        action_low=space.low.tolist(),
+        action_high=space.high.tolist(),
+    )
 
 
-def build_committee(directory: Path, representatives: Sequence[float] = (0.5, 1.5, 2.5), epsilon: float = 0.5,
-                    seed: int = 0) -> Path:
+def build_committee(
+    directory: Path, representatives: Sequence[float] = (0.5, 1.5, 2.5), epsilon: float = 0.5, seed: int = 0
+) -> Path:
     """Write committee.yaml and one checkpoint per member into ``directory``; returns the directory."""
     family = get_family(FAMILY)
     tasks = [TaskEntry(task_id=t.task_id, params=t.params, split="train") for t in family.tasks("train")]

@@ -38,10 +38,37 @@ def run_cli(name: str, *args: str, timeout_s: float = 120) -> str:
 def committee(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """pacman-train on the three tasks: K=2 by gradient coverage of their MiniLM embeddings."""
     out = tmp_path_factory.mktemp("mw3") / "committee"
-    summary = json.loads(run_cli(
-        "pacman-train", "--family", "metaworld_mt50", "--tasks", ",".join(TASKS), "--k", "2", "--epsilon", "0.06",
-        "--method", "gradient", "--steps", "500", "--learning-starts", "100", "--batch-size", "32",
-        "--hidden", "32,32", "--threads", "1", "--device", "auto", "--out", str(out), "--no-progress", "--json"))
+    summary = json.loads(
+        run_cli(
+            "pacman-train",
+            "--family",
+            "metaworld_mt50",
+            "--tasks",
+            ",".join(TASKS),
+            "--k",
+            "2",
+            "--epsilon",
+            "0.06",
+            "--method",
+            "gradient",
+            "--steps",
+            "500",
+            "--learning-starts",
+            "100",
+            "--batch-size",
+            "32",
+            "--hidden",
+            "32,32",
+            "--threads",
+            "1",
+            "--device",
+            "auto",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--json",
+        )
+    )
     assert summary["coverage"] == 1.0 and summary["uncovered"] == []
     assert all(0.0 <= m["recent_success"] <= 1.0 for m in summary["members"])  # success tracked while training
     return out
@@ -62,8 +89,19 @@ def test_cover_and_training_log(committee: Path) -> None:
 
 
 def test_eval_reports_success_rates(committee: Path) -> None:
-    doc = json.loads(run_cli("pacman-eval", "--committee", str(committee), "--tasks", ",".join(TASKS),
-                             "--episodes", "1", "--json", "--no-progress"))
+    doc = json.loads(
+        run_cli(
+            "pacman-eval",
+            "--committee",
+            str(committee),
+            "--tasks",
+            ",".join(TASKS),
+            "--episodes",
+            "1",
+            "--json",
+            "--no-progress",
+        )
+    )
     assert [t["task_id"] for t in doc["tasks"]] == TASKS
     manifest = load_manifest(committee)
     for t in doc["tasks"]:
@@ -77,25 +115,39 @@ def test_eval_reports_success_rates(committee: Path) -> None:
 def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> None:
     manifest = load_manifest(committee)
     reach = next(m.index for m in manifest.members if "reach-v3" in m.tasks)
-    params = write_params(tmp_path / "metaworld.yaml", committee, task_id="reach-v3", k=manifest.k,
-                          sim={"family": "metaworld_mt50", "seed": 0, "action_timeout": 1.0})
+    params = write_params(
+        tmp_path / "metaworld.yaml",
+        committee,
+        task_id="reach-v3",
+        k=manifest.k,
+        sim={"family": "metaworld_mt50", "seed": 0, "action_timeout": 1.0},
+    )
     probe = Probe()
     joints: list[JointState] = []
     probe.node.create_subscription(JointState, JOINT_STATES_TOPIC, joints.append, RECORD)
     graph = Graph(params)
     try:
-        first = wait_until(lambda: next((s for s in probe.selections if s.task_id == "reach-v3"), None), 60,
-                           "the start-up selection of reach-v3")
+        first = wait_until(
+            lambda: next((s for s in probe.selections if s.task_id == "reach-v3"), None),
+            60,
+            "the start-up selection of reach-v3",
+        )
         assert first.member == reach
         # Both streams recorded: the probe's observation reader may match after the policy's, so actions alone
         # do not say that an observation before the switch is on record.
-        wait_until(lambda: probe.observations and any(a.member == reach for a in probe.actions), 30,
-                   "observations, and actions from the reach member")
+        wait_until(
+            lambda: probe.observations and any(a.member == reach for a in probe.actions),
+            30,
+            "observations, and actions from the reach member",
+        )
         mark_obs, mark_joints = len(probe.observations), len(joints)
 
         probe.publish_task(description=DESCRIPTION)
-        sel = wait_until(lambda: next((s for s in probe.selections if s.sequence > first.sequence), None), 60,
-                         "a selection for the description (the selector loads MiniLM)")
+        sel = wait_until(
+            lambda: next((s for s in probe.selections if s.sequence > first.sequence), None),
+            60,
+            "a selection for the description (the selector loads MiniLM)",
+        )
         assert sel.task_id == "drawer-open-v3"
         embedding = np.array(sel.parameters)
         assert embedding.shape == (384,)
@@ -105,8 +157,11 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
         assert "drawer-open-v3" in manifest.members[sel.member].tasks and sel.member != reach
 
         # the sim swapped the MuJoCo model: a fresh episode whose joint states carry the drawer's slide joint
-        result = wait_until(lambda: next((e for e in probe.episodes if e.task_id == "drawer-open-v3"), None), 60,
-                            "a finished drawer-open-v3 episode")
+        result = wait_until(
+            lambda: next((e for e in probe.episodes if e.task_id == "drawer-open-v3"), None),
+            60,
+            "a finished drawer-open-v3 episode",
+        )
         assert result.member == sel.member and result.length == 500 and result.success in (True, False)
         assert "goal_slidey" in joints[-1].name and all("goal_slidey" not in j.name for j in joints[:mark_joints])
         after = probe.observations[mark_obs:]

@@ -40,8 +40,12 @@ FAMILY_NAMES = [
     "halfcheetah_vel",
     "humanoid_dir",
     "metaworld_mt50",
-    pytest.param("metaworld_mt50_phi3", marks=pytest.mark.skipif(
-        not default_phi3_path().is_file(), reason=f"official embeddings not found at {default_phi3_path()}")),
+    pytest.param(
+        "metaworld_mt50_phi3",
+        marks=pytest.mark.skipif(
+            not default_phi3_path().is_file(), reason=f"official embeddings not found at {default_phi3_path()}"
+        ),
+    ),
 ]
 SIM_FAMILY_NAMES = ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50"]  # one simulator each
 

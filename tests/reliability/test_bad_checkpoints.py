@@ -182,12 +182,16 @@ def real_dims() -> dict[str, tuple[int, int, int]]:
     return dims
 
 
-@pytest.mark.parametrize("written, expected", [
-    (w, e) for w in ("halfcheetah_vel", "humanoid_dir", "metaworld_mt50")
-    for e in ("halfcheetah_vel", "humanoid_dir", "metaworld_mt50") if w != e
-])
-def test_a_member_of_another_family_is_refused(written: str, expected: str, real_dims: dict,
-                                               tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "written, expected",
+    [
+        (w, e)
+        for w in ("halfcheetah_vel", "humanoid_dir", "metaworld_mt50")
+        for e in ("halfcheetah_vel", "humanoid_dir", "metaworld_mt50")
+        if w != e
+    ],
+)
+def test_a_member_of_another_family_is_refused(written: str, expected: str, real_dims: dict, tmp_path: Path) -> None:
     obs, act, par = real_dims[written]
     path = init_policy_checkpoint(tmp_path / "other.safetensors", family=written, obs_dim=obs, act_dim=act,
                                   param_dim=par, hidden=(8,))  # fmt: skip
@@ -202,15 +206,18 @@ def test_a_member_of_another_family_is_refused(written: str, expected: str, real
 def _set(key: str, value: object) -> Callable[[dict], None]:
     def change(meta: dict) -> None:
         meta[key] = value
+
     return change
 
 
 def _resize(dim_key: str, n: int, *vector_keys: str) -> Callable[[dict], None]:
     """A dimension that disagrees with the tensors, with its own vectors made consistent to get past them."""
+
     def change(meta: dict) -> None:
         meta[dim_key] = n
         for key in vector_keys:
             meta[key] = [meta[key][0]] * n
+
     return change
 
 
@@ -285,6 +292,7 @@ def _with_tensor(name: str, make: Callable[[np.ndarray], np.ndarray | None]) -> 
         else:
             out[name] = new
         return out
+
     return change
 
 
@@ -293,14 +301,17 @@ def _poison(value: float) -> Callable[[np.ndarray], np.ndarray]:
         out = t.copy()
         out.flat[3] = value
         return out
+
     return make
 
 
 # name -> (change to the tensors, words); the stored sha256 is recomputed with the loader's own function,
 # so that only this change is under test
 BAD_TENSORS: dict[str, tuple[Callable[[dict], dict], tuple[str, ...]]] = {
-    "wrong shape": (_with_tensor("actor.hidden.0.weight", lambda t: np.zeros((OBS + PAR, 17), np.float32)),
-                    ("has shape",)),
+    "wrong shape": (
+        _with_tensor("actor.hidden.0.weight", lambda t: np.zeros((OBS + PAR, 17), np.float32)),
+        ("has shape",),
+    ),
     "transposed": (_with_tensor("actor.mean.weight", lambda t: np.ascontiguousarray(t.T)), ("has shape",)),
     "missing tensor": (_with_tensor("actor.log_std.bias", lambda t: None), ("missing",)),
     "float64": (_with_tensor("actor.mean.bias", lambda t: t.astype(np.float64)), ("float32",)),

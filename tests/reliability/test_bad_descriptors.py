@@ -59,20 +59,28 @@ def bad_params(family: TaskFamily) -> st.SearchStrategy[np.ndarray]:
         return out
 
     index = st.integers(0, d - 1)
-    wrong_length = (st.integers(1, d + 8) | st.just(2 * d)).filter(lambda n: n != d).flatmap(
-        lambda n: arrays(np.float64, n, elements=st.floats(-2.0, 2.0), fill=st.just(0.5)))
+    wrong_length = (
+        (st.integers(1, d + 8) | st.just(2 * d))
+        .filter(lambda n: n != d)
+        .flatmap(lambda n: arrays(np.float64, n, elements=st.floats(-2.0, 2.0), fill=st.just(0.5)))
+    )
     very_long = st.sampled_from([10 * d + 1, 100_000]).map(lambda n: np.full(n, 0.5))
     non_finite = st.tuples(index, st.sampled_from(NON_FINITE)).map(with_value)
     # Bounds one part in a million past the range, not exclude_min/max: next to 0.0 those are subnormal, which
     # flush to zero once a SAC learner in the same process has turned on torch's flush_denormal.
-    beyond = (st.floats(min_value=high + 1e-6 * max(1.0, abs(high)))
-              | st.floats(max_value=low - 1e-6 * max(1.0, abs(low)))
-              | st.sampled_from([1e300, -1e300, np.finfo(np.float64).max, -np.finfo(np.float64).max]))
+    beyond = (
+        st.floats(min_value=high + 1e-6 * max(1.0, abs(high)))
+        | st.floats(max_value=low - 1e-6 * max(1.0, abs(low)))
+        | st.sampled_from([1e300, -1e300, np.finfo(np.float64).max, -np.finfo(np.float64).max])
+    )
     out_of_range = st.tuples(index, beyond).map(with_value)
     choices = [wrong_length, very_long, non_finite, out_of_range]
     if family.name == "humanoid_dir":  # in range, but not (cos a, sin a)
-        choices.append(arrays(np.float64, 2, elements=st.floats(-1.0, 1.0)).filter(
-            lambda v: abs(float(np.linalg.norm(v)) - 1.0) > 2e-3))
+        choices.append(
+            arrays(np.float64, 2, elements=st.floats(-1.0, 1.0)).filter(
+                lambda v: abs(float(np.linalg.norm(v)) - 1.0) > 2e-3
+            )
+        )
     return st.one_of(choices)
 
 
@@ -81,7 +89,8 @@ def bad_ids(family: TaskFamily) -> st.SearchStrategy[str]:
     known = {t.task_id for t in family.tasks("all")}
     prefix = ID_PREFIX.get(family.name)
     free = st.text(min_size=1, max_size=80).filter(
-        lambda s: s not in known and not (prefix is not None and s.startswith(prefix)))
+        lambda s: s not in known and not (prefix is not None and s.startswith(prefix))
+    )
     return st.sampled_from(NEAR_MISS_IDS[family.name]) | free
 
 
@@ -163,11 +172,18 @@ NEW_PARAMS = {  # valid parameters of no known task: resolve() builds a new Task
 }
 
 
-@pytest.mark.parametrize("name, with_params", [
-    ("halfcheetah_vel", True), ("humanoid_dir", True), ("metaworld_mt50", True), ("metaworld_mt50", False),
-])
-def test_a_one_megabyte_description_is_refused_before_embedding(name: str, with_params: bool,
-                                                                no_text_model: None) -> None:
+@pytest.mark.parametrize(
+    "name, with_params",
+    [
+        ("halfcheetah_vel", True),
+        ("humanoid_dir", True),
+        ("metaworld_mt50", True),
+        ("metaworld_mt50", False),
+    ],
+)
+def test_a_one_megabyte_description_is_refused_before_embedding(
+    name: str, with_params: bool, no_text_model: None
+) -> None:
     family = get_family(name)
     descriptor: dict = {"description": "x" * ONE_MB}
     if with_params:
@@ -196,8 +212,9 @@ def test_ragged_theta_gets_the_usual_reason() -> None:
         select_member(RAGGED, get_family("humanoid_dir").params_matrix()[:3], 0.5)  # type: ignore[arg-type]
 
 
-def test_a_flood_of_bad_descriptors_is_refused_fast_and_holds_no_memory(family: TaskFamily,
-                                                                         no_text_model: None) -> None:
+def test_a_flood_of_bad_descriptors_is_refused_fast_and_holds_no_memory(
+    family: TaskFamily, no_text_model: None
+) -> None:
     """The graph must take 1,000 descriptors a second while it controls: the core refusal is far below that."""
     d = family.param_dim
     flood = [{"task_id": "no-such-task"}, {"params": np.full(d + 1, 0.5)}, {"params": np.full(d, math.nan)},
@@ -236,15 +253,29 @@ def family_manifest(family: TaskFamily) -> Manifest:
 
 def bad_thetas(d: int) -> st.SearchStrategy[object]:
     """What select() may be handed: wrong shapes, non-finite values and things that are not numbers at all."""
-    wrong_length = st.integers(0, 2 * d + 2).filter(lambda n: n != d).flatmap(
-        lambda n: arrays(np.float64, n, elements=st.floats(-2.0, 2.0)))
+    wrong_length = (
+        st.integers(0, 2 * d + 2)
+        .filter(lambda n: n != d)
+        .flatmap(lambda n: arrays(np.float64, n, elements=st.floats(-2.0, 2.0)))
+    )
     wrong_rank = st.sampled_from([np.zeros(()), np.zeros((1, d)), np.zeros((d, 1)), np.zeros((2, d))])
     non_finite = st.tuples(st.integers(0, d - 1), st.sampled_from(NON_FINITE)).map(
-        lambda iv: np.where(np.arange(d) == iv[0], iv[1], 0.0))
-    not_numbers = st.sampled_from([
-        None, "abc", "0.5", {"theta": [0.5]}, ["0.5"] * d, [None] * d, np.zeros(d, dtype=bool),
-        np.zeros(d, dtype=complex), np.array([object()] * d, dtype=object), b"\x00" * 8,
-    ])
+        lambda iv: np.where(np.arange(d) == iv[0], iv[1], 0.0)
+    )
+    not_numbers = st.sampled_from(
+        [
+            None,
+            "abc",
+            "0.5",
+            {"theta": [0.5]},
+            ["0.5"] * d,
+            [None] * d,
+            np.zeros(d, dtype=bool),
+            np.zeros(d, dtype=complex),
+            np.array([object()] * d, dtype=object),
+            b"\x00" * 8,
+        ]
+    )
     return st.one_of(wrong_length, wrong_rank, non_finite, not_numbers)
 
 
@@ -299,7 +330,8 @@ BAD_TASKS = {
 def bad_tasks(family: TaskFamily) -> st.SearchStrategy[object]:
     """Tasks with bad params, tasks of other families, unknown Meta-World ids and things that are not tasks."""
     with_bad_params = st.tuples(st.sampled_from(["", family.tasks()[0].task_id, "x"]), bad_params(family)).map(
-        lambda ip: Task(ip[0], ip[1]))
+        lambda ip: Task(ip[0], ip[1])
+    )
     others = [get_family(n).tasks()[0] for n in BAD_TASKS if n != family.name]
     not_tasks = [None, family.tasks()[0].task_id, {"task_id": family.tasks()[0].task_id}, family.tasks()[0].params]
     choices = [with_bad_params, st.sampled_from(others + not_tasks)]
@@ -330,7 +362,6 @@ def test_generated_bad_tasks_are_refused_and_the_running_episode_is_untouched(li
     check()
 
 
-
 def test_after_bad_tasks_the_env_steps_exactly_like_one_that_never_saw_them(sim_family_name: str) -> None:
     """The next steps and the next reset (goal sampling included) are bit-identical to an untouched twin."""
     probed, twin = make_env(sim_family_name, seed=11), make_env(sim_family_name, seed=11)
@@ -358,10 +389,13 @@ def test_after_bad_tasks_the_env_steps_exactly_like_one_that_never_saw_them(sim_
     twin.close()
 
 
-@pytest.mark.parametrize("name, task", [
-    ("halfcheetah_vel", Task("vel_1.000", [2.5])),
-    ("humanoid_dir", Task("dir_000", [0.0, 1.0])),
-])
+@pytest.mark.parametrize(
+    "name, task",
+    [
+        ("halfcheetah_vel", Task("vel_1.000", [2.5])),
+        ("humanoid_dir", Task("dir_000", [0.0, 1.0])),
+    ],
+)
 def test_a_task_whose_id_and_params_disagree_is_refused(name: str, task: Task) -> None:
     env = make_env(name, seed=0)
     try:

@@ -52,8 +52,15 @@ def committee_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("template") / "committee"
     for member in manifest.members:
         member.checkpoint = f"members/{member.name}.safetensors"
-        path = init_policy_checkpoint(directory / member.checkpoint, family=family.name, obs_dim=17, act_dim=6,
-                                      param_dim=1, seed=member.index, hidden=(8,))
+        path = init_policy_checkpoint(
+            directory / member.checkpoint,
+            family=family.name,
+            obs_dim=17,
+            act_dim=6,
+            param_dim=1,
+            seed=member.index,
+            hidden=(8,),
+        )
         member.sha256 = sha256_file(path)
     write_manifest(directory, manifest)
     load_manifest(directory)  # the starting point is valid
@@ -103,6 +110,7 @@ def _set(*path_and_value: object) -> Callable[[dict], None]:
         for key in path[:-1]:
             node = node[key]  # type: ignore[index]
         node[path[-1]] = value  # type: ignore[index]
+
     return change
 
 
@@ -112,6 +120,7 @@ def _delete(*path: object) -> Callable[[dict], None]:
         for key in path[:-1]:
             node = node[key]  # type: ignore[index]
         del node[path[-1]]  # type: ignore[arg-type]
+
     return change
 
 
@@ -133,14 +142,29 @@ def _move_task(doc: dict) -> None:
     doc["members"][0]["tasks"].append(far)
 
 
-REQUIRED_TOP = ["format", "family", "norm", "epsilon", "k", "method", "seed", "param_dim", "members", "tasks",
-                "coverage"]
+REQUIRED_TOP = [
+    "format",
+    "family",
+    "norm",
+    "epsilon",
+    "k",
+    "method",
+    "seed",
+    "param_dim",
+    "members",
+    "tasks",
+    "coverage",
+]
 BAD_FIELDS: dict[str, tuple[Callable[[dict], None], tuple[str, ...]]] = {
     **{f"missing {key}": (_delete(key), (f"'{key}'",)) for key in REQUIRED_TOP},
-    **{f"missing members[1].{key}": (_delete("members", 1, key), (f"members[1].{key}",))
-       for key in ("index", "name", "representative", "tasks")},
-    **{f"missing tasks[2].{key}": (_delete("tasks", 2, key), (f"tasks[2].{key}",))
-       for key in ("task_id", "split", "params")},
+    **{
+        f"missing members[1].{key}": (_delete("members", 1, key), (f"members[1].{key}",))
+        for key in ("index", "name", "representative", "tasks")
+    },
+    **{
+        f"missing tasks[2].{key}": (_delete("tasks", 2, key), (f"tasks[2].{key}",))
+        for key in ("task_id", "split", "params")
+    },
     "k bigger than the members": (_set("k", 4), ("k=4",)),
     "k smaller than the members": (_set("k", 2), ("k=2",)),
     "a member missing for k": (_drop_member, ("k=3",)),
@@ -192,14 +216,17 @@ def test_malformed_or_lying_fields_are_refused_with_the_field(case: str, committ
     refused(committee, *words)
 
 
-@pytest.mark.parametrize("text, words", [
-    (b"", ("expected a mapping",)),
-    (b"- just\n- a list\n", ("expected a mapping",)),
-    (b"'a scalar'\n", ("expected a mapping",)),
-    (b"\xff\xfe\x00garbage", ("not readable YAML",)),
-    (b"members: [unclosed\n", ("not readable YAML",)),
-    (b"k: 1\nk: 2\n\tbad: indentation\n", ("not readable YAML",)),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        (b"", ("expected a mapping",)),
+        (b"- just\n- a list\n", ("expected a mapping",)),
+        (b"'a scalar'\n", ("expected a mapping",)),
+        (b"\xff\xfe\x00garbage", ("not readable YAML",)),
+        (b"members: [unclosed\n", ("not readable YAML",)),
+        (b"k: 1\nk: 2\n\tbad: indentation\n", ("not readable YAML",)),
+    ],
+)
 def test_unparseable_files_are_refused(text: bytes, words: tuple[str, ...], committee: Path) -> None:
     (committee / MANIFEST_NAME).write_bytes(text)
     refused(committee, *words)
@@ -268,9 +295,15 @@ def test_generated_damage_is_refused_or_loads_a_consistent_committee(committee: 
     check()
 
 
-@pytest.mark.parametrize("place", [
-    ("epsilon",), ("coverage",), ("members", 0, "representative"), ("tasks", 0, "params"),
-])
+@pytest.mark.parametrize(
+    "place",
+    [
+        ("epsilon",),
+        ("coverage",),
+        ("members", 0, "representative"),
+        ("tasks", 0, "params"),
+    ],
+)
 def test_integers_beyond_float_range_are_refused(place: tuple, committee: Path) -> None:
     doc = read_doc(committee)
     huge = 10**400
@@ -291,8 +324,9 @@ PYTHON_TAGS = [
 
 @pytest.mark.parametrize("tag", PYTHON_TAGS)
 @pytest.mark.parametrize("where", ["document", "family", "member name", "epsilon"])
-def test_yaml_python_tags_are_refused_and_never_run(tag: str, where: str, committee: Path, marker: Path,
-                                                    tmp_path: Path) -> None:
+def test_yaml_python_tags_are_refused_and_never_run(
+    tag: str, where: str, committee: Path, marker: Path, tmp_path: Path
+) -> None:
     if "apply" in tag:  # the payload is live: PyYAML's unsafe loader runs it
         canary = tmp_path / "canary"
         yaml.unsafe_load(tag.format(marker=canary))
@@ -338,8 +372,9 @@ def test_a_yaml_alias_bomb_in_a_checked_field_gets_a_bounded_reason(committee: P
     assert len(str(err)) < 10_000
 
 
-def test_a_pickled_sidecar_is_refused_and_never_runs(wide_committee: Path, marker: Path, payload: type,
-                                                     tmp_path: Path) -> None:
+def test_a_pickled_sidecar_is_refused_and_never_runs(
+    wide_committee: Path, marker: Path, payload: type, tmp_path: Path
+) -> None:
     def pickled(armed: object) -> bytes:
         buf = io.BytesIO()
         np.savez(buf, representatives=np.array([armed], dtype=object), task_params=np.zeros((10, 20)))
@@ -357,8 +392,9 @@ def test_a_pickled_sidecar_is_refused_and_never_runs(wide_committee: Path, marke
     assert not marker.exists()
 
 
-def test_a_member_file_that_is_a_pickle_passes_the_hash_but_never_loads(committee: Path, marker: Path,
-                                                                        payload: type) -> None:
+def test_a_member_file_that_is_a_pickle_passes_the_hash_but_never_loads(
+    committee: Path, marker: Path, payload: type
+) -> None:
     """A manifest can only vouch for bytes; the checkpoint loader is what refuses them."""
     member_file = committee / "members" / "member_2.safetensors"
     member_file.write_bytes(pickle.dumps({"actor.mean.weight": payload(marker)}))

@@ -24,8 +24,18 @@ from tests.graph.tiny_committee import member_checkpoint
 
 
 def policy_command(committee: Path, *parameters: str) -> list[str]:
-    args = [sys.executable, "-m", "pacman_ros.nodes.policy", "--ros-args", "-r", "__node:=pacman_policy_0",
-            "-p", f"committee:={committee}", "-p", "member:=0"]
+    args = [
+        sys.executable,
+        "-m",
+        "pacman_ros.nodes.policy",
+        "--ros-args",
+        "-r",
+        "__node:=pacman_policy_0",
+        "-p",
+        f"committee:={committee}",
+        "-p",
+        "member:=0",
+    ]
     for parameter in parameters:
         args += ["-p", parameter]
     return args
@@ -43,15 +53,26 @@ def places(committee: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[st
     (outside / "link_in.safetensors").symlink_to(good)
     (committee / "updates" / "dir_link").symlink_to(outside, target_is_directory=True)
     climb = os.path.relpath(stray, committee)  # ../..../outside/stray.safetensors
-    return {"committee": committee, "extra": extra, "outside": outside, "good": good, "stray": stray,
-            "climb": Path(climb)}
+    return {
+        "committee": committee,
+        "extra": extra,
+        "outside": outside,
+        "good": good,
+        "stray": stray,
+        "climb": Path(climb),
+    }
 
 
 @pytest.fixture(scope="module")
 def policy(places: dict[str, Path], probe: Probe) -> Iterator[subprocess.Popen[str]]:
     process = subprocess.Popen(
         policy_command(places["committee"], f"allowed_checkpoint_dirs:=['{places['committee']}', '{places['extra']}']"),
-        cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+    )
     try:
         probe.parameter_client("pacman_policy_0", timeout_s=60)
         yield process
@@ -67,16 +88,19 @@ def sha_in_status(probe: Probe) -> str:
     return wait_until(lambda: probe.status("pacman_policy_0", after=mark), 5, "a policy status")["sha256"]
 
 
-@pytest.mark.parametrize("offered, why", [
-    ("{outside}/stray.safetensors", "a file outside every allowed directory"),
-    ("{committee}/updates/link_out.safetensors", "a symlink inside that points outside"),
-    ("{committee}/updates/dir_link/stray.safetensors", "a symlinked directory inside that leads outside"),
-    ("{committee}/{climb}", "'..' out of the committee directory"),
-    ("{climb}", "a relative path (taken relative to the committee) that climbs out"),
-])
-def test_a_checkpoint_outside_the_allowed_directories_is_refused(policy: subprocess.Popen[str], probe: Probe,
-                                                                 places: dict[str, Path], offered: str,
-                                                                 why: str) -> None:
+@pytest.mark.parametrize(
+    "offered, why",
+    [
+        ("{outside}/stray.safetensors", "a file outside every allowed directory"),
+        ("{committee}/updates/link_out.safetensors", "a symlink inside that points outside"),
+        ("{committee}/updates/dir_link/stray.safetensors", "a symlinked directory inside that leads outside"),
+        ("{committee}/{climb}", "'..' out of the committee directory"),
+        ("{climb}", "a relative path (taken relative to the committee) that climbs out"),
+    ],
+)
+def test_a_checkpoint_outside_the_allowed_directories_is_refused(
+    policy: subprocess.Popen[str], probe: Probe, places: dict[str, Path], offered: str, why: str
+) -> None:
     before = sha_in_status(probe)
     path = offered.format(**{k: str(v) for k, v in places.items()})
     result = probe.set_checkpoint(0, path)
@@ -85,20 +109,36 @@ def test_a_checkpoint_outside_the_allowed_directories_is_refused(policy: subproc
     assert sha_in_status(probe) == before and policy.poll() is None  # the old weights keep acting
 
 
-@pytest.mark.parametrize("offered", ["{committee}/updates/good.safetensors", "updates/good.safetensors",
-                                     "{extra}/extra.safetensors", "{outside}/link_in.safetensors"])
-def test_a_checkpoint_in_an_allowed_directory_is_taken(policy: subprocess.Popen[str], probe: Probe,
-                                                       places: dict[str, Path], offered: str) -> None:
+@pytest.mark.parametrize(
+    "offered",
+    [
+        "{committee}/updates/good.safetensors",
+        "updates/good.safetensors",
+        "{extra}/extra.safetensors",
+        "{outside}/link_in.safetensors",
+    ],
+)
+def test_a_checkpoint_in_an_allowed_directory_is_taken(
+    policy: subprocess.Popen[str], probe: Probe, places: dict[str, Path], offered: str
+) -> None:
     path = offered.format(**{k: str(v) for k, v in places.items()})
     result = probe.set_checkpoint(0, path)
     assert result.successful, result.reason
     resolved = Path(path if os.path.isabs(path) else places["committee"] / path).resolve()
-    wait_until(lambda: (probe.status("pacman_policy_0") or {}).get("checkpoint") == str(resolved), 10,
-               f"the policy to report {resolved}")
+    wait_until(
+        lambda: (probe.status("pacman_policy_0") or {}).get("checkpoint") == str(resolved),
+        10,
+        f"the policy to report {resolved}",
+    )
 
 
 def test_the_start_up_checkpoint_obeys_the_same_rule(places: dict[str, Path]) -> None:
-    run = subprocess.run(policy_command(places["committee"], f"checkpoint:={places['stray']}"), cwd=REPO,
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        policy_command(places["committee"], f"checkpoint:={places['stray']}"),
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 2, run.stdout + run.stderr  # a configuration error: the launcher does not restart it
     assert "outside the allowed checkpoint directories" in run.stdout + run.stderr

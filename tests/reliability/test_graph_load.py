@@ -36,8 +36,12 @@ RSS_SLACK_MB = 25.0  # growth allowed per node: allocator and DDS history warm-u
 
 @pytest.fixture(scope="module")
 def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Probe) -> Iterator[Graph]:
-    params = write_params(tmp_path_factory.mktemp("load") / "graph.yaml", committee, task_id="vel_1.500",
-                          sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5})
+    params = write_params(
+        tmp_path_factory.mktemp("load") / "graph.yaml",
+        committee,
+        task_id="vel_1.500",
+        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5},
+    )
     with serving_graph(params, probe) as g:
         probe.wait_all_reporting(what=f"\n{g.output()}")
         yield g
@@ -51,12 +55,33 @@ def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(grap
     sim_before = probe.status("pacman_sim")
     selector_before = probe.status("pacman_selector")
 
-    flood = subprocess.Popen([sys.executable, "-m", "tests.support.flood", "--rate", str(FLOOD_RATE),
-                              "--seconds", str(FLOOD_S), "--targets", "1.2", "1.5", "1.8", "--final", "1.6"],
-                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    flood = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "tests.support.flood",
+            "--rate",
+            str(FLOOD_RATE),
+            "--seconds",
+            str(FLOOD_S),
+            "--targets",
+            "1.2",
+            "1.5",
+            "1.8",
+            "--final",
+            "1.6",
+        ],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
-        wait_until(lambda: probe.selections and probe.selections[-1].task_id in ("vel_1.200", "vel_1.800"), 30,
-                   "the flood to reach the selector")
+        wait_until(
+            lambda: probe.selections and probe.selections[-1].task_id in ("vel_1.200", "vel_1.800"),
+            30,
+            "the flood to reach the selector",
+        )
         during_rate = probe.sim_rate(FLOOD_S - 3.0)
         out, err = flood.communicate(timeout=60)
     finally:
@@ -65,16 +90,21 @@ def test_a_descriptor_flood_leaves_control_rate_memory_and_selection_intact(grap
     sent = json.loads(out.splitlines()[-1])
     assert sent["rate"] > 0.9 * FLOOD_RATE, sent  # the flood really was 1,000 per second
 
-    selection = wait_until(lambda: probe.selections[-1].task_id == "vel_1.600" and probe.selections[-1], 20,
-                           "the last descriptor's selection")
+    selection = wait_until(
+        lambda: probe.selections[-1].task_id == "vel_1.600" and probe.selections[-1],
+        20,
+        "the last descriptor's selection",
+    )
     assert selection.member == 1 and selection.covered
     after_rate = probe.sim_rate(2.0)
     after_rss = {name: rss_mb(pids[name]) for name in GRAPH_NODES}
     sim_after = probe.status("pacman_sim")
     selector_after = probe.status("pacman_selector")
-    report = (f"rate {before_rate:.1f} -> {during_rate:.1f} (flood) -> {after_rate:.1f} steps/s; "
-              f"rss MB {before_rss} -> {after_rss}; sim {sim_before} -> {sim_after}; "
-              f"selector {selector_before} -> {selector_after}")
+    report = (
+        f"rate {before_rate:.1f} -> {during_rate:.1f} (flood) -> {after_rate:.1f} steps/s; "
+        f"rss MB {before_rss} -> {after_rss}; sim {sim_before} -> {sim_after}; "
+        f"selector {selector_before} -> {selector_after}"
+    )
     print(report)
 
     assert graph.pids() == pids and all(alive(pid) for pid in pids.values()), graph.output()[-3000:]

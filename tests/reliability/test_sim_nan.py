@@ -23,6 +23,7 @@ W = mujoco.mjtWarning
 def _qvel(value: float) -> Callable[[mujoco.MjData], None]:
     def corrupt(data: mujoco.MjData) -> None:
         data.qvel[:] = value
+
     return corrupt
 
 
@@ -42,9 +43,9 @@ NAN_REWARD = {("halfcheetah_vel", "qpos NaN")}
 
 
 @pytest.mark.parametrize("case", sorted(CORRUPTIONS))
-def test_a_bad_state_never_crashes_the_step_and_mujoco_detects_it(sim_family_name: str, case: str,
-                                                                  mujoco_log_here: Path,
-                                                                  start_episode: Callable) -> None:
+def test_a_bad_state_never_crashes_the_step_and_mujoco_detects_it(
+    sim_family_name: str, case: str, mujoco_log_here: Path, start_episode: Callable
+) -> None:
     corrupt, warning = CORRUPTIONS[case]
     env = start_episode(sim_family_name, 0, 5)
     data = env.unwrapped.data
@@ -61,8 +62,9 @@ def test_a_bad_state_never_crashes_the_step_and_mujoco_detects_it(sim_family_nam
 
 
 @pytest.mark.parametrize("case", sorted(CORRUPTIONS))
-def test_a_bad_state_ends_the_episode(sim_family_name: str, case: str, mujoco_log_here: Path,
-                                      start_episode: Callable) -> None:
+def test_a_bad_state_ends_the_episode(
+    sim_family_name: str, case: str, mujoco_log_here: Path, start_episode: Callable
+) -> None:
     corrupt, _ = CORRUPTIONS[case]
     env = start_episode(sim_family_name, 0, 5)
     corrupt(env.unwrapped.data)

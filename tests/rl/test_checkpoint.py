@@ -27,8 +27,15 @@ OBS, ACT, PAR = 17, 6, 1
 
 @pytest.fixture()
 def ckpt(tmp_path: Path) -> Path:
-    return init_policy_checkpoint(tmp_path / "m.safetensors", family="halfcheetah_vel", obs_dim=OBS,
-                                  act_dim=ACT, param_dim=PAR, seed=3, hidden=(32, 32))
+    return init_policy_checkpoint(
+        tmp_path / "m.safetensors",
+        family="halfcheetah_vel",
+        obs_dim=OBS,
+        act_dim=ACT,
+        param_dim=PAR,
+        seed=3,
+        hidden=(32, 32),
+    )
 
 
 def test_round_trip_identical_actions(ckpt: Path, tmp_path: Path) -> None:
@@ -55,11 +62,24 @@ def test_numpy_policy_matches_torch_actor(tmp_path: Path) -> None:
     log_alpha = torch.zeros(k)
     obs_mean, obs_std = np.array([0.1, 0.2, -0.3, 0.0]), np.array([1.0, 2.0, 0.5, 3.0])
     par_mean, par_std = np.array([1.5, 0.0]), np.array([0.8, 1.0])
-    meta = CheckpointMeta("toy", 4, 2, 2, hidden, 123, tuple(obs_mean), tuple(obs_std), tuple(par_mean),
-                          tuple(par_std), (-2.0, -1.0), (2.0, 0.5))
+    meta = CheckpointMeta(
+        "toy",
+        4,
+        2,
+        2,
+        hidden,
+        123,
+        tuple(obs_mean),
+        tuple(obs_std),
+        tuple(par_mean),
+        tuple(par_std),
+        (-2.0, -1.0),
+        (2.0, 0.5),
+    )
     obs, params = np.random.default_rng(1).normal(size=(10, 4)), np.random.default_rng(2).normal(size=(10, 2))
-    x = torch.tensor(np.concatenate([(obs - obs_mean) / obs_std, (params - par_mean) / par_std], 1),
-                     dtype=torch.float32)
+    x = torch.tensor(
+        np.concatenate([(obs - obs_mean) / obs_std, (params - par_mean) / par_std], 1), dtype=torch.float32
+    )
     with torch.no_grad():
         want = actor.deterministic(x.expand(k, -1, -1)).numpy()
     for m in range(k):
@@ -67,7 +87,11 @@ def test_numpy_policy_matches_torch_actor(tmp_path: Path) -> None:
         got = load_policy(path).act(obs, params)
         np.testing.assert_allclose(got, want[m], atol=1e-5)
     # training state survives a round trip into a fresh ensemble slot
-    actor2, critic2, target2 = EnsembleActor(k, 6, 2, hidden, low, high), EnsembleTwinCritic(k, 8, hidden), EnsembleTwinCritic(k, 8, hidden)
+    actor2, critic2, target2 = (
+        EnsembleActor(k, 6, 2, hidden, low, high),
+        EnsembleTwinCritic(k, 8, hidden),
+        EnsembleTwinCritic(k, 8, hidden),
+    )
     log_alpha2 = torch.ones(k)
     _, tensors, _ = read_checkpoint(tmp_path / "m1.safetensors")
     load_member_into(tensors, 2, actor2, critic2, target2, log_alpha2)
@@ -76,14 +100,17 @@ def test_numpy_policy_matches_torch_actor(tmp_path: Path) -> None:
         np.testing.assert_array_equal(back[name], value, err_msg=name)
 
 
-@pytest.mark.parametrize("damage, message", [
-    (lambda b: b"", "empty"),
-    (lambda b: b[:5], "truncated"),
-    (lambda b: b[: len(b) // 2], "truncated"),
-    (lambda b: b[:-7], "truncated"),
-    (lambda b: np.random.default_rng(0).bytes(len(b)), "not a safetensors file"),
-    (lambda b: b[:-40] + bytes(x ^ 0xFF for x in b[-40:]), "corrupt"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda b: b"", "empty"),
+        (lambda b: b[:5], "truncated"),
+        (lambda b: b[: len(b) // 2], "truncated"),
+        (lambda b: b[:-7], "truncated"),
+        (lambda b: np.random.default_rng(0).bytes(len(b)), "not a safetensors file"),
+        (lambda b: b[:-40] + bytes(x ^ 0xFF for x in b[-40:]), "corrupt"),
+    ],
+)
 def test_damaged_files_refused(ckpt: Path, damage, message: str) -> None:
     ckpt.write_bytes(damage(ckpt.read_bytes()))
     with pytest.raises(CheckpointError, match=message):
@@ -98,8 +125,12 @@ def test_missing_and_directory_refused(tmp_path: Path) -> None:
 
 
 def test_wrong_expectations_refused(ckpt: Path) -> None:
-    for kwargs, field in [({"family": "humanoid_dir"}, "family"), ({"obs_dim": 18}, "obs_dim"),
-                          ({"act_dim": 4}, "act_dim"), ({"param_dim": 2}, "param_dim")]:
+    for kwargs, field in [
+        ({"family": "humanoid_dir"}, "family"),
+        ({"obs_dim": 18}, "obs_dim"),
+        ({"act_dim": 4}, "act_dim"),
+        ({"param_dim": 2}, "param_dim"),
+    ]:
         with pytest.raises(CheckpointError, match=field):
             load_policy(ckpt, **kwargs)
 
@@ -120,10 +151,16 @@ def test_wrong_shapes_and_lying_metadata_refused(ckpt: Path) -> None:
     with pytest.raises(CheckpointError, match="shape"):
         load_policy(ckpt)
     # metadata claiming another architecture than the tensors have
-    for field, value, message in [("obs_dim", OBS + 1, "shape"), ("hidden", [64, 64], "shape"),
-                                  ("hidden", [32], "missing"), ("obs_mean", [0.0] * 3, "obs_mean"),
-                                  ("param_std", [0.0], "std"), ("action_low", [2.0] * ACT, "action_low"),
-                                  ("steps", -1, "steps"), ("activation", "tanh", "activation")]:
+    for field, value, message in [
+        ("obs_dim", OBS + 1, "shape"),
+        ("hidden", [64, 64], "shape"),
+        ("hidden", [32], "missing"),
+        ("obs_mean", [0.0] * 3, "obs_mean"),
+        ("param_std", [0.0], "std"),
+        ("action_low", [2.0] * ACT, "action_low"),
+        ("steps", -1, "steps"),
+        ("activation", "tanh", "activation"),
+    ]:
         _rewrite(ckpt, tensors, good | {field: value})
         with pytest.raises(CheckpointError, match=message):
             load_policy(ckpt)
@@ -159,8 +196,9 @@ def test_the_sha256_covers_the_metadata_as_stored(ckpt: Path) -> None:
     doc = json.loads(header["__metadata__"]["pacman_checkpoint"])
     meta, tensors, _ = read_checkpoint(ckpt)
     assert doc["format"] == "pacman-policy/2" and doc["sha256"] == content_sha256(doc["meta"], tensors)
-    relaid = json.dumps({"sha256": doc["sha256"], "meta": dict(reversed(doc["meta"].items())), "format": doc["format"]},
-                        indent=3)
+    relaid = json.dumps(
+        {"sha256": doc["sha256"], "meta": dict(reversed(doc["meta"].items())), "format": doc["format"]}, indent=3
+    )
     ckpt.write_bytes(st_save(tensors, metadata={"pacman_checkpoint": relaid}))
     assert load_policy(ckpt).meta == meta
     # the same numbers, one of them written as an int: CheckpointMeta would be equal, the stored meta is not

@@ -16,8 +16,19 @@ from pacman_ros.policy.inference import load_policy
 from pacman_ros.tools import evaluate as eval_cli
 from pacman_ros.tools import train as train_cli
 
-TINY = ["--family", "halfcheetah_vel", "--steps", "300", "--learning-starts", "100", "--hidden", "32,32",
-        "--threads", "1", "--no-progress"]
+TINY = [
+    "--family",
+    "halfcheetah_vel",
+    "--steps",
+    "300",
+    "--learning-starts",
+    "100",
+    "--hidden",
+    "32,32",
+    "--threads",
+    "1",
+    "--no-progress",
+]
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +56,10 @@ def test_training_writes_a_valid_committee(committee: Path) -> None:
 
 
 def test_eval_reads_the_committee(committee: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert eval_cli.main(["--committee", str(committee), "--split", "test", "--episodes", "1", "--json",
-                          "--no-progress"]) == 0
+    assert (
+        eval_cli.main(["--committee", str(committee), "--split", "test", "--episodes", "1", "--json", "--no-progress"])
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert len(doc["tasks"]) == 20 and doc["summary"]["tasks"] == 20
     for t in doc["tasks"]:
@@ -60,8 +73,14 @@ def test_few_shot_with_finetuning(committee: Path, capsys: pytest.CaptureFixture
     from pacman_ros.rl.evaluate import few_shot
     from pacman_ros.rl.sac import SACConfig
 
-    results = few_shot(committee, shots=1, finetune_steps=150, episodes=1, task_ids=["vel_0.405", "vel_2.668"],
-                       config=SACConfig(learning_starts=50, threads=1))
+    results = few_shot(
+        committee,
+        shots=1,
+        finetune_steps=150,
+        episodes=1,
+        task_ids=["vel_0.405", "vel_2.668"],
+        config=SACConfig(learning_starts=50, threads=1),
+    )
     assert [r.task_id for r in results] == ["vel_0.405", "vel_2.668"]
     for r in results:
         assert r.chosen == int(np.argmax(r.trial_returns)) and r.after is not None
@@ -91,10 +110,12 @@ def test_uncovered_tasks_are_reported_not_trained(tmp_path: Path, capsys: pytest
 
 
 def test_bad_arguments_and_inputs_exit_2(tmp_path: Path, committee: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    for argv in ([*TINY, "--k", "0", "--epsilon", "1", "--out", str(tmp_path / "a")],
-                 [*TINY, "--k", "2", "--epsilon", "-1", "--out", str(tmp_path / "a")],
-                 [*TINY[:1], "nope", *TINY[2:], "--k", "2", "--epsilon", "1", "--out", str(tmp_path / "a")],
-                 [*TINY, "--k", "3", "--epsilon", "0.8", "--out", str(committee)]):  # other settings than stored
+    for argv in (
+        [*TINY, "--k", "0", "--epsilon", "1", "--out", str(tmp_path / "a")],
+        [*TINY, "--k", "2", "--epsilon", "-1", "--out", str(tmp_path / "a")],
+        [*TINY[:1], "nope", *TINY[2:], "--k", "2", "--epsilon", "1", "--out", str(tmp_path / "a")],
+        [*TINY, "--k", "3", "--epsilon", "0.8", "--out", str(committee)],
+    ):  # other settings than stored
         with pytest.raises(SystemExit) as exc:
             train_cli.main(argv)
         assert exc.value.code == 2
@@ -147,9 +168,29 @@ def test_ball_tasks_train_a_member_over_its_whole_ball(tmp_path: Path) -> None:
     """One member on one training task (1.0 m/s, epsilon 0.5) plus 2 tasks spread over its ball: its
     three episodes are the cluster task, then 0.5 and 1.5 m/s, the ball's edges."""
     out = tmp_path / "ball"
-    args = ["--family", "halfcheetah_vel", "--steps", "600", "--learning-starts", "1000", "--hidden", "16,16",
-            "--threads", "1", "--no-progress", "--k", "1", "--epsilon", "0.5", "--tasks", "vel_1.000",
-            "--ball-tasks", "2", "--out", str(out)]
+    args = [
+        "--family",
+        "halfcheetah_vel",
+        "--steps",
+        "600",
+        "--learning-starts",
+        "1000",
+        "--hidden",
+        "16,16",
+        "--threads",
+        "1",
+        "--no-progress",
+        "--k",
+        "1",
+        "--epsilon",
+        "0.5",
+        "--tasks",
+        "vel_1.000",
+        "--ball-tasks",
+        "2",
+        "--out",
+        str(out),
+    ]
     assert train_cli.main(args) == 0
     with open(out / "training_log.csv", newline="") as f:
         assert [r["task_id"] for r in csv.DictReader(f)] == ["vel_1.000", "vel_0.500", "vel_1.500"]
@@ -157,10 +198,26 @@ def test_ball_tasks_train_a_member_over_its_whole_ball(tmp_path: Path) -> None:
 
 
 def test_ball_tasks_of_a_family_without_a_continuous_task_space_write_nothing(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "humanoid"
     with pytest.raises(SystemExit) as exit_info:
-        train_cli.main(["--family", "humanoid_dir", "--k", "2", "--epsilon", "0.5", "--steps", "10",
-                        "--ball-tasks", "2", "--out", str(out), "--no-progress"])
+        train_cli.main(
+            [
+                "--family",
+                "humanoid_dir",
+                "--k",
+                "2",
+                "--epsilon",
+                "0.5",
+                "--steps",
+                "10",
+                "--ball-tasks",
+                "2",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
     assert exit_info.value.code == 2
     assert "no continuous task space" in capsys.readouterr().err and not out.exists()

@@ -22,8 +22,7 @@ class Echo(Node):
         for name in MESSAGE_TYPES:
             kind = getattr(msg, name)
             publisher = self.create_publisher(kind, f"/pacman_test/{name}/out", 10)
-            self._keep.append(self.create_subscription(
-                kind, f"/pacman_test/{name}/in", publisher.publish, 10))
+            self._keep.append(self.create_subscription(kind, f"/pacman_test/{name}/in", publisher.publish, 10))
 
 
 def main() -> int:

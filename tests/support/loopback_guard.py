@@ -34,19 +34,19 @@ def rtps_destination(frame: bytes) -> str | None:
         header_len = (frame[offset] & 0x0F) * 4
         if frame[offset + 9] != IPPROTO_UDP:
             return None
-        address = socket.inet_ntop(socket.AF_INET, frame[offset + 16:offset + 20])
+        address = socket.inet_ntop(socket.AF_INET, frame[offset + 16 : offset + 20])
         udp = offset + header_len
     elif ethertype == ETHERTYPE_IPV6 and len(frame) >= offset + 40:
         if frame[offset + 6] != IPPROTO_UDP:
             return None
-        address = socket.inet_ntop(socket.AF_INET6, frame[offset + 24:offset + 40])
+        address = socket.inet_ntop(socket.AF_INET6, frame[offset + 24 : offset + 40])
         udp = offset + 40
     else:
         return None
     if len(frame) < udp + 8 + len(RTPS_MAGIC):
         return None
     port = struct.unpack_from("!H", frame, udp + 2)[0]
-    if frame[udp + 8:udp + 8 + len(RTPS_MAGIC)] != RTPS_MAGIC:
+    if frame[udp + 8 : udp + 8 + len(RTPS_MAGIC)] != RTPS_MAGIC:
         return None
     return f"{address}:{port}"
 
@@ -56,8 +56,11 @@ IFF_UP = 0x1
 
 def external_interfaces() -> list[str]:
     """Names of the machine's network interfaces that are up, other than loopback."""
-    return sorted(p.name for p in Path("/sys/class/net").iterdir()
-                  if p.name != "lo" and int((p / "flags").read_text(), 16) & IFF_UP)
+    return sorted(
+        p.name
+        for p in Path("/sys/class/net").iterdir()
+        if p.name != "lo" and int((p / "flags").read_text(), 16) & IFF_UP
+    )
 
 
 @dataclass

@@ -67,7 +67,9 @@ def test_split_is_the_official_one_and_phi3_vectors_are_the_released_ones() -> N
         released = dict(zip(data["names_v3"].tolist(), data["embeddings"]))
     for split in ("train", "test"):
         assert {t.task_id for t in family.tasks(split)} == {n for n, s in official.items() if s == split}
-        assert {t.task_id for t in get_family("metaworld_mt50").tasks(split)} == {t.task_id for t in family.tasks(split)}
+        assert {t.task_id for t in get_family("metaworld_mt50").tasks(split)} == {
+            t.task_id for t in family.tasks(split)
+        }
     assert family.param_dim == 3072
     np.testing.assert_array_equal(family.get_task("hammer-v3").params, released["hammer-v3"].astype(np.float64))
     train = family.params_matrix("train")

@@ -1,0 +1,64 @@
+"""The layers of docs/architecture.md, checked: the ground imports neither rclpy nor torch, training never
+reaches rclpy, and the nodes never import training code. Each check runs in a fresh interpreter, since
+this test process has imported everything already."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+GROUND = ("tasks", "committee", "sim", "policy")
+
+
+def modules(package: str) -> list[str]:
+    """Every module of a package directory under pacman_ros/ (or the top-level sim_bridge/), as import names."""
+    root = REPO / "pacman_ros" / package if package != "sim_bridge" else REPO / "sim_bridge"
+    names = []
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(REPO).with_suffix("").parts
+        names.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return names
+
+
+def loaded_after_import(names: list[str]) -> set[str]:
+    """The top-level packages loaded in a fresh interpreter after importing ``names``."""
+    code = (
+        "import importlib, json, sys\n"
+        f"for name in {names!r}:\n    importlib.import_module(name)\n"
+        "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize("package", GROUND)
+def test_the_ground_loads_neither_rclpy_nor_torch(package: str) -> None:
+    names = modules(package)
+    assert names, f"pacman_ros/{package} has modules"
+    loaded = loaded_after_import(names)
+    assert not loaded & {"rclpy", "torch", "pacman_msgs"}, f"pacman_ros.{package} loaded {loaded & {'rclpy', 'torch'}}"
+
+
+def test_training_loads_torch_but_never_rclpy() -> None:
+    loaded = loaded_after_import(modules("rl"))
+    assert "torch" in loaded and "rclpy" not in loaded and "pacman_msgs" not in loaded
+
+
+@pytest.mark.parametrize("package", ["nodes", "sim_bridge"])
+def test_the_nodes_never_import_training_code_or_torch(package: str) -> None:
+    code = (
+        "import importlib, json, sys\n"
+        f"for name in {modules(package)!r}:\n    importlib.import_module(name)\n"
+        "print(json.dumps(sorted(sys.modules)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    loaded = json.loads(out.stdout.splitlines()[-1])
+    assert "rclpy" in loaded
+    assert not [m for m in loaded if m == "torch" or m.startswith(("pacman_ros.rl", "torch."))]

@@ -4,6 +4,7 @@ this test process has imported everything already."""
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
@@ -13,6 +14,16 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 GROUND = ("tasks", "committee", "sim", "policy")
+# Which folder may import which (docs/architecture.md): each layer only from itself and the ones below it.
+MAY_IMPORT = {
+    "tasks": {"tasks"},
+    "committee": {"tasks", "committee"},
+    "sim": {"tasks", "sim"},
+    "policy": {"tasks", "committee", "policy"},
+    "rl": {*GROUND, "rl"},
+    "nodes": {*GROUND, "nodes"},
+    "sim_bridge": {*GROUND, "nodes", "sim_bridge"},
+}
 
 
 def modules(package: str) -> list[str]:
@@ -62,3 +73,26 @@ def test_the_nodes_never_import_training_code_or_torch(package: str) -> None:
     loaded = json.loads(out.stdout.splitlines()[-1])
     assert "rclpy" in loaded
     assert not [m for m in loaded if m == "torch" or m.startswith(("pacman_ros.rl", "torch."))]
+
+
+def imported_layers(path: Path) -> set[str]:
+    """The pacman_ros packages (and sim_bridge) a file imports, at any depth of the file (lazy imports too)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names = [node.module]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "pacman_ros" and len(parts) > 1:
+                found.add(parts[1])
+            elif parts[0] == "sim_bridge":
+                found.add("sim_bridge")
+    return found
+
+
+@pytest.mark.parametrize("layer", sorted(MAY_IMPORT))
+def test_each_layer_imports_only_the_layers_it_may(layer: str) -> None:
+    root = REPO / "sim_bridge" if layer == "sim_bridge" else REPO / "pacman_ros" / layer
+    wrong = {str(p.relative_to(REPO)): sorted(imported_layers(p) - MAY_IMPORT[layer]) for p in root.rglob("*.py")}
+    assert not {f: w for f, w in wrong.items() if w}, f"{layer} may import only {sorted(MAY_IMPORT[layer])}"

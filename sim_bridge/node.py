@@ -140,20 +140,8 @@ class SimNode(Node):
         self.episode_pub = self.create_publisher(EpisodeResult, EPISODE_TOPIC, TOPIC_QOS[EPISODE_TOPIC])
         self.obs_msg = Observation()
         self.joint_msg = JointState()
-        self.selection_sub = self.hot.add(
-            self.create_subscription(
-                CommitteeSelection,
-                SELECTION_TOPIC,
-                lambda _: None,
-                TOPIC_QOS[SELECTION_TOPIC],
-                callback_group=self.hot.group,
-            )
-        )
-        self.hot.add(
-            self.create_subscription(
-                Action, ACTION_TOPIC, lambda _: None, TOPIC_QOS[ACTION_TOPIC], callback_group=self.hot.group
-            )
-        )
+        self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
+        self.hot.subscribe(Action, ACTION_TOPIC)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(

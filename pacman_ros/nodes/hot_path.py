@@ -7,7 +7,8 @@ step: a bare round trip between two processes on SingleThreadedExecutors already
 here, before any simulation or inference. The control path therefore bypasses the executor:
 
 - the control subscriptions (observations or actions, and the selection, which must switch the acting
-  member within one step) go in a ``HotPathGroup``, a callback group the executor never waits on;
+  member within one step; made with ``HotLoop.subscribe``) go in a ``HotPathGroup``, a callback group
+  the executor never waits on;
 - the node's main thread waits on those alone (plus a wake-up guard condition and the SIGINT guard)
   with one reused rcl wait set, the way ``rclpy.wait_for_message`` does;
 - everything else (parameter services, slow topics, timers) runs on a ``SingleThreadedExecutor`` in
@@ -31,6 +32,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
+
+from pacman_ros.nodes.qos import TOPIC_QOS
 
 
 class HotPathGroup(CallbackGroup):
@@ -61,10 +64,12 @@ class HotLoop:
         self._wait_set: Any = None
         self.background_error: BaseException | None = None
 
-    def add(self, subscription: Subscription) -> Subscription:
-        """Put a subscription (created with ``callback_group=self.group``) on the control path."""
-        if subscription.callback_group is not self.group:
-            raise ValueError("a hot-path subscription must be created with callback_group=HotLoop.group")
+    def subscribe(self, msg_type: Any, topic: str) -> Subscription:
+        """Put a topic on the control path (with the topic's QoS from qos.py); the main thread takes its
+        messages in ``wait``, in the order the subscriptions were made."""
+        subscription = self.node.create_subscription(
+            msg_type, topic, lambda _: None, TOPIC_QOS[topic], callback_group=self.group
+        )
         self._subscriptions.append(subscription)
         self._wait_set = None
         return subscription

@@ -25,7 +25,7 @@ from rclpy.parameter import Parameter
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import ManifestError
-from pacman_ros.nodes.committee_loader import open_committee
+from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.parameters import accept, declare, refuse
@@ -49,13 +49,7 @@ class PolicyNode(Node):
 
     def __init__(self) -> None:
         super().__init__("pacman_policy")
-        directory = declare(
-            self,
-            "committee",
-            "",
-            "Committee directory (committee.yaml plus one checkpoint per member).",
-            read_only=True,
-        )
+        directory, self.manifest, self.family = declare_committee(self)
         self.member = declare(
             self,
             "member",
@@ -64,7 +58,6 @@ class PolicyNode(Node):
             read_only=True,
             int_range=(0, 1_000_000),
         )
-        self.manifest, self.family = open_committee(directory)
         self.committee_dir = Path(directory).resolve()
         if self.member >= self.manifest.k:
             raise ConfigurationError(
@@ -119,24 +112,8 @@ class PolicyNode(Node):
         self.diagnostics = Diagnostics(self)
         self.action = Action(member=self.member)
         self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
-        self.selection_sub = self.hot.add(
-            self.create_subscription(
-                CommitteeSelection,
-                SELECTION_TOPIC,
-                lambda _: None,
-                TOPIC_QOS[SELECTION_TOPIC],
-                callback_group=self.hot.group,
-            )
-        )
-        self.hot.add(
-            self.create_subscription(
-                Observation,
-                OBSERVATION_TOPIC,
-                lambda _: None,
-                TOPIC_QOS[OBSERVATION_TOPIC],
-                callback_group=self.hot.group,
-            )
-        )
+        self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
+        self.hot.subscribe(Observation, OBSERVATION_TOPIC)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(
             f"member {self.member} ({self.manifest.members[self.member].name}): "

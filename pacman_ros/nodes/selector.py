@@ -22,7 +22,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
-from pacman_ros.nodes.committee_loader import open_committee
+from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
@@ -42,13 +42,7 @@ class SelectorNode(Node):
 
     def __init__(self) -> None:
         super().__init__("pacman_selector")
-        directory = declare(
-            self,
-            "committee",
-            "",
-            "Committee directory (committee.yaml plus one checkpoint per member).",
-            read_only=True,
-        )
+        directory, self.manifest, self.family = declare_committee(self)
         initial = declare(
             self,
             "task_id",
@@ -59,7 +53,6 @@ class SelectorNode(Node):
             read_only=True,
         )
         self.committee_dir = str(Path(directory).resolve()) if directory else ""
-        self.manifest, self.family = open_committee(directory)
         try:
             self.initial_task = self.family.resolve(task_id=initial) if initial else None
         except DescriptorError as err:

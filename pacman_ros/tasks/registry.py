@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import importlib
-from functools import lru_cache, cache
+from functools import cache
 
 from pacman_ros.tasks.family import DescriptorError, TaskFamily, quoted
 

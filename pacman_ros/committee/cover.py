@@ -7,10 +7,15 @@ clustering tools, the manifest loader and the ROS selector can never disagree ab
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Literal, get_args
 
 import numpy as np
+from tqdm import tqdm
+
+from pacman_ros.committee.budget import Budget
 
 Norm = Literal["linf", "l2"]
 NORMS: tuple[str, ...] = get_args(Norm)
@@ -49,23 +54,109 @@ def check_epsilon(epsilon: float) -> float:
     return eps
 
 
-def pairwise_distance(a: np.ndarray, b: np.ndarray, norm: Norm = "linf") -> np.ndarray:
+def pairwise_distance(a: np.ndarray, b: np.ndarray, norm: Norm = "linf", budget: Budget | None = None) -> np.ndarray:
     """Distances between the rows of ``a`` (n, d) and ``b`` (m, d), shape (n, m).
 
-    Computed in row blocks so that n x m x d never has to fit in memory at once.
+    The (n, m) result must fit ``budget``; it is filled in blocks so that n x m x d never has to.
+    Covers of many tasks use ``within_blocks`` instead, which never holds all the pairs.
     """
     norm = check_norm(norm)
     a = as_points(a, "a")
     b = as_points(b, "b", dim=a.shape[1])
+    budget = budget or Budget()
+    budget.require(8.0 * a.shape[0] * b.shape[0], f"a {a.shape[0]:,} x {b.shape[0]:,} distance matrix",
+                   "give --epsilon instead of searching for it, or raise --max-memory")  # fmt: skip
     out = np.empty((a.shape[0], b.shape[0]))
-    block = max(1, (1 << 22) // max(1, b.shape[0] * a.shape[1]))
-    for start in range(0, a.shape[0], block):
-        # Direct differences (not the |a|^2 - 2ab + |b|^2 trick): exact zeros and no cancellation.
-        diff = a[start : start + block, None, :] - b[None, :, :]
-        if norm == "linf":
-            out[start : start + block] = np.abs(diff).max(axis=2)
-        else:
-            out[start : start + block] = np.sqrt(np.einsum("nmd,nmd->nm", diff, diff))
+    for rows, cols in _blocks(a.shape[0], b.shape[0], 8.0 * a.shape[1], budget):
+        for col in cols:
+            out[rows, col] = _distances(a[rows], b[col], norm)
+    return out
+
+
+def _distances(a: np.ndarray, b: np.ndarray, norm: Norm) -> np.ndarray:
+    """Dense (n, m) distances of two small blocks: the one formula every distance here comes from."""
+    # Direct differences (not the |a|^2 - 2ab + |b|^2 trick): exact zeros and no cancellation.
+    diff = a[:, None, :] - b[None, :, :]
+    if norm == "linf":
+        return np.abs(diff).max(axis=2)
+    return np.sqrt(np.einsum("nmd,nmd->nm", diff, diff))
+
+
+def _blocks(n: int, m: int, pair_bytes: float, budget: Budget) -> Iterator[tuple[slice, list[slice]]]:
+    """Row blocks of an n x m pair grid, each with the column blocks that keep one temporary within a chunk.
+
+    All m columns go in one block unless a single row of pairs (``pair_bytes`` each) is already too big.
+    """
+    cols = list(budget.rows(m, pair_bytes))
+    width = cols[0].stop - cols[0].start if cols else 1
+    for rows in budget.rows(n, pair_bytes * width):
+        yield rows, cols
+
+
+PRUNE_HEAD = 8  # L-inf: coordinates tested on every pair before only the surviving pairs see the rest
+PRUNE_STEP = 32  # coordinates per later pass over the survivors
+
+
+def within_blocks(a: np.ndarray, b: np.ndarray, epsilon: float, norm: Norm = "linf", budget: Budget | None = None,
+                  progress: bool = False) -> Iterator[tuple[slice, np.ndarray]]:  # fmt: skip
+    """``||a_i - b_j|| <= epsilon`` for all pairs, yielded as (row slice of ``a``, bool block (rows, m)).
+
+    The same booleans as ``pairwise_distance(a, b) <= epsilon``, computed in chunks sized by ``budget``
+    without ever holding n x m distances. Under L-inf a pair is dropped as soon as one coordinate
+    differs by more than epsilon (the maximum is exact, so nothing changes but the work): in high d
+    most pairs go after the first ``PRUNE_HEAD`` coordinates.
+    """
+    norm = check_norm(norm)
+    eps = check_epsilon(epsilon)
+    budget = budget or Budget()
+    a = as_points(a, "a")
+    b = as_points(b, "b", dim=a.shape[1])
+    d = a.shape[1]
+    pair_bytes = 8.0 * (min(d, max(PRUNE_HEAD, PRUNE_STEP)) if norm == "linf" else d) + 16.0
+    a_head, b_head = (np.ascontiguousarray(x[:, :PRUNE_HEAD].T) for x in (a, b))
+    with tqdm(total=a.shape[0], desc="coverage", unit="task", disable=not progress, leave=False, file=sys.stderr) as bar:
+        for rows, cols in _blocks(a.shape[0], b.shape[0], pair_bytes, budget):
+            out = np.empty((rows.stop - rows.start, b.shape[0]), dtype=bool)
+            for col in cols:
+                out[:, col] = (_linf_within(a[rows], b[col], a_head[:, rows], b_head[:, col], eps) if norm == "linf"
+                               else _distances(a[rows], b[col], norm) <= eps)  # fmt: skip
+            budget.check_time("counting coverage")
+            bar.update(rows.stop - rows.start)
+            yield rows, out
+
+
+def _linf_within(a: np.ndarray, b: np.ndarray, a_head: np.ndarray, b_head: np.ndarray, eps: float) -> np.ndarray:
+    """(n, m) bool: every coordinate of a_i - b_j within eps; later coordinates only for the surviving pairs.
+
+    ``a_head`` and ``b_head`` are the first coordinates transposed (head, n) and (head, m), so that the
+    test every pair goes through runs on contiguous rows, one coordinate at a time.
+    """
+    inside = np.abs(a_head[0][:, None] - b_head[0][None, :]) <= eps
+    for t in range(1, a_head.shape[0]):
+        inside &= np.abs(a_head[t][:, None] - b_head[t][None, :]) <= eps
+    if a_head.shape[0] == a.shape[1]:
+        return inside
+    i, j = np.nonzero(inside)
+    for start in range(a_head.shape[0], a.shape[1], PRUNE_STEP):
+        stop = min(a.shape[1], start + PRUNE_STEP)
+        keep = (np.abs(a[i, start:stop] - b[j, start:stop]) <= eps).all(axis=1)
+        i, j = i[keep], j[keep]
+    inside[:] = False
+    inside[i, j] = True
+    return inside
+
+
+def within(a: np.ndarray, b: np.ndarray, epsilon: float, norm: Norm = "linf", budget: Budget | None = None,
+           progress: bool = False) -> np.ndarray:  # fmt: skip
+    """The whole (n, m) bool matrix of ``within_blocks``; it must fit ``budget`` (one byte per pair)."""
+    budget = budget or Budget()
+    a = as_points(a, "a")
+    b = as_points(b, "b", dim=a.shape[1])
+    budget.require(float(a.shape[0]) * b.shape[0], f"a {a.shape[0]:,} x {b.shape[0]:,} coverage matrix",
+                   "cover fewer tasks or candidates at once, or raise --max-memory")  # fmt: skip
+    out = np.empty((a.shape[0], b.shape[0]), dtype=bool)
+    for rows, block in within_blocks(a, b, epsilon, norm, budget, progress):
+        out[rows] = block
     return out
 
 
@@ -92,12 +183,13 @@ class Cover:
         return len(members)
 
 
-def evaluate_cover(params: np.ndarray, representatives: np.ndarray, epsilon: float, norm: Norm = "linf") -> Cover:
+def evaluate_cover(params: np.ndarray, representatives: np.ndarray, epsilon: float, norm: Norm = "linf",
+                   budget: Budget | None = None) -> Cover:  # fmt: skip
     """Coverage, overlapping memberships and uncovered tasks of ``representatives`` on ``params``."""
     params = as_points(params)
     reps = as_points(representatives, "representatives", dim=params.shape[1])
     eps = check_epsilon(epsilon)
-    inside = pairwise_distance(params, reps, norm) <= eps  # (n, K)
+    inside = within(params, reps, eps, norm, budget)  # (n, K), in chunks
     covered = inside.any(axis=1)
     n = params.shape[0]
     return Cover(

@@ -9,11 +9,19 @@ the best return anyone got on i).
 
 from __future__ import annotations
 
+import heapq
+import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
-from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover, pairwise_distance
+from pacman_ros.committee.budget import Budget
+from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover, within, within_blocks
+
+DEFAULT_CANDIDATES = 2048  # sampled candidates when the full tasks x tasks matrix does not fit the budget
+DELTA = 0.01  # stochastic greedy: (1 - 1/e - DELTA) of the best K candidates, in expectation
 
 
 def check_k(k: int, n: int) -> int:
@@ -33,19 +41,32 @@ def greedy_max_coverage(covers: np.ndarray, k: int) -> list[int]:
     covers = np.asarray(covers)
     if covers.ndim != 2 or covers.dtype != np.bool_:
         raise ValueError(f"covers must be a 2-D boolean matrix (tasks x candidates); got {covers.dtype} {covers.shape}")
-    n, m = covers.shape
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= m:
-        raise ValueError(f"k must be an integer between 1 and the number of candidates ({m}); got {k!r}")
-    as_float = covers.astype(np.float32)  # counts stay exact in float32 up to 2**24 tasks
-    total = covers.sum(axis=0).astype(np.float64)
-    uncovered = np.ones(n, dtype=np.float32)
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= covers.shape[1]:
+        raise ValueError(f"k must be an integer between 1 and the number of candidates ({covers.shape[1]}); got {k!r}")
+    return lazy_greedy(np.ascontiguousarray(covers.T), int(k))
+
+
+def lazy_greedy(by_candidate: np.ndarray, k: int) -> list[int]:
+    """The greedy of ``greedy_max_coverage`` on a candidate-major (m, n) matrix, evaluated lazily (Minoux).
+
+    A candidate's gain can only shrink as tasks get covered (submodularity), so its last gain is an
+    upper bound: pop the best bound, recount just that candidate, and take it if it still beats every
+    other bound. The picks, ties included, are exactly the plain greedy's; most candidates are never
+    recounted, so a pick costs a few n-long counts instead of an n x m pass.
+    """
+    total = np.count_nonzero(by_candidate, axis=1)
+    heap = [(-int(t), -int(t), j) for j, t in enumerate(total)]  # (-gain bound, -total, index): min-heap = greedy order
+    heapq.heapify(heap)
+    uncovered = np.ones(by_candidate.shape[1], dtype=bool)
     picks: list[int] = []
-    for _ in range(k):
-        score = (uncovered @ as_float).astype(np.float64) * (n + 1) + total  # lexicographic: new tasks first, then all tasks
-        score[picks] = -1.0
-        best = int(np.argmax(score))
-        picks.append(best)
-        uncovered[covers[:, best]] = 0.0
+    while len(picks) < k:
+        _, neg_total, j = heapq.heappop(heap)
+        key = (-int(np.count_nonzero(by_candidate[j] & uncovered)), neg_total, j)
+        if heap and key > heap[0]:
+            heapq.heappush(heap, key)
+            continue
+        picks.append(j)
+        uncovered &= ~by_candidate[j]
     return picks
 
 
@@ -54,35 +75,110 @@ def refine_picks(covers: np.ndarray, picks: list[int]) -> list[int]:
     what the other picks miss, when that strictly beats it. Coverage only grows, so it stops (at most
     n swaps); it repairs the greedy's typical failure, a dense first pick that leaves fragmented gaps.
     """
-    as_float = covers.astype(np.float32)
+    return refine_lazily(np.ascontiguousarray(np.asarray(covers).T), picks)
+
+
+def refine_lazily(by_candidate: np.ndarray, picks: list[int], budget: Budget | None = None) -> list[int]:
+    """``refine_picks`` on a candidate-major (m, n) matrix, the same swaps in the same order.
+
+    The best swap is found over the missed tasks only, in blocks of candidates taken in decreasing
+    total coverage; blocks whose largest total is below the best gain so far cannot win and are skipped.
+    """
+    budget = budget or Budget()
+    total = np.count_nonzero(by_candidate, axis=1)
+    order = np.argsort(-total, kind="stable")
     picks = list(picks)
     moved = True
     while moved:
         moved = False
         for j in range(len(picks)):
-            rest = np.delete(np.asarray(picks), j)
-            missed = ~covers[:, rest].any(axis=1) if rest.size else np.ones(covers.shape[0], dtype=bool)
-            gain = missed.astype(np.float32) @ as_float
-            best = int(np.argmax(gain))
-            if gain[best] > gain[picks[j]]:
+            missed = ~by_candidate[np.delete(np.asarray(picks), j)].any(axis=0)
+            idx = np.flatnonzero(missed)
+            if idx.size == 0:
+                continue
+            best, best_gain = -1, -1
+            for block in budget.rows(order.size, float(idx.size)):
+                cand = order[block]
+                if total[cand[0]] < best_gain:
+                    break
+                gains = np.count_nonzero(by_candidate[np.ix_(cand, idx)], axis=1)
+                top = int(gains.max())
+                if top >= best_gain:
+                    first = int(cand[gains == top].min())
+                    best, best_gain = (first, top) if top > best_gain else (min(best, first), top)
+            if best_gain > np.count_nonzero(by_candidate[picks[j], idx]):
                 picks[j] = best
                 moved = True
     return picks
 
 
-def gea_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", refine: bool = True) -> Cover:
+def stochastic_greedy(tasks: np.ndarray, candidates: np.ndarray, k: int, epsilon: float, norm: Norm,
+                      rng: np.random.Generator, delta: float = DELTA, budget: Budget | None = None,
+                      progress: bool = False) -> list[int]:  # fmt: skip
+    """Stochastic greedy (Mirzasoleiman et al., AAAI 2015) for when the coverage matrix does not fit.
+
+    Each pick counts the new coverage of only s = ceil(m / k * ln(1 / delta)) candidates drawn
+    afresh from the unpicked ones, streaming over the still-uncovered tasks in chunks; the best of
+    the sample wins (ties: lowest index). In expectation this reaches (1 - 1/e - delta) of the best
+    K of the m candidates, with m ln(1 / delta) counts in all instead of the plain greedy's m K.
+    """
+    budget = budget or Budget()
+    m = candidates.shape[0]
+    s = min(m, math.ceil(m / k * math.log(1.0 / delta)))
+    uncovered = np.ones(tasks.shape[0], dtype=bool)
+    picks: list[int] = []
+    for _ in tqdm(range(k), desc="gea picks", disable=not progress, leave=False, file=sys.stderr):
+        unpicked = np.setdiff1d(np.arange(m), picks)
+        sample = np.sort(rng.choice(unpicked, size=min(s, unpicked.size), replace=False))
+        targets = tasks[uncovered] if uncovered.any() else tasks  # all covered: rank the rest by total coverage
+        gains = np.zeros(sample.size, dtype=np.int64)
+        for rows, block in within_blocks(candidates[sample], targets, epsilon, norm, budget):
+            gains[rows] = np.count_nonzero(block, axis=1)
+        best = int(sample[int(np.argmax(gains))])
+        picks.append(best)
+        for rows, block in within_blocks(tasks, candidates[best : best + 1], epsilon, norm, budget):
+            uncovered[rows] &= ~block[:, 0]
+    return picks
+
+
+def gea_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", refine: bool = True,
+              candidates: int | None = None, seed: int = 0, budget: Budget | None = None,
+              progress: bool = False) -> Cover:  # fmt: skip
     """GEA with the training tasks' own parameters as the candidate representatives.
 
-    ``refine`` (default) runs ``refine_picks`` after the greedy; ``refine=False`` is the plain greedy
-    with the (1 - 1/e) guarantee.
+    ``candidates`` bounds how many tasks are candidates (a seeded uniform sample); None takes all
+    tasks while the tasks x candidates boolean matrix fits ``budget``, else ``DEFAULT_CANDIDATES``.
+    When the matrix fits, the exact greedy runs on it lazily (plus ``refine_picks`` unless
+    ``refine=False``: the plain greedy, with the (1 - 1/e) guarantee over the candidates); when it does
+    not, ``stochastic_greedy`` streams it in chunks instead ((1 - 1/e - delta) in expectation, no refine).
     """
     params = as_points(params)
-    k = check_k(k, params.shape[0])
-    covers = pairwise_distance(params, params, norm) <= check_epsilon(epsilon)
-    picks = greedy_max_coverage(covers, k)
-    if refine:
-        picks = refine_picks(covers, picks)
-    return evaluate_cover(params, params[picks], epsilon, norm)
+    n = params.shape[0]
+    k = check_k(k, n)
+    eps = check_epsilon(epsilon)
+    budget = budget or Budget()
+    rng = np.random.default_rng(seed)
+    pool = candidate_pool(n, k, candidates, budget, rng)
+    if float(pool.size) * n <= budget.max_memory:
+        by_candidate = within(params[pool], params, eps, norm, budget, progress)
+        picks = lazy_greedy(by_candidate, k)
+        if refine:
+            picks = refine_lazily(by_candidate, picks, budget)
+        del by_candidate
+    else:
+        picks = stochastic_greedy(params, params[pool], k, eps, norm, rng, budget=budget, progress=progress)
+    return evaluate_cover(params, params[pool[picks]], eps, norm, budget)
+
+
+def candidate_pool(n: int, k: int, candidates: int | None, budget: Budget, rng: np.random.Generator) -> np.ndarray:
+    """Sorted indices of the tasks GEA may pick: all of them, or a seeded uniform sample of ``candidates``."""
+    if candidates is None:
+        candidates = n if float(n) * n <= budget.max_memory else min(n, DEFAULT_CANDIDATES)
+    if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or not k <= candidates:
+        raise ValueError(f"candidates must be an integer >= k ({k}); got {candidates!r}")
+    if candidates >= n:
+        return np.arange(n)
+    return np.sort(rng.choice(n, size=int(candidates), replace=False))
 
 
 @dataclass

@@ -8,32 +8,36 @@ from __future__ import annotations
 
 import numpy as np
 
+from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, pairwise_distance, select_member
 
 METHODS = ("gia", "gea", "gradient", "kmeans")
 
 
 def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia", norm: Norm = "linf",
-                seed: int = 0) -> Cover:  # fmt: skip
+                seed: int = 0, budget: Budget | None = None, progress: bool = False, candidates: int | None = None,
+                device: str = "cpu") -> Cover:  # fmt: skip
     """K representatives for the tasks ``params`` (n, d) chosen by ``method``, scored as an epsilon-cover.
 
     gia: exact greedy over R^d (L-inf, low d); gea: greedy over the tasks themselves; gradient: the
-    official loss with Adam (any d); kmeans: the KMeans++ baseline. ``seed`` matters for gradient and kmeans.
+    official loss with Adam (any d); kmeans: the KMeans++ baseline. ``seed`` matters for gradient and kmeans
+    (and gea's sampled ``candidates``); ``budget`` bounds memory and time; ``device`` is gradient's.
     """
     # Imported here, not with the package: the nodes read manifests through it and must not pay for
     # torch (gradient) and scikit-learn (kmeans) at start-up (about 250 MB and a second per process).
     if method == "gia":
         from pacman_ros.committee.gia import gia_cover
-        return gia_cover(params, k, epsilon, norm)
+        return gia_cover(params, k, epsilon, norm, budget=budget)
     if method == "gea":
         from pacman_ros.committee.gea import gea_cover
-        return gea_cover(params, k, epsilon, norm)
+        return gea_cover(params, k, epsilon, norm, candidates=candidates, seed=seed, budget=budget, progress=progress)
     if method == "gradient":
-        from pacman_ros.committee.gradient import gradient_cover
-        return gradient_cover(params, k, epsilon, norm, seed=seed)
+        from pacman_ros.committee.gradient import GradientConfig, gradient_cover
+        return gradient_cover(params, k, epsilon, norm, seed=seed, config=GradientConfig(device=device), budget=budget,
+                              progress=progress)  # fmt: skip
     if method == "kmeans":
         from pacman_ros.committee.kmeans import kmeans_cover
-        return kmeans_cover(params, k, epsilon, norm, seed=seed)
+        return kmeans_cover(params, k, epsilon, norm, seed=seed, budget=budget)
     raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 
 

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_norm, evaluate_cover
 from pacman_ros.committee.gea import check_k
 
@@ -31,7 +32,7 @@ def grid_size(params: np.ndarray, epsilon: float) -> int:
 
 
 def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
-              max_candidates: int = MAX_CANDIDATES, refine: bool = True) -> Cover:  # fmt: skip
+              max_candidates: int = MAX_CANDIDATES, refine: bool = True, budget: Budget | None = None) -> Cover:  # fmt: skip
     """K greedy picks, each the point of R^d covering the most uncovered tasks (ties: most tasks in total).
 
     Each representative is the centre of the intersection of the boxes of all tasks its pick
@@ -52,10 +53,15 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
         shown = f"{size:,}" if size < 10**15 else f"about 10^{math.log10(size):.0f}"
         raise ValueError(
             f"GIA would enumerate {shown} candidate points for n={n} tasks in d={d} (about n^d), more than "
-            f"max_candidates={max_candidates:,}; use method 'gradient' (gradient-based coverage) for this instance"
+            f"max_candidates={max_candidates:,}; use method 'gea' (greedy over sampled task candidates, --candidates) "
+            "or 'gradient' (gradient-based coverage) for this instance"
         )
     lo, hi = params - eps, params + eps
     grids = [np.unique(lo[:, t]) for t in range(d)]
+    budget = budget or Budget()
+    if d >= 2:  # the 0/1 interval memberships (float32, grid values x tasks per dimension) and the counts
+        budget.require(4.0 * (n * sum(g.size for g in grids) + size), f"GIA's interval memberships for n={n:,} tasks",
+                       "use method 'gea' (sampled candidates) or 'gradient', or raise --max-memory")  # fmt: skip
     total = _grid_counts(grids, lo, hi, np.ones(n, dtype=bool))
     uncovered = np.ones(n, dtype=bool)
     boxes: list[tuple[np.ndarray, np.ndarray]] = []  # intersection box of each pick's tasks
@@ -73,7 +79,7 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
         uncovered &= ~_in_box(lo, hi, box)
     if refine:
         _refine(boxes, grids, lo, hi)
-    return evaluate_cover(params, np.stack([(b_lo + b_hi) / 2.0 for b_lo, b_hi in boxes]), eps, "linf")
+    return evaluate_cover(params, np.stack([(b_lo + b_hi) / 2.0 for b_lo, b_hi in boxes]), eps, "linf", budget)
 
 
 def _refine(boxes: list[tuple[np.ndarray, np.ndarray]], grids: list[np.ndarray], lo: np.ndarray,

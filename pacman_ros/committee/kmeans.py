@@ -12,11 +12,13 @@ import numpy as np
 from sklearn.cluster import KMeans
 from sklearn.exceptions import ConvergenceWarning
 
+from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover
 from pacman_ros.committee.gea import check_k
 
 
-def kmeans_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", seed: int = 0) -> Cover:
+def kmeans_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", seed: int = 0,
+                 budget: Budget | None = None) -> Cover:  # fmt: skip
     """KMeans++ (10 initialisations, scikit-learn defaults otherwise) centres, covering with ``norm``."""
     params = as_points(params)
     k = check_k(k, params.shape[0])
@@ -25,4 +27,4 @@ def kmeans_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf"
         # Fewer distinct points than k is legal here; the cover then simply has coincident members.
         warnings.simplefilter("ignore", ConvergenceWarning)
         model = KMeans(n_clusters=k, init="k-means++", n_init=10, random_state=seed).fit(params)
-    return evaluate_cover(params, np.asarray(model.cluster_centers_, dtype=np.float64), epsilon, norm)
+    return evaluate_cover(params, np.asarray(model.cluster_centers_, dtype=np.float64), epsilon, norm, budget)

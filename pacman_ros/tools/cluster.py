@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee import METHODS, build_cover
+from pacman_ros.committee.budget import DEFAULT_MAX_MEMORY, Budget, format_size, parse_size
 from pacman_ros.committee.choose import smallest_epsilon, smallest_k
 from pacman_ros.committee.cover import NORMS, Cover
+from pacman_ros.committee.gea import DEFAULT_CANDIDATES
 from pacman_ros.committee.kmeans import kmeans_cover
 from pacman_ros.committee.manifest import (MANIFEST_NAME, ManifestError, TaskEntry, load_manifest,
                                            manifest_from_cover, write_manifest)  # fmt: skip
@@ -48,11 +50,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         tasks = _load_tasks(args)
-        cover = _cover(args, tasks)
-        baseline = cover if args.method == "kmeans" else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm, args.seed)
+        budget = Budget(max_memory=args.max_memory, max_seconds=args.max_seconds)
+        cover = _cover(args, tasks, budget, progress=not args.json and sys.stderr.isatty())
+        baseline = cover if args.method == "kmeans" else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm,
+                                                                      args.seed, budget)  # fmt: skip
         written = _write(args, tasks, cover) if args.out else None
     except (UsageError, ValueError, ManifestError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
+    except MemoryError:
+        parser.exit(2, f"{parser.prog}: error: out of memory under --max-memory {format_size(args.max_memory)}; "
+                       "lower --max-memory (smaller chunks), pass fewer --candidates or use another --method\n")  # fmt: skip
     summary = _summary(args, tasks, cover, baseline, written)
     if args.json:
         print(json.dumps(summary))
@@ -74,7 +81,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--target", type=float, default=1.0, help="coverage target when --k is omitted (default 1.0)")
     p.add_argument("--method", choices=METHODS, default="gia", help="gia (low d), gea, gradient (high d), kmeans; default gia")
     p.add_argument("--norm", choices=NORMS, default="linf", help="distance (default linf, as in the paper)")
-    p.add_argument("--seed", type=int, default=0, help="seed for gradient and kmeans (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed for gradient, kmeans and gea's sampled candidates (default 0)")
+    p.add_argument("--max-memory", type=_size, default=DEFAULT_MAX_MEMORY, metavar="SIZE",
+                   help=f"memory budget for the cover's arrays, e.g. 512MiB (default {format_size(DEFAULT_MAX_MEMORY)})")
+    p.add_argument("--max-seconds", type=_positive_float, metavar="S", help="time budget; over it: an error (default none)")
+    p.add_argument("--candidates", type=_positive_int, metavar="M",
+                   help="gea: sample M tasks as candidates (default all while the matrix fits --max-memory, else "
+                        f"{DEFAULT_CANDIDATES})")  # fmt: skip
+    p.add_argument("--device", default="cpu", help="gradient: torch device, e.g. cuda (default cpu)")
     p.add_argument("--out", type=Path, metavar="DIR", help=f"write DIR/{MANIFEST_NAME} and DIR/{PLOT_NAME}")
     p.add_argument("--force", action="store_true", help="overwrite a committee whose members already have checkpoints")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -85,6 +99,16 @@ def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text}")
+    return value
+
+
+def _size(text: str) -> int:
+    try:
+        value = parse_size(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    if value < 1 << 20:
+        raise argparse.ArgumentTypeError(f"expected at least 1MiB; got {text}")
     return value
 
 
@@ -140,14 +164,15 @@ def _from_file(path: Path, split: str) -> TaskSet:
                    splits=[splits[i] for i in keep])  # fmt: skip
 
 
-def _cover(args: argparse.Namespace, tasks: TaskSet) -> Cover:
+def _cover(args: argparse.Namespace, tasks: TaskSet, budget: Budget, progress: bool) -> Cover:
     if args.k is None and args.epsilon is None:
         raise UsageError("give --k, --epsilon or both")
     if args.k is None:
-        return smallest_k(tasks.params, args.epsilon, args.target, args.method, args.norm, args.seed)[1]
+        return smallest_k(tasks.params, args.epsilon, args.target, args.method, args.norm, args.seed, budget=budget)[1]
     if args.epsilon is None:
-        return smallest_epsilon(tasks.params, args.k, args.method, args.norm, args.seed)[1]
-    return build_cover(tasks.params, args.k, args.epsilon, args.method, args.norm, args.seed)
+        return smallest_epsilon(tasks.params, args.k, args.method, args.norm, args.seed, budget)[1]
+    return build_cover(tasks.params, args.k, args.epsilon, args.method, args.norm, args.seed, budget, progress,
+                       args.candidates, args.device)  # fmt: skip
 
 
 def _write(args: argparse.Namespace, tasks: TaskSet, cover: Cover) -> dict[str, str]:

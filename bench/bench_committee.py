@@ -101,13 +101,20 @@ def one(instance: str, method: str) -> dict:
         coverage: float | str = run_method(method, params, inst.k, inst.epsilon).coverage
     except ValueError as err:  # a budget refusal, or GIA's of too many candidates: what to use instead
         coverage = f"refused: {err}"
-    return {"seconds": time.perf_counter() - start, "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "coverage": coverage, "n": params.shape[0], "d": params.shape[1]}  # fmt: skip
+    return {
+        "seconds": time.perf_counter() - start,
+        "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "coverage": coverage,
+        "n": params.shape[0],
+        "d": params.shape[1],
+    }
 
 
 def child(instance: str, method: str) -> dict:
     """``one`` in a fresh interpreter, so that the peak memory is this row's alone."""
-    out = subprocess.run([sys.executable, __file__, "--one", instance, method], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, __file__, "--one", instance, method], capture_output=True, text=True, check=True
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -119,8 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.one:
         print(json.dumps(one(*args.one)))
         return 0
-    print(f"{'instance':<15} {'n x d':>11} {'K':>2} {'eps':>5}  {'method':<10} {'coverage':>8} {'seconds':>8} "
-          f"{'peak MiB':>8}  {'kmeans cov':>10} {'kmeans s':>8} {'kmeans MiB':>10}")  # fmt: skip
+    print(
+        f"{'instance':<15} {'n x d':>11} {'K':>2} {'eps':>5}  {'method':<10} {'coverage':>8} {'seconds':>8} "
+        f"{'peak MiB':>8}  {'kmeans cov':>10} {'kmeans s':>8} {'kmeans MiB':>10}"
+    )
     for inst in INSTANCES:
         if args.only and inst.name not in args.only:
             continue
@@ -128,9 +137,11 @@ def main(argv: list[str] | None = None) -> int:
         for method in inst.methods:
             row = child(inst.name, method)
             cov = f"{row['coverage']:>8.3f}" if isinstance(row["coverage"], float) else f"{'refused':>8}"
-            print(f"{inst.name:<15} {row['n']}x{row['d']:<5} {inst.k:>2} {inst.epsilon:>5g}  {method:<10} {cov} "
-                  f"{row['seconds']:>8.2f} {row['peak_mib']:>8.0f}  {base['coverage']:>10.3f} {base['seconds']:>8.2f} "
-                  f"{base['peak_mib']:>10.0f}")  # fmt: skip
+            print(
+                f"{inst.name:<15} {row['n']}x{row['d']:<5} {inst.k:>2} {inst.epsilon:>5g}  {method:<10} {cov} "
+                f"{row['seconds']:>8.2f} {row['peak_mib']:>8.0f}  {base['coverage']:>10.3f} {base['seconds']:>8.2f} "
+                f"{base['peak_mib']:>10.0f}"
+            )
             if not isinstance(row["coverage"], float):
                 print(f"    {row['coverage']}")
             sys.stdout.flush()

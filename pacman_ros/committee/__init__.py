@@ -14,9 +14,18 @@ from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, p
 METHODS = ("gia", "gea", "gradient", "kmeans")  # what build_cover takes
 
 
-def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia", norm: Norm = "linf",
-                seed: int = 0, budget: Budget | None = None, progress: bool = False, candidates: int | None = None,
-                device: str = "cpu") -> Cover:  # fmt: skip
+def build_cover(
+    params: np.ndarray,
+    k: int,
+    epsilon: float,
+    method: str = "gia",
+    norm: Norm = "linf",
+    seed: int = 0,
+    budget: Budget | None = None,
+    progress: bool = False,
+    candidates: int | None = None,
+    device: str = "cpu",
+) -> Cover:
     """K representatives for the tasks ``params`` (n, d) chosen by ``method``, scored as an epsilon-cover.
 
     gia: exact greedy over R^d (L-inf, low d); gea: greedy over the tasks themselves; gradient: the
@@ -27,19 +36,32 @@ def build_cover(params: np.ndarray, k: int, epsilon: float, method: str = "gia",
     # torch (gradient) and scikit-learn (kmeans) at start-up (about 250 MB and a second per process).
     if method == "gia":
         from pacman_ros.committee.gia import gia_cover
+
         return gia_cover(params, k, epsilon, norm, budget=budget)
     if method == "gea":
         from pacman_ros.committee.gea import gea_cover
+
         return gea_cover(params, k, epsilon, norm, candidates=candidates, seed=seed, budget=budget, progress=progress)
     if method == "gradient":
         from pacman_ros.committee.gradient import GradientConfig, gradient_cover
-        return gradient_cover(params, k, epsilon, norm, seed=seed, config=GradientConfig(device=device), budget=budget,
-                              progress=progress)  # fmt: skip
+
+        return gradient_cover(
+            params, k, epsilon, norm, seed=seed, config=GradientConfig(device=device), budget=budget, progress=progress
+        )
     if method == "kmeans":
         from pacman_ros.committee.kmeans import kmeans_cover
+
         return kmeans_cover(params, k, epsilon, norm, seed=seed, budget=budget)
     raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
 
 
-__all__ = ["METHODS", "Cover", "Norm", "Selection", "build_cover", "evaluate_cover", "pairwise_distance",
-           "select_member"]  # fmt: skip
+__all__ = [
+    "METHODS",
+    "Cover",
+    "Norm",
+    "Selection",
+    "build_cover",
+    "evaluate_cover",
+    "pairwise_distance",
+    "select_member",
+]

@@ -16,8 +16,19 @@ from dataclasses import dataclass, field
 GIB = 1 << 30
 DEFAULT_MAX_MEMORY = 2 * GIB  # bytes for the arrays a cover allocates (the process itself comes on top)
 CHUNK_CAP = 32 << 20  # bytes per streamed chunk: larger chunks fall out of cache and only cost memory
-_UNITS = {"": 1, "b": 1, "k": 1 << 10, "kib": 1 << 10, "m": 1 << 20, "mib": 1 << 20, "g": GIB, "gib": GIB,
-          "kb": 10**3, "mb": 10**6, "gb": 10**9}  # fmt: skip
+_UNITS = {
+    "": 1,
+    "b": 1,
+    "k": 1 << 10,
+    "kib": 1 << 10,
+    "m": 1 << 20,
+    "mib": 1 << 20,
+    "g": GIB,
+    "gib": GIB,
+    "kb": 10**3,
+    "mb": 10**6,
+    "gb": 10**9,
+}
 
 
 class BudgetError(ValueError):
@@ -63,15 +74,19 @@ class Budget:
     def require(self, nbytes: float, what: str, change: str) -> None:
         """BudgetError unless an allocation of ``nbytes`` for ``what`` fits; ``change`` says what to do instead."""
         if nbytes > self.max_memory:
-            raise BudgetError(f"{what} needs {format_size(nbytes)}, over the memory budget of "
-                              f"{format_size(self.max_memory)} (--max-memory); {change}")  # fmt: skip
+            raise BudgetError(
+                f"{what} needs {format_size(nbytes)}, over the memory budget of "
+                f"{format_size(self.max_memory)} (--max-memory); {change}"
+            )
 
     def check_time(self, what: str) -> None:
         """BudgetError once the time budget is spent, so a long cover stops with a reason instead of running on."""
         if self.max_seconds is not None and time.perf_counter() - self.started > self.max_seconds:
-            raise BudgetError(f"{what} ran past the time budget of {self.max_seconds:g} s (--max-seconds); "
-                              "raise --max-seconds or make the instance smaller (fewer --candidates, "
-                              "a larger --epsilon, another --method)")  # fmt: skip
+            raise BudgetError(
+                f"{what} ran past the time budget of {self.max_seconds:g} s (--max-seconds); "
+                "raise --max-seconds or make the instance smaller (fewer --candidates, "
+                "a larger --epsilon, another --method)"
+            )
 
     def rows(self, n: int, row_bytes: float) -> Iterator[slice]:
         """Consecutive row slices of ``range(n)`` whose temporaries (``row_bytes`` each) fit one chunk."""

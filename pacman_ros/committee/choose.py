@@ -16,8 +16,16 @@ from pacman_ros.committee.gea import check_k
 ROUNDING_SLACK = 1e-9  # relative; a task exactly at distance epsilon must not fall out under rounding
 
 
-def smallest_k(params: np.ndarray, epsilon: float, target: float = 1.0, method: str = "gia", norm: Norm = "linf",
-               seed: int = 0, k_max: int | None = None, budget: Budget | None = None) -> tuple[int, Cover]:  # fmt: skip
+def smallest_k(
+    params: np.ndarray,
+    epsilon: float,
+    target: float = 1.0,
+    method: str = "gia",
+    norm: Norm = "linf",
+    seed: int = 0,
+    k_max: int | None = None,
+    budget: Budget | None = None,
+) -> tuple[int, Cover]:
     """The smallest K in 1..k_max (default n) whose ``method`` cover reaches ``target`` coverage.
 
     Tried in increasing order, because only the greedy methods are monotone in K. ValueError if
@@ -34,8 +42,10 @@ def smallest_k(params: np.ndarray, epsilon: float, target: float = 1.0, method: 
         if cover.coverage >= target - 1e-12:
             return k, cover
         best = max(best, cover.coverage)
-    raise ValueError(f"no K <= {k_max} reaches coverage {target} at epsilon={epsilon} with {method}; "
-                     f"best was {best:.3f}: raise epsilon or k_max")  # fmt: skip
+    raise ValueError(
+        f"no K <= {k_max} reaches coverage {target} at epsilon={epsilon} with {method}; "
+        f"best was {best:.3f}: raise epsilon or k_max"
+    )
 
 
 def epsilon_candidates(params: np.ndarray, norm: Norm = "linf", budget: Budget | None = None) -> np.ndarray:
@@ -52,8 +62,9 @@ def epsilon_candidates(params: np.ndarray, norm: Norm = "linf", budget: Budget |
     return values if values.size else np.array([ROUNDING_SLACK])
 
 
-def smallest_epsilon(params: np.ndarray, k: int, method: str = "gia", norm: Norm = "linf",
-                     seed: int = 0, budget: Budget | None = None) -> tuple[float, Cover]:  # fmt: skip
+def smallest_epsilon(
+    params: np.ndarray, k: int, method: str = "gia", norm: Norm = "linf", seed: int = 0, budget: Budget | None = None
+) -> tuple[float, Cover]:
     """The smallest epsilon at which ``method`` with K members covers every task.
 
     Bisection over ``epsilon_candidates`` (the sorted pairwise distances and their halves), which
@@ -65,8 +76,10 @@ def smallest_epsilon(params: np.ndarray, k: int, method: str = "gia", norm: Norm
     lo, hi = 0, values.size - 1
     top = build_cover(params, k, float(values[hi]), method, norm, seed, budget)
     if top.coverage < 1.0:
-        raise ValueError(f"{method} with k={k} does not cover every task even at epsilon={values[hi]:.6g} "
-                         f"(the largest pairwise distance); try another method")  # fmt: skip
+        raise ValueError(
+            f"{method} with k={k} does not cover every task even at epsilon={values[hi]:.6g} "
+            f"(the largest pairwise distance); try another method"
+        )
     best = (float(values[hi]), top)
     while lo < hi:
         mid = (lo + hi) // 2

@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 from tqdm import tqdm
@@ -64,8 +64,11 @@ def pairwise_distance(a: np.ndarray, b: np.ndarray, norm: Norm = "linf", budget:
     a = as_points(a, "a")
     b = as_points(b, "b", dim=a.shape[1])
     budget = budget or Budget()
-    budget.require(8.0 * a.shape[0] * b.shape[0], f"a {a.shape[0]:,} x {b.shape[0]:,} distance matrix",
-                   "give --epsilon instead of searching for it, or raise --max-memory")  # fmt: skip
+    budget.require(
+        8.0 * a.shape[0] * b.shape[0],
+        f"a {a.shape[0]:,} x {b.shape[0]:,} distance matrix",
+        "give --epsilon instead of searching for it, or raise --max-memory",
+    )
     out = np.empty((a.shape[0], b.shape[0]))
     for rows, cols in _blocks(a.shape[0], b.shape[0], 8.0 * a.shape[1], budget):
         for col in cols:
@@ -97,8 +100,14 @@ PRUNE_HEAD = 8  # L-inf: coordinates tested on every pair before only the surviv
 PRUNE_STEP = 32  # coordinates per later pass over the survivors
 
 
-def within_blocks(a: np.ndarray, b: np.ndarray, epsilon: float, norm: Norm = "linf", budget: Budget | None = None,
-                  progress: bool = False) -> Iterator[tuple[slice, np.ndarray]]:  # fmt: skip
+def within_blocks(
+    a: np.ndarray,
+    b: np.ndarray,
+    epsilon: float,
+    norm: Norm = "linf",
+    budget: Budget | None = None,
+    progress: bool = False,
+) -> Iterator[tuple[slice, np.ndarray]]:
     """``||a_i - b_j|| <= epsilon`` for all pairs, yielded as (row slice of ``a``, bool block (rows, m)).
 
     The same booleans as ``pairwise_distance(a, b) <= epsilon``, computed in chunks sized by ``budget``
@@ -114,12 +123,17 @@ def within_blocks(a: np.ndarray, b: np.ndarray, epsilon: float, norm: Norm = "li
     d = a.shape[1]
     pair_bytes = 8.0 * (min(d, max(PRUNE_HEAD, PRUNE_STEP)) if norm == "linf" else d) + 16.0
     a_head, b_head = (np.ascontiguousarray(x[:, :PRUNE_HEAD].T) for x in (a, b))
-    with tqdm(total=a.shape[0], desc="coverage", unit="task", disable=not progress, leave=False, file=sys.stderr) as bar:
+    with tqdm(
+        total=a.shape[0], desc="coverage", unit="task", disable=not progress, leave=False, file=sys.stderr
+    ) as bar:
         for rows, cols in _blocks(a.shape[0], b.shape[0], pair_bytes, budget):
             out = np.empty((rows.stop - rows.start, b.shape[0]), dtype=bool)
             for col in cols:
-                out[:, col] = (_linf_within(a[rows], b[col], a_head[:, rows], b_head[:, col], eps) if norm == "linf"
-                               else _distances(a[rows], b[col], norm) <= eps)  # fmt: skip
+                out[:, col] = (
+                    _linf_within(a[rows], b[col], a_head[:, rows], b_head[:, col], eps)
+                    if norm == "linf"
+                    else _distances(a[rows], b[col], norm) <= eps
+                )
             budget.check_time("counting coverage")
             bar.update(rows.stop - rows.start)
             yield rows, out
@@ -146,14 +160,23 @@ def _linf_within(a: np.ndarray, b: np.ndarray, a_head: np.ndarray, b_head: np.nd
     return inside
 
 
-def within(a: np.ndarray, b: np.ndarray, epsilon: float, norm: Norm = "linf", budget: Budget | None = None,
-           progress: bool = False) -> np.ndarray:  # fmt: skip
+def within(
+    a: np.ndarray,
+    b: np.ndarray,
+    epsilon: float,
+    norm: Norm = "linf",
+    budget: Budget | None = None,
+    progress: bool = False,
+) -> np.ndarray:
     """The whole (n, m) bool matrix of ``within_blocks``; it must fit ``budget`` (one byte per pair)."""
     budget = budget or Budget()
     a = as_points(a, "a")
     b = as_points(b, "b", dim=a.shape[1])
-    budget.require(float(a.shape[0]) * b.shape[0], f"a {a.shape[0]:,} x {b.shape[0]:,} coverage matrix",
-                   "cover fewer tasks or candidates at once, or raise --max-memory")  # fmt: skip
+    budget.require(
+        float(a.shape[0]) * b.shape[0],
+        f"a {a.shape[0]:,} x {b.shape[0]:,} coverage matrix",
+        "cover fewer tasks or candidates at once, or raise --max-memory",
+    )
     out = np.empty((a.shape[0], b.shape[0]), dtype=bool)
     for rows, block in within_blocks(a, b, epsilon, norm, budget, progress):
         out[rows] = block
@@ -183,8 +206,9 @@ class Cover:
         return len(members)
 
 
-def evaluate_cover(params: np.ndarray, representatives: np.ndarray, epsilon: float, norm: Norm = "linf",
-                   budget: Budget | None = None) -> Cover:  # fmt: skip
+def evaluate_cover(
+    params: np.ndarray, representatives: np.ndarray, epsilon: float, norm: Norm = "linf", budget: Budget | None = None
+) -> Cover:
     """Coverage, overlapping memberships and uncovered tasks of ``representatives`` on ``params``."""
     params = as_points(params)
     reps = as_points(representatives, "representatives", dim=params.shape[1])
@@ -235,7 +259,7 @@ def _is_numeric(x: object) -> bool:
     return np.issubdtype(arr.dtype, np.number) and not np.issubdtype(arr.dtype, np.complexfloating)
 
 
-def _kind(x: object) -> str:
+def _kind(x: Any) -> str:
     """What a non-numeric theta is, for the refusal: its shape when numpy can tell one, else its type.
 
     A ragged list has no shape (numpy refuses to build it), so the message must not ask numpy for one.

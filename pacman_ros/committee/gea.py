@@ -112,9 +112,17 @@ def refine_lazily(by_candidate: np.ndarray, picks: list[int], budget: Budget | N
     return picks
 
 
-def stochastic_greedy(tasks: np.ndarray, candidates: np.ndarray, k: int, epsilon: float, norm: Norm,
-                      rng: np.random.Generator, delta: float = DELTA, budget: Budget | None = None,
-                      progress: bool = False) -> list[int]:  # fmt: skip
+def stochastic_greedy(
+    tasks: np.ndarray,
+    candidates: np.ndarray,
+    k: int,
+    epsilon: float,
+    norm: Norm,
+    rng: np.random.Generator,
+    delta: float = DELTA,
+    budget: Budget | None = None,
+    progress: bool = False,
+) -> list[int]:
     """Stochastic greedy (Mirzasoleiman et al., AAAI 2015) for when the coverage matrix does not fit.
 
     Each pick counts the new coverage of only s = ceil(m / k * ln(1 / delta)) candidates drawn
@@ -141,9 +149,17 @@ def stochastic_greedy(tasks: np.ndarray, candidates: np.ndarray, k: int, epsilon
     return picks
 
 
-def gea_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", refine: bool = True,
-              candidates: int | None = None, seed: int = 0, budget: Budget | None = None,
-              progress: bool = False) -> Cover:  # fmt: skip
+def gea_cover(
+    params: np.ndarray,
+    k: int,
+    epsilon: float,
+    norm: Norm = "linf",
+    refine: bool = True,
+    candidates: int | None = None,
+    seed: int = 0,
+    budget: Budget | None = None,
+    progress: bool = False,
+) -> Cover:
     """GEA with the training tasks' own parameters as the candidate representatives.
 
     ``candidates`` bounds how many tasks are candidates (a seeded uniform sample); None takes all
@@ -196,7 +212,9 @@ def return_coverage(returns: np.ndarray, epsilon: float) -> np.ndarray:
     """covers[i, j] = policy j is epsilon-optimal on task i, against the best evaluated return on task i."""
     r = np.asarray(returns, dtype=np.float64)
     if r.ndim != 2 or r.size == 0 or not np.all(np.isfinite(r)):
-        raise ValueError(f"returns must be a non-empty 2-D array (tasks x policies) of finite numbers; got shape {r.shape}")
+        raise ValueError(
+            f"returns must be a non-empty 2-D array (tasks x policies) of finite numbers; got shape {r.shape}"
+        )
     return r >= r.max(axis=1, keepdims=True) - check_epsilon(epsilon)
 
 

@@ -31,8 +31,15 @@ def grid_size(params: np.ndarray, epsilon: float) -> int:
     return math.prod(int(np.unique(lo[:, t]).size) for t in range(lo.shape[1]))
 
 
-def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
-              max_candidates: int = MAX_CANDIDATES, refine: bool = True, budget: Budget | None = None) -> Cover:  # fmt: skip
+def gia_cover(
+    params: np.ndarray,
+    k: int,
+    epsilon: float,
+    norm: Norm = "linf",
+    max_candidates: int = MAX_CANDIDATES,
+    refine: bool = True,
+    budget: Budget | None = None,
+) -> Cover:
     """K greedy picks, each the point of R^d covering the most uncovered tasks (ties: most tasks in total).
 
     Each representative is the centre of the intersection of the boxes of all tasks its pick
@@ -42,8 +49,10 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
     ``refine=False`` returns the plain greedy, the algorithm with the (1 - 1/e) guarantee.
     """
     if check_norm(norm) != "linf":
-        raise ValueError("GIA is exact only under the L-inf norm (epsilon-balls are boxes); "
-                         "use method 'gea' or 'gradient' for norm 'l2'")  # fmt: skip
+        raise ValueError(
+            "GIA is exact only under the L-inf norm (epsilon-balls are boxes); "
+            "use method 'gea' or 'gradient' for norm 'l2'"
+        )
     params = as_points(params)
     n, d = params.shape
     k = check_k(k, n)
@@ -60,8 +69,11 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
     grids = [np.unique(lo[:, t]) for t in range(d)]
     budget = budget or Budget()
     if d >= 2:  # the 0/1 interval memberships (float32, grid values x tasks per dimension) and the counts
-        budget.require(4.0 * (n * sum(g.size for g in grids) + size), f"GIA's interval memberships for n={n:,} tasks",
-                       "use method 'gea' (sampled candidates) or 'gradient', or raise --max-memory")  # fmt: skip
+        budget.require(
+            4.0 * (n * sum(g.size for g in grids) + size),
+            f"GIA's interval memberships for n={n:,} tasks",
+            "use method 'gea' (sampled candidates) or 'gradient', or raise --max-memory",
+        )
     total = _grid_counts(grids, lo, hi, np.ones(n, dtype=bool))
     uncovered = np.ones(n, dtype=bool)
     boxes: list[tuple[np.ndarray, np.ndarray]] = []  # intersection box of each pick's tasks
@@ -84,8 +96,9 @@ def gia_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf",
     return evaluate_cover(params, np.stack([(b_lo + b_hi) / 2.0 for b_lo, b_hi in boxes]), eps, "linf", budget)
 
 
-def _refine(boxes: list[tuple[np.ndarray, np.ndarray]], grids: list[np.ndarray], lo: np.ndarray,
-            hi: np.ndarray) -> None:  # fmt: skip
+def _refine(
+    boxes: list[tuple[np.ndarray, np.ndarray]], grids: list[np.ndarray], lo: np.ndarray, hi: np.ndarray
+) -> None:
     """Local search after the greedy: move one member at a time to its exact best position.
 
     Member j is re-placed at the grid point covering the most tasks the other members miss, when

@@ -12,15 +12,26 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 from tqdm import tqdm
 
 from pacman_ros.committee.budget import Budget
-from pacman_ros.committee.cover import (Cover, Norm, as_points, check_epsilon, check_norm, evaluate_cover,
-                                        pairwise_distance, within)  # fmt: skip
+from pacman_ros.committee.cover import (
+    Cover,
+    Norm,
+    as_points,
+    check_epsilon,
+    check_norm,
+    evaluate_cover,
+    pairwise_distance,
+    within,
+)
 from pacman_ros.committee.gea import check_k
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclass
@@ -40,9 +51,16 @@ class GradientConfig:
     device: str = "cpu"  # torch device of the optimisation ("cuda" on a GPU machine)
 
 
-def gradient_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", seed: int = 0,
-                   config: GradientConfig | None = None, budget: Budget | None = None,
-                   progress: bool = False) -> Cover:  # fmt: skip
+def gradient_cover(
+    params: np.ndarray,
+    k: int,
+    epsilon: float,
+    norm: Norm = "linf",
+    seed: int = 0,
+    config: GradientConfig | None = None,
+    budget: Budget | None = None,
+    progress: bool = False,
+) -> Cover:
     """Optimise the official coverage loss from ``config.restarts`` seeds; return the best hard cover.
 
     Each restart starts from K distinct tasks drawn by k-means++-style seeding under ``norm``
@@ -51,6 +69,8 @@ def gradient_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "lin
     rule, and everything stops as soon as one restart covers every task, since nothing can do better.
     With more than ``config.batch_size`` tasks each step sees a random minibatch instead (``_minibatch``).
     """
+    import torch  # lazily: reading a manifest (every node) must not load torch
+
     cfg = config or GradientConfig()
     params = as_points(params)
     k = check_k(k, params.shape[0])
@@ -59,7 +79,8 @@ def gradient_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "lin
     budget = budget or Budget()
     rng = np.random.default_rng(seed)
     large = params.shape[0] > cfg.batch_size
-    # Seeding looks at a uniform sample of the tasks when there are many: K passes over all of them per restart cost more than the rest.
+    # Seeding looks at a uniform sample of the tasks when there are many: K passes over all of them per restart
+    # cost more than the rest.
     pool = np.sort(rng.choice(params.shape[0], cfg.batch_size, replace=False)) if large else np.arange(params.shape[0])
     starts = np.stack([params[pool[_seed_indices(params[pool], k, norm, rng)]] for _ in range(cfg.restarts)])
     previous_threads = torch.get_num_threads()
@@ -81,6 +102,8 @@ def _distances(centres: torch.Tensor, theta: torch.Tensor, norm: Norm) -> torch.
     maximum is located without autograd and just those R*n*K coordinates are gathered: the same
     gradient as autograd through the full (R, n, K, d) difference, several times faster in 3072-d.
     """
+    import torch  # lazily: reading a manifest (every node) must not load torch
+
     diff = centres[:, None, :, :] - theta[None, :, None, :]
     if norm == "l2":
         return torch.linalg.vector_norm(diff, dim=-1)
@@ -95,6 +118,8 @@ def _distances(centres: torch.Tensor, theta: torch.Tensor, norm: Norm) -> torch.
 
 def _optimise(theta: torch.Tensor, starts: torch.Tensor, eps: float, norm: Norm, cfg: GradientConfig) -> np.ndarray:
     """Batched Adam from ``starts`` (R, K, d); returns the (K, d) centres with the best hard coverage seen."""
+    import torch  # lazily: reading a manifest (every node) must not load torch
+
     r, k, _ = starts.shape
     n = theta.shape[0]
     centres = starts.clone().requires_grad_(True)
@@ -125,8 +150,16 @@ def _optimise(theta: torch.Tensor, starts: torch.Tensor, eps: float, norm: Norm,
     return best
 
 
-def _minibatch(params: np.ndarray, starts: np.ndarray, eps: float, norm: Norm, cfg: GradientConfig, budget: Budget,
-               seed: int, progress: bool) -> np.ndarray:  # fmt: skip
+def _minibatch(
+    params: np.ndarray,
+    starts: np.ndarray,
+    eps: float,
+    norm: Norm,
+    cfg: GradientConfig,
+    budget: Budget,
+    seed: int,
+    progress: bool,
+) -> np.ndarray:
     """Batched Adam on minibatches of tasks; returns the (K, d) centres with the best full-set hard coverage.
 
     Each step draws ``minibatch`` tasks (fewer if the (R, B, K, d) differences would not fit the
@@ -136,11 +169,16 @@ def _minibatch(params: np.ndarray, starts: np.ndarray, eps: float, norm: Norm, c
     restart is counted on all tasks (exactly, in chunks); the best centres seen win, and the run
     stops at full coverage or after ``patience`` checks without a better one (``max_iters`` at most).
     """
+    import torch  # lazily: reading a manifest (every node) must not load torch
+
     r, k, d = starts.shape
     n = params.shape[0]
     dev = torch.device(cfg.device)
-    budget.require(3 * 4.0 * n * r * k, f"assignment logits and Adam state for {n:,} tasks x {r} restarts x K={k}",
-                   "use fewer restarts or tasks, or raise --max-memory")  # fmt: skip
+    budget.require(
+        3 * 4.0 * n * r * k,
+        f"assignment logits and Adam state for {n:,} tasks x {r} restarts x K={k}",
+        "use fewer restarts or tasks, or raise --max-memory",
+    )
     pair_bytes = 4.0 * r * k * d * 3  # float32 differences, their absolute values and the arg-max, per task
     batch = int(min(cfg.minibatch, n, max(1, budget.max_memory // 2 // pair_bytes)))
     theta = torch.from_numpy(params).to(dev, torch.float32)

@@ -17,8 +17,9 @@ from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, ev
 from pacman_ros.committee.gea import check_k
 
 
-def kmeans_cover(params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", seed: int = 0,
-                 budget: Budget | None = None) -> Cover:  # fmt: skip
+def kmeans_cover(
+    params: np.ndarray, k: int, epsilon: float, norm: Norm = "linf", seed: int = 0, budget: Budget | None = None
+) -> Cover:
     """KMeans++ (10 initialisations, scikit-learn defaults otherwise) centres, covering with ``norm``."""
     params = as_points(params)
     k = check_k(k, params.shape[0])

@@ -44,8 +44,21 @@ from pacman_ros.tasks.family import TASK_SPLITS
 FORMAT = "pacman-committee/1"
 INLINE_MAX_DIM = 16  # parameter vectors longer than this live in the sidecar .npz, not in the yaml
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
-_TOP_KEYS = {"format", "family", "norm", "epsilon", "k", "method", "seed", "param_dim", "coverage",
-             "arrays", "members", "tasks", "uncovered"}  # fmt: skip
+_TOP_KEYS = {
+    "format",
+    "family",
+    "norm",
+    "epsilon",
+    "k",
+    "method",
+    "seed",
+    "param_dim",
+    "coverage",
+    "arrays",
+    "members",
+    "tasks",
+    "uncovered",
+}
 _MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256"}
 _TASK_KEYS = {"task_id", "split", "params"}
 
@@ -133,7 +146,7 @@ def manifest_from_cover(cover: Cover, family: str, tasks: list[TaskEntry], metho
                 name=member_name(k),
                 representative=check.representatives[k].copy(),
                 tasks=[ids[i] for i in members],
-            )  # fmt: skip
+            )
             for k, members in enumerate(check.memberships)
         ],
         tasks=[TaskEntry(t.task_id, np.asarray(t.params, dtype=np.float64).reshape(-1).copy(), t.split) for t in tasks],
@@ -227,14 +240,16 @@ def load_manifest(directory: str | Path) -> Manifest:
     for i, m in enumerate(members_doc):
         field = check_mapping(m, _MEMBER_KEYS, where, f"members[{i}]")
         rep = reps[i] if reps is not None else vector_field(m, "representative", where, field, dim)
-        members.append(MemberEntry(
-            index=int_field(m, "index", where, field),
-            name=str_field(m, "name", where, field),
-            representative=rep,
-            tasks=str_list_field(m, "tasks", where, field),
-            checkpoint=str_field(m, "checkpoint", where, field, optional=True),
-            sha256=str_field(m, "sha256", where, field, optional=True),
-        ))  # fmt: skip
+        members.append(
+            MemberEntry(
+                index=int_field(m, "index", where, field),
+                name=str_field(m, "name", where, field),
+                representative=rep,
+                tasks=str_list_field(m, "tasks", where, field),
+                checkpoint=str_field(m, "checkpoint", where, field, optional=True),
+                sha256=str_field(m, "sha256", where, field, optional=True),
+            )
+        )
     tasks = []
     for i, t in enumerate(tasks_doc):
         field = check_mapping(t, _TASK_KEYS, where, f"tasks[{i}]")
@@ -265,8 +280,12 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
         fail("family", "a non-empty family name", m.family)
     if m.norm not in NORMS:
         fail("norm", f"one of {', '.join(NORMS)}", m.norm)
-    if isinstance(m.epsilon, bool) or not isinstance(m.epsilon, (int, float)) or not math.isfinite(m.epsilon) \
-            or m.epsilon <= 0:  # fmt: skip
+    if (
+        isinstance(m.epsilon, bool)
+        or not isinstance(m.epsilon, (int, float))
+        or not math.isfinite(m.epsilon)
+        or m.epsilon <= 0
+    ):
         fail("epsilon", "a finite number > 0", m.epsilon)
     if m.method not in MANIFEST_METHODS:
         fail("method", f"one of {', '.join(MANIFEST_METHODS)}", m.method)
@@ -335,8 +354,11 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
     expected_uncovered = [ids[j] for j in truth.uncovered]
     if sorted(m.uncovered) != sorted(expected_uncovered):
         fail("uncovered", f"the tasks no representative covers {SHORT.repr(expected_uncovered)}", m.uncovered)
-    if isinstance(m.coverage, bool) or not isinstance(m.coverage, (int, float)) \
-            or not math.isclose(m.coverage, truth.coverage, abs_tol=1e-9):  # fmt: skip
+    if (
+        isinstance(m.coverage, bool)
+        or not isinstance(m.coverage, (int, float))
+        or not math.isclose(m.coverage, truth.coverage, abs_tol=1e-9)
+    ):
         fail("coverage", f"{truth.coverage} (the covered fraction of tasks)", m.coverage)
 
 

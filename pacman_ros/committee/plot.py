@@ -30,8 +30,14 @@ def plot_cover(path: str | Path, params: np.ndarray, cover: Cover, title: str = 
     d = params.shape[1]
     if d == 1:
         for k, c in enumerate(cover.representatives[:, 0]):
-            ax.axvspan(c - cover.epsilon, c + cover.epsilon, ymin=0.1 + 0.8 * k / cover.k,
-                       ymax=0.1 + 0.8 * (k + 1) / cover.k, color=colours[k], alpha=0.25)  # fmt: skip
+            ax.axvspan(
+                c - cover.epsilon,
+                c + cover.epsilon,
+                ymin=0.1 + 0.8 * k / cover.k,
+                ymax=0.1 + 0.8 * (k + 1) / cover.k,
+                color=colours[k],
+                alpha=0.25,
+            )
             ax.plot([c], [0.1 + 0.8 * (k + 0.5) / cover.k], marker="*", ms=12, color=colours[k], label=f"member {k}")
         ax.plot(params[~uncovered, 0], np.full((~uncovered).sum(), 0.05), "k|", ms=14, label="task")
         ax.plot(params[uncovered, 0], np.full(uncovered.sum(), 0.05), "rx", ms=8, label="uncovered")
@@ -49,8 +55,11 @@ def plot_cover(path: str | Path, params: np.ndarray, cover: Cover, title: str = 
             ax.scatter(reps[k, 0], reps[k, 1], marker="*", s=200, color=colours[k], edgecolor="k", label=f"member {k}")
             if d == 2:
                 e = cover.epsilon
-                ball = (Rectangle((reps[k, 0] - e, reps[k, 1] - e), 2 * e, 2 * e) if cover.norm == "linf"
-                        else Circle((reps[k, 0], reps[k, 1]), e))  # fmt: skip
+                ball = (
+                    Rectangle((reps[k, 0] - e, reps[k, 1] - e), 2 * e, 2 * e)
+                    if cover.norm == "linf"
+                    else Circle((reps[k, 0], reps[k, 1]), e)
+                )
                 ball.set(facecolor=colours[k], alpha=0.15, edgecolor=colours[k])
                 ax.add_patch(ball)
         ax.scatter(xy[uncovered, 0], xy[uncovered, 1], marker="x", s=40, color="red", label="uncovered")

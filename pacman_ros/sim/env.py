@@ -36,8 +36,11 @@ _SCALAR_JOINTS = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
 # MuJoCo's instability warnings -> the state vector each one checks. Every MuJoCo reset (its auto-reset
 # and the env's reset()) clears the counters, so at the start of an episode they are zero. A step that
 # leaves one nonzero hit an instability: a before/after count would miss a repeat, which reads 1 -> 1.
-_UNSTABLE = {mujoco.mjtWarning.mjWARN_BADQPOS: "qpos", mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
-             mujoco.mjtWarning.mjWARN_BADQACC: "qacc"}  # fmt: skip
+_UNSTABLE = {
+    mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
+    mujoco.mjtWarning.mjWARN_BADQACC: "qacc",
+}
 _BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in _UNSTABLE)
 
 
@@ -116,8 +119,13 @@ class TaskEnv(gymnasium.Wrapper):
         info["success"] = bool(info.get("success", False)) if self.family.has_success else False
         info["task_id"] = self.task.task_id
         counts = self._warning_counts()
-        if counts[_BADQPOS] or counts[_BADQVEL] or counts[_BADQACC] or not math.isfinite(reward) \
-                or not np.isfinite(obs).all():  # fmt: skip
+        if (
+            counts[_BADQPOS]
+            or counts[_BADQVEL]
+            or counts[_BADQACC]
+            or not math.isfinite(reward)
+            or not np.isfinite(obs).all()
+        ):
             info["fault"] = self._fault(counts, obs, reward)
             truncated = True
         if terminated or truncated:

@@ -22,10 +22,10 @@ from pacman_ros.committee import METHODS, build_cover
 from pacman_ros.committee.budget import DEFAULT_MAX_MEMORY, Budget, format_size, parse_size
 from pacman_ros.committee.choose import smallest_epsilon, smallest_k
 from pacman_ros.committee.cover import NORMS, Cover
+from pacman_ros.committee.directory import MANIFEST_NAME
 from pacman_ros.committee.gea import DEFAULT_CANDIDATES
 from pacman_ros.committee.kmeans import kmeans_cover
 from pacman_ros.committee.manifest import ManifestError, TaskEntry, load_manifest, manifest_from_cover, write_manifest
-from pacman_ros.committee.directory import MANIFEST_NAME  # fmt: skip
 from pacman_ros.committee.plot import plot_cover
 
 PLOT_NAME = "cover.png"
@@ -52,14 +52,20 @@ def main(argv: list[str] | None = None) -> int:
         tasks = _load_tasks(args)
         budget = Budget(max_memory=args.max_memory, max_seconds=args.max_seconds)
         cover = _cover(args, tasks, budget, progress=not args.json and sys.stderr.isatty())
-        baseline = cover if args.method == "kmeans" else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm,
-                                                                      args.seed, budget)  # fmt: skip
+        baseline = (
+            cover
+            if args.method == "kmeans"
+            else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm, args.seed, budget)
+        )
         written = _write(args, tasks, cover) if args.out else None
     except (UsageError, ValueError, ManifestError) as err:
         parser.exit(2, f"{parser.prog}: error: {err}\n")
     except MemoryError:
-        parser.exit(2, f"{parser.prog}: error: out of memory under --max-memory {format_size(args.max_memory)}; "
-                       "lower --max-memory (smaller chunks), pass fewer --candidates or use another --method\n")  # fmt: skip
+        parser.exit(
+            2,
+            f"{parser.prog}: error: out of memory under --max-memory {format_size(args.max_memory)}; "
+            "lower --max-memory (smaller chunks), pass fewer --candidates or use another --method\n",
+        )
     summary = _summary(args, tasks, cover, baseline, written)
     if args.json:
         print(json.dumps(summary))
@@ -69,25 +75,51 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pacman-cluster", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="pacman-cluster",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--tasks", type=Path, metavar="FILE.npz",
-                     help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'")  # fmt: skip
+    src.add_argument(
+        "--tasks",
+        type=Path,
+        metavar="FILE.npz",
+        help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'",
+    )
     src.add_argument("--family", metavar="NAME", help="a registered task family (see pacman_ros.tasks.registry)")
-    p.add_argument("--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)")
+    p.add_argument(
+        "--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)"
+    )
     p.add_argument("--k", type=_positive_int, help="committee size; omitted: the smallest K reaching --target")
-    p.add_argument("--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k")
+    p.add_argument(
+        "--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k"
+    )
     p.add_argument("--target", type=float, default=1.0, help="coverage target when --k is omitted (default 1.0)")
-    p.add_argument("--method", choices=METHODS, default="gia", help="gia (low d), gea, gradient (high d), kmeans; default gia")
+    p.add_argument(
+        "--method", choices=METHODS, default="gia", help="gia (low d), gea, gradient (high d), kmeans; default gia"
+    )
     p.add_argument("--norm", choices=NORMS, default="linf", help="distance (default linf, as in the paper)")
-    p.add_argument("--seed", type=int, default=0, help="seed for gradient, kmeans and gea's sampled candidates (default 0)")
-    p.add_argument("--max-memory", type=_size, default=DEFAULT_MAX_MEMORY, metavar="SIZE",
-                   help=f"memory budget for the cover's arrays, e.g. 512MiB (default {format_size(DEFAULT_MAX_MEMORY)})")
-    p.add_argument("--max-seconds", type=_positive_float, metavar="S", help="time budget; over it: an error (default none)")
-    p.add_argument("--candidates", type=_positive_int, metavar="M",
-                   help="gea: sample M tasks as candidates (default all while the matrix fits --max-memory, else "
-                        f"{DEFAULT_CANDIDATES})")  # fmt: skip
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed for gradient, kmeans and gea's sampled candidates (default 0)"
+    )
+    p.add_argument(
+        "--max-memory",
+        type=_size,
+        default=DEFAULT_MAX_MEMORY,
+        metavar="SIZE",
+        help=f"memory budget for the cover's arrays, e.g. 512MiB (default {format_size(DEFAULT_MAX_MEMORY)})",
+    )
+    p.add_argument(
+        "--max-seconds", type=_positive_float, metavar="S", help="time budget; over it: an error (default none)"
+    )
+    p.add_argument(
+        "--candidates",
+        type=_positive_int,
+        metavar="M",
+        help="gea: sample M tasks as candidates (default all while the matrix fits --max-memory, else "
+        f"{DEFAULT_CANDIDATES})",
+    )
     p.add_argument("--device", default="cpu", help="gradient: torch device, e.g. cuda (default cpu)")
     p.add_argument("--out", type=Path, metavar="DIR", help=f"write DIR/{MANIFEST_NAME} and DIR/{PLOT_NAME}")
     p.add_argument("--force", action="store_true", help="overwrite a committee whose members already have checkpoints")
@@ -131,8 +163,12 @@ def _from_family(name: str, split: str) -> TaskSet:
 
     family = get_family(name)
     chosen = [(t, s) for s in (("train", "test") if split == "all" else (split,)) for t in family.tasks(s)]
-    return TaskSet(family=family.name, params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
-                   ids=[t.task_id for t, _ in chosen], splits=[s for _, s in chosen])  # fmt: skip
+    return TaskSet(
+        family=family.name,
+        params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
+        ids=[t.task_id for t, _ in chosen],
+        splits=[s for _, s in chosen],
+    )
 
 
 def _from_file(path: Path, split: str) -> TaskSet:
@@ -160,8 +196,12 @@ def _from_file(path: Path, split: str) -> TaskSet:
     if bad:
         raise UsageError(f"{path}: 'split' values must be 'train' or 'test'; got {bad}")
     keep = [i for i in range(n) if split == "all" or splits[i] == split]
-    return TaskSet(family=family, params=params[keep].astype(np.float64), ids=[names[i] for i in keep],
-                   splits=[splits[i] for i in keep])  # fmt: skip
+    return TaskSet(
+        family=family,
+        params=params[keep].astype(np.float64),
+        ids=[names[i] for i in keep],
+        splits=[splits[i] for i in keep],
+    )
 
 
 def _cover(args: argparse.Namespace, tasks: TaskSet, budget: Budget, progress: bool) -> Cover:
@@ -171,8 +211,18 @@ def _cover(args: argparse.Namespace, tasks: TaskSet, budget: Budget, progress: b
         return smallest_k(tasks.params, args.epsilon, args.target, args.method, args.norm, args.seed, budget=budget)[1]
     if args.epsilon is None:
         return smallest_epsilon(tasks.params, args.k, args.method, args.norm, args.seed, budget)[1]
-    return build_cover(tasks.params, args.k, args.epsilon, args.method, args.norm, args.seed, budget, progress,
-                       args.candidates, args.device)  # fmt: skip
+    return build_cover(
+        tasks.params,
+        args.k,
+        args.epsilon,
+        args.method,
+        args.norm,
+        args.seed,
+        budget,
+        progress,
+        args.candidates,
+        args.device,
+    )
 
 
 def _write(args: argparse.Namespace, tasks: TaskSet, cover: Cover) -> dict[str, str]:
@@ -187,13 +237,19 @@ def _write(args: argparse.Namespace, tasks: TaskSet, cover: Cover) -> dict[str, 
     entries = [TaskEntry(i, p, s) for i, p, s in zip(tasks.ids, tasks.params, tasks.splits)]
     manifest = manifest_from_cover(cover, tasks.family, entries, args.method, args.seed)
     path = write_manifest(out, manifest)
-    plot = plot_cover(out / PLOT_NAME, tasks.params, cover, title=f"{tasks.family}: {args.method}, " +
-                      f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}")  # fmt: skip
+    plot = plot_cover(
+        out / PLOT_NAME,
+        tasks.params,
+        cover,
+        title=f"{tasks.family}: {args.method}, "
+        + f"K={cover.k}, epsilon={cover.epsilon:g} ({cover.norm}), coverage {cover.coverage:.1%}",
+    )
     return {"manifest": str(path), "plot": str(plot)}
 
 
-def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: Cover,
-             written: dict[str, str] | None) -> dict:  # fmt: skip
+def _summary(
+    args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: Cover, written: dict[str, str] | None
+) -> dict:
     n = len(tasks.ids)
     uncovered = set(cover.uncovered)
     return {
@@ -215,9 +271,14 @@ def _summary(args: argparse.Namespace, tasks: TaskSet, cover: Cover, baseline: C
 
 
 def _print_table(s: dict) -> None:
-    print(f"{s['family']} ({s['split']}, {s['n_tasks']} tasks): method {s['method']}, norm {s['norm']}, "
-          f"K={s['k']}, epsilon={s['epsilon']:g}")  # fmt: skip
-    print(f"coverage {s['coverage']:.3f} ({len(s['covered'])}/{s['n_tasks']}); KMeans++ baseline {s['baseline']['coverage']:.3f}")
+    print(
+        f"{s['family']} ({s['split']}, {s['n_tasks']} tasks): method {s['method']}, norm {s['norm']}, "
+        f"K={s['k']}, epsilon={s['epsilon']:g}"
+    )
+    print(
+        f"coverage {s['coverage']:.3f} ({len(s['covered'])}/{s['n_tasks']}); "
+        f"KMeans++ baseline {s['baseline']['coverage']:.3f}"
+    )
     print(f"{'member':>6}  {'tasks':>5}  {'representative':<28}  cluster")
     for k, (members, rep) in enumerate(zip(s["clusters"], s["representatives"])):
         shown = ", ".join(f"{x:.3f}" for x in rep[:3]) + (f", ... ({len(rep)}-d)" if len(rep) > 3 else "")

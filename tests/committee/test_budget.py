@@ -107,7 +107,10 @@ def test_gradient_minibatch_covers_separated_clusters() -> None:
 
 
 def test_budget_refusals_name_the_budget_and_what_to_change() -> None:
-    with pytest.raises(BudgetError, match=r"100,000 x 100,000 distance matrix needs 74.5 GiB, over the memory budget of 2.0 GiB \(--max-memory\)"):
+    with pytest.raises(
+        BudgetError,
+        match=r"100,000 x 100,000 distance matrix needs 74.5 GiB, over the memory budget of 2.0 GiB \(--max-memory\)",
+    ):
         pairwise_distance(np.zeros((100_000, 1)), np.zeros((100_000, 1)))
     with pytest.raises(BudgetError, match="time budget of 1e-09 s"):
         gea_cover(np.random.default_rng(0).uniform(0, 1, (200, 2)), 3, 0.1, budget=Budget(max_seconds=1e-9))
@@ -116,16 +119,40 @@ def test_budget_refusals_name_the_budget_and_what_to_change() -> None:
         parse_size("lots")
 
 
-def test_cli_refuses_an_instance_over_the_budget_with_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_refuses_an_instance_over_the_budget_with_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     file = tmp_path / "t.npz"
     np.savez(file, params=np.random.default_rng(0).uniform(0, 1, (1000, 2)))
     with pytest.raises(SystemExit) as exit_:
-        main(["--tasks", str(file), "--k", "3", "--max-memory", "4MiB", "--method", "gea"])  # smallest epsilon: all pairs
+        main(
+            ["--tasks", str(file), "--k", "3", "--max-memory", "4MiB", "--method", "gea"]
+        )  # smallest epsilon: all pairs
     err = capsys.readouterr().err
-    assert exit_.value.code == 2 and "over the memory budget of 4.0 MiB (--max-memory)" in err and "Traceback" not in err
+    assert (
+        exit_.value.code == 2 and "over the memory budget of 4.0 MiB (--max-memory)" in err and "Traceback" not in err
+    )
     with pytest.raises(SystemExit) as exit_:
         main(["--tasks", str(file), "--k", "3", "--epsilon", "0.1", "--max-memory", "lots"])
     assert exit_.value.code == 2 and "expected a size" in capsys.readouterr().err
-    assert main(["--tasks", str(file), "--k", "3", "--epsilon", "0.1", "--method", "gea", "--candidates", "50",
-                 "--max-memory", "4MiB", "--json"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--tasks",
+                str(file),
+                "--k",
+                "3",
+                "--epsilon",
+                "0.1",
+                "--method",
+                "gea",
+                "--candidates",
+                "50",
+                "--max-memory",
+                "4MiB",
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["k"] == 3

@@ -21,9 +21,23 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_phi3_gradient_json_and_manifest(tmp_path: Path, capsys: pytest.CaptureFixture[str], embeddings_path: Path) -> None:
-    code, out, _ = run(capsys, "--tasks", str(embeddings_path), "--k", "3", "--epsilon", "0.8", "--method", "gradient",
-                       "--out", str(tmp_path / "c"), "--json")  # fmt: skip
+def test_phi3_gradient_json_and_manifest(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], embeddings_path: Path
+) -> None:
+    code, out, _ = run(
+        capsys,
+        "--tasks",
+        str(embeddings_path),
+        "--k",
+        "3",
+        "--epsilon",
+        "0.8",
+        "--method",
+        "gradient",
+        "--out",
+        str(tmp_path / "c"),
+        "--json",
+    )
     assert code == 0
     s = json.loads(out)
     assert s["coverage"] == 1.0 and len(s["covered"]) == 30 and s["uncovered"] == []
@@ -38,9 +52,10 @@ def test_phi3_gradient_json_and_manifest(tmp_path: Path, capsys: pytest.CaptureF
 def test_table_output_for_a_1d_file_with_names_and_splits(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     file = tmp_path / "vel.npz"
     vel = np.linspace(0.0, 3.0, 12)
-    np.savez(file, params=vel, names=np.array([f"vel_{v:.3f}" for v in vel]),
-             split=np.array(["train", "test"] * 6))  # fmt: skip
-    code, out, _ = run(capsys, "--tasks", str(file), "--k", "2", "--epsilon", "0.5", "--split", "all", "--out", str(tmp_path / "c"))
+    np.savez(file, params=vel, names=np.array([f"vel_{v:.3f}" for v in vel]), split=np.array(["train", "test"] * 6))
+    code, out, _ = run(
+        capsys, "--tasks", str(file), "--k", "2", "--epsilon", "0.5", "--split", "all", "--out", str(tmp_path / "c")
+    )
     assert code == 0
     assert "coverage" in out and "KMeans++ baseline" in out and "vel_0.000" in out
     m = load_manifest(tmp_path / "c")
@@ -60,16 +75,24 @@ def test_smallest_k_and_smallest_epsilon_from_the_cli(tmp_path: Path, capsys: py
 def test_2d_plot_is_written(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     file = tmp_path / "p.npz"
     np.savez(file, params=np.random.default_rng(0).uniform(0, 1, (30, 2)))
-    code, _, _ = run(capsys, "--tasks", str(file), "--k", "3", "--epsilon", "0.2", "--norm", "linf", "--out", str(tmp_path / "c"))
+    code, _, _ = run(
+        capsys, "--tasks", str(file), "--k", "3", "--epsilon", "0.2", "--norm", "linf", "--out", str(tmp_path / "c")
+    )
     assert code == 0 and (tmp_path / "c" / "cover.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_trained_committee_is_not_overwritten_without_force(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_trained_committee_is_not_overwritten_without_force(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     file = tmp_path / "p.npz"
     np.savez(file, params=np.linspace(0, 1, 5))
     out_dir = tmp_path / "c"
     assert run(capsys, "--tasks", str(file), "--k", "2", "--epsilon", "0.3", "--out", str(out_dir))[0] == 0
-    text = (out_dir / "committee.yaml").read_text().replace("  tasks:", "  checkpoint: members/member_0.safetensors\n  tasks:", 1)
+    text = (
+        (out_dir / "committee.yaml")
+        .read_text()
+        .replace("  tasks:", "  checkpoint: members/member_0.safetensors\n  tasks:", 1)
+    )
     (out_dir / "committee.yaml").write_text(text)
     before = (out_dir / "committee.yaml").read_text()
     code, _, err = run(capsys, "--tasks", str(file), "--k", "2", "--epsilon", "0.3", "--out", str(out_dir))
@@ -91,8 +114,9 @@ def test_a_trained_committee_is_not_overwritten_without_force(tmp_path: Path, ca
         ("3072", ["--k", "2", "--epsilon", "1"], "gradient"),
     ],
 )
-def test_bad_input_exits_2_with_a_message(tmp_path: Path, capsys: pytest.CaptureFixture[str], make: str | None,
-                                          argv: list[str], message: str) -> None:  # fmt: skip
+def test_bad_input_exits_2_with_a_message(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], make: str | None, argv: list[str], message: str
+) -> None:
     file = tmp_path / "t.npz"
     params = np.random.default_rng(0).uniform(0, 1, (6, 2))
     if make is None:
@@ -119,7 +143,9 @@ def test_missing_file_and_unknown_family(capsys: pytest.CaptureFixture[str], tmp
 
 
 def test_family_halfcheetah_vel(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(capsys, "--family", "halfcheetah_vel", "--k", "3", "--epsilon", "0.5", "--json", "--out", str(tmp_path))
+    code, out, _ = run(
+        capsys, "--family", "halfcheetah_vel", "--k", "3", "--epsilon", "0.5", "--json", "--out", str(tmp_path)
+    )
     assert code == 0
     s = json.loads(out)
     assert s["family"] == "halfcheetah_vel" and s["coverage"] >= s["baseline"]["coverage"]

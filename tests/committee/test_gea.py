@@ -12,14 +12,17 @@ from pacman_ros.committee.gea import gea_cover, gea_from_returns, greedy_max_cov
 
 
 def test_greedy_takes_the_largest_new_coverage_each_time() -> None:
-    covers = np.array([
-        [1, 0, 0, 1],
-        [1, 0, 0, 0],
-        [1, 1, 0, 0],
-        [0, 1, 0, 0],
-        [0, 1, 1, 0],
-        [0, 0, 1, 0],
-    ], dtype=bool)  # fmt: skip
+    covers = np.array(
+        [
+            [1, 0, 0, 1],
+            [1, 0, 0, 0],
+            [1, 1, 0, 0],
+            [0, 1, 0, 0],
+            [0, 1, 1, 0],
+            [0, 0, 1, 0],
+        ],
+        dtype=bool,
+    )
     assert greedy_max_coverage(covers, 1) == [0]  # 3 tasks; ties with column 1 go to the lower index
     assert greedy_max_coverage(covers, 2) == [0, 1]  # 2 new tasks each for columns 1 and 2: more in total wins
     assert greedy_max_coverage(covers, 3) == [0, 1, 2]
@@ -56,12 +59,14 @@ def test_gea_reaches_one_minus_one_over_e_of_the_best_task_centred_cover(seed: i
 
 
 def test_gea_from_returns_picks_epsilon_optimal_policies() -> None:
-    returns = np.array([
-        [10.0, 9.5, 0.0],   # policies 0 and 1 are within 1 of the best (10)
-        [0.0, 9.0, 10.0],   # policies 1 and 2
-        [0.0, 0.0, 5.0],    # only policy 2
-        [8.0, 0.0, 0.0],    # only policy 0
-    ])  # fmt: skip
+    returns = np.array(
+        [
+            [10.0, 9.5, 0.0],  # policies 0 and 1 are within 1 of the best (10)
+            [0.0, 9.0, 10.0],  # policies 1 and 2
+            [0.0, 0.0, 5.0],  # only policy 2
+            [8.0, 0.0, 0.0],  # only policy 0
+        ]
+    )
     covers = return_coverage(returns, 1.0)
     assert covers.tolist() == [[True, True, False], [False, True, True], [False, False, True], [True, False, False]]
     result = gea_from_returns(returns, 2, 1.0)

@@ -51,7 +51,9 @@ def random_instances(count: int) -> list[tuple[np.ndarray, int, float]]:
 
 
 @pytest.mark.parametrize(("params", "k", "eps"), random_instances(40))
-def test_gia_greedy_equals_brute_force_greedy_and_beats_one_minus_one_over_e(params: np.ndarray, k: int, eps: float) -> None:
+def test_gia_greedy_equals_brute_force_greedy_and_beats_one_minus_one_over_e(
+    params: np.ndarray, k: int, eps: float
+) -> None:
     sets = brute_force_sets(params, eps)
     covered, gains = brute_force_greedy(sets, k)
     greedy = gia_cover(params, k, eps, refine=False)

@@ -19,8 +19,10 @@ def test_gradient_covers_all_30_training_tasks_like_the_official_code(phi3_train
     cover = gradient_cover(params, 3, 0.8, "linf", seed=0)
     seconds = time.perf_counter() - start
     baseline = kmeans_cover(params, 3, 0.8, "linf", seed=0)
-    print(f"\ngradient K=3 eps=0.8 linf: coverage {cover.coverage:.3f} in {seconds:.2f}s, "
-          f"cluster sizes {[len(m) for m in cover.memberships]}; KMeans++ {baseline.coverage:.3f}")  # fmt: skip
+    print(
+        f"\ngradient K=3 eps=0.8 linf: coverage {cover.coverage:.3f} in {seconds:.2f}s, "
+        f"cluster sizes {[len(m) for m in cover.memberships]}; KMeans++ {baseline.coverage:.3f}"
+    )
     assert cover.coverage == 1.0 and cover.uncovered == []
     assert sorted(set().union(*cover.memberships)) == list(range(30))
     assert cover.coverage >= baseline.coverage
@@ -58,7 +60,9 @@ def test_linf_shortcut_has_the_gradient_of_the_full_maximum() -> None:
 
 def test_gradient_leaves_the_torch_thread_setting_alone() -> None:
     before = torch.get_num_threads()
-    gradient_cover(np.random.default_rng(0).normal(size=(6, 2)), 2, 0.5, config=GradientConfig(max_iters=20, restarts=1, threads=1))
+    gradient_cover(
+        np.random.default_rng(0).normal(size=(6, 2)), 2, 0.5, config=GradientConfig(max_iters=20, restarts=1, threads=1)
+    )
     assert torch.get_num_threads() == before
 
 

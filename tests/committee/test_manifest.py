@@ -31,12 +31,21 @@ def velocity_manifest() -> Manifest:
 def embedding_manifest(phi3_train: tuple[np.ndarray, list[str]]) -> Manifest:
     params, names = phi3_train
     cover = evaluate_cover(params, params[[0, 10, 20]], 0.8)
-    return manifest_from_cover(cover, "metaworld_mt50_phi3", [TaskEntry(n, p, "train") for n, p in zip(names, params)],
-                               "manual", 0)
+    return manifest_from_cover(
+        cover, "metaworld_mt50_phi3", [TaskEntry(n, p, "train") for n, p in zip(names, params)], "manual", 0
+    )
 
 
 def assert_same(a: Manifest, b: Manifest) -> None:
-    assert (a.family, a.norm, a.epsilon, a.method, a.seed, a.k, a.coverage) == (b.family, b.norm, b.epsilon, b.method, b.seed, b.k, b.coverage)
+    assert (a.family, a.norm, a.epsilon, a.method, a.seed, a.k, a.coverage) == (
+        b.family,
+        b.norm,
+        b.epsilon,
+        b.method,
+        b.seed,
+        b.k,
+        b.coverage,
+    )
     np.testing.assert_array_equal(a.representatives, b.representatives)
     assert [m.tasks for m in a.members] == [m.tasks for m in b.members]
     assert [(m.checkpoint, m.sha256) for m in a.members] == [(m.checkpoint, m.sha256) for m in b.members]
@@ -155,12 +164,25 @@ def edit(doc: dict, change: str) -> None:
 
 
 CORRUPTIONS = {
-    "norm": "'norm'", "epsilon_zero": "'epsilon'", "epsilon_text": "'epsilon'", "k_mismatch": "'members'",
-    "member_unknown_task": r"'members\[0\]\.tasks'", "member_lies": r"'members\[0\]\.tasks'", "uncovered_lies": "'uncovered'",
-    "coverage_lies": "'coverage'", "bad_sha": r"'members\[0\]\.sha256'", "sha_without_checkpoint": r"'members\[0\]\.checkpoint'",
-    "escaping_checkpoint": r"'members\[0\]\.checkpoint'", "wrong_dim": r"'members\[1\]\.representative'",
-    "nan_param": r"'tasks\[0\]\.params'", "duplicate_task": "task_id", "bad_split": r"'tasks\[0\]\.split'",
-    "unknown_key": "unknown field", "index_order": r"'members\[0\]\.index'", "seed_float": "'seed'", "format": "'format'",
+    "norm": "'norm'",
+    "epsilon_zero": "'epsilon'",
+    "epsilon_text": "'epsilon'",
+    "k_mismatch": "'members'",
+    "member_unknown_task": r"'members\[0\]\.tasks'",
+    "member_lies": r"'members\[0\]\.tasks'",
+    "uncovered_lies": "'uncovered'",
+    "coverage_lies": "'coverage'",
+    "bad_sha": r"'members\[0\]\.sha256'",
+    "sha_without_checkpoint": r"'members\[0\]\.checkpoint'",
+    "escaping_checkpoint": r"'members\[0\]\.checkpoint'",
+    "wrong_dim": r"'members\[1\]\.representative'",
+    "nan_param": r"'tasks\[0\]\.params'",
+    "duplicate_task": "task_id",
+    "bad_split": r"'tasks\[0\]\.split'",
+    "unknown_key": "unknown field",
+    "index_order": r"'members\[0\]\.index'",
+    "seed_float": "'seed'",
+    "format": "'format'",
     "missing_members": "'members'",
 }
 

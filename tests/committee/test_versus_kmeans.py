@@ -23,7 +23,9 @@ def best_task_centred(params: np.ndarray, k: int, eps: float) -> float:
     covers = pairwise_distance(params, params) <= eps
     sets = {int("".join("1" if x else "0" for x in covers[:, j]), 2) for j in range(len(params))}
     maximal = [s for s in sets if not any(s != t and s | t == t for t in sets)]
-    best = max(bin(int(np.bitwise_or.reduce(c))).count("1") for c in itertools.combinations(maximal, min(k, len(maximal))))
+    best = max(
+        bin(int(np.bitwise_or.reduce(c))).count("1") for c in itertools.combinations(maximal, min(k, len(maximal)))
+    )
     return best / len(params)
 
 

@@ -41,8 +41,9 @@ EXPECT = dict(family=FAMILY, obs_dim=OBS, act_dim=ACT, param_dim=PAR)  # what a 
 # -- helpers -----------------------------------------------------------------------------------------
 @pytest.fixture()
 def good(tmp_path: Path) -> Path:
-    return init_policy_checkpoint(tmp_path / "good.safetensors", family=FAMILY, obs_dim=OBS, act_dim=ACT,
-                                  param_dim=PAR, seed=1, hidden=(16, 16))  # fmt: skip
+    return init_policy_checkpoint(
+        tmp_path / "good.safetensors", family=FAMILY, obs_dim=OBS, act_dim=ACT, param_dim=PAR, seed=1, hidden=(16, 16)
+    )
 
 
 def header_size(data: bytes) -> int:
@@ -193,13 +194,15 @@ def real_dims() -> dict[str, tuple[int, int, int]]:
 )
 def test_a_member_of_another_family_is_refused(written: str, expected: str, real_dims: dict, tmp_path: Path) -> None:
     obs, act, par = real_dims[written]
-    path = init_policy_checkpoint(tmp_path / "other.safetensors", family=written, obs_dim=obs, act_dim=act,
-                                  param_dim=par, hidden=(8,))  # fmt: skip
+    path = init_policy_checkpoint(
+        tmp_path / "other.safetensors", family=written, obs_dim=obs, act_dim=act, param_dim=par, hidden=(8,)
+    )
     e_obs, e_act, e_par = real_dims[expected]
     refused(path, "expected", family=expected, obs_dim=e_obs, act_dim=e_act, param_dim=e_par)
     # a file that claims the right family but has another family's dimensions is refused on them
-    lying = init_policy_checkpoint(tmp_path / "lying.safetensors", family=expected, obs_dim=obs, act_dim=act,
-                                   param_dim=par, hidden=(8,))  # fmt: skip
+    lying = init_policy_checkpoint(
+        tmp_path / "lying.safetensors", family=expected, obs_dim=obs, act_dim=act, param_dim=par, hidden=(8,)
+    )
     refused(lying, "expected", family=expected, obs_dim=e_obs, act_dim=e_act, param_dim=e_par)
 
 
@@ -334,8 +337,10 @@ def test_valid_safetensors_with_the_wrong_tensors_are_refused(case: str, good: P
 # -- files that would run code -----------------------------------------------------------------------
 def _pickles(armed: object) -> dict[str, bytes]:
     """Every way a weights file can carry a pickle of ``armed`` (a payload that creates a marker when unpickled)."""
-    out = {f"pickle protocol {p}": pickle.dumps({"actor.mean.weight": armed}, protocol=p)
-           for p in range(pickle.HIGHEST_PROTOCOL + 1)}  # fmt: skip
+    out = {
+        f"pickle protocol {p}": pickle.dumps({"actor.mean.weight": armed}, protocol=p)
+        for p in range(pickle.HIGHEST_PROTOCOL + 1)
+    }
     for label, zipped in (("torch.save zip", True), ("torch.save legacy", False)):
         buf = io.BytesIO()
         torch.save({"actor.mean.weight": armed}, buf, _use_new_zipfile_serialization=zipped)
@@ -382,8 +387,14 @@ def test_the_loaded_member_keeps_acting_while_bad_files_are_refused(good: Path, 
     data = good.read_bytes()
     doc, tensors = parts(data)
     noise = np.random.default_rng(0).bytes(len(data))
-    bad_versions = [b"", data[:100], data[:-1], noise, rebuild({**doc, "sha256": "0" * 64}, tensors),
-                    *_pickles(payload(marker)).values()]  # fmt: skip
+    bad_versions = [
+        b"",
+        data[:100],
+        data[:-1],
+        noise,
+        rebuild({**doc, "sha256": "0" * 64}, tensors),
+        *_pickles(payload(marker)).values(),
+    ]
     for bad in bad_versions:
         good.write_bytes(bad)  # the very file the member was loaded from
         refused(good, **EXPECT)

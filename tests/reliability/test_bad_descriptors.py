@@ -32,14 +32,50 @@ ONE_MB = 1_000_000
 
 # Ids that look almost right: each must be refused, never guessed at.
 NEAR_MISS_IDS = {
-    "halfcheetah_vel": ["vel_3.001", "vel_-0.5", "vel_1e3", "vel_nan", "vel_inf", "vel_", "vel_1.", "vel_.5",
-                        "VEL_1.000", " vel_1.000", "vel_1.000 ", "vel_1,5", "vel_" + "9" * 400, "vel_1.000\x00",
-                        "dir_090", "drawer-open-v3"],
-    "humanoid_dir": ["dir_360", "dir_-1", "dir_1000", "dir_90.5", "dir_", "DIR_090", "dir_ 90", "dir_0900",
-                     "dir_090 ", "dir_090\x00", "vel_1.000", "drawer-open-v3"],
-    "metaworld_mt50": ["drawer-open-v2", "Drawer-Open-v3", "drawer-open-v3 ", "drawer-open", "drawer_open_v3",
-                       "drawer-open-v3\x00", "../../etc/passwd", "vel_1.000", "dir_090"],
-}  # fmt: skip
+    "halfcheetah_vel": [
+        "vel_3.001",
+        "vel_-0.5",
+        "vel_1e3",
+        "vel_nan",
+        "vel_inf",
+        "vel_",
+        "vel_1.",
+        "vel_.5",
+        "VEL_1.000",
+        " vel_1.000",
+        "vel_1.000 ",
+        "vel_1,5",
+        "vel_" + "9" * 400,
+        "vel_1.000\x00",
+        "dir_090",
+        "drawer-open-v3",
+    ],
+    "humanoid_dir": [
+        "dir_360",
+        "dir_-1",
+        "dir_1000",
+        "dir_90.5",
+        "dir_",
+        "DIR_090",
+        "dir_ 90",
+        "dir_0900",
+        "dir_090 ",
+        "dir_090\x00",
+        "vel_1.000",
+        "drawer-open-v3",
+    ],
+    "metaworld_mt50": [
+        "drawer-open-v2",
+        "Drawer-Open-v3",
+        "drawer-open-v3 ",
+        "drawer-open",
+        "drawer_open_v3",
+        "drawer-open-v3\x00",
+        "../../etc/passwd",
+        "vel_1.000",
+        "dir_090",
+    ],
+}
 NEAR_MISS_IDS["metaworld_mt50_phi3"] = NEAR_MISS_IDS["metaworld_mt50"]
 ID_PREFIX = {"halfcheetah_vel": "vel_", "humanoid_dir": "dir_"}  # families whose ids are open-ended numbers
 NO_EMBEDDER = ["halfcheetah_vel", "humanoid_dir"]
@@ -217,8 +253,13 @@ def test_a_flood_of_bad_descriptors_is_refused_fast_and_holds_no_memory(
 ) -> None:
     """The graph must take 1,000 descriptors a second while it controls: the core refusal is far below that."""
     d = family.param_dim
-    flood = [{"task_id": "no-such-task"}, {"params": np.full(d + 1, 0.5)}, {"params": np.full(d, math.nan)},
-             {"params": np.full(d, 1e300)}, {"description": "   "}]  # fmt: skip
+    flood = [
+        {"task_id": "no-such-task"},
+        {"params": np.full(d + 1, 0.5)},
+        {"params": np.full(d, math.nan)},
+        {"params": np.full(d, 1e300)},
+        {"description": "   "},
+    ]
     n = 5_000
 
     def refuse_all() -> int:
@@ -322,9 +363,12 @@ def live_env(sim_family_name: str, start_episode: Callable[[str, int, int], Task
 BAD_TASKS = {
     "halfcheetah_vel": [Task("vel_1.000", [math.nan]), Task("vel_9.000", [9.0]), Task("vel_1.000", [1.0, 1.0])],
     "humanoid_dir": [Task("dir_090", [0.0, 2.0]), Task("dir_090", [math.inf, 0.0]), Task("dir_090", [0.5, 0.5])],
-    "metaworld_mt50": [Task("reach-v2", np.zeros(384)), Task("reach-v3", np.full(384, 2.0)),
-                       Task("reach-v3", np.zeros(383))],
-}  # fmt: skip
+    "metaworld_mt50": [
+        Task("reach-v2", np.zeros(384)),
+        Task("reach-v3", np.full(384, 2.0)),
+        Task("reach-v3", np.zeros(383)),
+    ],
+}
 
 
 def bad_tasks(family: TaskFamily) -> st.SearchStrategy[object]:
@@ -343,8 +387,16 @@ def bad_tasks(family: TaskFamily) -> st.SearchStrategy[object]:
 def env_state(env: TaskEnv) -> tuple:
     data = env.unwrapped.data
     rng = env.unwrapped.np_random.bit_generator.state
-    return (env.task, env.elapsed_steps, id(env.unwrapped), data.time, data.qpos.tobytes(), data.qvel.tobytes(),
-            data.ctrl.tobytes(), repr(rng))  # fmt: skip
+    return (
+        env.task,
+        env.elapsed_steps,
+        id(env.unwrapped),
+        data.time,
+        data.qpos.tobytes(),
+        data.qvel.tobytes(),
+        data.ctrl.tobytes(),
+        repr(rng),
+    )
 
 
 def test_generated_bad_tasks_are_refused_and_the_running_episode_is_untouched(live_env: TaskEnv) -> None:

@@ -143,8 +143,11 @@ def test_tasks_built_by_resolve_agree_with_their_ids_and_hand_built_ones_must_to
     for a in np.concatenate([rng.uniform(0.0, 2 * np.pi, 500), np.radians([0.5, 359.5, 359.99])]):
         humanoid.check_task(humanoid.resolve(params=[np.cos(a), np.sin(a)]))
     assert cheetah.check_task(Task("vel_1.5", [1.5])).task_id == "vel_1.5"  # same target, another spelling
-    for family, task in [(cheetah, Task("vel_1.000", [1.0006])), (humanoid, Task("dir_090", [1.0, 0.0])),
-                         (cheetah, Task("custom", [1.0]))]:  # fmt: skip
+    for family, task in [
+        (cheetah, Task("vel_1.000", [1.0006])),
+        (humanoid, Task("dir_090", [1.0, 0.0])),
+        (cheetah, Task("custom", [1.0])),
+    ]:
         with pytest.raises(DescriptorError, match=family.name):
             family.check_task(task)
 

@@ -6,9 +6,18 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.pacman-installed
 MSGS_STAMP := $(VENV)/.pacman-msgs-built
 
-.PHONY: setup lint test demo bench clean
+.PHONY: setup system-tools lint test demo bench clean
 
-setup: $(STAMP) $(MSGS_STAMP)
+setup: $(STAMP) $(MSGS_STAMP) system-tools
+
+# Debian packages the multi-host tests use (network namespaces, packet loss): installed when missing and
+# make runs as root; elsewhere those tests skip with the reason.
+SYSTEM_TOOLS := ip:iproute2 iptables:iptables
+system-tools:
+	@if [ "$$(id -u)" = 0 ]; then missing=""; \
+	  for t in $(SYSTEM_TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || missing="$$missing $${t##*:}"; done; \
+	  if [ -n "$$missing" ]; then echo "installing$$missing" >&2; \
+	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing; fi; fi
 
 # Reinstall only when the dependency list changes: a second `make setup` is a no-op.
 $(STAMP): pyproject.toml tools/00_pacman_ros_localhost.pth

@@ -11,13 +11,15 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-TASK_TOPIC = "/pacman/task"
-SELECTION_TOPIC = "/pacman/selection"
-OBSERVATION_TOPIC = "/sim/observation"
-ACTION_TOPIC = "/pacman/action"
-JOINT_STATES_TOPIC = "/sim/joint_states"
-EPISODE_TOPIC = "/pacman/episode"
-DIAGNOSTICS_TOPIC = "/diagnostics"
+# Relative names: a graph launched in a namespace (pacman-launch --namespace robot1) lives under
+# /robot1/pacman/task and so on; in the root namespace they are /pacman/task, /sim/observation, ...
+TASK_TOPIC = "pacman/task"
+SELECTION_TOPIC = "pacman/selection"
+OBSERVATION_TOPIC = "sim/observation"
+ACTION_TOPIC = "pacman/action"
+JOINT_STATES_TOPIC = "sim/joint_states"
+EPISODE_TOPIC = "pacman/episode"
+DIAGNOSTICS_TOPIC = "diagnostics"
 
 LATCHED = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -56,3 +58,17 @@ TOPIC_QOS: dict[str, QoSProfile] = {
 }
 """The profile each graph topic is published with; tools subscribe with the same one (a transient-local
 subscriber would not match a volatile publisher)."""
+
+
+def graph_topic(topic: str, namespace: str = "") -> str | None:
+    """The graph's own name (TASK_TOPIC, ...) for a topic named absolutely (/pacman/selection, in a namespace
+    /robot1/pacman/selection) or relatively (pacman/selection); None for a topic that is not the graph's."""
+    prefix = "/" + namespace.strip("/") + "/" if namespace.strip("/") else "/"
+    relative = topic[len(prefix) :] if topic.startswith(prefix) else topic
+    return relative if relative in TOPIC_QOS else None
+
+
+def qos_for(topic: str, namespace: str = "") -> QoSProfile | None:
+    """The profile of a graph topic however it is named (see graph_topic), or None."""
+    name = graph_topic(topic, namespace)
+    return TOPIC_QOS[name] if name is not None else None

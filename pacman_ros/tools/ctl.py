@@ -30,6 +30,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+from pacman_ros.nodes.names import checked_namespace
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     DIAGNOSTICS_TOPIC,
@@ -40,6 +41,8 @@ from pacman_ros.nodes.qos import (
     SELECTION_TOPIC,
     TASK_TOPIC,
     TOPIC_QOS,
+    graph_topic,
+    qos_for,
 )
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
@@ -59,11 +62,13 @@ LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 class Session:
     """One short-lived rclpy node in a context of its own, spun from the calling thread."""
 
-    def __init__(self) -> None:
+    def __init__(self, namespace: str = "") -> None:
+        """``namespace``: the graph's (pacman-launch --namespace); relative topic and node names resolve in it."""
         apply_ros_defaults()
         self.context = Context()
         rclpy.init(context=self.context)
-        self.node = Node(f"pacman_ctl_{os.getpid()}", context=self.context)
+        self.namespace = namespace
+        self.node = Node(f"pacman_ctl_{os.getpid()}", namespace=namespace, context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
@@ -223,8 +228,9 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
 
 # -- echo --------------------------------------------------------------------------------------
 def topic_type(session: Session, topic: str, timeout_s: float) -> type | None:
-    if topic in KNOWN_TYPES:
-        return KNOWN_TYPES[topic]
+    known = graph_topic(topic, session.namespace)
+    if known is not None:  # no discovery needed (a discovery-server client sees no graph it does not use)
+        return KNOWN_TYPES[known]
     found: list[str] = []
 
     def discovered() -> bool:
@@ -249,7 +255,8 @@ def cmd_echo(session: Session, args: argparse.Namespace) -> int:
         sys.stdout.write(yaml.safe_dump(to_plain(msg), sort_keys=False, default_flow_style=None, width=120) + "---\n")
         sys.stdout.flush()
 
-    session.node.create_subscription(msg_type, args.topic, on_message, TOPIC_QOS.get(args.topic, EVENTS))
+    qos = qos_for(args.topic, session.namespace) or EVENTS
+    session.node.create_subscription(msg_type, args.topic, on_message, qos)
     session.spin_until(lambda: args.count > 0 and seen[0] >= args.count, args.timeout)
     if args.count and seen[0] < args.count:
         print(
@@ -258,6 +265,14 @@ def cmd_echo(session: Session, args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def namespace_arg(text: str) -> str:
+    """A ROS namespace as ``/name`` (or "" for the root), refused unless every part is a valid name."""
+    try:
+        return checked_namespace(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def positive(text: str) -> float:
@@ -269,6 +284,12 @@ def positive(text: str) -> float:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pacman-ctl", description="Control and inspect a running pacman graph.")
+    p.add_argument(
+        "--namespace",
+        default="",
+        type=namespace_arg,
+        help="the graph's ROS namespace (as given to pacman-launch --namespace); default: the root namespace",
+    )
     commands = p.add_subparsers(dest="command", required=True)
     task = commands.add_parser("task", help="publish a task descriptor on /pacman/task and print the selection")
     given = task.add_mutually_exclusive_group(required=True)
@@ -303,7 +324,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"echo: expected an absolute topic name such as /pacman/selection; got {args.topic!r}")
     if args.command == "swap" and args.member < 0:
         p.error(f"swap: --member must be >= 0; got {args.member}")
-    session = Session()
+    session = Session(args.namespace)
     try:
         return COMMANDS[args.command](session, args)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -7,13 +7,20 @@ parameters shared by every node). Its node names say what runs:
     pacman_selector     pacman_ros.nodes.selector (pacman-selector)
     pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
 
-Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml``. The launcher prefixes each
+Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml`` (and ``-r __ns:=/NS`` with
+``--namespace NS``: a robot's whole graph under /NS/..., beside other robots' on one domain).
+``--only NODE,NODE`` starts a subset, one command per machine of a graph spread over hosts
+(docs/deploy.md); the file is still checked as one whole graph. The launcher prefixes each
 line a node prints with ``[<name>]``, restarts a node that dies (up to ``--max-restarts`` times, waiting
 ``--backoff`` seconds doubled at each restart; a node that ran ``--stable`` seconds starts counting
 afresh) but not one that exits with code 2 (its configuration is wrong: restarting cannot help), and on
 Ctrl-C or SIGTERM stops every node: SIGINT, then SIGTERM and SIGKILL for a node still running after
 ``--shutdown-timeout`` seconds. Exit code 0 only when every node shut down cleanly; 1 when a node had
 to be killed or was given up on; 2 for a bad parameter file.
+
+No orphans: every node the launcher starts is told the launcher's pid (``PACMAN_LAUNCHER_PID``) and
+asks the kernel for SIGTERM when its parent dies (nodes/runner.py), so a launcher killed by any signal,
+SIGKILL included, takes its nodes with it. A node started by hand is not affected.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ import re
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -32,6 +40,8 @@ from typing import IO, Any
 
 import yaml
 
+from pacman_ros.nodes.names import checked_namespace
+from pacman_ros.nodes.parent_watch import LAUNCHER_PID_VAR
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
 
@@ -56,7 +66,9 @@ class NodeSpec:
     module: str  # python module started with ``python -m``
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
 
-    def command(self, params_file: Path) -> list[str]:
+    def command(self, params_file: Path, namespace: str = "") -> list[str]:
+        """``python -m MODULE --ros-args ...``; ``namespace`` (absolute, "" for the root) puts the node under it."""
+        remap_ns = ["-r", f"__ns:={namespace}"] if namespace else []
         return [
             sys.executable,
             "-m",
@@ -64,6 +76,7 @@ class NodeSpec:
             "--ros-args",
             "-r",
             f"__node:={self.name}",
+            *remap_ns,
             "--params-file",
             str(params_file),
             *self.extra_args,
@@ -132,6 +145,37 @@ def plan(path: Path) -> list[NodeSpec]:
     return specs
 
 
+def namespaced_params(path: Path, namespace: str, scratch: Path) -> Path:
+    """The parameter file with each node's section keyed by its name in ``namespace`` (/robot1/pacman_sim: ...).
+
+    ROS 2 matches a section to a node's fully qualified name, so ``pacman_sim:`` would no longer reach a
+    node remapped to /robot1; the shared ``/**`` section matches everywhere and stays as it is.
+    """
+    sections = read_params_file(path)
+    doc = {
+        (name if name in WILDCARDS else f"{namespace}/{name}"): {"ros__parameters": params}
+        for name, params in sections.items()
+    }
+    out = scratch / f"{path.stem}{namespace.replace('/', '.')}.yaml"
+    out.write_text(
+        f"# {path.resolve()} for the nodes under {namespace} (written by pacman-launch)\n"
+        + yaml.safe_dump(doc, sort_keys=False)
+    )
+    return out
+
+
+def select_nodes(specs: list[NodeSpec], only: str) -> list[NodeSpec]:
+    """The nodes named in ``only`` (comma-separated; "" for all), refusing names the graph does not have."""
+    if not only:
+        return specs
+    wanted = [name.strip() for name in only.split(",") if name.strip()]
+    known = [s.name for s in specs]
+    unknown = [name for name in wanted if name not in known]
+    if unknown or not wanted:
+        raise LaunchError(f"--only {only!r}: expected node names of this graph ({', '.join(known)}); got {unknown}")
+    return [s for s in specs if s.name in wanted]
+
+
 def check_committee(
     path: Path, committee: Path, members: dict[int, str], sim_family: str, policy_committees: dict[str, Any]
 ) -> None:
@@ -189,6 +233,7 @@ class Launcher:
         backoff_s: float,
         stable_s: float,
         shutdown_timeout_s: float,
+        namespace: str = "",
         out: IO[str] = sys.stdout,
     ) -> None:
         self.children = [Child(s) for s in specs]
@@ -198,7 +243,8 @@ class Launcher:
         self.out = out
         self.out_lock = threading.Lock()
         self.signals = 0
-        self.env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.namespace = namespace
+        self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VAR: str(os.getpid())})
         apply_ros_defaults(self.env)
 
     def say(self, name: str, line: str) -> None:
@@ -208,7 +254,7 @@ class Launcher:
 
     def start(self, child: Child) -> None:
         child.process = subprocess.Popen(
-            child.spec.command(self.params_file),
+            child.spec.command(self.params_file, self.namespace),
             env=self.env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
@@ -338,29 +384,43 @@ def main(argv: list[str] | None = None) -> int:
         default=10.0,
         help="seconds a node gets to exit after SIGINT before SIGTERM, then SIGKILL",
     )
+    parser.add_argument(
+        "--namespace",
+        default="",
+        help="ROS namespace of the whole graph, e.g. robot1: topics /robot1/pacman/task, ... (default: the root)",
+    )
+    parser.add_argument(
+        "--only",
+        default="",
+        metavar="NODE,NODE",
+        help="start only these nodes of the file, e.g. pacman_sim,pacman_selector (a graph over several hosts)",
+    )
     parser.add_argument("--dry-run", action="store_true", help="check the file and print the commands; start nothing")
     args = parser.parse_args(argv)
     if args.max_restarts < 0 or args.backoff < 0 or args.stable <= 0 or args.shutdown_timeout <= 0:
         parser.error("--max-restarts and --backoff must be >= 0, --stable and --shutdown-timeout > 0")
     try:
-        specs = plan(args.params)
-    except LaunchError as err:
+        namespace = checked_namespace(args.namespace)
+        specs = select_nodes(plan(args.params), args.only)
+    except (LaunchError, ValueError) as err:
         parser.error(str(err))
     except KeyboardInterrupt:  # Ctrl-C before anything started
         return 130
-    params_file = args.params.resolve()
-    if args.dry_run:
-        for spec in specs:
-            print(" ".join(spec.command(params_file)))
-        return 0
-    return Launcher(
-        specs,
-        params_file,
-        max_restarts=args.max_restarts,
-        backoff_s=args.backoff,
-        stable_s=args.stable,
-        shutdown_timeout_s=args.shutdown_timeout,
-    ).run()
+    with tempfile.TemporaryDirectory(prefix="pacman-launch-") as scratch:
+        params_file = namespaced_params(args.params, namespace, Path(scratch)) if namespace else args.params.resolve()
+        if args.dry_run:
+            for spec in specs:
+                print(" ".join(spec.command(params_file, namespace)))
+            return 0
+        return Launcher(
+            specs,
+            params_file,
+            max_restarts=args.max_restarts,
+            backoff_s=args.backoff,
+            stable_s=args.stable,
+            shutdown_timeout_s=args.shutdown_timeout,
+            namespace=namespace,
+        ).run()
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -85,11 +85,13 @@ def write_params(
 class Graph:
     """``pacman-launch PARAMS`` as a subprocess, its output collected line by line."""
 
-    def __init__(self, params: Path, *args: str) -> None:
+    def __init__(self, params: Path, *args: str, wrap: Sequence[str] = (), env: dict[str, str] | None = None) -> None:
+        """``wrap``: a command prefix (``ip netns exec HOST env ...``); ``env``: the launcher's environment."""
         self.lines: list[str] = []
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--backoff", "0.2", *args],
+            [*wrap, sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--backoff", "0.2", *args],
             cwd=REPO,
+            env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -179,10 +181,11 @@ def rss_mb(pid: int) -> float:
 class Probe:
     """A node in the test process (own rclpy context, executor in a thread) that watches the graph."""
 
-    def __init__(self, control: bool = True) -> None:
+    def __init__(self, control: bool = True, namespace: str = "") -> None:
+        """``namespace``: watch the graph launched under it (its topics and nodes resolve there)."""
         self.context = Context()
         rclpy.init(context=self.context)
-        self.node = Node(f"pacman_test_probe_{os.getpid()}", context=self.context)
+        self.node = Node(f"pacman_test_probe_{os.getpid()}", namespace=namespace, context=self.context)
         self.observations: list[Observation] = []
         self.actions: list[Action] = []
         self.selections: list[CommitteeSelection] = []

@@ -1,0 +1,59 @@
+"""No orphans: a launcher killed by any signal, SIGKILL included, takes its nodes with it; a node
+started by hand lives on when whatever started it goes away."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from tests.graph.graph_support import REPO, Probe, alive, serving_graph, wait_until, write_params
+
+EXIT_WITHIN_S = 2.0  # the issue's bar: every node gone this long after its launcher died
+QUIET = "start_new_session=True, stdout=s.DEVNULL, stderr=s.DEVNULL"  # the node holds none of the parent's pipes
+
+
+def test_every_node_exits_within_two_seconds_of_a_sigkilled_launcher(
+    tmp_path: Path, committee: Path, probe: Probe
+) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    with serving_graph(params, probe) as graph:
+        pids = graph.pids()
+        assert len(pids) == 5 and all(alive(p) for p in pids.values())
+        os.kill(graph.process.pid, signal.SIGKILL)
+        killed = time.monotonic()
+        wait_until(
+            lambda: not any(alive(p) for p in pids.values()),
+            EXIT_WITHIN_S,
+            f"every node to exit after the launcher was SIGKILLed: still alive "
+            f"{[n for n, p in pids.items() if alive(p)]}",
+            poll_s=0.01,
+        )
+        print(f"all 5 nodes gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+
+
+def test_a_node_started_by_hand_outlives_the_process_that_started_it(committee: Path, probe: Probe) -> None:
+    node = [sys.executable, "-m", "pacman_ros.nodes.selector", "--ros-args", "-p", f"committee:={committee}"]
+    # A parent that starts the node and exits at once: the node is re-parented, as after a closed shell.
+    parent = subprocess.run(
+        [sys.executable, "-c", f"import subprocess as s; print(s.Popen({node!r}, {QUIET}).pid)"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    pid = int(parent.stdout.strip())
+    try:
+        mark = len(probe.statuses)
+        wait_until(
+            lambda: any(s.name == "pacman_selector" for s in probe.statuses[mark:]),
+            30,
+            "the hand-started selector's status",
+        )
+        time.sleep(EXIT_WITHIN_S)
+        assert alive(pid), "a node without a launcher must not die with its parent"
+    finally:
+        os.kill(pid, signal.SIGKILL)

@@ -6,6 +6,8 @@ and hashes. The one owner of that layout; training, evaluation, the nodes and th
     <committee>/members/member_<k>.safetensors   one checkpoint per member
     <committee>/training_log.csv                 one row per finished training episode
     <committee>/curves/member_<k>.png            learning curve per member
+    <committee>/training.resume.safetensors      the whole training state for an exact resume (not for git:
+                                                 it holds the replay buffers; .gitignore covers *.resume.*)
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ ARRAYS_NAME = "params.npz"
 MEMBERS_DIR = "members"
 LOG_NAME = "training_log.csv"
 CURVES_DIR = "curves"
+RESUME_NAME = "training.resume.safetensors"
 
 
 def member_checkpoint_name(index: int) -> str:

@@ -61,6 +61,27 @@ class LockstepRunner:
         for k in range(learner.k):
             self._start_episode(k, seed=seed + k)
 
+    def state(self) -> dict[str, list]:
+        """The running episodes as JSON-able lists (the observations, an array, go beside: resume.py)."""
+        return {
+            "turn": list(self._turn),
+            "tasks": self.tasks.tolist(),
+            "ret": self._ret.tolist(),
+            "len": self._len.tolist(),
+            "success": self._success.tolist(),
+        }
+
+    def restore(self, state: dict[str, list], obs: np.ndarray) -> None:
+        """Inverse of state(); each env is switched back to its episode's task (its physics come after)."""
+        self._turn = [int(t) for t in state["turn"]]
+        self.tasks = np.asarray(state["tasks"], dtype=np.int64)
+        self._ret = np.asarray(state["ret"], dtype=np.float64)
+        self._len = np.asarray(state["len"], dtype=np.int64)
+        self._success = np.asarray(state["success"], dtype=bool)
+        self.obs = np.asarray(obs, dtype=np.float64).reshape(self.obs.shape).copy()
+        for env, task in zip(self.envs, self.tasks):
+            self.assign_task(env, int(task))
+
     def _start_episode(self, k: int, seed: int | None = None) -> None:
         tasks = self.member_tasks[k]
         self.tasks[k] = tasks[self._turn[k] % len(tasks)]

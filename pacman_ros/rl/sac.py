@@ -211,8 +211,8 @@ class EnsembleSAC:
 
     @property
     def ready(self) -> bool:
-        """Updates start once every buffer holds learning_starts transitions (after a resume too: the
-        buffer is not saved, so a resumed member refills it with its own policy first)."""
+        """Updates start once every buffer holds learning_starts transitions (after a resume from checkpoints
+        alone too: a member refills its buffer with its own policy first; an exact resume brings it back)."""
         return self.replay.size >= min(self.config.learning_starts, self.replay.capacity)
 
     # -- learning --------------------------------------------------------------------------

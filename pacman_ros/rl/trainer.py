@@ -5,9 +5,11 @@ the committee directory's layout is committee/directory.py's. The run reads top 
 (training_callbacks.py: episode log, progress bar, saving) and the learning curves (curves.py).
 
 All K members train side by side as one batched ensemble (sac.py), each on its own cluster's tasks
-in turn, with its own environment and replay buffer. Checkpoints (with the critics, so training
-can resume) are written every `save_every` steps; running again on the same directory with the
-same settings resumes from them. Tasks no representative covers are reported and written to the
+in turn, with its own environment and replay buffer. Checkpoints and the exact-resume state
+(resume.py: replay buffers, optimiser moments, RNG states, running episodes) are written every
+`save_every` steps; running again on the same directory with the same settings continues exactly
+where the last save left off (from the checkpoints alone, refilling the buffers, where a directory
+has no resume state). Tasks no representative covers are reported and written to the
 manifest; no member trains on them.
 
 ``ball_tasks`` (continuous families): each member also trains on that many tasks spread over its
@@ -28,12 +30,13 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 from gymnasium.spaces import Box
 
-from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.directory import RESUME_NAME, checkpoint_path
 from pacman_ros.committee.manifest import Manifest
 from pacman_ros.rl.curves import plot_learning_curves
+from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
-from pacman_ros.rl.training_callbacks import EpisodeLog, Progress, RecentEpisodes, save_committee
+from pacman_ros.rl.training_callbacks import EpisodeLog, Progress, RecentEpisodes, save_training
 from pacman_ros.rl.training_plan import TrainingError, plan_training
 from pacman_ros.tasks.registry import get_family
 
@@ -91,7 +94,6 @@ def train_committee(
         family, k, epsilon, method, out, seed=seed, norm=norm, force=force, task_ids=task_ids, ball_tasks=ball_tasks
     )
     manifest, tasks = plan.manifest, plan.tasks
-    remaining = max(steps - plan.done, 0)
 
     cfg = config or SACConfig(seed=seed)
     envs = [make_env(family, tasks[plan.member_tasks[j][0]], seed=seed * 1000 + j) for j in range(k)]
@@ -104,11 +106,8 @@ def train_committee(
         space.low,
         space.high,
         cfg,
-        capacity=max(remaining, 1),
+        capacity=steps,  # the whole run's transitions: a resumed run's buffer is then the straight run's
     )
-    if plan.resumed:
-        for j, m in enumerate(manifest.members):
-            learner.load_member(j, checkpoint_path(out, m), family.name)
     if manifest.uncovered:
         print(
             f"pacman-train: {len(manifest.uncovered)} training task(s) not covered by any member, not trained on: "
@@ -120,10 +119,18 @@ def train_committee(
         env.set_task(tasks[i])
 
     runner = LockstepRunner(learner, envs, plan.member_tasks, assign, seed=seed * 1000 + plan.done)
+    point: ResumePoint | None = None
+    if plan.resumed and (out / RESUME_NAME).exists():
+        point = load_resume(out / RESUME_NAME, learner, runner)
+    elif plan.resumed:
+        for j, m in enumerate(manifest.members):
+            learner.load_member(j, checkpoint_path(out, m), family.name)
+    remaining = max(steps - (point.steps if point else plan.done), 0)
     save_every = save_every or max(steps // 10, 1000)
     recent = RecentEpisodes(k, family.has_success)
     start = time.perf_counter()
-    with EpisodeLog(out, tasks, resume=plan.resumed) as log, Progress(remaining * k, progress, recent) as bar:
+    keep = point.log_bytes if point else None
+    with EpisodeLog(out, tasks, plan.resumed, keep) as log, Progress(remaining * k, progress, recent) as bar:
         try:
             for step in range(1, remaining + 1):
                 for record in runner.step():
@@ -133,13 +140,12 @@ def train_committee(
                         on_episode(record)
                 bar.advance(step, k)
                 if step % save_every == 0 and step < remaining:
-                    manifest = save_committee(learner, manifest, out, family.name)
-                    log.flush()
+                    manifest = save_training(learner, runner, manifest, out, family.name, log)
         except KeyboardInterrupt:
-            save_committee(learner, manifest, out, family.name)  # Ctrl-C keeps the work done: rerun to resume
+            save_training(learner, runner, manifest, out, family.name, log)  # Ctrl-C keeps the work: rerun
             raise
-    elapsed = time.perf_counter() - start
-    manifest = save_committee(learner, manifest, out, family.name)
+        elapsed = time.perf_counter() - start
+        manifest = save_training(learner, runner, manifest, out, family.name, log)
     plot_learning_curves(out, k)
     for env in envs:
         env.close()

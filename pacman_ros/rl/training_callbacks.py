@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from pacman_ros.committee.directory import LOG_NAME, member_checkpoint_name, sha256_file
+from pacman_ros.committee.directory import LOG_NAME, RESUME_NAME, member_checkpoint_name, sha256_file
 from pacman_ros.committee.manifest import Manifest, write_manifest
-from pacman_ros.rl.rollout import EpisodeRecord
+from pacman_ros.rl.resume import save_resume
+from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC
 from pacman_ros.tasks.family import Task
 
@@ -53,11 +54,18 @@ class RecentEpisodes:
 
 
 class EpisodeLog:
-    """training_log.csv: one row per finished episode; a resumed run appends to the log it continues."""
+    """training_log.csv: one row per finished episode; a resumed run appends to the log it continues.
 
-    def __init__(self, directory: Path, tasks: list[Task], resume: bool) -> None:
+    keep_bytes: an exact resume cuts the log back to its length at the saved state first, so episodes
+    logged after that state (and lost with a killed process) are not logged twice.
+    """
+
+    def __init__(self, directory: Path, tasks: list[Task], resume: bool, keep_bytes: int | None = None) -> None:
         path = directory / LOG_NAME
         append = resume and path.exists()
+        if append and keep_bytes is not None:
+            with open(path, "r+b") as f:
+                f.truncate(keep_bytes)
         self._tasks = tasks
         self._file = open(path, "a" if append else "w", newline="")  # noqa: SIM115 (closed in close())
         self._writer = csv.writer(self._file)
@@ -78,8 +86,10 @@ class EpisodeLog:
             )
         )
 
-    def flush(self) -> None:
+    def flush(self) -> int:
+        """Push the rows to the file; returns its length in bytes."""
         self._file.flush()
+        return self._file.tell()
 
     def __enter__(self) -> EpisodeLog:
         return self
@@ -125,6 +135,15 @@ def save_committee(learner: EnsembleSAC, manifest: Manifest, out: Path, family: 
         m.checkpoint, m.sha256 = rel, sha256_file(path)
     write_manifest(out, manifest)
     return manifest
+
+
+def save_training(
+    learner: EnsembleSAC, runner: LockstepRunner, manifest: Manifest, out: Path, family: str, log: EpisodeLog
+) -> Manifest:
+    """The exact-resume state, then the committee: a process killed in between leaves a resume state at
+    least as new as the checkpoints, and a resume continues from it."""
+    save_resume(out / RESUME_NAME, learner, runner, log.flush())
+    return save_committee(learner, manifest, out, family)
 
 
 def read_training_log(directory: str | Path) -> list[dict[str, str]]:

@@ -39,6 +39,7 @@ _SCALAR_JOINTS = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
 _UNSTABLE = {mujoco.mjtWarning.mjWARN_BADQPOS: "qpos", mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
              mujoco.mjtWarning.mjWARN_BADQACC: "qacc"}  # fmt: skip
 _BADQPOS, _BADQVEL, _BADQACC = (int(w) for w in _UNSTABLE)
+_STATE_SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)  # everything the next mj_step reads
 
 
 class TaskEnv(gymnasium.Wrapper):
@@ -143,6 +144,40 @@ class TaskEnv(gymnasium.Wrapper):
         if not math.isfinite(reward):
             return f"simulator fault: the reward is {reward}"
         return f"simulator fault: the observation holds {int(np.sum(~np.isfinite(obs)))} NaN or inf value(s)"
+
+    # -- exact resume ---------------------------------------------------------------------------
+    def snapshot(self) -> tuple[dict[str, Any], np.ndarray]:
+        """The running episode as (JSON-able fields, MuJoCo integration state), for a bit-exact resume.
+
+        The MuJoCo state is mjSTATE_INTEGRATION (time, qpos, qvel, act, warm-start, ...), so the next step
+        computes what it would have computed; the fields hold the episode counters and the reset RNG.
+        Bit for bit where the step reads only that state (HalfCheetah, tested). Not captured: quantities
+        MuJoCo derived in the previous step (xpos, sensors: Humanoid's centre of mass reads one before it
+        steps) and Meta-World's Python-side episode state (its previous-frame observation, the path length):
+        there a resume continues, but not bit for bit. restore() deliberately does not call mj_forward: it
+        leaves a trace in the data that the next mj_step reads, and the physics then drift apart (measured).
+        """
+        env = self.mujoco_env
+        state = np.empty(mujoco.mj_stateSize(env.model, _STATE_SPEC))
+        mujoco.mj_getState(env.model, env.data, state, _STATE_SPEC)
+        fields = {
+            "task_id": self.task.task_id,
+            "elapsed": self._elapsed,
+            "needs_reset": self._needs_reset,
+            "used_seed": self._used_seed,
+            "np_random": env.np_random.bit_generator.state,
+        }
+        return fields, state
+
+    def restore(self, fields: dict[str, Any], state: np.ndarray) -> None:
+        """Inverse of snapshot() on an env of the same family already running the snapshot's task."""
+        env = self.mujoco_env
+        if self.task.task_id != fields["task_id"]:
+            raise ValueError(f"snapshot of task {fields['task_id']} restored into an env running {self.task.task_id}")
+        mujoco.mj_setState(env.model, env.data, np.ascontiguousarray(state, dtype=np.float64), _STATE_SPEC)
+        self._elapsed, self._needs_reset = int(fields["elapsed"]), bool(fields["needs_reset"])
+        self._used_seed = bool(fields["used_seed"])
+        env.np_random.bit_generator.state = fields["np_random"]
 
     @property
     def mujoco_env(self) -> MujocoEnv:

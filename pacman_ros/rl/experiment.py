@@ -1,0 +1,127 @@
+"""Run an experiment's trials on Ray: a local, embedded Ray by default, or an existing cluster.
+
+Ray schedules: each trial is one ray.remote task asking for its CPUs (and a GPU with device cuda), with
+max_retries for a worker that dies; a retried trial resumes from its last saved state
+(experiment_trial.py). Tasks get plain values only (the spec as a dict, names, a path): every trial
+reads and writes the experiment directory, the one place results land, so the driver and the workers
+must share it (one machine, or a shared filesystem on a cluster). A second run on the same directory
+skips finished trials and resumes unfinished ones.
+
+The local Ray stays on this machine: node address 127.0.0.1, no dashboard, usage statistics off.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import sys
+import threading
+from pathlib import Path
+from typing import Any
+
+from pacman_ros.rl.experiment_spec import ExperimentSpec
+from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, trials_of
+
+SPEC_NAME = "spec.json"  # the spec an experiment directory was made with (a rerun must match it)
+CONNECT_TIMEOUT_S = 20.0  # how long joining a cluster may take before the run gives up with an error
+
+
+class ExperimentError(RuntimeError):
+    """The experiment cannot run (a directory of another spec, a Ray that does not answer, failed trials)."""
+
+
+def ray_environment() -> None:
+    """Before Ray loads: no usage statistics (the one setting Ray reads only from the environment)."""
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+
+
+def _probe(address: str, timeout: float) -> None:
+    """A TCP connect to host:port, so an address nobody answers on fails fast and clearly."""
+    target = address.removeprefix("ray://")
+    host, _, port = target.rpartition(":")
+    if not host or not port.isdigit():
+        return  # "auto" or a form Ray resolves itself: the join's own timeout guards it
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as err:
+        raise ExperimentError(f"no Ray cluster answers at {address}: {err}") from None
+
+
+def start_ray(address: str | None = None, num_cpus: int | None = None, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """Join the cluster at ``address`` (or $RAY_ADDRESS); without one, start a local Ray on this machine."""
+    ray_environment()
+    import ray
+
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    if address is None:
+        ray.init(num_cpus=num_cpus, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+        return
+    _probe(address, timeout / 2)
+    failure: list[BaseException] = []
+
+    def join() -> None:
+        try:
+            ray.init(address=address, log_to_driver=False)
+        except Exception as err:  # whatever Ray raises, the user needs its message
+            failure.append(err)
+
+    joiner = threading.Thread(target=join, name="ray-join", daemon=True)
+    joiner.start()
+    joiner.join(timeout)
+    if joiner.is_alive():
+        raise ExperimentError(f"Ray at {address} did not answer within {timeout:.0f} s")
+    if failure:
+        raise ExperimentError(f"cannot join the Ray cluster at {address}: {failure[0]}")
+
+
+def prepare_directory(spec: ExperimentSpec, out: Path) -> None:
+    """Record the spec in ``out``; refuse a directory that holds an experiment of another spec."""
+    doc = spec.to_doc()
+    path = out / SPEC_NAME
+    if path.exists():
+        held = json.loads(path.read_text())
+        if held != json.loads(json.dumps(doc)):
+            differs = sorted(k for k in doc if held.get(k) != json.loads(json.dumps(doc[k])))
+            raise ExperimentError(
+                f"{out} holds an experiment of another spec (field(s) {', '.join(differs)} differ): use another --out"
+            )
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=1))
+
+
+def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> list[dict[str, Any]]:
+    """Every unfinished trial on Ray (Ray must be started); returns all finished trials' results."""
+    import ray
+
+    trials = trials_of(spec)
+    pending = [t for t in trials if read_result(out, t) is None]
+    gpus = 1 if device.startswith("cuda") else 0
+    task = ray.remote(run_trial)
+    refs: dict[Any, Trial] = {}
+    for t in pending:
+        options = {"num_cpus": spec.cpus_per_trial, "num_gpus": gpus, "max_retries": spec.max_retries}
+        refs[task.options(name=f"trial {t.name}", **options).remote(spec.to_doc(), t.arm, t.seed, str(out), device)] = t
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(trials), initial=len(trials) - len(pending), unit="trial", desc="pacman-experiment",
+                   file=sys.stderr)  # fmt: skip
+    failed = []
+    while refs:
+        ready, _ = ray.wait(list(refs), num_returns=1)
+        for ref in ready:
+            t = refs.pop(ref)
+            try:
+                ray.get(ref)
+            except ray.exceptions.RayError as err:
+                failed.append(f"{t.name}: {str(err).strip().splitlines()[-1]}")
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    if failed:
+        raise ExperimentError("trial(s) failed (rerun to resume them):\n  " + "\n  ".join(failed))
+    return [r for t in trials if (r := read_result(out, t)) is not None]

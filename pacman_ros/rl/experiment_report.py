@@ -1,0 +1,207 @@
+"""An experiment's results: results.json (every number per task, trial and seed), results.md (per-arm
+means with 95 % confidence intervals over seeds) and the plots a person looks at first.
+
+    learning_curves.png     return against env steps (all members together) per arm, CI band over seeds
+    per_task_<split>.png    the selector's return per task and arm (bars, CI whiskers), the oracle's as dots
+    few_shot.png            return against fine-tuning steps on the few-shot tasks: each arm's best member
+                            fine-tuned, the single arm's policy fine-tuned, SAC from scratch
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pacman_ros.committee.directory import atomic_write
+from pacman_ros.rl.experiment_spec import SCRATCH, ExperimentSpec
+
+CURVE_BINS = 20  # learning curves: episode returns averaged within this many slices of the budget
+
+
+def mean_ci(values: list[float]) -> dict[str, Any]:
+    """Mean and the half-width of its 95 % Student-t confidence interval (None with one value)."""
+    from scipy.stats import t
+
+    n = len(values)
+    mean = float(np.mean(values)) if n else None
+    ci = float(t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
+    return {"mean": mean, "ci95": ci, "n": n}
+
+
+def _by_arm(results: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    arms: dict[str, list[dict[str, Any]]] = {}
+    for r in sorted(results, key=lambda r: r["seed"]):
+        arms.setdefault(r["arm"], []).append(r)
+    return arms
+
+
+def _mean(xs: list[float]) -> float:
+    return float(np.mean(xs))
+
+
+def trial_metrics(result: dict[str, Any]) -> dict[str, float]:
+    """One trial's headline numbers (each a mean over tasks): what results.md averages over seeds."""
+    out: dict[str, float] = {}
+    for split, block in result.get("zero_shot", {}).items():
+        for key in ("selector_return", "oracle_return", "selector_success", "oracle_success"):
+            if block["summary"].get(key) is not None:
+                out[f"{split}.{key}"] = block["summary"][key]
+    for steps, rows in result.get("few_shot", {}).items():
+        if result["arm"] == SCRATCH:
+            out[f"few_shot.after_{steps}"] = _mean([r["after"]["mean_return"] for r in rows])
+            continue
+        out["few_shot.before"] = _mean([r["before"]["mean_return"] for r in rows])
+        out[f"few_shot.after_{steps}"] = _mean([r["after"]["mean_return"] for r in rows])
+    return out
+
+
+def summarize_experiment(results: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, Any]]]:
+    """Per arm and metric: mean and 95 % CI over seeds."""
+    summary: dict[str, dict[str, dict[str, Any]]] = {}
+    for arm, trials in _by_arm(results).items():
+        per_trial = [trial_metrics(r) for r in trials]
+        names = sorted({n for m in per_trial for n in m})
+        summary[arm] = {n: mean_ci([m[n] for m in per_trial if n in m]) for n in names}
+    return summary
+
+
+def write_report(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> list[Path]:
+    """results.json, results.md and the plots; returns the files written."""
+    summary = summarize_experiment(results)
+    doc = {"spec": spec.to_doc(), "summary": summary, "trials": results}
+    atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
+    atomic_write(out / "results.md", _markdown(spec, summary).encode())
+    return [out / "results.json", out / "results.md", *_plots(spec, out, results)]
+
+
+def _fmt(cell: dict[str, Any] | None) -> str:
+    if cell is None or cell["mean"] is None:
+        return "-"
+    ci = "" if cell["ci95"] is None else f" ± {cell['ci95']:.1f}"
+    return f"{cell['mean']:.1f}{ci} (n={cell['n']})"
+
+
+def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]]) -> str:
+    names = sorted({n for arm in summary.values() for n in arm}, key=lambda n: (n.split(".")[0], n))
+    lines = [
+        f"# {spec.family}: {', '.join(a.name for a in spec.arms)}",
+        "",
+        f"{len(spec.seeds)} seed(s) {list(spec.seeds)}, {spec.steps} env steps per trial (all members together). "
+        "Each cell: mean over seeds ± the half-width of the 95 % confidence interval (Student t), n = seeds. "
+        "Zero-shot: `selector` is the member the cover picks, `oracle` the best member per task. Few-shot: "
+        "`before` is the best member after the trial episodes, `after_M` the same member fine-tuned M steps; "
+        f"in the `{SCRATCH}` row, SAC trained from scratch for M steps on each task.",
+        "",
+        "| arm | " + " | ".join(names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
+    for arm, cells in summary.items():
+        lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n)) for n in names) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _binned_curve(curve: list[list[float]], budget: int) -> np.ndarray:
+    """Mean episode return within each of CURVE_BINS slices of the budget (NaN where none ended)."""
+    out = np.full(CURVE_BINS, np.nan)
+    if not curve:
+        return out
+    steps, returns = np.array(curve).T
+    index = np.minimum((steps / budget * CURVE_BINS).astype(int), CURVE_BINS - 1)
+    for b in range(CURVE_BINS):
+        if (index == b).any():
+            out[b] = returns[index == b].mean()
+    return out
+
+
+def _band(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over seeds (rows) and the CI half-width per column, ignoring NaNs."""
+    from scipy.stats import t
+
+    n = np.sum(~np.isnan(rows), axis=0)
+    with warnings.catch_warnings():  # a column without any value (no episode ended there) stays NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mean = np.nanmean(rows, axis=0)
+        sd = np.nanstd(rows, axis=0, ddof=1)
+    half = np.where(n > 1, t.ppf(0.975, np.maximum(n - 1, 1)) * sd / np.sqrt(np.maximum(n, 1)), 0.0)
+    return mean, np.nan_to_num(half)
+
+
+def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    arms = _by_arm(results)
+    written = []
+    fig, ax = plt.subplots(figsize=(7, 4))
+    x = (np.arange(CURVE_BINS) + 0.5) * spec.steps / CURVE_BINS
+    for arm, trials in arms.items():
+        if arm == SCRATCH:
+            continue
+        mean, half = _band(np.array([_binned_curve(r["curve"], spec.steps) for r in trials]))
+        ax.plot(x, mean, label=arm)
+        ax.fill_between(x, mean - half, mean + half, alpha=0.2)
+    ax.set_xlabel("env steps (all members)")
+    ax.set_ylabel("training episode return")
+    ax.set_title(f"{spec.family}: learning curves, 95 % CI over seeds")
+    ax.legend()
+    written.append(_save(fig, out / "learning_curves.png"))
+
+    for split in spec.evaluation.splits:
+        shown = [(a, t) for a, t in arms.items() if a != SCRATCH]
+        n_tasks = len(shown[0][1][0]["zero_shot"][split]["tasks"]) if shown else 0
+        fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * n_tasks + 2), 4))
+        width = 0.8 / max(len(shown), 1)
+        for i, (arm, trials) in enumerate(shown):
+            tasks = [row["task_id"] for row in trials[0]["zero_shot"][split]["tasks"]]
+            sel = np.array([[row["selected_score"]["mean_return"] for row in r["zero_shot"][split]["tasks"]]
+                            for r in trials])  # fmt: skip
+            orc = np.array([[row["oracle_score"]["mean_return"] for row in r["zero_shot"][split]["tasks"]]
+                            for r in trials])  # fmt: skip
+            mean, half = _band(sel)
+            pos = np.arange(len(tasks)) + i * width
+            ax.bar(pos, mean, width, yerr=half, label=f"{arm} selector", capsize=2)
+            ax.plot(pos, orc.mean(0), "k.", markersize=4)
+            ax.set_xticks(np.arange(len(tasks)) + 0.4 - width / 2, tasks, rotation=90, fontsize=6)
+        ax.set_ylabel("return (dots: oracle)")
+        ax.set_title(f"{spec.family}: zero-shot per task, {split} split")
+        ax.legend(fontsize=7)
+        written.append(_save(fig, out / f"per_task_{split}.png"))
+
+    if spec.few_shot is not None:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        budgets = list(spec.few_shot.finetune_steps)
+        for arm, trials in arms.items():
+            metrics = [trial_metrics(r) for r in trials]
+            xs = ([] if arm == SCRATCH else [0]) + budgets
+            keys = ([] if arm == SCRATCH else ["few_shot.before"]) + [f"few_shot.after_{m}" for m in budgets]
+            rows = np.array([[m.get(k, np.nan) for k in keys] for m in metrics])
+            mean, half = _band(rows)
+            k = trials[0].get("k")
+            label = (
+                "SAC from scratch"
+                if arm == SCRATCH
+                else f"{arm}: " + ("its K=1 policy fine-tuned" if k == 1 else "best member fine-tuned")
+            )
+            ax.errorbar(xs, mean, yerr=half, marker="o", capsize=3, label=label)
+        ax.set_xlabel("fine-tuning env steps")
+        ax.set_ylabel("mean return on the few-shot tasks")
+        ax.set_title(f"{spec.family}: few-shot, 95 % CI over seeds")
+        ax.legend(fontsize=7)
+        written.append(_save(fig, out / "few_shot.png"))
+    return written
+
+
+def _save(fig: Any, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

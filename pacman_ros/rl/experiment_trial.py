@@ -1,0 +1,205 @@
+"""One trial of an experiment: train an arm's committee for one seed, evaluate it, write result.json.
+
+A trial is a normal committee directory, trained by train_committee (the code of pacman-train), under
+<experiment>/trials/<arm>-seed<seed>/. Beside the committee it holds
+    attempts.jsonl   one line per start of the trial: its process id and the member step it started at
+                     (above 0: it resumed a run a dead worker left behind)
+    result.json      written last and atomically: its presence marks the trial finished
+Run twice, a trial resumes: training continues exactly from the last saved state (resume.py), and
+the evaluation, which is cheap next to training, runs again. The few-shot baseline "SAC from scratch"
+is a trial of its own per seed (<experiment>/trials/scratch-seed<seed>/, one committee per task and budget).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from pacman_ros.committee.cover import pairwise_distance
+from pacman_ros.committee.directory import RESUME_NAME, atomic_write
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.rl.evaluate import evaluate_committee, few_shot, summarize
+from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec, spec_from_doc
+from pacman_ros.rl.resume import read_resume
+from pacman_ros.rl.sac import SACConfig
+from pacman_ros.rl.trainer import train_committee
+from pacman_ros.rl.training_callbacks import read_training_log
+from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.registry import get_family
+
+TRIALS_DIR = "trials"
+RESULT_NAME = "result.json"
+ATTEMPTS_NAME = "attempts.jsonl"
+SINGLE_MARGIN = 1e-6  # the single arm's ball: the farthest training task's distance, widened by this fraction
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One arm (or the scratch baseline) at one seed."""
+
+    arm: str
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.arm}-seed{self.seed}"
+
+
+def trials_of(spec: ExperimentSpec) -> list[Trial]:
+    """Every trial of a spec: arms x seeds, then the scratch baseline per seed when few-shot asks for it."""
+    trials = [Trial(arm.name, seed) for arm in spec.arms for seed in spec.seeds]
+    if spec.few_shot is not None and spec.few_shot.scratch:
+        trials += [Trial(SCRATCH, seed) for seed in spec.seeds]
+    return trials
+
+
+def trial_dir(out: Path, trial: Trial) -> Path:
+    return out / TRIALS_DIR / trial.name
+
+
+def read_result(out: Path, trial: Trial) -> dict[str, Any] | None:
+    """A finished trial's result.json, or None while it has not finished."""
+    path = trial_dir(out, trial) / RESULT_NAME
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _write_json(path: Path, doc: Any) -> None:
+    atomic_write(path, json.dumps(doc, indent=1, allow_nan=False).encode())
+
+
+def _record_attempt(directory: Path) -> int:
+    """Append this start to attempts.jsonl; returns the member step training restarts from."""
+    directory.mkdir(parents=True, exist_ok=True)
+    start = 0
+    if (directory / RESUME_NAME).exists():
+        start = int(min(read_resume(directory / RESUME_NAME)[0]["steps"]))
+    with open(directory / ATTEMPTS_NAME, "a") as f:
+        f.write(json.dumps({"pid": os.getpid(), "start_step": start, "time": time.time()}) + "\n")
+    return start
+
+
+def read_attempts(directory: Path) -> list[dict[str, Any]]:
+    path = directory / ATTEMPTS_NAME
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def _sac_config(spec: ExperimentSpec, seed: int, device: str, learning_starts: int | None = None) -> SACConfig:
+    return SACConfig(
+        hidden=spec.sac.hidden,
+        batch_size=spec.sac.batch_size,
+        learning_starts=learning_starts or spec.sac.learning_starts,
+        matmul_dtype=spec.sac.matmul_dtype,
+        device=device,
+        threads=spec.cpus_per_trial,
+        seed=seed,
+    )
+
+
+def cover_settings(spec: ExperimentSpec, arm: ArmSpec, family: TaskFamily) -> tuple[int, float, str]:
+    """(K, epsilon, cover method) of an arm; 'single' is K=1 KMeans (the mean) with a ball holding every task."""
+    if arm.method != SINGLE:
+        return arm.k, arm.epsilon, arm.method
+    params = family.params_matrix("train")
+    radius = float(pairwise_distance(params, params.mean(0, keepdims=True), spec.norm).max())  # type: ignore[arg-type]
+    return 1, max(radius * (1 + SINGLE_MARGIN), 1e-9), "kmeans"
+
+
+def few_shot_tasks(spec: ExperimentSpec, family: TaskFamily) -> list[Task]:
+    """The first few held-out tasks, then the spec's extra ones (out-of-cover tasks, typically)."""
+    assert spec.few_shot is not None
+    tasks = family.tasks("test")[: spec.few_shot.tasks]
+    return tasks + [family.get_task(t) for t in spec.few_shot.task_ids if t not in {x.task_id for x in tasks}]
+
+
+def _finetune_starts(spec: ExperimentSpec, steps: int) -> int:
+    """Fine-tuning and scratch runs of M steps warm up on at most half of them."""
+    assert spec.few_shot is not None
+    return max(min(spec.few_shot.learning_starts, steps // 2), 1)
+
+
+def run_trial(spec_doc: dict[str, Any], arm: str, seed: int, out: str, device: str = "cpu") -> str:
+    """Train (or resume), evaluate and write one trial's result.json; returns its path. Plain arguments only:
+    this is what a Ray worker runs."""
+    spec = spec_from_doc(spec_doc)
+    trial = Trial(arm, seed)
+    directory = trial_dir(Path(out), trial)
+    _record_attempt(directory)
+    if arm == SCRATCH:
+        result = _scratch(spec, seed, directory, device)
+    else:
+        result = _arm_trial(spec, next(a for a in spec.arms if a.name == arm), seed, directory, device)
+    result |= {"arm": arm, "seed": seed, "attempts": read_attempts(directory)}
+    _write_json(directory / RESULT_NAME, result)
+    return str(directory / RESULT_NAME)
+
+
+def _arm_trial(spec: ExperimentSpec, arm: ArmSpec, seed: int, directory: Path, device: str) -> dict[str, Any]:
+    family = get_family(spec.family)
+    k, epsilon, method = cover_settings(spec, arm, family)
+    start = time.perf_counter()
+    report = train_committee(
+        spec.family,
+        k,
+        epsilon,
+        method,
+        spec.steps // k,
+        directory,
+        seed=seed,
+        norm=spec.norm,
+        config=_sac_config(spec, seed, device),
+        save_every=spec.save_every,
+        progress=False,
+    )
+    train_s = time.perf_counter() - start
+    ev = spec.evaluation
+    zero_shot = {}
+    for split in ev.splits:
+        ids = [t.task_id for t in family.tasks(split)[: ev.max_tasks]]
+        results = evaluate_committee(directory, split, ev.episodes, seed, task_ids=ids)
+        zero_shot[split] = {"summary": summarize(results), "tasks": [asdict(r) for r in results]}
+    adapted: dict[str, list[dict[str, Any]]] = {}
+    if spec.few_shot is not None:
+        fs, manifest = spec.few_shot, load_manifest(directory)
+        tasks = few_shot_tasks(spec, family)
+        for steps in fs.finetune_steps:
+            config = _sac_config(spec, seed, device, _finetune_starts(spec, steps))
+            rows = few_shot(
+                directory, "test", fs.shots, steps, fs.episodes, seed, config, task_ids=[t.task_id for t in tasks]
+            )
+            adapted[str(steps)] = [
+                asdict(r) | {"covered": bool(manifest.select(t.params).covered)} for r, t in zip(rows, tasks)
+            ]
+    return {
+        "k": k,
+        "epsilon": epsilon,
+        "method": method,
+        "coverage": report.manifest.coverage,
+        "steps_per_member": report.steps_per_member,
+        "train_seconds_this_attempt": train_s,
+        "curve": [[int(r["member_step"]) * k, float(r["episode_return"])] for r in read_training_log(directory)],
+        "zero_shot": zero_shot,
+        "few_shot": adapted,
+    }
+
+
+def _scratch(spec: ExperimentSpec, seed: int, directory: Path, device: str) -> dict[str, Any]:
+    """SAC from scratch for each few-shot budget M on each few-shot task alone, scored like a fine-tuned member."""
+    family = get_family(spec.family)
+    assert spec.few_shot is not None
+    fs = spec.few_shot
+    scores: dict[str, list[dict[str, Any]]] = {}
+    for steps in fs.finetune_steps:
+        rows = []
+        for task in few_shot_tasks(spec, family):
+            sub = directory / f"{task.task_id}-{steps}"
+            config = _sac_config(spec, seed, device, _finetune_starts(spec, steps))
+            train_committee(spec.family, 1, 1.0, "gia", steps, sub, seed=seed, config=config, task_ids=[task.task_id],
+                            progress=False)  # fmt: skip
+            (result,) = evaluate_committee(sub, "test", fs.episodes, seed, task_ids=[task.task_id])
+            rows.append({"task_id": task.task_id, "after": asdict(result.selected_score), "finetune_steps": steps})
+        scores[str(steps)] = rows
+    return {"few_shot": scores}

@@ -1,0 +1,72 @@
+"""pacman-experiment: the seed's comparisons as one command, its trials on Ray, resumable.
+
+    pacman-experiment experiments/smoke.yaml --out out/smoke
+    pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --address 10.0.0.5:6379 --device cuda
+
+Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
+evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
+--address (or RAY_ADDRESS) a local Ray starts on this machine's cores; with one, the run joins that
+cluster. Run again on the same --out to skip finished trials and resume unfinished ones.
+Exit codes: 0 done, 1 trials failed or Ray unreachable, 2 a bad spec or arguments (nothing changed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pacman_ros.rl.experiment import ExperimentError, prepare_directory, run_trials, start_ray
+from pacman_ros.rl.experiment_report import write_report
+from pacman_ros.rl.experiment_spec import SpecError, load_spec
+from pacman_ros.tools.train import positive_int
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="pacman-experiment",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__.split("\n\n", 1)[1],
+    )
+    p.add_argument("spec", help="experiment spec (YAML; docs/experiments.md)")
+    p.add_argument("--out", required=True, help="experiment directory (created, or resumed)")
+    p.add_argument("--address", help="join this Ray cluster (default: $RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--num-cpus", type=positive_int, help="CPUs of the local Ray (default: all cores)")
+    p.add_argument("--device", default="cpu", help="cpu or cuda: with cuda every trial asks Ray for a GPU")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object (no progress bar)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    if args.device != "cpu" and not args.device.startswith("cuda"):
+        p.exit(2, f"pacman-experiment: error: --device must be cpu or cuda[:n]; got {args.device!r}\n")
+    try:
+        spec = load_spec(args.spec)
+    except SpecError as err:
+        p.exit(2, f"pacman-experiment: error: {args.spec}: {err}\n")
+    out = Path(args.out)
+    try:
+        prepare_directory(spec, out)
+    except ExperimentError as err:
+        p.exit(2, f"pacman-experiment: error: {err}\n")
+    try:
+        start_ray(args.address, args.num_cpus)
+        results = run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
+    except ExperimentError as err:
+        p.exit(1, f"pacman-experiment: error: {err}\n")
+    files = write_report(spec, out, results)
+    if args.json:
+        print(json.dumps({"directory": str(out), "trials": len(results), "files": [str(f) for f in files]}))
+    else:
+        print((out / "results.md").read_text())
+        print("written: " + ", ".join(str(f) for f in files))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import struct
 
-from tests.support.loopback_guard import rtps_destination
+from tests.support.loopback_guard import flow_ports, rtps_destination
 
 
 def ipv4_udp_frame(payload: bytes, destination: bytes = bytes([239, 255, 0, 1]), port: int = 7400) -> bytes:
@@ -22,3 +22,12 @@ def test_rtps_datagram_is_recognised() -> None:
 def test_other_udp_and_short_frames_are_ignored() -> None:
     assert rtps_destination(ipv4_udp_frame(b"DNS?" + bytes(14))) is None
     assert rtps_destination(b"\x00" * 10) is None
+
+
+def test_flow_ports_reads_udp_endpoints() -> None:
+    assert flow_ports(ipv4_udp_frame(b"DNS?" + bytes(14), port=6379)) == (
+        "10.0.0.2:40000 -> 239.255.0.1:6379",
+        40000,
+        6379,
+    )
+    assert flow_ports(b"\x00" * 10) is None

@@ -75,8 +75,8 @@ def start_ray(address: str | None = None, num_cpus: int | None = None, timeout: 
         raise ExperimentError(f"cannot join the Ray cluster at {address}: {failure[0]}")
 
 
-def prepare_directory(spec: ExperimentSpec, out: Path) -> None:
-    """Record the spec in ``out``; refuse a directory that holds an experiment of another spec."""
+def prepare_directory(spec: ExperimentSpec, out: Path, write: bool = True) -> None:
+    """Record the spec in ``out`` (unless not ``write``); refuse a directory holding an experiment of another spec."""
     doc = spec.to_doc()
     path = out / SPEC_NAME
     if path.exists():
@@ -87,8 +87,9 @@ def prepare_directory(spec: ExperimentSpec, out: Path) -> None:
                 f"{out} holds an experiment of another spec (field(s) {', '.join(differs)} differ): use another --out"
             )
         return
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, indent=1))
+    if write:
+        out.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc, indent=1))
 
 
 def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> list[dict[str, Any]]:

@@ -7,7 +7,8 @@ Every arm x seed of the spec is one trial, a committee directory trained by pacm
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
 --address (or RAY_ADDRESS) a local Ray starts on this machine's cores; with one, the run joins that
 cluster. Run again on the same --out to skip finished trials and resume unfinished ones.
-Exit codes: 0 done, 1 trials failed or Ray unreachable, 2 a bad spec or arguments (nothing changed).
+Exit codes: 0 done, 1 trials failed (rerun to resume them), 2 a bad spec or arguments, a directory of
+another spec, or a Ray cluster that does not answer (nothing changed).
 """
 
 from __future__ import annotations
@@ -51,11 +52,12 @@ def main(argv: list[str] | None = None) -> int:
         p.exit(2, f"pacman-experiment: error: {args.spec}: {err}\n")
     out = Path(args.out)
     try:
-        prepare_directory(spec, out)
+        prepare_directory(spec, out, write=False)  # a directory of another spec: refused before Ray starts
+        start_ray(args.address, args.num_cpus)
     except ExperimentError as err:
         p.exit(2, f"pacman-experiment: error: {err}\n")
     try:
-        start_ray(args.address, args.num_cpus)
+        prepare_directory(spec, out)
         results = run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
     except ExperimentError as err:
         p.exit(1, f"pacman-experiment: error: {err}\n")

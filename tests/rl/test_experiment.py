@@ -1,0 +1,145 @@
+"""pacman-experiment end to end on a local Ray with 2 CPUs: experiments/smoke.yaml runs, a trial whose worker
+is SIGKILLed mid-training is retried and resumed (not restarted), a rerun skips every finished trial; a bad
+spec exits 2 naming the field, and a Ray address nobody answers on fails within 30 s."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pacman_ros.committee.directory import RESUME_NAME
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, TRIALS_DIR, read_attempts
+from pacman_ros.rl.resume import read_resume
+from pacman_ros.tools import experiment as experiment_cli
+
+REPO = Path(__file__).resolve().parents[2]
+SMOKE = REPO / "experiments" / "smoke.yaml"
+VICTIM = "pacman-seed0"  # the trial whose worker the test kills
+
+
+def _command(out: Path) -> list[str]:
+    return [sys.executable, "-m", "pacman_ros.tools.experiment", str(SMOKE), "--out", str(out), "--num-cpus", "2",
+            "--json"]  # fmt: skip
+
+
+def _env() -> dict[str, str]:
+    return os.environ | {"PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+
+
+def _saved_mid_run(trial: Path, final: int) -> bool:
+    """The trial has completed a save (resume state, checkpoints, manifest) before the end of its training."""
+    try:
+        steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
+        manifest = load_manifest(trial)
+    except Exception:  # not written yet, or being written
+        return False
+    return 0 < steps < final and all(m.checkpoint for m in manifest.members)
+
+
+def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "smoke"
+    start = time.monotonic()
+    run = subprocess.Popen(_command(out), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    victim = out / TRIALS_DIR / VICTIM
+    killed = None
+    while run.poll() is None and killed is None:
+        if (victim / ATTEMPTS_NAME).exists() and _saved_mid_run(victim, final=200):
+            killed = read_attempts(victim)[0]["pid"]
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.02)
+    stdout, stderr = run.communicate(timeout=300)
+    elapsed = time.monotonic() - start
+    assert run.returncode == 0, stderr
+    assert killed is not None, "the victim trial finished before it could be killed"
+    assert elapsed < 240, f"the smoke experiment took {elapsed:.0f} s"
+
+    attempts = read_attempts(victim)
+    assert [a["pid"] for a in attempts][0] == killed and len(attempts) == 2
+    assert attempts[1]["start_step"] > 0  # resumed from its last save, not restarted
+    log = (victim / "training_log.csv").read_text().splitlines()
+    assert len(log) == 1 + 2  # header + one 200-step episode per member: nothing logged twice
+    doc = json.loads((out / "results.json").read_text())
+    assert len(doc["trials"]) == 6  # 2 arms x 2 seeds + the scratch baseline per seed
+    by_name = {f"{t['arm']}-seed{t['seed']}": t for t in doc["trials"]}
+    assert by_name[VICTIM]["steps_per_member"] == 200 and len(by_name[VICTIM]["attempts"]) == 2
+    for trial in doc["trials"]:
+        if trial["arm"] != "scratch":
+            assert len(trial["zero_shot"]["test"]["tasks"]) == 3 and trial["few_shot"]["60"]
+    assert set(doc["summary"]) == {"pacman", "single", "scratch"}
+    assert doc["summary"]["pacman"]["test.selector_return"]["n"] == 2
+    for name in ("results.md", "learning_curves.png", "per_task_train.png", "per_task_test.png", "few_shot.png"):
+        assert (out / name).stat().st_size > 0
+    assert "± " in (out / "results.md").read_text()
+
+    again = subprocess.run(_command(out), env=_env(), capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
+        assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)
+
+
+def _bad_spec(tmp_path: Path, **change: object) -> Path:
+    doc = yaml.safe_load(SMOKE.read_text())
+    for key, value in change.items():
+        if key == "arm0":
+            doc["arms"][0].update(value)
+        else:
+            doc[key] = value
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        ({"arm0": {"k": 0}}, "arms[0].k"),
+        ({"arm0": {"method": "magic"}}, "arms[0].method"),
+        ({"family": "nope"}, "family"),
+        ({"seeds": []}, "seeds"),
+        ({"steps": "many"}, "steps"),
+        ({"evalution": {}}, "evalution"),
+    ],
+)
+def test_a_bad_spec_exits_2_naming_the_field(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], change: dict, field: str
+) -> None:
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as exc:
+        experiment_cli.main([str(_bad_spec(tmp_path, **change)), "--out", str(out), "--no-progress"])
+    assert exc.value.code == 2
+    assert f"field '{field}'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_an_address_nobody_answers_on_fails_clearly_within_30_s(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    start = time.monotonic()
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pacman_ros.tools.experiment",
+            str(SMOKE),
+            "--out",
+            str(out),
+            "--address",
+            "127.0.0.1:1",
+            "--no-progress",
+        ],  # fmt: skip
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert time.monotonic() - start < 30
+    assert done.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in done.stderr
+    assert not out.exists()

@@ -143,3 +143,11 @@ def test_an_address_nobody_answers_on_fails_clearly_within_30_s(tmp_path: Path) 
     assert time.monotonic() - start < 30
     assert done.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in done.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "experiments").glob("*.yaml")), ids=lambda p: p.name)
+def test_shipped_specs_are_valid(path: Path) -> None:
+    from pacman_ros.rl.experiment_spec import load_spec
+
+    spec = load_spec(path)
+    assert {a.method for a in spec.arms} >= {"single"} and len(spec.seeds) >= 2

@@ -42,6 +42,7 @@ from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     EPISODE_TOPIC,
     JOINT_STATES_TOPIC,
+    NEWEST,
     OBSERVATION_TOPIC,
     SELECTION_TOPIC,
     TOPIC_QOS,
@@ -127,6 +128,8 @@ class SimNode(Node):
         self.timeouts = 0
         self.safe_steps = 0
         self.skipped_ticks = 0
+        self.fresh_ticks = 0  # realtime: ticks that applied an action received since the tick before
+        self.held_fresh = False
         self.ignored = 0
         self.rate_mark = (0, time.monotonic())
         # Work handed over by the executor thread.
@@ -141,7 +144,8 @@ class SimNode(Node):
         self.obs_msg = Observation()
         self.joint_msg = JointState()
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        self.hot.subscribe(Action, ACTION_TOPIC)
+        # Real time acts on the newest action only: best effort, so a lost one does not stall those after it.
+        self.hot.subscribe(Action, ACTION_TOPIC, NEWEST if self.mode == "realtime" else None)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(
@@ -244,7 +248,7 @@ class SimNode(Node):
                     continue
                 newer = self.held is None or (action.episode, action.step) >= (self.held.episode, self.held.step)
                 if newer and action.episode <= self.episodes.episode and self.episodes.member_ok(action.member):
-                    self.held, self.held_at = action, time.monotonic()
+                    self.held, self.held_at, self.held_fresh = action, time.monotonic(), True
                 else:
                     self.ignored += 1
             now = time.monotonic()
@@ -270,6 +274,9 @@ class SimNode(Node):
                     {"safe_action_steps": self.safe_steps},
                     part="watchdog",
                 )
+            if self.held_fresh:
+                self.fresh_ticks += 1
+                self.held_fresh = False
             self.apply(from_wire(self.held.action), self.held.member)
             return
         self.safe_steps += 1
@@ -370,6 +377,7 @@ class SimNode(Node):
             "timeouts": self.timeouts,
             "safe_action_steps": self.safe_steps,
             "skipped_ticks": self.skipped_ticks,
+            "fresh_action_ticks": self.fresh_ticks,
             "watchdog_active": self.watchdog_active,
             "ignored_actions": self.ignored,
             "refused_actions": episodes.refused,

@@ -30,6 +30,7 @@ from rclpy.executors import ExternalShutdownException, ShutdownException, Single
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
@@ -64,11 +65,11 @@ class HotLoop:
         self._wait_set: Any = None
         self.background_error: BaseException | None = None
 
-    def subscribe(self, msg_type: Any, topic: str) -> Subscription:
-        """Put a topic on the control path (with the topic's QoS from qos.py); the main thread takes its
-        messages in ``wait``, in the order the subscriptions were made."""
+    def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None) -> Subscription:
+        """Put a topic on the control path (with the topic's QoS from qos.py unless ``qos`` is given); the main
+        thread takes its messages in ``wait``, in the order the subscriptions were made."""
         subscription = self.node.create_subscription(
-            msg_type, topic, lambda _: None, TOPIC_QOS[topic], callback_group=self.group
+            msg_type, topic, lambda _: None, qos or TOPIC_QOS[topic], callback_group=self.group
         )
         self._subscriptions.append(subscription)
         self._wait_set = None

@@ -29,7 +29,7 @@ from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.parameters import accept, declare, refuse
-from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.policy.checkpoint import CheckpointError
@@ -113,7 +113,8 @@ class PolicyNode(Node):
         self.action = Action(member=self.member)
         self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        self.hot.subscribe(Observation, OBSERVATION_TOPIC)
+        # Only the newest state matters: best effort, so a lost one does not hold back those after it.
+        self.hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(
             f"member {self.member} ({self.manifest.members[self.member].name}): "

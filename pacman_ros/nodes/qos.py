@@ -39,6 +39,18 @@ CONTROL = QoSProfile(
 depth is the slack a monitoring reader (pacman-ctl echo, a recorder) has before a reliable writer
 drops samples it has not acknowledged: 20 ms at 1,000 steps/s."""
 
+NEWEST = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=CONTROL.depth,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""A reader of the control stream that acts on the newest message only (the real-time sim's actions): best
+effort, so one lost packet does not hold back the ones after it. A reliable reader gets its samples in
+order, and a loss stops delivery until the repair: measured over two hosts at 5 % loss, the real-time
+sim then filled 29 % of its ticks with the safe action (docs/deploy.md). A best-effort reader matches the
+reliable writers, so writers and every other reader stay as they are."""
+
 EVENTS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=10,

@@ -1,0 +1,26 @@
+"""A 2-second partition between the robot and compute hosts of a real-time graph: once the link is
+back, fresh actions return within 1 s, no node restarted, and the selection is the one from before."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.graph.graph_support import wait_until, write_params
+from tests.support.hosts import missing_tools
+from tests.support.network_faults import FaultCase, run_case, split_graph
+
+pytestmark = pytest.mark.skipif(bool(missing_tools()), reason=missing_tools() or "tools present")
+REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1}
+
+
+def test_the_graph_recovers_from_a_two_second_partition(tmp_path: Path, committee: Path) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee, task_id="vel_1.500", sim=REALTIME)
+    with split_graph(params) as (robot, compute, graphs):
+        wait_until(lambda: any("selected (sequence" in line for line in graphs[1].lines), 60, "member 1 selected")
+        result = run_case(FaultCase("partition 2 s", 2.0, partition=True), robot, compute, graphs)
+    print(result)
+    assert result.heal_to_fresh_s is not None and result.heal_to_fresh_s < 1.0, result
+    assert result.restarts == 0 and result.selection_kept, result
+    assert result.safe_ticks > 0, "the watchdog covered the partition with the safe action"

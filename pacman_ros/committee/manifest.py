@@ -299,8 +299,12 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
                 fail(f"{field}.checkpoint", "a checkpoint path, since sha256 is given", None)
         if directory is not None and mem.checkpoint is not None and mem.sha256 is not None:
             file = directory / mem.checkpoint
-            if file.is_file() and sha256_file(file) != mem.sha256:
-                fail(f"{field}.sha256", f"the sha256 of {file} ({sha256_file(file)})", mem.sha256)
+            actual = sha256_file(file) if file.is_file() else mem.sha256
+            if actual != mem.sha256:
+                raise ManifestError(
+                    f"{where}: field '{field}.sha256': the manifest holds {mem.sha256}, the file {file} has "
+                    f"{actual}: expected them equal (the file changed after the manifest was written, or is corrupt)"
+                )
     names = [mem.name for mem in m.members]
     if len(set(names)) != len(names):
         fail("members[].name", "unique names", names)

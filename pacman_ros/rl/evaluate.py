@@ -86,12 +86,21 @@ def select_tasks(family: TaskFamily, split: str, task_ids: Sequence[str] | None)
     return family.tasks(split) if task_ids is None else [family.get_task(t) for t in task_ids]
 
 
-def _setup(directory: str | Path, split: str, task_ids: Sequence[str] | None, seed: int):
-    """The committee, its family, the member policies, the tasks to score and one env to score them in."""
+def _setup(
+    directory: str | Path,
+    split: str,
+    task_ids: Sequence[str] | None,
+    seed: int,
+    on_start: Callable[[int], None] | None,
+):
+    """The committee, its family, the member policies, the tasks to score and one env to score them in; then
+    ``on_start`` with the number of tasks (a progress bar shown before a refusal would print on its line)."""
     from pacman_ros.sim.env import make_env
 
     manifest, family, policies = load_committee_members(directory)
     tasks = select_tasks(family, split, task_ids)
+    if on_start is not None:
+        on_start(len(tasks))
     return manifest, family, policies, tasks, make_env(family, tasks[0] if tasks else None, seed=seed)
 
 
@@ -102,9 +111,11 @@ def evaluate_committee(
     seed: int = 0,
     task_ids: Sequence[str] | None = None,
     on_task: Callable[[TaskEvaluation], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
 ) -> list[TaskEvaluation]:
-    """Selector and oracle on every task of `split` (or of `task_ids`), covered or not."""
-    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
+    """Selector and oracle on every task of `split` (or of `task_ids`), covered or not; ``on_start`` hears the
+    number of tasks once the committee and the tasks are validated."""
+    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed, on_start)
     results = []
     for task in tasks:
         scores = [run_episodes(p, env, task, episodes, seed + EVAL_SEED_OFFSET) for p in policies]
@@ -138,9 +149,11 @@ def few_shot(
     config: SACConfig | None = None,
     task_ids: Sequence[str] | None = None,
     on_task: Callable[[FewShotResult], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
 ) -> list[FewShotResult]:
-    """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after."""
-    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed)
+    """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after
+    (``on_start``: as for evaluate_committee)."""
+    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed, on_start)
     results = []
     for task in tasks:
         trials = [run_episodes(p, env, task, shots, seed + FEW_SHOT_SEED_OFFSET) for p in policies]

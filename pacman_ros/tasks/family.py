@@ -19,6 +19,7 @@ TASK_SPLITS = ("train", "test")  # the split a task belongs to (what a committee
 SPLITS = (*TASK_SPLITS, "all")  # what a caller may ask for
 MAX_DESCRIPTION_CHARS = 4096  # far above any real task description; the text model reads only ~256 word pieces
 MAX_QUOTED_CHARS = 64  # how much of a caller's text a refusal repeats (refusals are logged and published)
+MAX_LABEL_CHARS = 64  # a user's label for a task rides on every selection, episode result and log line
 
 
 def quoted(text: str) -> str:
@@ -71,6 +72,9 @@ class TaskFamily(ABC):
     env_class: str
     param_low: float | None = None
     param_high: float | None = None
+    labels_tasks: bool = (
+        False  # parametric families: an id the family does not know, given with parameters, labels them
+    )
     _train: list[Task]
     _test: list[Task]
 
@@ -92,6 +96,23 @@ class TaskFamily(ABC):
             return "test"
         return ""
 
+    def names_task(self, task_id: str) -> bool:
+        """Whether the id lies in the family's own id space (known, or malformed in it), so it is no user label."""
+        return any(t.task_id == task_id for t in self.tasks("all"))
+
+    def is_label(self, task_id: str) -> bool:
+        """Whether a task's id is a user's label for its parameters rather than an id of the family."""
+        return self.labels_tasks and bool(task_id) and not self.names_task(task_id)
+
+    def check_label(self, label: str) -> str:
+        """The label itself if it is short, printable and without outer whitespace (it is logged and published)."""
+        if len(label) > MAX_LABEL_CHARS or label != label.strip() or not label.isprintable():
+            raise DescriptorError(
+                f"task label {quoted(label)} for {self.name!r} must be at most {MAX_LABEL_CHARS} printable "
+                "characters without leading or trailing whitespace"
+            )
+        return label
+
     def get_task(self, task_id: str) -> Task:
         """The known task with this id; DescriptorError listing some known ids otherwise."""
         for task in self.tasks("all"):
@@ -106,9 +127,21 @@ class TaskFamily(ABC):
     ) -> Task:
         """The task a descriptor names, by priority: task_id, then params, then description.
 
-        Validates dimension, finiteness and range, and the length of a description that would be kept or
-        embedded (MAX_DESCRIPTION_CHARS); never changes any state. Raises DescriptorError.
+        An id given with parameters must agree with them (the family's check_task decides); in a family that
+        labels tasks, an id it does not know is the user's label for the parameters' task. Validates
+        dimension, finiteness and range, and the length of a description that would be kept or embedded
+        (MAX_DESCRIPTION_CHARS); never changes any state. Raises DescriptorError.
         """
+        if task_id and params is not None and _carries_values(params):
+            if self.is_label(task_id):
+                label = self.check_label(task_id)
+                task = self.task_from_params(self.check_params(params), self.check_description(description))
+                return Task(label, task.params, task.description)
+            named = self.get_task(task_id)
+            task = self.task_from_params(self.check_params(params), self.check_description(description))
+            if task.task_id == named.task_id:
+                return task
+            return self.check_task(Task(named.task_id, task.params, description or named.description))
         if task_id:
             return self.get_task(task_id)
         if params is not None and _carries_values(params):

@@ -43,6 +43,7 @@ class HalfCheetahVelFamily(TaskFamily):
     env_class = "pacman_ros.sim.halfcheetah_vel:HalfCheetahVelEnv"
     param_low = 0.0
     param_high = 3.0
+    labels_tasks = True
     ctrl_cost_weight = 0.05
 
     def __init__(self, n_train: int = 30, n_test: int = 20, seed: int = 0) -> None:
@@ -59,13 +60,17 @@ class HalfCheetahVelFamily(TaskFamily):
     def _make(self, target: float, description: str = "") -> Task:
         return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
 
+    def names_task(self, task_id: str) -> bool:
+        """Every id that starts like one of the family's ("vel_", any case) is its to parse, never a label."""
+        return task_id.lower().startswith("vel_")
+
     def get_task(self, task_id: str) -> Task:
         """A known task, or any in-range target written as "vel_<m/s>" (the family is continuous)."""
         match = _ID.match(task_id)
         if match is None:
             raise DescriptorError(
                 f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'vel_<target>' with target in [0, 3], "
-                "e.g. 'vel_1.250'"
+                "e.g. 'vel_1.250' (an id of your own labels a task only when given with its parameters)"
             )
         target = float(self.check_params([float(match.group(1))])[0])
         for task in self.tasks("all"):
@@ -95,8 +100,11 @@ class HalfCheetahVelFamily(TaskFamily):
         return [self.task_from_params(np.array([v])) for v in sorted(targets)]
 
     def check_task(self, task: Task) -> Task:
-        """Valid params and an id that names the same target (to the id's 1 mm/s): the env reports the id."""
+        """Valid params and an id that names the same target (to the id's 1 mm/s), or a user's label: the env
+        reports the id."""
         super().check_task(task)
+        if self.is_label(task.task_id):
+            return task
         named = float(self.get_task(task.task_id).params[0])
         target = float(task.params[0])
         if abs(named - target) > _ID_RESOLUTION / 2 + 1e-9:

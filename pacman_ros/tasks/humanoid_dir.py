@@ -34,6 +34,7 @@ class HumanoidDirFamily(TaskFamily):
     env_class = "pacman_ros.sim.humanoid_dir:HumanoidDirEnv"
     param_low = -1.0
     param_high = 1.0
+    labels_tasks = True
 
     def __init__(self, n_train: int = 30, n_test: int = 20, seed: int = 0) -> None:
         if n_train < 1 or n_test < 0 or n_train + n_test > 360:
@@ -50,13 +51,17 @@ class HumanoidDirFamily(TaskFamily):
             direction_task_id(degrees), np.array([math.cos(angle), math.sin(angle)]), f"walk towards {degrees} degrees"
         )
 
+    def names_task(self, task_id: str) -> bool:
+        """Every id that starts like one of the family's ("dir_", any case) is its to parse, never a label."""
+        return task_id.lower().startswith("dir_")
+
     def get_task(self, task_id: str) -> Task:
         """A task for any "dir_<degrees>" id with whole degrees in [0, 360) (the family is continuous)."""
         match = _ID.match(task_id)
         if match is None or int(match.group(1)) >= 360:
             raise DescriptorError(
                 f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'dir_<degrees>' with degrees 0 to 359, "
-                "e.g. 'dir_090'"
+                "e.g. 'dir_090' (an id of your own labels a task only when given with its parameters)"
             )
         return self._make(int(match.group(1)))
 
@@ -74,8 +79,11 @@ class HumanoidDirFamily(TaskFamily):
         return Task(direction_task_id(degrees), params, description or f"walk towards {degrees:.1f} degrees")
 
     def check_task(self, task: Task) -> Task:
-        """Valid params and an id that names the same direction (to the id's whole degree): the env reports the id."""
+        """Valid params and an id that names the same direction (to the id's whole degree), or a user's label:
+        the env reports the id."""
         super().check_task(task)
+        if self.is_label(task.task_id):
+            return task
         self.get_task(task.task_id)  # DescriptorError unless the id is 'dir_<degrees>'
         named = int(_ID.match(task.task_id).group(1))  # type: ignore[union-attr]
         degrees = math.degrees(math.atan2(task.params[1], task.params[0]))

@@ -1,6 +1,6 @@
 """pacman-ctl: the operator's tool for a running graph (no ros2 CLI exists on PyPI; this is rclpy only).
 
-    pacman-ctl task --id vel_1.250 | --params 1.25 | --description "run fast"
+    pacman-ctl task --id vel_1.250 | --params 1.25 [--label "my run"] | --description "run fast"
     pacman-ctl swap --member 1 --checkpoint runs/member_1.safetensors
     pacman-ctl status
     pacman-ctl echo /pacman/selection --count 1
@@ -120,7 +120,10 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
         )
         return 1
     descriptor = TaskDescriptor(
-        task_id=args.task_id or "", family=args.family, parameters=args.params or [], description=args.description or ""
+        task_id=args.task_id or args.label or "",
+        family=args.family,
+        parameters=args.params or [],
+        description=args.description or "",
     )
     stamp_now(descriptor.header.stamp)
     sent_at = stamp_seconds(descriptor.header.stamp)
@@ -275,6 +278,9 @@ def parser() -> argparse.ArgumentParser:
     given.add_argument("--id", dest="task_id", help="a task id of the committee's family, e.g. vel_1.250")
     given.add_argument("--params", type=float, nargs="+", help="the task parameter vector, e.g. 1.25")
     given.add_argument("--description", help="the task in words (embedded by the selector)")
+    task.add_argument(
+        "--label", default="", help="with --params: your own name for the task, kept on its selection and episodes"
+    )
     task.add_argument("--family", default="", help="task family (default: the committee's)")
     task.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the selection")
     swap = commands.add_parser("swap", help="set a policy node's checkpoint parameter (validated by the node)")
@@ -301,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("echo: --count and --timeout must be >= 0")
     if args.command == "echo" and not args.topic.startswith("/"):
         p.error(f"echo: expected an absolute topic name such as /pacman/selection; got {args.topic!r}")
+    if args.command == "task" and args.label and not args.params:
+        p.error("task: --label names the task of --params; give --params too")
     if args.command == "swap" and args.member < 0:
         p.error(f"swap: --member must be >= 0; got {args.member}")
     session = Session()

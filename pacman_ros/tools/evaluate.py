@@ -67,11 +67,19 @@ def main(argv: list[str] | None = None) -> int:
     if args.finetune_steps and not args.few_shot:
         p.error("--finetune-steps needs --few-shot N")
     bar = None
-    if not args.no_progress:
-        from tqdm import tqdm
 
-        bar = tqdm(desc="pacman-eval", unit="task", file=sys.stderr)
-    tick = (lambda _r: bar.update(1)) if bar is not None else None
+    def start(total: int) -> None:
+        """Show the bar once the committee loaded: a refusal before it prints on a line of its own."""
+        nonlocal bar
+        if not args.no_progress:
+            from tqdm import tqdm
+
+            bar = tqdm(desc="pacman-eval", unit="task", total=total, file=sys.stderr)
+
+    def tick(_result: object) -> None:
+        if bar is not None:
+            bar.update(1)
+
     adapted: list[FewShotResult] = []
     evaluated: list[TaskEvaluation] = []
     try:
@@ -91,10 +99,11 @@ def main(argv: list[str] | None = None) -> int:
                 config,
                 task_ids=args.tasks,
                 on_task=tick,
+                on_start=start,
             )
         else:
             evaluated = evaluate_committee(
-                args.committee, args.split, args.episodes, args.seed, task_ids=args.tasks, on_task=tick
+                args.committee, args.split, args.episodes, args.seed, task_ids=args.tasks, on_task=tick, on_start=start
             )
     except (ManifestError, CheckpointError, DescriptorError) as err:
         p.exit(2, f"pacman-eval: error: {err}\n")

@@ -194,6 +194,25 @@ def test_malformed_descriptors_are_refused_and_the_selection_stays(graph: Graph,
     assert len(probe.selections) == selections
 
 
+def test_a_user_label_names_the_task_and_a_mismatched_id_is_refused(graph: Graph, probe: Probe) -> None:
+    """Issue 17: an id the family does not know, with parameters, is the user's label through the whole graph."""
+    selections, episodes, statuses = len(probe.selections), len(probe.episodes), len(probe.statuses)
+    probe.publish_task(task_id="my fast run", parameters=[2.5])
+    selection = wait_until(lambda: probe.selections[selections:] and probe.selections[-1], 20, "the labelled selection")
+    assert selection.task_id == "my fast run" and selection.member == 2 and list(selection.parameters) == [2.5]
+    result = wait_until(
+        lambda: next((r for r in probe.episodes[episodes:] if r.task_id == "my fast run"), None),
+        60,
+        "an episode result under the label",
+    )
+    assert result.member == 2
+    probe.publish_task(task_id="vel_0.500", parameters=[2.5])
+    wait_until(lambda: probe.events("pacman_selector: descriptor", after=statuses), 10, "the mismatch's refusal")
+    event = probe.events("pacman_selector: descriptor", after=statuses)[-1]
+    assert "expected an id and params that agree" in event.message, event.message
+    assert probe.selections[-1].task_id == "my fast run"
+
+
 def ctl(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True, text=True, timeout=timeout

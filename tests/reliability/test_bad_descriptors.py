@@ -100,8 +100,12 @@ def bad_descriptors(family: TaskFamily) -> st.SearchStrategy[dict]:
     The fields are read by priority, so: a bad id refuses whatever follows it; with no id, bad params refuse
     whatever text follows them; with neither, text is refused where the family has no embedder, and blank
     text everywhere (new text for a text family is a real task: that path embeds and is not tested here).
+    In a family that labels tasks, an id it does not know with valid params is the user's label, not a
+    refusal (tests/tasks/test_task_labels.py), so there a bad id comes with no params or bad ones.
     """
-    anything_params = st.none() | st.just([]) | bad_params(family) | st.just(family.tasks("train")[0].params)
+    anything_params = st.none() | st.just([]) | bad_params(family)
+    if not family.labels_tasks:
+        anything_params |= st.just(family.tasks("train")[0].params)
     any_text = st.text(max_size=40) | st.sampled_from(["", " ", "\x00", "x" * 10_000])
     no_params = st.none() | st.just([]) | st.just(np.zeros(0))
     blank = st.sampled_from(["", " ", "\t\n ", "\u3000"])
@@ -143,18 +147,24 @@ def test_generated_bad_descriptors_are_refused_with_a_reason(family: TaskFamily,
     assert family_state(family) == before
 
 
-def test_a_valid_id_wins_over_garbage_in_the_other_fields(family: TaskFamily, no_text_model: None) -> None:
-    """Priority is by field: garbage after a valid id never reaches the task (the id's own params do)."""
+def test_a_valid_id_with_garbage_params_is_refused(family: TaskFamily, no_text_model: None) -> None:
+    """An id given with parameters must agree with them (issue 17), so garbage params refuse even a valid id;
+    with no params, the id's own task (a description never changes it)."""
     known = family.tasks("train")[1]
+    before = family_state(family)
 
     @RELIABLE
     @given(params=bad_params(family), description=st.text(max_size=40))
     def check(params: np.ndarray, description: str) -> None:
-        task = family.resolve(task_id=known.task_id, params=params, description=description)
+        with pytest.raises(DescriptorError) as caught:
+            family.resolve(task_id=known.task_id, params=params, description=description)
+        assert_reason(caught.value, family.name)
+        task = family.resolve(task_id=known.task_id, description=description)
         assert task.task_id == known.task_id
         np.testing.assert_array_equal(task.params, known.params)
 
     check()
+    assert family_state(family) == before
 
 
 def test_very_long_text_is_refused_where_the_family_has_no_embedder(no_text_model: None) -> None:

@@ -83,7 +83,9 @@ def test_humanoid_params_are_cos_sin_of_the_angle() -> None:
 
 def test_resolve_prefers_task_id_then_params_then_description() -> None:
     family = get_family("halfcheetah_vel")
-    assert family.resolve(task_id="vel_0.500", params=[2.0]).task_id == "vel_0.500"
+    with pytest.raises(DescriptorError, match="expected an id and params that agree"):  # issue 17: no silent winner
+        family.resolve(task_id="vel_0.500", params=[2.0])
+    assert family.resolve(task_id="vel_0.500", description="ignored words").task_id == "vel_0.500"
     assert family.resolve(params=[2.0], description="ignored words").task_id == "vel_2.000"
 
 
@@ -144,9 +146,11 @@ def test_tasks_built_by_resolve_agree_with_their_ids_and_hand_built_ones_must_to
         humanoid.check_task(humanoid.resolve(params=[np.cos(a), np.sin(a)]))
     assert cheetah.check_task(Task("vel_1.5", [1.5])).task_id == "vel_1.5"  # same target, another spelling
     for family, task in [(cheetah, Task("vel_1.000", [1.0006])), (humanoid, Task("dir_090", [1.0, 0.0])),
-                         (cheetah, Task("custom", [1.0]))]:  # fmt: skip
+                         (cheetah, Task("vel_custom", [1.0]))]:  # fmt: skip
         with pytest.raises(DescriptorError, match=family.name):
             family.check_task(task)
+    labelled = Task("custom", [1.0])  # issue 17: an id outside the family's own is the user's label
+    assert cheetah.check_task(labelled) is labelled
 
 
 def test_ball_tasks_spread_over_the_ball_inside_the_range_and_resolve_like_any_task() -> None:

@@ -1,0 +1,71 @@
+"""User task labels (issue 17): a parametric family takes an id it does not know, given with parameters, as the
+user's label for the parameters' task; an id it knows must agree with the parameters; text tasks are unchanged."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pacman_ros.sim.env import make_env
+from pacman_ros.tasks.family import MAX_LABEL_CHARS, DescriptorError
+from pacman_ros.tasks.registry import get_family
+
+LABELLED = {  # a label, the parameters, and the family's own id for those parameters
+    "halfcheetah_vel": ("my fast run", [2.25], "vel_2.250"),
+    "humanoid_dir": ("north-east", [math.cos(math.pi / 4), math.sin(math.pi / 4)], "dir_045"),
+}
+MISMATCHED = {  # an id the family knows, and parameters of another task
+    "halfcheetah_vel": ("vel_0.500", [2.0], "names target 0.500 m/s but its params say 2"),
+    "humanoid_dir": ("dir_000", [0.0, 1.0], "names 0 degrees but its params point to 90.0"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LABELLED))
+def test_an_unknown_id_with_params_is_resolved_from_them_and_keeps_the_label(name: str) -> None:
+    family = get_family(name)
+    label, params, own_id = LABELLED[name]
+    task = family.resolve(task_id=label, params=params)
+    unlabelled = family.resolve(params=params)
+    assert task.task_id == label and unlabelled.task_id == own_id
+    np.testing.assert_array_equal(task.params, unlabelled.params)
+    assert family.check_task(task) is task  # the sim's env accepts the labelled task as it is
+    with make_env(family, task, seed=0) as env:
+        env.reset(seed=0)
+        assert env.step(np.zeros(family.action_dim))[4]["task_id"] == label
+
+
+@pytest.mark.parametrize("name", sorted(MISMATCHED))
+def test_a_known_id_must_agree_with_the_params(name: str) -> None:
+    family = get_family(name)
+    task_id, params, reason = MISMATCHED[name]
+    with pytest.raises(DescriptorError, match=reason):
+        family.resolve(task_id=task_id, params=params)
+    agreeing = family.get_task(task_id)
+    assert family.resolve(task_id=task_id, params=agreeing.params).task_id == task_id
+
+
+@pytest.mark.parametrize(
+    "label",
+    ["x" * (MAX_LABEL_CHARS + 1), " padded", "trailing\t", "line\nbreak", "nul\x00", "VEL_1.000", "dir_ 9", "vel_x"],
+)
+def test_labels_that_would_mislead_are_refused(label: str) -> None:
+    family = get_family("humanoid_dir" if label.lower().startswith("dir_") else "halfcheetah_vel")
+    params = [0.0, 1.0] if family.name == "humanoid_dir" else [1.0]
+    with pytest.raises(DescriptorError, match=family.name):
+        family.resolve(task_id=label, params=params)
+
+
+def test_a_label_without_params_is_still_an_unknown_id() -> None:
+    with pytest.raises(DescriptorError, match="unknown task id 'my fast run'.*labels a task only when given"):
+        get_family("halfcheetah_vel").resolve(task_id="my fast run")
+
+
+def test_text_tasks_keep_their_ids_and_descriptions() -> None:
+    family = get_family("metaworld_mt50")
+    known = family.tasks("train")[0]
+    with pytest.raises(DescriptorError, match="unknown task id"):  # the sim can only run the 50 environments
+        family.resolve(task_id="my-drawer", params=known.params)
+    assert family.resolve(description=known.description) is known
+    assert family.resolve(task_id=known.task_id, params=0.99 * known.params).task_id == known.task_id

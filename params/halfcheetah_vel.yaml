@@ -20,13 +20,16 @@ pacman_selector:
 
 pacman_policy_0:
   ros__parameters:
+    autostart: false                          # managed: pacman-launch configures and activates it
     member: 0
     checkpoint: ""                            # empty: the checkpoint the committee manifest names
 pacman_policy_1:
   ros__parameters:
+    autostart: false
     member: 1
     checkpoint: ""
 pacman_policy_2:
   ros__parameters:
+    autostart: false
     member: 2
     checkpoint: ""

@@ -20,10 +20,13 @@ pacman_selector:
 
 pacman_policy_0:
   ros__parameters:
+    autostart: false                          # managed: pacman-launch configures and activates it
     member: 0
 pacman_policy_1:
   ros__parameters:
+    autostart: false
     member: 1
 pacman_policy_2:
   ros__parameters:
+    autostart: false
     member: 2

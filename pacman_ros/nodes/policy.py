@@ -5,6 +5,12 @@ step), conditioned on the selection's task parameters. A member standing by leav
 queued in DDS (its process does no work per control step); on becoming selected it answers the
 latest one at once, so the first action after a switch is at most one control step late.
 
+A managed (lifecycle) node: ``configure`` validates and loads the checkpoint (a failure is logged and
+put on /diagnostics with the reason, and the node stays unconfigured), ``activate`` starts answering
+observations, ``deactivate`` stops, ``cleanup`` drops the weights. pacman-launch drives every policy
+to active (``autostart: false``); a node started by hand configures and activates itself and exits
+with code 2 when its checkpoint cannot be used, as an unmanaged node did.
+
 Setting the ``checkpoint`` parameter swaps the member's weights at run time: the new file is loaded
 and validated (family, dimensions, path inside ``allowed_checkpoint_dirs``) in the parameter
 service's thread, off the control path; a bad file is refused through SetParametersResult with the
@@ -19,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
@@ -29,6 +35,7 @@ from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.parameters import accept, declare, refuse
+from pacman_ros.nodes.policy_status import ACTIVE, policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
@@ -44,7 +51,7 @@ def inside(path: Path, directories: list[Path]) -> bool:
     return any(path.is_relative_to(d) for d in directories)
 
 
-class PolicyNode(Node):
+class PolicyNode(LifecycleNode):
     """Subscribes /pacman/selection and /sim/observation, publishes /pacman/action and /diagnostics."""
 
     def __init__(self) -> None:
@@ -74,22 +81,27 @@ class PolicyNode(Node):
         self.allowed_dirs = [Path(d).resolve() for d in allowed if d]
         if not self.allowed_dirs:
             raise ConfigurationError("parameter 'allowed_checkpoint_dirs' is empty: expected at least one directory")
-        checkpoint = declare(
+        declare(
             self,
             "checkpoint",
             "",
             "Checkpoint file of this member (relative paths are relative to the committee directory); "
-            "empty: the one the committee manifest names. Setting it at run time swaps the weights.",
+            "empty: the one the committee manifest names. Loaded at configure; setting it at run time swaps "
+            "the weights.",
         )
-        if not checkpoint:
-            try:
-                checkpoint = str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
-            except ManifestError as err:
-                raise ConfigurationError(str(err)) from None
-        loaded = self.load(checkpoint)
-        if isinstance(loaded, str):
-            raise ConfigurationError(f"parameter 'checkpoint': {loaded}")
-        self.policy, self.checkpoint = loaded
+        autostart = declare(
+            self,
+            "autostart",
+            True,
+            "Configure and activate at start-up (exit with code 2 if configure fails); false: wait "
+            "unconfigured for a lifecycle manager (pacman-launch, pacman-ctl lifecycle).",
+            read_only=True,
+        )
+        self.policy: Policy | None = None  # loaded at configure, dropped at cleanup
+        self.checkpoint = ""
+        self.state = "unconfigured"  # the lifecycle state label, for the status
+        self.configure_error = ""  # why the last configure failed ("" once one succeeded)
+        self.finished = False  # shut down through the lifecycle: the control loop ends
         self.validated: tuple[Policy, str] | None = None  # accepted by on_set_parameters, not yet set
         self.pending: tuple[Policy, str] | None = None  # set: the control loop swaps it in
         self.swap_lock = threading.Lock()
@@ -115,10 +127,65 @@ class PolicyNode(Node):
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
         self.hot.subscribe(Observation, OBSERVATION_TOPIC)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
+        if autostart:
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                raise ConfigurationError(self.configure_error)
+            self.trigger_activate()
+        else:
+            self.get_logger().info(f"member {self.member}: unconfigured, waiting for a lifecycle manager")
+
+    # -- lifecycle transitions (executor thread) -------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Validate and load the checkpoint; on failure say why and stay unconfigured."""
+        checkpoint = str(self.get_parameter("checkpoint").value)
+        loaded: tuple[Policy, str] | str
+        try:
+            loaded = self.load(
+                checkpoint or str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
+            )
+        except ManifestError as err:
+            loaded = str(err)
+        if isinstance(loaded, str):
+            self.configure_error = f"parameter 'checkpoint': {loaded}"
+            self.get_logger().error(f"configure failed: {self.configure_error}")
+            self.diagnostics.publish(ERROR, f"configure failed: {self.configure_error}", part="lifecycle")
+            return TransitionCallbackReturn.FAILURE
+        with self.swap_lock:
+            self.policy, self.checkpoint = loaded
+        self.configure_error, self.state = "", "inactive"
         self.get_logger().info(
-            f"member {self.member} ({self.manifest.members[self.member].name}): "
-            f"{self.checkpoint} sha256 {self.policy.sha256[:12]}"
+            f"configured: member {self.member} ({self.manifest.members[self.member].name}): "
+            f"{self.checkpoint} sha256 {loaded[0].sha256[:12]}"
         )
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Answer observations from the next control step (while selected)."""
+        self.state = ACTIVE
+        self.hot.wake()
+        self.get_logger().info(f"active{' and selected' if self.selected else ''}")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Stop answering; the weights stay loaded."""
+        self.state = "inactive"
+        self.hot.wake()
+        self.get_logger().info("inactive" + (": selected, the sim's watchdog covers" if self.selected else ""))
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Drop the weights (and any checkpoint waiting to be swapped in)."""
+        with self.swap_lock:
+            self.policy, self.checkpoint, self.validated, self.pending = None, "", None, None
+        self.state = "unconfigured"
+        self.get_logger().info("cleaned up: weights dropped")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """End the control loop: the process exits (with code 2 if it never configured)."""
+        self.state, self.finished = "finalized", True
+        self.hot.wake()
+        return TransitionCallbackReturn.SUCCESS
 
     # -- checkpoints (parameter service thread) ------------------------------------------------
     def load(self, value: str) -> tuple[Policy, str] | str:
@@ -143,7 +210,8 @@ class PolicyNode(Node):
                 continue
             loaded = self.load(str(parameter.value))
             if isinstance(loaded, str):
-                self.get_logger().error(f"checkpoint refused, {self.policy.sha256[:12]} keeps acting: {loaded}")
+                acting = f"{self.policy.sha256[:12]} keeps acting" if self.policy else "nothing loaded"
+                self.get_logger().error(f"checkpoint refused, {acting}: {loaded}")
                 return refuse(loaded)
             with self.swap_lock:
                 self.validated = loaded
@@ -155,9 +223,9 @@ class PolicyNode(Node):
             return
         with self.swap_lock:
             taken, self.validated = self.validated, None
-            if taken is not None:
+            if taken is not None and self.policy is not None:  # unconfigured: configure reads the parameter
                 self.pending = taken
-        if taken is None:
+        if taken is None or self.policy is None:
             return
         self.hot.wake()
         self.get_logger().info(
@@ -170,10 +238,10 @@ class PolicyNode(Node):
         """Between two control steps: put a validated checkpoint in place."""
         with self.swap_lock:
             pending, self.pending = self.pending, None
-        if pending is None:
-            return
-        old = self.policy.sha256
-        self.policy, self.checkpoint = pending
+            if pending is None or self.policy is None:
+                return
+            old = self.policy.sha256
+            self.policy, self.checkpoint = pending
         self.swaps += 1
         where = f" at episode {self.latest.episode} step {self.latest.step}" if self.latest else ""
         self.get_logger().info(f"checkpoint swapped{where}: {old[:12]} -> {self.policy.sha256[:12]}")
@@ -197,10 +265,11 @@ class PolicyNode(Node):
 
     def answer(self, observation: Observation) -> None:
         """Publish the action for one observation (not for an episode's last state: nothing follows it)."""
-        if observation.terminated or observation.truncated:
+        policy = self.policy
+        if observation.terminated or observation.truncated or policy is None:
             return
         try:
-            action = self.policy.act(from_wire(observation.observation), self.params)
+            action = policy.act(from_wire(observation.observation), self.params)
         except ValueError as err:  # an observation this member cannot act on (wrong size, NaN)
             self.errors += 1
             if self.last_error != str(err):
@@ -217,8 +286,9 @@ class PolicyNode(Node):
     def run(self) -> bool:
         self.hot.start()
         standby = [self.selection_sub]
-        while self.hot.ok():
-            taken, woken = self.hot.wait(IDLE_WAIT_S, only=None if self.selected else standby)
+        while self.hot.ok() and not self.finished:
+            acting = self.selected and self.state == ACTIVE
+            taken, woken = self.hot.wait(IDLE_WAIT_S, only=None if acting else standby)
             if woken:
                 self.swap_pending()
             newest: Observation | None = None
@@ -229,8 +299,10 @@ class PolicyNode(Node):
                     newest = msg  # only the newest state matters (in real time several may be queued)
             if newest is not None:
                 self.latest = newest
-                if self.selected:
+                if self.selected and self.state == ACTIVE:
                     self.answer(newest)
+        if self.finished and self.configure_error:
+            raise ConfigurationError(self.configure_error)
         return self.hot.background_error is None
 
     def close(self) -> None:
@@ -242,23 +314,25 @@ class PolicyNode(Node):
         now = self.get_clock().now().nanoseconds
         self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
         self.rate_mark = (self.actions, now)
+        policy = self.policy
         values = {
-            "member": self.member,
+            **policy_status_values(self.member, self.state),
             "member_name": self.manifest.members[self.member].name,
             "selected": self.selected,
             "sequence": self.sequence,
             "checkpoint": self.checkpoint,
-            "sha256": self.policy.sha256,
+            "sha256": policy.sha256 if policy else "",
             "swaps": self.swaps,
             "actions": self.actions,
             "actions_per_s": round(self.rate, 1),
             "errors": self.errors,
             "last_error": self.last_error,
+            "configure_error": self.configure_error,
         }
         state = "selected" if self.selected else "standing by"
         failing = self.errors > self.errors_reported
         self.errors_reported = self.errors
-        message = f"member {self.member} {state}, {self.rate:.0f} actions/s"
+        message = f"member {self.member} {self.state}, {state}, {self.rate:.0f} actions/s"
         self.diagnostics.publish(
             ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""), values
         )

@@ -5,7 +5,9 @@ embeds) and the committee manifest's cover picks the member (nearest representat
 manifest's norm; ``covered`` says whether it lies within epsilon). The node publishes the answer on
 /pacman/selection, latched, with a sequence that grows by one per selection. A descriptor that does
 not describe a task is refused: the reason is logged and published on /diagnostics, and the current
-selection stays. A selector restarted in a running graph resumes the task the sim reports.
+selection stays. A selector restarted in a running graph resumes the task the sim reports. Its status names the
+members whose policy node is not active (lifecycle), and warns when the selected one is among them:
+the sim's watchdog covers that gap until the member is activated again.
 
 Every descriptor is handled, however fast they come (the latched depth-1 subscription hands over the
 newest when the node falls behind), but at most ``EVENTS_PER_S`` selections and refusals a second are
@@ -25,6 +27,7 @@ from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.parameters import declare
+from pacman_ros.nodes.policy_status import ACTIVE, policy_state
 from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_status import following_task
@@ -58,6 +61,8 @@ class SelectorNode(Node):
         except DescriptorError as err:
             raise ConfigurationError(f"parameter 'task_id': {err}") from None
         self.sim_task: str | None = None  # the task a sim reports following ("" for none yet); None: no report yet
+        self.starting = True
+        self.member_states: dict[int, str] = {}  # lifecycle state of each member's policy node, from its status
         self.sequence = 0
         self.current: CommitteeSelection | None = None
         self.refused = 0
@@ -69,9 +74,8 @@ class SelectorNode(Node):
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         # The selection is latched by this process alone: after a restart it must be published again, and
         # it must be the task the graph is running, not the start-up one. The sim's status tells which.
-        self.sim_status = self.create_subscription(
-            DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status, TOPIC_QOS[DIAGNOSTICS_TOPIC]
-        )
+        # The policies' statuses tell which members are active.
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status, TOPIC_QOS[DIAGNOSTICS_TOPIC])
         self.start_deadline = self.get_clock().now().nanoseconds + int(START_MAX_WAIT_S * 1e9)
         self.start_timer = self.create_timer(START_POLL_S, self.start)
         self.get_logger().info(
@@ -80,11 +84,16 @@ class SelectorNode(Node):
         )
 
     def on_status(self, statuses: DiagnosticArray) -> None:
-        """Note what a sim reports: the task of the selection it follows, or none yet."""
+        """Note what a sim reports at start-up (the task of the selection it follows, or none yet) and each
+        policy node's lifecycle state."""
         for status in statuses.status:
-            task = following_task({kv.key: kv.value for kv in status.values})
+            values = {kv.key: kv.value for kv in status.values}
+            task = following_task(values) if self.starting else None
             if task is not None:
                 self.sim_task = task
+            policy = policy_state(values)
+            if policy is not None:
+                self.member_states[policy[0]] = policy[1]
 
     def start(self) -> None:
         """Polled until decided: resume the task a sim follows (this selector restarted in a live graph), or
@@ -93,7 +102,7 @@ class SelectorNode(Node):
         if self.current is None and self.sim_task is None and not waited_out:
             return
         self.start_timer.cancel()
-        self.destroy_subscription(self.sim_status)
+        self.starting = False
         if self.current is not None:  # a descriptor came first
             return
         if self.sim_task:
@@ -204,6 +213,7 @@ class SelectorNode(Node):
             "refused": self.refused,
             "last_refusal": self.last_refusal,
             "unreported_events": self.budget.unreported_total,
+            "inactive_members": ",".join(str(m) for m, state in sorted(self.member_states.items()) if state != ACTIVE),
         }
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
@@ -215,10 +225,13 @@ class SelectorNode(Node):
             distance=current.distance,
             covered=current.covered,
         )
-        level = OK if current.covered else WARN
+        state = self.member_states.get(current.member, ACTIVE)
+        level = OK if current.covered and state == ACTIVE else WARN
         self.diagnostics.publish(
             level,
-            f"task {current.task_id} -> member {current.member}" + ("" if current.covered else " (not covered)"),
+            f"task {current.task_id} -> member {current.member}"
+            + ("" if current.covered else " (not covered)")
+            + ("" if state == ACTIVE else f" (member {current.member} is {state}: the sim's watchdog covers)"),
             values,
         )
 

@@ -3,6 +3,7 @@
     pacman-ctl task --id vel_1.250 | --params 1.25 [--label "my run"] | --description "run fast"
     pacman-ctl swap --member 1 --checkpoint runs/member_1.safetensors
     pacman-ctl status
+    pacman-ctl lifecycle pacman_policy_1 [configure|activate|deactivate|cleanup]
     pacman-ctl echo /pacman/selection --count 1
 
 Exit codes: 0 done, 1 the graph refused or did not answer in time, 2 bad command line.
@@ -43,6 +44,7 @@ from pacman_ros.nodes.qos import (
 )
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
+from pacman_ros.tools.lifecycle_client import TRANSITIONS, LifecycleClient, LifecycleError
 
 KNOWN_TYPES: dict[str, type] = {
     TASK_TOPIC: TaskDescriptor,
@@ -145,6 +147,41 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
         f"distance {selection.distance:.4g}, {cover}, sequence {selection.sequence}"
     )
     return 0
+
+
+# -- lifecycle ---------------------------------------------------------------------------------
+def cmd_lifecycle(session: Session, args: argparse.Namespace) -> int:
+    """Print a managed node's state, or make one transition and print where it went (with the node's reason
+    for a failed configure, from its /diagnostics event)."""
+    events: list[DiagnosticStatus] = []
+    name = args.node.lstrip("/")
+
+    def on_diagnostics(array_msg: DiagnosticArray) -> None:
+        events.extend(s for s in array_msg.status if s.name == f"{name}: lifecycle")
+
+    session.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+    client = LifecycleClient(session.node, name, lambda f, t: session.spin_until(f.done, t))
+    try:
+        if not client.ready(args.timeout):
+            print(f"pacman-ctl: {name} has no lifecycle services within {args.timeout:g} s", file=sys.stderr)
+            return 1
+        before = client.state(args.timeout)
+        if not args.transition:
+            print(f"{name}: {before}")
+            return 0
+        done = client.transition(args.transition, args.timeout)
+        after = client.state(args.timeout)
+    except LifecycleError as err:
+        print(f"pacman-ctl: {err}", file=sys.stderr)
+        return 1
+    if done:
+        print(f"{name}: {before} -> {after}")
+        return 0
+    if args.transition == "configure":  # the node says why on /diagnostics
+        session.spin_until(lambda: bool(events), 1.0)
+    reason = f": {events[-1].message}" if events else f" (not a transition out of '{before}')"
+    print(f"pacman-ctl: {name} refused '{args.transition}', still {after}{reason}", file=sys.stderr)
+    return 1
 
 
 # -- swap --------------------------------------------------------------------------------------
@@ -290,6 +327,10 @@ def parser() -> argparse.ArgumentParser:
     swap.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the node")
     status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
     status.add_argument("--duration", type=positive, default=2.5, help="seconds to listen (nodes report every second)")
+    lifecycle = commands.add_parser("lifecycle", help="a managed node's lifecycle state, or one transition")
+    lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")
+    lifecycle.add_argument("transition", nargs="?", choices=TRANSITIONS[:-1], help="default: print the state")
+    lifecycle.add_argument("--timeout", type=positive, default=20.0, help="seconds to wait for each answer")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
     echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")
@@ -297,7 +338,7 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo}
+COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo, "lifecycle": cmd_lifecycle}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,7 +7,12 @@ parameters shared by every node). Its node names say what runs:
     pacman_selector     pacman_ros.nodes.selector (pacman-selector)
     pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
 
-Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml``. The launcher prefixes each
+Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml``. Policy nodes are managed
+(lifecycle) nodes: after each start the launcher brings them to active over lifecycle_msgs (configure,
+then activate, where the file sets ``autostart: false``, as params/*.yaml do; a node left to autostart
+does both itself and the launcher checks it got there), says when all are active, and reports one that
+fails to configure (its reason is in its log) and shuts it down, which stops the graph like any
+configuration error (exit code 2, no restart). The launcher prefixes each
 line a node prints with ``[<name>]``, restarts a node that dies (up to ``--max-restarts`` times, waiting
 ``--backoff`` seconds doubled at each restart; a node that ran ``--stable`` seconds starts counting
 afresh) but not one that exits with code 2 (its configuration is wrong: restarting cannot help), and on
@@ -28,12 +33,15 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import yaml
 
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
+
+if TYPE_CHECKING:
+    from pacman_ros.tools.lifecycle_manager import LifecycleManager
 
 SIM, SELECTOR = "pacman_sim", "pacman_selector"
 POLICY = re.compile(r"^pacman_policy_(\d+)$")
@@ -55,6 +63,7 @@ class NodeSpec:
     name: str  # ROS node name, also the section of the parameter file and the log prefix
     module: str  # python module started with ``python -m``
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
+    managed: bool = False  # a lifecycle node the launcher brings to active
 
     def command(self, params_file: Path) -> list[str]:
         return [
@@ -109,7 +118,8 @@ def plan(path: Path) -> list[NodeSpec]:
         if member is not None and member != k:
             raise LaunchError(f"{path}: node {name} sets member {member!r}: expected {k} (the number in its name)")
         members[k] = name
-        specs.append(NodeSpec(name, MODULES["policy"], [] if member is not None else ["-p", f"member:={k}"]))
+        extra = [] if member is not None else ["-p", f"member:={k}"]
+        specs.append(NodeSpec(name, MODULES["policy"], extra, managed=True))
     for required in (SIM, SELECTOR):
         if required not in sections:
             raise LaunchError(f"{path}: no {required} section: the graph needs one {required}")
@@ -200,6 +210,7 @@ class Launcher:
         self.signals = 0
         self.env = dict(os.environ, PYTHONUNBUFFERED="1")
         apply_ros_defaults(self.env)
+        self.manager: LifecycleManager | None = None
 
     def say(self, name: str, line: str) -> None:
         with self.out_lock:
@@ -221,6 +232,8 @@ class Launcher:
         child.reader = threading.Thread(target=self.relay, args=(child.spec.name, child.process.stdout), daemon=True)
         child.reader.start()
         self.say("launch", f"started {child.spec.name} (pid {child.process.pid})")
+        if self.manager is not None and child.spec.managed:
+            self.manager.bring_up(child)
 
     def relay(self, name: str, stream: IO[str]) -> None:
         for line in stream:
@@ -232,6 +245,10 @@ class Launcher:
     def run(self) -> int:
         """Start every node, keep them running until Ctrl-C / SIGTERM (or a node given up on), stop them."""
         previous = {signum: signal.signal(signum, self.on_signal) for signum in (signal.SIGINT, signal.SIGTERM)}
+        if any(c.spec.managed for c in self.children):
+            from pacman_ros.tools.lifecycle_manager import LifecycleManager
+
+            self.manager = LifecycleManager(self.say)
         try:
             for child in self.children:
                 self.start(child)
@@ -242,6 +259,8 @@ class Launcher:
                 gave_up = any(not self.watch(child) for child in self.children)
             clean = self.shutdown()
         finally:
+            if self.manager is not None:
+                self.manager.close()
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
         return 0 if clean and not gave_up else 1

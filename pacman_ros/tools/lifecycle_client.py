@@ -1,0 +1,58 @@
+"""Driving a managed node through lifecycle_msgs' get_state and change_state: pacman-launch and pacman-ctl.
+
+Transitions are asked for by label ("configure", "activate", ...): the node checks a label against its
+current state and answers success=false for one that is not available, where an unavailable transition id
+would raise inside the node's service callback.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from rclpy.node import Node
+from rclpy.task import Future
+
+TRANSITIONS = ("configure", "activate", "deactivate", "cleanup", "shutdown")
+
+
+class LifecycleError(Exception):
+    """A lifecycle service that did not answer in time."""
+
+
+class LifecycleClient:
+    """get_state / change_state of one node; ``wait`` serves ``node`` until a future is done (or the timeout)."""
+
+    def __init__(self, node: Node, target: str, wait: Callable[[Future, float], bool] | None = None) -> None:
+        self.target = target.lstrip("/")
+        self.get = node.create_client(GetState, f"/{self.target}/get_state")
+        self.change = node.create_client(ChangeState, f"/{self.target}/change_state")
+        self.wait = wait or _poll
+
+    def ready(self, timeout_s: float) -> bool:
+        """Whether both services are discovered within ``timeout_s``."""
+        return self.get.wait_for_service(timeout_sec=timeout_s) and self.change.wait_for_service(timeout_sec=timeout_s)
+
+    def state(self, timeout_s: float) -> str:
+        """The node's current state label (e.g. "inactive")."""
+        future = self.get.call_async(GetState.Request())
+        if not self.wait(future, timeout_s) or future.result() is None:
+            raise LifecycleError(f"{self.target}/get_state did not answer within {timeout_s:g} s")
+        return str(future.result().current_state.label)
+
+    def transition(self, label: str, timeout_s: float) -> bool:
+        """Ask for one transition; whether the node made it."""
+        future = self.change.call_async(ChangeState.Request(transition=Transition(label=label)))
+        if not self.wait(future, timeout_s) or future.result() is None:
+            raise LifecycleError(f"{self.target}/change_state ({label}) did not answer within {timeout_s:g} s")
+        return bool(future.result().success)
+
+
+def _poll(future: Future, timeout_s: float) -> bool:
+    """For a node spun by another thread: wait for the future without spinning."""
+    deadline = time.monotonic() + timeout_s
+    while not future.done() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return future.done()

@@ -1,8 +1,9 @@
 """pacman-ctl: the operator's tool for a running graph (no ros2 CLI exists on PyPI; this is rclpy only).
 
-    pacman-ctl task --id vel_1.250 | --params 1.25 | --description "run fast"
+    pacman-ctl task --id vel_1.250 | --params 1.25 [--label "my run"] | --description "run fast"
     pacman-ctl swap --member 1 --checkpoint runs/member_1.safetensors
     pacman-ctl status
+    pacman-ctl lifecycle pacman_policy_1 [configure|activate|deactivate|cleanup]
     pacman-ctl echo /pacman/selection --count 1
 
 Exit codes: 0 done, 1 the graph refused or did not answer in time, 2 bad command line.
@@ -46,6 +47,7 @@ from pacman_ros.nodes.qos import (
 )
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
+from pacman_ros.tools.lifecycle_client import TRANSITIONS, LifecycleClient, LifecycleError
 
 KNOWN_TYPES: dict[str, type] = {
     TASK_TOPIC: TaskDescriptor,
@@ -125,7 +127,10 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
         )
         return 1
     descriptor = TaskDescriptor(
-        task_id=args.task_id or "", family=args.family, parameters=args.params or [], description=args.description or ""
+        task_id=args.task_id or args.label or "",
+        family=args.family,
+        parameters=args.params or [],
+        description=args.description or "",
     )
     stamp_now(descriptor.header.stamp)
     sent_at = stamp_seconds(descriptor.header.stamp)
@@ -147,6 +152,41 @@ def cmd_task(session: Session, args: argparse.Namespace) -> int:
         f"distance {selection.distance:.4g}, {cover}, sequence {selection.sequence}"
     )
     return 0
+
+
+# -- lifecycle ---------------------------------------------------------------------------------
+def cmd_lifecycle(session: Session, args: argparse.Namespace) -> int:
+    """Print a managed node's state, or make one transition and print where it went (with the node's reason
+    for a failed configure, from its /diagnostics event)."""
+    events: list[DiagnosticStatus] = []
+    name = args.node.lstrip("/")
+
+    def on_diagnostics(array_msg: DiagnosticArray) -> None:
+        events.extend(s for s in array_msg.status if s.name == f"{name}: lifecycle")
+
+    session.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+    client = LifecycleClient(session.node, name, lambda f, t: session.spin_until(f.done, t))
+    try:
+        if not client.ready(args.timeout):
+            print(f"pacman-ctl: {name} has no lifecycle services within {args.timeout:g} s", file=sys.stderr)
+            return 1
+        before = client.state(args.timeout)
+        if not args.transition:
+            print(f"{name}: {before}")
+            return 0
+        done = client.transition(args.transition, args.timeout)
+        after = client.state(args.timeout)
+    except LifecycleError as err:
+        print(f"pacman-ctl: {err}", file=sys.stderr)
+        return 1
+    if done:
+        print(f"{name}: {before} -> {after}")
+        return 0
+    if args.transition == "configure":  # the node says why on /diagnostics
+        session.spin_until(lambda: bool(events), 1.0)
+    reason = f": {events[-1].message}" if events else f" (not a transition out of '{before}')"
+    print(f"pacman-ctl: {name} refused '{args.transition}', still {after}{reason}", file=sys.stderr)
+    return 1
 
 
 # -- swap --------------------------------------------------------------------------------------
@@ -296,6 +336,9 @@ def parser() -> argparse.ArgumentParser:
     given.add_argument("--id", dest="task_id", help="a task id of the committee's family, e.g. vel_1.250")
     given.add_argument("--params", type=float, nargs="+", help="the task parameter vector, e.g. 1.25")
     given.add_argument("--description", help="the task in words (embedded by the selector)")
+    task.add_argument(
+        "--label", default="", help="with --params: your own name for the task, kept on its selection and episodes"
+    )
     task.add_argument("--family", default="", help="task family (default: the committee's)")
     task.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the selection")
     swap = commands.add_parser("swap", help="set a policy node's checkpoint parameter (validated by the node)")
@@ -305,6 +348,10 @@ def parser() -> argparse.ArgumentParser:
     swap.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the node")
     status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
     status.add_argument("--duration", type=positive, default=2.5, help="seconds to listen (nodes report every second)")
+    lifecycle = commands.add_parser("lifecycle", help="a managed node's lifecycle state, or one transition")
+    lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")
+    lifecycle.add_argument("transition", nargs="?", choices=TRANSITIONS[:-1], help="default: print the state")
+    lifecycle.add_argument("--timeout", type=positive, default=20.0, help="seconds to wait for each answer")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
     echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")
@@ -312,7 +359,7 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo}
+COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo, "lifecycle": cmd_lifecycle}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -322,6 +369,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("echo: --count and --timeout must be >= 0")
     if args.command == "echo" and not args.topic.startswith("/"):
         p.error(f"echo: expected an absolute topic name such as /pacman/selection; got {args.topic!r}")
+    if args.command == "task" and args.label and not args.params:
+        p.error("task: --label names the task of --params; give --params too")
     if args.command == "swap" and args.member < 0:
         p.error(f"swap: --member must be >= 0; got {args.member}")
     session = Session(args.namespace)

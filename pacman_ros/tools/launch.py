@@ -10,7 +10,12 @@ parameters shared by every node). Its node names say what runs:
 Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml`` (and ``-r __ns:=/NS`` with
 ``--namespace NS``: a robot's whole graph under /NS/..., beside other robots' on one domain).
 ``--only NODE,NODE`` starts a subset, one command per machine of a graph spread over hosts
-(docs/deploy.md); the file is still checked as one whole graph. The launcher prefixes each
+(docs/deploy.md); the file is still checked as one whole graph. Policy nodes are managed
+(lifecycle) nodes: after each start the launcher brings them to active over lifecycle_msgs (configure,
+then activate, where the file sets ``autostart: false``, as params/*.yaml do; a node left to autostart
+does both itself and the launcher checks it got there), says when all are active, and reports one that
+fails to configure (its reason is in its log) and shuts it down, which stops the graph like any
+configuration error (exit code 2, no restart). The launcher prefixes each
 line a node prints with ``[<name>]``, restarts a node that dies (up to ``--max-restarts`` times, waiting
 ``--backoff`` seconds doubled at each restart; a node that ran ``--stable`` seconds starts counting
 afresh) but not one that exits with code 2 (its configuration is wrong: restarting cannot help), and on
@@ -36,7 +41,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import yaml
 
@@ -44,6 +49,9 @@ from pacman_ros.nodes.names import checked_namespace
 from pacman_ros.nodes.parent_watch import LAUNCHER_PID_VAR
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
+
+if TYPE_CHECKING:
+    from pacman_ros.tools.lifecycle_manager import LifecycleManager
 
 SIM, SELECTOR = "pacman_sim", "pacman_selector"
 POLICY = re.compile(r"^pacman_policy_(\d+)$")
@@ -65,6 +73,7 @@ class NodeSpec:
     name: str  # ROS node name, also the section of the parameter file and the log prefix
     module: str  # python module started with ``python -m``
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
+    managed: bool = False  # a lifecycle node the launcher brings to active
 
     def command(self, params_file: Path, namespace: str = "") -> list[str]:
         """``python -m MODULE --ros-args ...``; ``namespace`` (absolute, "" for the root) puts the node under it."""
@@ -122,7 +131,8 @@ def plan(path: Path) -> list[NodeSpec]:
         if member is not None and member != k:
             raise LaunchError(f"{path}: node {name} sets member {member!r}: expected {k} (the number in its name)")
         members[k] = name
-        specs.append(NodeSpec(name, MODULES["policy"], [] if member is not None else ["-p", f"member:={k}"]))
+        extra = [] if member is not None else ["-p", f"member:={k}"]
+        specs.append(NodeSpec(name, MODULES["policy"], extra, managed=True))
     for required in (SIM, SELECTOR):
         if required not in sections:
             raise LaunchError(f"{path}: no {required} section: the graph needs one {required}")
@@ -246,6 +256,7 @@ class Launcher:
         self.namespace = namespace
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VAR: str(os.getpid())})
         apply_ros_defaults(self.env)
+        self.manager: LifecycleManager | None = None
 
     def say(self, name: str, line: str) -> None:
         with self.out_lock:
@@ -267,6 +278,8 @@ class Launcher:
         child.reader = threading.Thread(target=self.relay, args=(child.spec.name, child.process.stdout), daemon=True)
         child.reader.start()
         self.say("launch", f"started {child.spec.name} (pid {child.process.pid})")
+        if self.manager is not None and child.spec.managed:
+            self.manager.bring_up(child)
 
     def relay(self, name: str, stream: IO[str]) -> None:
         for line in stream:
@@ -278,6 +291,10 @@ class Launcher:
     def run(self) -> int:
         """Start every node, keep them running until Ctrl-C / SIGTERM (or a node given up on), stop them."""
         previous = {signum: signal.signal(signum, self.on_signal) for signum in (signal.SIGINT, signal.SIGTERM)}
+        if any(c.spec.managed for c in self.children):
+            from pacman_ros.tools.lifecycle_manager import LifecycleManager
+
+            self.manager = LifecycleManager(self.say, self.namespace)
         try:
             for child in self.children:
                 self.start(child)
@@ -288,6 +305,8 @@ class Launcher:
                 gave_up = any(not self.watch(child) for child in self.children)
             clean = self.shutdown()
         finally:
+            if self.manager is not None:
+                self.manager.close()
             for signum, handler in previous.items():
                 signal.signal(signum, handler)
         return 0 if clean and not gave_up else 1

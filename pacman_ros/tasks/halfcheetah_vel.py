@@ -1,4 +1,5 @@
-"""HalfCheetahVel: run at a target forward velocity in [0, 3] (the paper's one-parameter benchmark)."""
+"""HalfCheetahVel: run at a target forward velocity in [0, 3] (the paper's one-parameter benchmark), and
+HalfCheetahFwdBack: the same at a target in [-3, 3], forward and backward, tasks that conflict."""
 
 from __future__ import annotations
 
@@ -10,13 +11,13 @@ import numpy as np
 
 from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily, quoted
 
-_ID = re.compile(r"^vel_(\d+(?:\.\d+)?)$")
+_ID = re.compile(r"^vel_(-?\d+(?:\.\d+)?)$")  # a sign only where the range has negative targets
 _ID_RESOLUTION = 1e-3  # m/s: ids carry the target to 3 decimals, so a task's target may be up to half of it off
 
 
 def velocity_task_id(target: float) -> str:
     """Task ids carry the target at 1 mm/s resolution, so an id and its parameter always agree."""
-    return f"vel_{target:.3f}"
+    return f"vel_{round(target, 3) + 0.0:.3f}"  # + 0.0: -0.0004 is vel_0.000, not vel_-0.000
 
 
 def _sample_targets(rng: np.random.Generator, n: int, low: float, high: float, taken: set[str]) -> list[float]:
@@ -58,7 +59,9 @@ class HalfCheetahVelFamily(TaskFamily):
         self._test = [self._make(v) for v in test]
 
     def _make(self, target: float, description: str = "") -> Task:
-        return Task(velocity_task_id(target), np.array([target]), description or f"run forward at {target:.3f} m/s")
+        way = "forward" if target >= 0 else "backward"
+        text = description or f"run {way} at {abs(target):.3f} m/s"
+        return Task(velocity_task_id(target), np.array([target + 0.0]), text)
 
     def names_task(self, task_id: str) -> bool:
         """Every id that starts like one of the family's ("vel_", any case) is its to parse, never a label."""
@@ -67,10 +70,11 @@ class HalfCheetahVelFamily(TaskFamily):
     def get_task(self, task_id: str) -> Task:
         """A known task, or any in-range target written as "vel_<m/s>" (the family is continuous)."""
         match = _ID.match(task_id)
-        if match is None:
+        if match is None or (self.param_low is not None and self.param_low >= 0 and "-" in task_id):
             raise DescriptorError(
-                f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'vel_<target>' with target in [0, 3], "
-                "e.g. 'vel_1.250' (an id of your own labels a task only when given with its parameters)"
+                f"unknown task id {quoted(task_id)} for {self.name!r}: expected 'vel_<target>' with target in "
+                f"[{self.param_low:g}, {self.param_high:g}], e.g. 'vel_1.250' (an id of your own labels a task only "
+                "when given with its parameters)"
             )
         target = float(self.check_params([float(match.group(1))])[0])
         for task in self.tasks("all"):
@@ -86,7 +90,7 @@ class HalfCheetahVelFamily(TaskFamily):
         return self._make(target, description)
 
     def ball_tasks(self, center: Sequence[float] | np.ndarray, epsilon: float, n: int) -> list[Task]:
-        """n targets evenly spaced over [center - epsilon, center + epsilon] within [0, 3], at id resolution."""
+        """n targets evenly spaced over [center - epsilon, center + epsilon] within the range, at id resolution."""
         c = float(self.check_params(center)[0])
         if not (epsilon > 0 and n >= 1):
             raise ValueError(f"need epsilon > 0 and n >= 1; got {epsilon}, {n}")
@@ -117,3 +121,13 @@ class HalfCheetahVelFamily(TaskFamily):
     def target_velocity(self, task: Task) -> float:
         """The target in m/s of a task of this family."""
         return float(self.check_task(task).params[0])
+
+
+class HalfCheetahFwdBackFamily(HalfCheetahVelFamily):
+    """Target velocities in [-3, 3]: running backward and running forward need opposite gaits, so one policy
+    for all of them suffers the negative transfer a committee is meant to avoid. Same reward, episode length,
+    split sizes and simulator as HalfCheetahVel; ids carry the sign (``vel_-1.250``)."""
+
+    name = "halfcheetah_fwdback"
+    param_low = -3.0
+    param_high = 3.0

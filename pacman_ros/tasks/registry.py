@@ -10,6 +10,7 @@ from pacman_ros.tasks.family import DescriptorError, TaskFamily, quoted
 # name -> "module:class"; modules load on first use, so asking for one family never imports another's data.
 _FAMILIES: dict[str, str] = {
     "halfcheetah_vel": "pacman_ros.tasks.halfcheetah_vel:HalfCheetahVelFamily",
+    "halfcheetah_fwdback": "pacman_ros.tasks.halfcheetah_vel:HalfCheetahFwdBackFamily",
     "humanoid_dir": "pacman_ros.tasks.humanoid_dir:HumanoidDirFamily",
     "metaworld_mt50": "pacman_ros.tasks.metaworld_mt50:MetaWorldMT50Family",
     "metaworld_mt50_phi3": "pacman_ros.tasks.metaworld_mt50:MetaWorldMT50Phi3Family",

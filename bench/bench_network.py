@@ -25,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
-from tests.graph.graph_support import wait_until, write_params  # noqa: E402
+from tests.graph.graph_support import write_params  # noqa: E402
 from tests.graph.tiny_committee import build_committee  # noqa: E402
 from tests.support.domain import claim_domain_id  # noqa: E402
 from tests.support.hosts import missing_tools  # noqa: E402
@@ -35,7 +35,7 @@ REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1}
 
 
 def serve(graphs: list) -> None:
-    wait_until(lambda: any("selected (sequence" in line for line in graphs[1].lines), 60, "member 1 selected")
+    graphs[1].wait_line(r"selected \(sequence", 60)  # member 1 acts
 
 
 def main() -> int:

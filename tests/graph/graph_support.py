@@ -159,10 +159,11 @@ def alive(pid: int) -> bool:
 def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> Iterator[Graph]:
     """``pacman-launch params`` once ``member`` is acting; on exit the graph is killed and the probe's latched
     descriptor dropped (the next module's graph must not start on it)."""
+    mark = len(probe.actions)  # the probe outlives graphs: only this graph's actions count
     graph = Graph(params, *args)
     try:
         wait_until(
-            lambda: any(a.member == member for a in probe.actions[-50:]),
+            lambda: any(a.member == member for a in probe.actions[max(mark, len(probe.actions) - 50) :]),
             60,
             f"actions of member {member}\n{graph.output()}",
         )

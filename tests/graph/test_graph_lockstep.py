@@ -95,7 +95,13 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
     statuses = len(probe.statuses)
     before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status")
-    wait_until(lambda: probe.observations and 50 < probe.observations[-1].step < 150, 10, "mid-episode")
+    # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
+    selected_in = probe.observations[-1].episode
+    wait_until(
+        lambda: probe.observations[-1].episode > selected_in and 50 < probe.observations[-1].step < 150,
+        20,
+        "mid-episode of an episode member 2 played from its start",
+    )
     mark = len(probe.actions)
     result = probe.set_checkpoint(2, str(fresh))
     assert result.successful, result.reason

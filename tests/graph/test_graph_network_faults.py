@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import wait_until, write_params
+from tests.graph.graph_support import write_params
 from tests.support.hosts import missing_tools
 from tests.support.network_faults import FaultCase, run_case, split_graph
 
@@ -18,7 +18,7 @@ REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1}
 def test_the_graph_recovers_from_a_two_second_partition(tmp_path: Path, committee: Path) -> None:
     params = write_params(tmp_path / "graph.yaml", committee, task_id="vel_1.500", sim=REALTIME)
     with split_graph(params) as (robot, compute, graphs):
-        wait_until(lambda: any("selected (sequence" in line for line in graphs[1].lines), 60, "member 1 selected")
+        graphs[1].wait_line(r"selected \(sequence", 60)  # member 1 acts
         result = run_case(FaultCase("partition 2 s", 2.0, partition=True), robot, compute, graphs)
     print(result)
     assert result.heal_to_fresh_s is not None and result.heal_to_fresh_s < 1.0, result

@@ -4,6 +4,7 @@ and hashes. The one owner of that layout; training, evaluation, the nodes and th
     <committee>/committee.yaml                   the manifest (manifest.py reads and writes it)
     <committee>/params.npz                       parameter vectors too long for the yaml (sidecar)
     <committee>/members/member_<k>.safetensors   one checkpoint per member
+    <committee>/members/member_<k>.onnx          the same member as ONNX (pacman-export --onnx; optional)
     <committee>/training_log.csv                 one row per finished training episode
     <committee>/curves/member_<k>.png            learning curve per member
     <committee>/training.resume.safetensors      the whole training state for an exact resume (not for git:
@@ -36,6 +37,11 @@ def member_checkpoint_name(index: int) -> str:
     return f"{MEMBERS_DIR}/member_{index}.safetensors"
 
 
+def member_onnx_name(index: int) -> str:
+    """Where member ``index``'s ONNX export goes, relative to the committee directory (beside its checkpoint)."""
+    return f"{MEMBERS_DIR}/member_{index}.onnx"
+
+
 def member_curve_path(directory: str | Path, index: int) -> Path:
     """The learning-curve plot of member ``index``."""
     return Path(directory) / CURVES_DIR / f"member_{index}.png"
@@ -46,10 +52,19 @@ def checkpoint_path(directory: str | Path, member: MemberEntry) -> Path:
 
     ManifestError if it has none, or if the path (symlinks followed) leads outside the directory.
     """
-    if member.checkpoint is None:
-        raise ManifestError(f"member {member.index} ({member.name}) has no checkpoint yet")
-    file = Path(directory) / member.checkpoint
-    require_inside(file, Path(directory), str(Path(directory) / MANIFEST_NAME), f"members[{member.index}].checkpoint")
+    return _member_file(directory, member, member.checkpoint, "checkpoint")
+
+
+def onnx_path(directory: str | Path, member: MemberEntry) -> Path:
+    """Location of a member's ONNX export inside the committee directory (ManifestError as checkpoint_path)."""
+    return _member_file(directory, member, member.onnx, "onnx")
+
+
+def _member_file(directory: str | Path, member: MemberEntry, relative: str | None, field: str) -> Path:
+    if relative is None:
+        raise ManifestError(f"member {member.index} ({member.name}) has no {field} yet")
+    file = Path(directory) / relative
+    require_inside(file, Path(directory), str(Path(directory) / MANIFEST_NAME), f"members[{member.index}].{field}")
     return file
 
 

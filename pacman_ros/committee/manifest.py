@@ -59,7 +59,9 @@ _TOP_KEYS = {
     "tasks",
     "uncovered",
 }
-_MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256"}
+_MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256", "onnx", "onnx_sha256"}
+# Each member file the manifest may name, with the field holding its sha256 (checked on load).
+_MEMBER_FILES = (("checkpoint", "sha256"), ("onnx", "onnx_sha256"))
 _TASK_KEYS = {"task_id", "split", "params"}
 
 
@@ -73,6 +75,8 @@ class MemberEntry:
     tasks: list[str]  # ids of the tasks within epsilon of the representative (clusters overlap)
     checkpoint: str | None = None  # path RELATIVE to the committee directory, e.g. members/member_0.safetensors
     sha256: str | None = None  # hex digest of the checkpoint file, checked on load when the file exists
+    onnx: str | None = None  # the member as ONNX (pacman-export --onnx), RELATIVE path, e.g. members/member_0.onnx
+    onnx_sha256: str | None = None  # hex digest of the ONNX file, checked on load when the file exists
 
 
 @dataclass
@@ -248,6 +252,8 @@ def load_manifest(directory: str | Path) -> Manifest:
                 tasks=str_list_field(m, "tasks", where, field),
                 checkpoint=str_field(m, "checkpoint", where, field, optional=True),
                 sha256=str_field(m, "sha256", where, field, optional=True),
+                onnx=str_field(m, "onnx", where, field, optional=True),
+                onnx_sha256=str_field(m, "onnx_sha256", where, field, optional=True),
             )
         )
     tasks = []
@@ -305,25 +311,28 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
             fail(f"{field}.representative", f"{dim} finite numbers (param_dim)", rep)
         if not isinstance(mem.name, str) or not mem.name:
             fail(f"{field}.name", "a non-empty name", mem.name)
-        if mem.checkpoint is not None:
-            pure = PurePosixPath(mem.checkpoint)
-            if not mem.checkpoint or pure.is_absolute() or ".." in pure.parts:
-                fail(f"{field}.checkpoint", "a path relative to the committee directory, inside it", mem.checkpoint)
-            if directory is not None:
-                require_inside(directory / mem.checkpoint, directory, where, f"{field}.checkpoint")
-        if mem.sha256 is not None:
-            if not isinstance(mem.sha256, str) or not _SHA256.match(mem.sha256):
-                fail(f"{field}.sha256", "64 lowercase hex digits", mem.sha256)
-            if mem.checkpoint is None:
-                fail(f"{field}.checkpoint", "a checkpoint path, since sha256 is given", None)
-        if directory is not None and mem.checkpoint is not None and mem.sha256 is not None:
-            file = directory / mem.checkpoint
-            actual = sha256_file(file) if file.is_file() else mem.sha256
-            if actual != mem.sha256:
-                raise ManifestError(
-                    f"{where}: field '{field}.sha256': the manifest holds {mem.sha256}, the file {file} has "
-                    f"{actual}: expected them equal (the file changed after the manifest was written, or is corrupt)"
-                )
+        for path_key, sha_key in _MEMBER_FILES:
+            relative, digest = getattr(mem, path_key), getattr(mem, sha_key)
+            if relative is not None:
+                pure = PurePosixPath(relative)
+                if not relative or pure.is_absolute() or ".." in pure.parts:
+                    fail(f"{field}.{path_key}", "a path relative to the committee directory, inside it", relative)
+                if directory is not None:
+                    require_inside(directory / relative, directory, where, f"{field}.{path_key}")
+            if digest is not None:
+                if not isinstance(digest, str) or not _SHA256.match(digest):
+                    fail(f"{field}.{sha_key}", "64 lowercase hex digits", digest)
+                if relative is None:
+                    fail(f"{field}.{path_key}", f"a {path_key} path, since {sha_key} is given", None)
+            if directory is not None and relative is not None and digest is not None:
+                file = directory / relative
+                actual = sha256_file(file) if file.is_file() else digest
+                if actual != digest:
+                    raise ManifestError(
+                        f"{where}: field '{field}.{sha_key}': the manifest holds {digest}, the file {file} has "
+                        f"{actual}: expected them equal (the file changed after the manifest was written, "
+                        "or is corrupt)"
+                    )
     names = [mem.name for mem in m.members]
     if len(set(names)) != len(names):
         fail("members[].name", "unique names", names)
@@ -416,6 +425,10 @@ def _member_doc(m: MemberEntry, inline: bool) -> dict[str, Any]:
         out["checkpoint"] = m.checkpoint
     if m.sha256 is not None:
         out["sha256"] = m.sha256
+    if m.onnx is not None:
+        out["onnx"] = m.onnx
+    if m.onnx_sha256 is not None:
+        out["onnx_sha256"] = m.onnx_sha256
     return out
 
 

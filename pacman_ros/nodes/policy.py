@@ -15,6 +15,10 @@ Setting the ``checkpoint`` parameter swaps the member's weights at run time: the
 and validated (family, dimensions, path inside ``allowed_checkpoint_dirs``) in the parameter
 service's thread, off the control path; a bad file is refused through SetParametersResult with the
 reason and the old weights keep acting; a good one is swapped in between two control steps.
+
+The read-only ``backend`` parameter picks the runtime: ``numpy`` (Policy.act on the safetensors
+checkpoint) or ``onnx`` (onnxruntime on the member's ONNX export from pacman-export --onnx; then
+``checkpoint`` names an .onnx file, and the manifest's one is checked against both sha256s it lists).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.parameter import Parameter
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
-from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.directory import checkpoint_path, onnx_path
 from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
@@ -41,7 +45,9 @@ from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.policy.inference import Policy, load_member
+from pacman_ros.policy.onnx_member import OnnxPolicy, load_onnx_member
 
+BACKENDS = ("numpy", "onnx")
 STATUS_PERIOD_S = 1.0
 IDLE_WAIT_S = 0.5
 
@@ -89,6 +95,16 @@ class PolicyNode(LifecycleNode):
             "empty: the one the committee manifest names. Loaded at configure; setting it at run time swaps "
             "the weights.",
         )
+        self.backend = declare(
+            self,
+            "backend",
+            "numpy",
+            "Runtime of the member: numpy (Policy.act on the safetensors checkpoint) or onnx (onnxruntime on "
+            "the member's ONNX export; 'checkpoint' then names an .onnx file).",
+            read_only=True,
+        )
+        if self.backend not in BACKENDS:
+            raise ConfigurationError(f"parameter 'backend' is {self.backend!r}: expected one of {', '.join(BACKENDS)}")
         autostart = declare(
             self,
             "autostart",
@@ -97,13 +113,13 @@ class PolicyNode(LifecycleNode):
             "unconfigured for a lifecycle manager (pacman-launch, pacman-ctl lifecycle).",
             read_only=True,
         )
-        self.policy: Policy | None = None  # loaded at configure, dropped at cleanup
+        self.policy: Policy | OnnxPolicy | None = None  # loaded at configure, dropped at cleanup
         self.checkpoint = ""
         self.state = "unconfigured"  # the lifecycle state label, for the status
         self.configure_error = ""  # why the last configure failed ("" once one succeeded)
         self.finished = False  # shut down through the lifecycle: the control loop ends
-        self.validated: tuple[Policy, str] | None = None  # accepted by on_set_parameters, not yet set
-        self.pending: tuple[Policy, str] | None = None  # set: the control loop swaps it in
+        self.validated: tuple[Policy | OnnxPolicy, str] | None = None  # accepted by on_set_parameters, not yet set
+        self.pending: tuple[Policy | OnnxPolicy, str] | None = None  # set: the control loop swaps it in
         self.swap_lock = threading.Lock()
         self.swaps = 0
         self.add_on_set_parameters_callback(self.on_set_parameters)
@@ -139,11 +155,11 @@ class PolicyNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Validate and load the checkpoint; on failure say why and stay unconfigured."""
         checkpoint = str(self.get_parameter("checkpoint").value)
-        loaded: tuple[Policy, str] | str
+        loaded: tuple[Policy | OnnxPolicy, str] | str
+        member = self.manifest.members[self.member]
         try:
-            loaded = self.load(
-                checkpoint or str(checkpoint_path(self.committee_dir, self.manifest.members[self.member]))
-            )
+            default = onnx_path if self.backend == "onnx" else checkpoint_path
+            loaded = self.load(checkpoint or str(default(self.committee_dir, member)))
         except ManifestError as err:
             loaded = str(err)
         if isinstance(loaded, str):
@@ -189,7 +205,7 @@ class PolicyNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     # -- checkpoints (parameter service thread) ------------------------------------------------
-    def load(self, value: str) -> tuple[Policy, str] | str:
+    def load(self, value: str) -> tuple[Policy | OnnxPolicy, str] | str:
         """The validated policy and its resolved path, or the reason it cannot be used."""
         if not value:
             return "expected a checkpoint path; got an empty string"
@@ -199,9 +215,22 @@ class PolicyNode(LifecycleNode):
             allowed = ", ".join(str(d) for d in self.allowed_dirs)
             return f"{resolved} is outside the allowed checkpoint directories ({allowed})"
         try:
+            if self.backend == "onnx":
+                return self.load_onnx(resolved), str(resolved)
             return load_member(resolved, self.family), str(resolved)
         except CheckpointError as err:
             return str(err)
+
+    def load_onnx(self, resolved: Path) -> OnnxPolicy:
+        """An ONNX member; the manifest's own file must match both sha256s the manifest lists for it."""
+        member = self.manifest.members[self.member]
+        listed = member.onnx is not None and onnx_path(self.committee_dir, member).resolve() == resolved
+        return load_onnx_member(
+            resolved,
+            self.family,
+            sha256=member.onnx_sha256 if listed else None,
+            source_sha256=member.sha256 if listed else None,
+        )
 
     def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Validate: load and check a new checkpoint here, off the control path. Nothing acts on it until
@@ -323,6 +352,7 @@ class PolicyNode(LifecycleNode):
             "sequence": self.sequence,
             "checkpoint": self.checkpoint,
             "sha256": policy.sha256 if policy else "",
+            "backend": self.backend,
             "swaps": self.swaps,
             "actions": self.actions,
             "actions_per_s": round(self.rate, 1),

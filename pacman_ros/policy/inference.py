@@ -19,6 +19,27 @@ from pacman_ros.tasks.family import TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 
+def batch_inputs(meta: CheckpointMeta, obs: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Check one or n (observation, task parameters) pairs against ``meta``: float64 arrays (n, obs_dim) and
+    (n, param_dim), and whether a single pair was given. Every backend refuses the same inputs (ValueError)."""
+    obs = np.asarray(obs, dtype=np.float64)
+    params = np.asarray(params, dtype=np.float64)
+    if obs.ndim not in (1, 2) or obs.shape[-1] != meta.obs_dim:
+        raise ValueError(f"observation must have shape ({meta.obs_dim},) or (n, {meta.obs_dim}), got {obs.shape}")
+    if params.ndim not in (1, 2) or params.shape[-1] != meta.param_dim:
+        raise ValueError(
+            f"task params must have shape ({meta.param_dim},) or (n, {meta.param_dim}), got {params.shape}"
+        )
+    if not (np.isfinite(obs).all() and np.isfinite(params).all()):
+        raise ValueError("observation and task params must be finite")
+    single = obs.ndim == 1 and params.ndim == 1
+    obs2, params2 = np.atleast_2d(obs), np.atleast_2d(params)
+    if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
+        raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
+    n = max(obs2.shape[0], params2.shape[0])
+    return np.broadcast_to(obs2, (n, meta.obs_dim)), np.broadcast_to(params2, (n, meta.param_dim)), single
+
+
 class Policy:
     """One committee member for inference: deterministic action = tanh(mean), scaled to the bounds.
 
@@ -41,27 +62,8 @@ class Policy:
 
     def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
         """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64."""
-        obs = np.asarray(obs, dtype=np.float64)
-        params = np.asarray(params, dtype=np.float64)
-        m = self.meta
-        if obs.ndim not in (1, 2) or obs.shape[-1] != m.obs_dim:
-            raise ValueError(f"observation must have shape ({m.obs_dim},) or (n, {m.obs_dim}), got {obs.shape}")
-        if params.ndim not in (1, 2) or params.shape[-1] != m.param_dim:
-            raise ValueError(f"task params must have shape ({m.param_dim},) or (n, {m.param_dim}), got {params.shape}")
-        if not (np.isfinite(obs).all() and np.isfinite(params).all()):
-            raise ValueError("observation and task params must be finite")
-        single = obs.ndim == 1 and params.ndim == 1
-        obs2, params2 = np.atleast_2d(obs), np.atleast_2d(params)
-        if obs2.shape[0] != params2.shape[0] and 1 not in (obs2.shape[0], params2.shape[0]):
-            raise ValueError(f"batch sizes differ: {obs2.shape[0]} observations, {params2.shape[0]} param vectors")
-        n = max(obs2.shape[0], params2.shape[0])
-        x = np.concatenate(
-            [
-                np.broadcast_to((obs2 - self._obs_mean) / self._obs_std, (n, m.obs_dim)),
-                np.broadcast_to((params2 - self._param_mean) / self._param_std, (n, m.param_dim)),
-            ],
-            axis=1,
-        )
+        obs2, params2, single = batch_inputs(self.meta, obs, params)
+        x = np.concatenate([(obs2 - self._obs_mean) / self._obs_std, (params2 - self._param_mean) / self._param_std], 1)
         for w, b in self._hidden:
             x = np.maximum(x @ w + b, 0.0)
         action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias

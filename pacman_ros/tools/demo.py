@@ -7,7 +7,8 @@ through one episode it swaps the acting member's checkpoint at run time (a param
 policy node). At the end it prints a table per task (selected member, covered, mean |velocity -
 target| over the second half of the episode, return, and the oracle best member's return,
 evaluated offline with the same policies) and writes a PNG of target and actual velocity over
-time, coloured by the acting member, with the swap marked.
+time, coloured by the acting member, with the swap marked. pacman-record records the whole run to
+run.mcap; the velocities, the acting members and the plot are read back from that recording.
 
 Exit code 0 only when every task ran and every node shut down cleanly.
 """
@@ -21,6 +22,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -28,8 +30,10 @@ import numpy as np
 
 from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import Manifest, load_manifest
+from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import read_params_file
+from pacman_ros.tools.record import READY
 
 DEFAULT_PARAMS = "params/halfcheetah_vel.yaml"
 VELOCITY_INDEX = 8  # HalfCheetah-v5 observation: qpos[1:] (8 values), then qvel; qvel[0] is forward velocity
@@ -55,8 +59,10 @@ class TaskRun:
     distance: float = float("nan")
     episode_return: float = float("nan")
     length: int = 0
-    velocities: list[float] = field(default_factory=list)
-    members: list[int] = field(default_factory=list)  # the member that acted, per step
+    episode: int = -1  # the sim's episode number (observations and actions carry it)
+    steps: int = 0  # the latest step seen live (the swap waits for it)
+    velocities: list[float] = field(default_factory=list)  # from the recording
+    members: list[int] = field(default_factory=list)  # the member whose action led to each state, from the recording
     oracle_member: int = -1
     oracle_return: float = float("nan")
 
@@ -106,23 +112,30 @@ def oracle(committee: Path, runs: list[TaskRun]) -> None:
         run.oracle_member, run.oracle_return = result.oracle, result.oracle_score.mean_return
 
 
-class Graph:
-    """pacman-launch as a child process group, its output kept in a log file."""
+class Child:
+    """A child process group (pacman-launch, pacman-record), its output kept in a log file."""
 
-    def __init__(self, params: Path, log_path: Path) -> None:
+    def __init__(self, args: list[str], log_path: Path) -> None:
+        self.log_path = log_path
         self.log = open(log_path, "w")
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "pacman_ros.tools.launch", str(params)],
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
+            [sys.executable, "-m", *args], stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True
         )
 
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def wait_line(self, text: str, timeout_s: float) -> bool:
+        """Until ``text`` appears in its output (False if it exits or the time runs out first)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and self.alive():
+            if text in self.log_path.read_text():
+                return True
+            time.sleep(0.05)
+        return False
+
     def stop(self, timeout_s: float = 30.0) -> int:
-        """Ctrl-C for the launcher (it stops every node); its exit code is 0 only on a clean shutdown."""
+        """Ctrl-C (pacman-launch stops every node, pacman-record closes its file); 0 only on a clean exit."""
         if self.alive():
             self.process.send_signal(signal.SIGINT)
         try:
@@ -132,6 +145,30 @@ class Graph:
             code = self.process.wait()
         self.log.close()
         return code
+
+
+def read_recording(path: Path, runs: list[TaskRun]) -> None:
+    """Each run's velocity per step and the member whose action led to that state, from the recording."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from pacman_msgs.msg import Action, Observation
+
+    velocity: dict[tuple[int, int], float] = {}
+    acted: dict[tuple[int, int], int] = {}
+    with open(path, "rb") as f:
+        topics = ["/" + OBSERVATION_TOPIC, "/" + ACTION_TOPIC]  # the demo's graph runs in the root namespace
+        for _, channel, message in make_reader(f).iter_messages(topics=topics):
+            if channel.topic == topics[0]:
+                obs = deserialize_message(message.data, Observation)
+                velocity[(obs.episode, obs.step)] = float(obs.observation[VELOCITY_INDEX])
+            else:
+                action = deserialize_message(message.data, Action)
+                acted[(action.episode, action.step)] = action.member
+    for run in runs:
+        steps = sorted(s for e, s in velocity if e == run.episode and s > 0)
+        run.velocities = [velocity[(run.episode, s)] for s in steps]
+        run.members = [acted.get((run.episode, s - 1), run.member) for s in steps]
 
 
 def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -> dict:
@@ -150,9 +187,8 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
 
     def on_observation(msg: Observation) -> None:
         run = state["run"]
-        if run is not None and state["selection"] is not None and msg.step > 0:
-            run.velocities.append(float(msg.observation[VELOCITY_INDEX]))
-            run.members.append(state["selection"].member)
+        if run is not None and msg.step > 0:
+            run.episode, run.steps = msg.episode, msg.step
 
     def on_selection(msg: CommitteeSelection) -> None:
         state["selection"] = msg
@@ -184,14 +220,14 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
                 raise RuntimeError(f"the sim did not reset for {run.task.task_id}")
             state["result"], state["run"] = None, run
             if index == swap_at[0]:
-                session.spin_until(lambda: len(run.velocities) >= swap_at[1], EPISODE_TIMEOUT_S)
+                session.spin_until(lambda: run.steps >= swap_at[1], EPISODE_TIMEOUT_S)
                 swap["member"] = run.member
                 answer = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, str(swap_file))])
                 session.spin_until(answer.done, GRAPH_TIMEOUT_S)
                 outcome = answer.result().results[0] if answer.done() else None
                 swap["accepted"] = bool(outcome and outcome.successful)
                 swap["reason"] = outcome.reason if outcome else "no answer"
-                swap["step"] = len(run.velocities)
+                swap["step"] = run.steps
                 log(
                     f"  checkpoint swap on member {run.member} at step {swap['step']}: "
                     f"{'accepted' if swap['accepted'] else 'refused: ' + swap['reason']}"
@@ -298,20 +334,27 @@ def main(argv: list[str] | None = None) -> int:
     swap_file.parent.mkdir(exist_ok=True)
     shutil.copyfile(checkpoint_path(committee, manifest.members[swap_member]), swap_file)
 
-    log(f"starting the graph: pacman-launch {params} (log: {out / 'launch.log'})")
-    graph = Graph(params, out / "launch.log")
-    error = ""
+    recording = out / "run.mcap"
+    log(f"recording the run: pacman-record --out {recording} (log: {out / 'record.log'})")
+    recorder = Child(["pacman_ros.tools.record", "--out", str(recording)], out / "record.log")
+    error = "" if recorder.wait_line(READY, GRAPH_TIMEOUT_S) else "pacman-record did not start (see record.log)"
     swap: dict = {"task": swap_task, "step": 0, "member": -1, "accepted": False, "reason": ""}
-    try:
-        swap = drive(runs, (swap_task, 100), swap_file, log)
-    except (RuntimeError, KeyboardInterrupt) as err:
-        error = str(err) or type(err).__name__
-    finally:
-        code = graph.stop()
-    log(f"graph shut down with exit code {code}")
-    if error:
-        print(f"pacman-demo: {error}", file=sys.stderr)
+    code = -1
+    if not error:
+        log(f"starting the graph: pacman-launch {params} (log: {out / 'launch.log'})")
+        graph = Child(["pacman_ros.tools.launch", str(params)], out / "launch.log")
+        try:
+            swap = drive(runs, (swap_task, 100), swap_file, log)
+        except (RuntimeError, KeyboardInterrupt) as err:
+            error = str(err) or type(err).__name__
+        finally:
+            code = graph.stop()
+        log(f"graph shut down with exit code {code}")
+    record_code = recorder.stop()
+    if error or record_code != 0:
+        print(f"pacman-demo: {error or f'pacman-record exited with code {record_code}'}", file=sys.stderr)
         return 1
+    read_recording(recording, runs)
     print(table(runs))
     plot(runs, swap, out / "demo.png")
     (out / "demo.json").write_text(
@@ -333,6 +376,7 @@ def main(argv: list[str] | None = None) -> int:
                 ],
                 "swap": swap,
                 "launch_exit_code": code,
+                "recording": str(recording),
             },
             indent=2,
         )

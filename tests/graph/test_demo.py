@@ -29,6 +29,7 @@ def test_demo_runs_the_graph_swaps_and_shuts_down_cleanly(gappy_committee: Path,
     assert result["launch_exit_code"] == 0 and result["swap"]["accepted"]
     assert all(t["length"] == 200 for t in result["tasks"])
     assert (tmp_path / "out" / "demo.png").stat().st_size > 10_000
+    assert (tmp_path / "out" / "run.mcap").stat().st_size > 10_000  # the plot is drawn from this recording
 
 
 def test_the_shipped_committee_tracks_every_covered_demo_target(tmp_path: Path) -> None:

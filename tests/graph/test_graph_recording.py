@@ -1,0 +1,88 @@
+"""pacman-record in a namespace, read back with the mcap library alone (mcap-ros2-support decodes each message
+from the schema in the file): the rosbag2 layout, every topic, every message, their contents; Ctrl-C leaves a
+complete file."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.context import Context
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from pacman_msgs.msg import EpisodeResult, TaskDescriptor
+from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, EPISODE_TOPIC, JOINT_STATES_TOPIC, TASK_TOPIC, TOPIC_QOS
+from tests.graph.graph_support import REPO, wait_until
+
+NAMESPACE = f"/rec{os.getpid()}"
+
+
+def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    recorder = subprocess.Popen(
+        [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--namespace", NAMESPACE],
+        cwd=REPO,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    context = Context()
+    rclpy.init(context=context)
+    node = Node("recording_source", namespace=NAMESPACE, context=context)
+    try:
+        publishers = {
+            topic: node.create_publisher(msg_type, topic, TOPIC_QOS[topic])
+            for topic, msg_type in (
+                (TASK_TOPIC, TaskDescriptor),
+                (EPISODE_TOPIC, EpisodeResult),
+                (JOINT_STATES_TOPIC, JointState),
+                (DIAGNOSTICS_TOPIC, DiagnosticArray),
+            )
+        }
+        wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 30, "the recorder")
+        time.sleep(0.5)  # the writer has matched the reader; give the reader's side of the match time too
+        publishers[TASK_TOPIC].publish(TaskDescriptor(task_id="vel_1.500", parameters=[1.5]))
+        for i in range(25):
+            publishers[EPISODE_TOPIC].publish(EpisodeResult(task_id=f"t{i}", member=i % 3, episode_return=i * 0.5))
+            time.sleep(0.01)  # depth 10 (nodes/qos.py EVENTS): a burst of 25 would overwrite unacknowledged samples
+        for i in range(10):
+            publishers[JOINT_STATES_TOPIC].publish(JointState(name=["a", "b"], position=[float(i), -float(i)]))
+            time.sleep(0.01)
+        status = DiagnosticStatus(name="pacman_sim", message="ok", values=[KeyValue(key="steps", value="7")])
+        for _ in range(5):
+            publishers[DIAGNOSTICS_TOPIC].publish(DiagnosticArray(status=[status]))
+        time.sleep(1.0)  # reliable delivery of the last samples
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        recorder.send_signal(signal.SIGINT)
+        _, err = recorder.communicate(timeout=30)
+    assert recorder.returncode == 0, err
+    assert not list(tmp_path.glob(".*.part")), "the partial file is renamed"
+
+    with open(out, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        header, summary = reader.get_header(), reader.get_summary()
+        assert header.profile == "ros2" and summary is not None
+        channels = {c.topic: c for c in summary.channels.values()}
+        assert set(channels) >= {f"{NAMESPACE}/{t}" for t in TOPIC_QOS}
+        assert all(c.message_encoding == "cdr" for c in channels.values())
+        assert all(s.encoding == "ros2msg" for s in summary.schemas.values())
+        got: dict[str, list] = {}
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            got.setdefault(channel.topic.removeprefix(NAMESPACE + "/"), []).append(decoded)
+    assert [m.task_id for m in got[TASK_TOPIC]] == ["vel_1.500"] and list(got[TASK_TOPIC][0].parameters) == [1.5]
+    assert [(m.task_id, m.member, m.episode_return) for m in got[EPISODE_TOPIC]] == [
+        (f"t{i}", i % 3, i * 0.5) for i in range(25)
+    ]
+    assert [list(m.position) for m in got[JOINT_STATES_TOPIC]] == [[float(i), -float(i)] for i in range(10)]
+    statuses = [m.status[0] for m in got[DIAGNOSTICS_TOPIC]]
+    assert len(statuses) == 5 and all(s.name == "pacman_sim" and s.values[0].value == "7" for s in statuses)

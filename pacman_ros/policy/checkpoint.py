@@ -202,6 +202,28 @@ def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np
     return path
 
 
+def read_member_file(path: Path, what: str, limit: int, error: type[CheckpointError] = CheckpointError) -> bytes:
+    """The bytes of a member file (``what``: "checkpoint", "member ONNX"), read once; ``error`` says why not."""
+    where = str(path)
+    try:
+        info = path.stat()
+        # A FIFO or device would block or never end; a huge file would be read whole. Stat first.
+        if stat.S_ISDIR(info.st_mode):
+            raise error(f"{where}: expected a {what} file, found a directory")
+        if not stat.S_ISREG(info.st_mode):
+            raise error(f"{where}: expected a regular {what} file, found a special file")
+        if info.st_size > limit:
+            raise error(f"{where}: {info.st_size} bytes is larger than any {what} (at most {limit})")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise error(f"{where}: {what} file does not exist") from None
+    except OSError as exc:
+        raise error(f"{where}: cannot read {what} ({exc.strerror})") from None
+    if not data:
+        raise error(f"{where}: {what} file is empty")
+    return data
+
+
 def read_checkpoint(
     path: str | Path,
     *,
@@ -213,24 +235,7 @@ def read_checkpoint(
     """Parse and fully validate a checkpoint: (meta, tensors, sha256 of the file)."""
     path = Path(path)
     where = str(path)
-    try:
-        info = path.stat()
-        # A FIFO or device would block or never end; a huge file would be read whole. Stat first.
-        if stat.S_ISDIR(info.st_mode):
-            raise CheckpointError(f"{where}: expected a checkpoint file, found a directory")
-        if not stat.S_ISREG(info.st_mode):
-            raise CheckpointError(f"{where}: expected a regular checkpoint file, found a special file")
-        if info.st_size > MAX_CHECKPOINT_BYTES:
-            raise CheckpointError(
-                f"{where}: {info.st_size} bytes is larger than any member checkpoint (at most {MAX_CHECKPOINT_BYTES})"
-            )
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise CheckpointError(f"{where}: checkpoint file does not exist") from None
-    except OSError as exc:
-        raise CheckpointError(f"{where}: cannot read checkpoint ({exc.strerror})") from None
-    if not data:
-        raise CheckpointError(f"{where}: checkpoint file is empty")
+    data = read_member_file(path, "checkpoint", MAX_CHECKPOINT_BYTES)
     if len(data) < 8:
         raise CheckpointError(
             f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)"

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -31,7 +30,7 @@ import onnxruntime
 from google.protobuf.message import DecodeError
 from onnx import TensorProto, helper, numpy_helper
 
-from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta
+from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_member_file
 from pacman_ros.policy.inference import batch_inputs
 from pacman_ros.tasks.family import TaskFamily
 
@@ -130,7 +129,7 @@ def load_onnx_member(
     ``sha256`` of the ONNX file, ``source_sha256`` of the checkpoint it must have been built from."""
     path = Path(path)
     where = str(path)
-    data = _read(path, where)
+    data = read_member_file(path, "member ONNX", MAX_ONNX_BYTES, OnnxMemberError)
     digest = hashlib.sha256(data).hexdigest()
     if sha256 is not None and digest != sha256:
         raise OnnxMemberError(
@@ -160,23 +159,6 @@ def load_onnx_member(
         return OnnxPolicy(meta, data, digest, contract["source_sha256"])
     except Exception as err:  # onnxruntime raises its own types on a graph it cannot run
         raise OnnxMemberError(f"{where}: onnxruntime cannot run it: {err}") from None
-
-
-def _read(path: Path, where: str) -> bytes:
-    try:
-        info = path.stat()
-        if not stat.S_ISREG(info.st_mode):
-            raise OnnxMemberError(f"{where}: expected a regular ONNX file")
-        if info.st_size > MAX_ONNX_BYTES:
-            raise OnnxMemberError(f"{where}: {info.st_size} bytes is larger than any member (at most {MAX_ONNX_BYTES})")
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise OnnxMemberError(f"{where}: ONNX file does not exist") from None
-    except OSError as err:
-        raise OnnxMemberError(f"{where}: cannot read ONNX file ({err.strerror})") from None
-    if not data:
-        raise OnnxMemberError(f"{where}: ONNX file is empty")
-    return data
 
 
 def _contract(model: onnx.ModelProto, where: str) -> tuple[CheckpointMeta, dict]:

@@ -79,7 +79,7 @@ def test_missing_and_foreign_files_are_refused(good: tuple[Path, str], tmp_path:
     refused(tmp_path / "nope.onnx", "does not exist")
     (tmp_path / "foreign.onnx").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8)
     refused(tmp_path / "foreign.onnx")
-    refused(tmp_path, "regular")
+    refused(tmp_path, "directory")
 
 
 def test_a_hash_mismatch_with_the_manifest_is_refused(good: tuple[Path, str]) -> None:

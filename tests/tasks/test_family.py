@@ -13,7 +13,7 @@ from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import family_names, get_family
 
-NAMES = ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50", "metaworld_mt50_phi3"]
+NAMES = ["halfcheetah_fwdback", "halfcheetah_vel", "humanoid_dir", "metaworld_mt50", "metaworld_mt50_phi3"]
 # The official embeddings live in shared/data beside the repository (as in CI), not in the package.
 needs_phi3 = pytest.mark.skipif(not default_phi3_path().is_file(), reason=f"no {default_phi3_path()}")
 ALL = [pytest.param(n, marks=needs_phi3) if n.endswith("phi3") else n for n in NAMES]

@@ -37,40 +37,37 @@ def modules(package: str) -> list[str]:
 
 
 def loaded_after_import(names: list[str]) -> set[str]:
-    """The top-level packages loaded in a fresh interpreter after importing ``names``."""
+    """Every module loaded in a fresh interpreter after importing ``names``."""
     code = (
         "import importlib, json, sys\n"
         f"for name in {names!r}:\n    importlib.import_module(name)\n"
-        "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"
+        "print(json.dumps(sorted(sys.modules)))"
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     return set(json.loads(out.stdout.splitlines()[-1]))
 
 
+def top_level(modules_loaded: set[str]) -> set[str]:
+    return {m.split(".")[0] for m in modules_loaded}
+
+
 @pytest.mark.parametrize("package", GROUND)
 def test_the_ground_loads_neither_rclpy_nor_torch(package: str) -> None:
     names = modules(package)
     assert names, f"pacman_ros/{package} has modules"
-    loaded = loaded_after_import(names)
+    loaded = top_level(loaded_after_import(names))
     assert not loaded & {"rclpy", "torch", "pacman_msgs"}, f"pacman_ros.{package} loaded {loaded & {'rclpy', 'torch'}}"
 
 
 def test_training_loads_torch_but_never_rclpy() -> None:
-    loaded = loaded_after_import(modules("rl"))
+    loaded = top_level(loaded_after_import(modules("rl")))
     assert "torch" in loaded and "rclpy" not in loaded and "pacman_msgs" not in loaded
 
 
 @pytest.mark.parametrize("package", ["nodes", "sim_bridge"])
 def test_the_nodes_never_import_training_code_or_torch(package: str) -> None:
-    code = (
-        "import importlib, json, sys\n"
-        f"for name in {modules(package)!r}:\n    importlib.import_module(name)\n"
-        "print(json.dumps(sorted(sys.modules)))"
-    )
-    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    loaded = json.loads(out.stdout.splitlines()[-1])
+    loaded = loaded_after_import(modules(package))
     assert "rclpy" in loaded
     assert not [m for m in loaded if m == "torch" or m.startswith(("pacman_ros.rl", "torch."))]
 

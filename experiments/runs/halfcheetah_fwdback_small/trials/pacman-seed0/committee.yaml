@@ -14,21 +14,21 @@ members:
   tasks: [vel_0.822, vel_0.640, vel_0.262, vel_0.249, vel_-0.464, vel_1.024, vel_0.883, vel_0.692, vel_-0.698,
     vel_0.903]
   checkpoint: members/member_0.safetensors
-  sha256: a0860c7009ef51937f947ef460175ffbcec9f1de3e9a5708fbab94fcc65c6b3f
+  sha256: 4763ef36f73b5d5e260ad4f9caa2a6619f2a60d66cef629bfa5ae89f93ef2adc
 - index: 1
   name: member_1
   representative: [-2.093]
   tasks: [vel_-1.381, vel_-2.754, vel_-2.901, vel_-2.984, vel_-2.798, vel_-1.946, vel_-1.202, vel_-2.830,
     vel_-2.254]
   checkpoint: members/member_1.safetensors
-  sha256: 41dfd97d92d4739b8764f788b8aa4800cd4d25ad83306b991485aa955e610e76
+  sha256: f18158a1e7a3695dc27571ae0c75d7faf8c2a81e37599bb805c087a5978d56a8
 - index: 2
   name: member_2
   representative: [2.0035]
   tasks: [vel_1.880, vel_2.477, vel_1.377, vel_2.610, vel_1.895, vel_2.144, vel_1.378, vel_2.179, vel_1.024,
     vel_2.983, vel_2.885, vel_1.113]
   checkpoint: members/member_2.safetensors
-  sha256: ec2161ac90839d09867d0fe095c45f52216a3e6d954931a3fc77e7d8f85d69b8
+  sha256: e1c0b7c1c241831bbacaca360c5c70524e8f3d8ab7978a4995a78860ce25d36c
 tasks:
 - task_id: vel_0.822
   split: train

@@ -22,6 +22,7 @@ from types import FrameType
 
 from mcap.writer import Writer
 from rclpy.executors import ExternalShutdownException
+from rclpy.qos import HistoryPolicy, QoSProfile
 
 from pacman_ros.nodes.qos import TOPIC_QOS, graph_topic
 from pacman_ros.tools.ctl import KNOWN_TYPES, Session, namespace_arg, positive
@@ -29,6 +30,20 @@ from pacman_ros.tools.msg_definition import full_definition
 
 PROFILE = "ros2"
 READY = "recording"  # the line printed once every subscription exists (pacman-demo waits for it)
+
+
+RECORD_DEPTH = 10_000  # samples a subscription holds for the recorder when it falls behind (a burst, a busy CPU)
+
+
+def recording_qos(profile: QoSProfile) -> QoSProfile:
+    """A topic's profile (its reliability and durability, so it matches the publishers) with a deep reader
+    history: a depth-10 reader drops samples of a burst that arrive before the recorder's callback takes them."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=RECORD_DEPTH,
+        reliability=profile.reliability,
+        durability=profile.durability,
+    )
 
 
 def type_name(msg_type: type) -> str:
@@ -63,7 +78,7 @@ def record(
                 writer.add_message(channel, log_time=now, data=data, publish_time=now, sequence=counts[name])
                 counts[name] += 1
 
-            session.node.create_subscription(msg_type, topic, on_message, TOPIC_QOS[topic], raw=True)
+            session.node.create_subscription(msg_type, topic, on_message, recording_qos(TOPIC_QOS[topic]), raw=True)
         log(f"{READY} {', '.join(counts)} to {out}")
         deadline = float("inf") if seconds is None else time.monotonic() + seconds
         session.spin_until(lambda: time.monotonic() >= deadline, deadline - time.monotonic())

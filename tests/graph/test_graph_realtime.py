@@ -56,14 +56,14 @@ def test_task_outside_every_ball_is_served_by_the_nearest_member_with_a_warning(
 
 
 def test_nan_action_ends_the_episode_not_the_sim(graph: Graph, probe: Probe) -> None:
+    # The previous test's descriptors may still be switching members: start once member 1 is selected.
+    wait_until(lambda: probe.selections and probe.selections[-1].member == 1, 10, "member 1 selected")
     mark = len(probe.actions)  # member 1 acting for a while: the episode's last valid action is its own
     wait_until(lambda: sum(a.member == 1 for a in probe.actions[mark:]) > 5, 10, "actions of member 1")
     episodes, lines = len(probe.episodes), len(graph.lines)
     latest = probe.observations[-1]
     # A command "newer" than any the member sends in this episode, so the sim holds it at the next tick.
-    bad = Action(
-        episode=latest.episode, step=latest.step + 10_000, member=probe.selections[-1].member, action=[math.nan] * 6
-    )
+    bad = Action(episode=latest.episode, step=latest.step + 10_000, member=1, action=[math.nan] * 6)
     stamp_now(bad.header.stamp)
     probe.action_pub.publish(bad)
     graph.wait_line(r"\[pacman_sim\] .*non-finite action from member 1", 10, after=lines)

@@ -1,9 +1,10 @@
 # HalfCheetahVel: PACMAN (GIA cover) against KMeans++ clusters (same K and epsilon) and one multi-task
-# policy (K=1), same total env steps. Sized for a real run: 3 arms x 5 seeds x 300k env steps (100k per
-# member for K=3) is about 15 trials' worth of pacman-train at ~280 env steps/s on 2 cores (about 5 h per
-# trial on one core pair); spread over a Ray cluster with --address. Not run in the tests.
+# policy (K=1), same total env steps: the issue's 300,000 per arm, 3 seeds. On this 2-core machine with
+# one torch thread per trial a seed takes about 2 h (K=3 committees ~25 min each: the batched ensemble
+# updates all members at once; K=1 ~60 min: one update per env step), so the grid spans sessions:
+# pacman-experiment resumes unfinished trials and skips finished ones. Trials start seed by seed.
 family: halfcheetah_vel
-seeds: [0, 1, 2, 3, 4]
+seeds: [0, 1, 2]
 steps: 300000
 arms:
   - {name: pacman, method: gia, k: 3, epsilon: 0.5}
@@ -11,8 +12,9 @@ arms:
   - {name: single, method: single}
 sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}
 save_every: 10000
-cpus_per_trial: 2
-evaluation: {episodes: 5, splits: [train, test]}
-# held-out tasks; the family's test split lies inside [0, 3] like the training one, so every task the
-# cover misses shows up as covered: false in results.json
-few_shot: {tasks: 10, shots: 3, finetune_steps: [2000, 5000, 10000], episodes: 5, learning_starts: 1000}
+cpus_per_trial: 1
+evaluation: {episodes: 3, splits: [train, test]}
+# 3 held-out tasks and the two ends of the range. Every target in [0, 3] lies within 0.5 of a K=3 cover's
+# representative, so results.json's covered flag is true for all of them; an out-of-cover target needs a
+# smaller epsilon than the cover's.
+few_shot: {tasks: 3, task_ids: [vel_0.000, vel_3.000], shots: 2, finetune_steps: [5000], episodes: 3, learning_starts: 1000}

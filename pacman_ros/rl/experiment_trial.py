@@ -50,11 +50,12 @@ class Trial:
 
 
 def trials_of(spec: ExperimentSpec) -> list[Trial]:
-    """Every trial of a spec: arms x seeds, then the scratch baseline per seed when few-shot asks for it."""
-    trials = [Trial(arm.name, seed) for arm in spec.arms for seed in spec.seeds]
-    if spec.few_shot is not None and spec.few_shot.scratch:
-        trials += [Trial(SCRATCH, seed) for seed in spec.seeds]
-    return trials
+    """Every trial of a spec, seed by seed: each arm, then the scratch baseline when few-shot asks for it.
+
+    Seed-major, because trials start in this order: an experiment stopped part-way has whole seeds to compare
+    (every arm at seed 0) rather than every seed of the first arm and nothing to set against it."""
+    scratch = [SCRATCH] if spec.few_shot is not None and spec.few_shot.scratch else []
+    return [Trial(name, seed) for seed in spec.seeds for name in [arm.name for arm in spec.arms] + scratch]
 
 
 def trial_dir(out: Path, trial: Trial) -> Path:

@@ -160,10 +160,16 @@ def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> It
     """``pacman-launch params`` once ``member`` is acting; on exit the graph is killed and the probe's latched
     descriptor dropped (the next module's graph must not start on it)."""
     mark = len(probe.actions)  # the probe outlives graphs: only this graph's actions count
+    started = time.time()  # and a backlog of the last graph's actions may still arrive after ``mark``
     graph = Graph(params, *args)
+
+    def acting() -> bool:
+        recent = probe.actions[max(mark, len(probe.actions) - 50) :]
+        return any(a.member == member and stamp_seconds(a.header.stamp) >= started for a in recent)
+
     try:
         wait_until(
-            lambda: any(a.member == member for a in probe.actions[max(mark, len(probe.actions) - 50) :]),
+            acting,
             60,
             f"actions of member {member}\n{graph.output()}",
         )

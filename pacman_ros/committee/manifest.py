@@ -204,8 +204,12 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
     return path
 
 
-def load_manifest(directory: str | Path) -> Manifest:
-    """Read and validate a committee directory; ManifestError for anything malformed or inconsistent."""
+def load_manifest(directory: str | Path, verify_files: bool = True) -> Manifest:
+    """Read and validate a committee directory; ManifestError for anything malformed or inconsistent.
+
+    ``verify_files=False`` skips comparing the member files with their sha256 (paths are still checked): for
+    a training run resuming from its own resume state, which holds every member's weights and rewrites all
+    the files, so a run killed between rewriting two of them still resumes."""
     directory = Path(directory)
     path = directory / MANIFEST_NAME
     where = str(path)
@@ -272,12 +276,13 @@ def load_manifest(directory: str | Path) -> Manifest:
         uncovered=str_list_field(doc, "uncovered", where),
         coverage=float_field(doc, "coverage", where),
     )
-    _validate(manifest, where, directory)
+    _validate(manifest, where, directory, verify_files)
     return manifest
 
 
-def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
-    """Check a manifest's consistency; with ``directory``, also existing checkpoints against their sha256."""
+def _validate(m: Manifest, where: str, directory: Path | None = None, verify_files: bool = True) -> None:
+    """Check a manifest's consistency; with ``directory`` (and ``verify_files``), also existing member files
+    against their sha256."""
 
     def fail(field: str, expected: str, got: object) -> None:
         raise ManifestError(f"{where}: field '{field}': expected {expected}; got {quote(got)}")
@@ -324,7 +329,7 @@ def _validate(m: Manifest, where: str, directory: Path | None = None) -> None:
                     fail(f"{field}.{sha_key}", "64 lowercase hex digits", digest)
                 if relative is None:
                     fail(f"{field}.{path_key}", f"a {path_key} path, since {sha_key} is given", None)
-            if directory is not None and relative is not None and digest is not None:
+            if verify_files and directory is not None and relative is not None and digest is not None:
                 file = directory / relative
                 actual = sha256_file(file) if file.is_file() else digest
                 if actual != digest:

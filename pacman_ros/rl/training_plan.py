@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee import build_cover
-from pacman_ros.committee.directory import MANIFEST_NAME, checkpoint_path
+from pacman_ros.committee.directory import MANIFEST_NAME, RESUME_NAME, checkpoint_path
 from pacman_ros.committee.manifest import Manifest, TaskEntry, load_manifest, manifest_from_cover, write_manifest
 from pacman_ros.policy.checkpoint import read_checkpoint
 from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
@@ -131,7 +131,9 @@ def _existing_or_new(
 ) -> Manifest:
     """The committee in `out` when it was made with these settings, else a new cover (written right away)."""
     if (out / MANIFEST_NAME).exists() and not force:
-        existing = load_manifest(out)
+        # With a resume state the member files are rewritten from it, so they need not match the manifest
+        # (a run killed while rewriting them leaves some new, some old).
+        existing = load_manifest(out, verify_files=not (out / RESUME_NAME).exists())
         wanted = [t.task_id for t in training_tasks(family, task_ids)]
         if not _same_settings(existing, family.name, k, epsilon, method, norm, seed, wanted):
             raise TrainingError(

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import torch
 
 from pacman_ros.committee.directory import RESUME_NAME, checkpoint_path
-from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.committee.manifest import ManifestError, load_manifest
 from pacman_ros.rl.resume import read_resume
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import train_committee
@@ -35,3 +36,30 @@ def test_half_resume_half_is_bit_identical_to_straight(tmp_path: Path) -> None:
     assert (straight / "training_log.csv").read_text().count("\n") == (halves / "training_log.csv").read_text().count(
         "\n"
     )
+
+
+def test_a_run_killed_between_rewriting_two_members_resumes_bit_identical(tmp_path: Path) -> None:
+    """A kill while member files are rewritten leaves one file newer than the manifest's sha256; the resume
+    state holds every member, so the run resumes from it and rewrites them all."""
+    straight, halves = tmp_path / "straight", tmp_path / "halves"
+    _train(straight, STEPS)
+    _train(halves, STEPS // 2)
+    first, second = (checkpoint_path(halves, m) for m in load_manifest(halves).members)
+    first.write_bytes(second.read_bytes())  # a valid checkpoint the manifest's sha256 does not name
+    with pytest.raises(ManifestError, match="sha256"):
+        load_manifest(halves)
+    _train(halves, STEPS)
+    for m in load_manifest(halves).members:
+        assert checkpoint_path(straight, m).read_bytes() == checkpoint_path(halves, m).read_bytes()
+
+
+def test_without_a_resume_state_a_changed_member_file_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "committee"
+    _train(out, STEPS // 2)
+    (out / RESUME_NAME).unlink()
+    first, second = (checkpoint_path(out, m) for m in load_manifest(out).members)
+    first.write_bytes(second.read_bytes())
+    manifest_before = (out / "committee.yaml").read_bytes()
+    with pytest.raises(ManifestError, match="sha256"):
+        _train(out, STEPS)
+    assert (out / "committee.yaml").read_bytes() == manifest_before

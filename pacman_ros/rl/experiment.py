@@ -20,7 +20,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from pacman_ros.rl.experiment_spec import ExperimentSpec
+from pacman_ros.rl.experiment_spec import ExperimentSpec, spec_from_doc
 from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, trials_of
 
 SPEC_NAME = "spec.json"  # the spec an experiment directory was made with (a rerun must match it)
@@ -80,7 +80,7 @@ def prepare_directory(spec: ExperimentSpec, out: Path, write: bool = True) -> No
     doc = spec.to_doc()
     path = out / SPEC_NAME
     if path.exists():
-        held = json.loads(path.read_text())
+        held = _with_defaults(json.loads(path.read_text()))
         if held != json.loads(json.dumps(doc)):
             differs = sorted(k for k in doc if held.get(k) != json.loads(json.dumps(doc[k])))
             raise ExperimentError(
@@ -90,6 +90,15 @@ def prepare_directory(spec: ExperimentSpec, out: Path, write: bool = True) -> No
     if write:
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc, indent=1))
+
+
+def _with_defaults(held: dict[str, Any]) -> dict[str, Any]:
+    """A recorded spec with every field a later version added at its default (an older spec.json still matches
+    the same YAML), or as recorded when it does not read as a spec."""
+    try:
+        return json.loads(json.dumps(spec_from_doc(held).to_doc()))
+    except (KeyError, TypeError, ValueError):
+        return held
 
 
 def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> list[dict[str, Any]]:

@@ -91,7 +91,8 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
     lines = [
         f"# {spec.family}: {', '.join(a.name for a in spec.arms)}",
         "",
-        f"{len(spec.seeds)} seed(s) {list(spec.seeds)}, {spec.steps} env steps per trial (all members together). "
+        f"{len(spec.seeds)} seed(s) {list(spec.seeds)}, {spec.steps} env steps per trial (all members together)"
+        f"{_own_budgets(spec)}. "
         "Each cell: mean over seeds ± the half-width of the 95 % confidence interval (Student t), n = seeds. "
         "Zero-shot: `selector` is the member the cover picks, `oracle` the best member per task. Few-shot: "
         "`before` is the best member after the trial episodes, `after_M` the same member fine-tuned M steps; "
@@ -103,6 +104,12 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
     for arm, cells in summary.items():
         lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n)) for n in names) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _own_budgets(spec: ExperimentSpec) -> str:
+    """The arms trained on a budget of their own, as a clause of the table's caption."""
+    own = [f"{a.name} {a.steps}" for a in spec.arms if a.steps is not None]
+    return f" ({', '.join(own)})" if own else ""
 
 
 def _binned_curve(curve: list[list[float]], budget: int) -> np.ndarray:
@@ -140,11 +147,12 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
     arms = _by_arm(results)
     written = []
     fig, ax = plt.subplots(figsize=(7, 4))
-    x = (np.arange(CURVE_BINS) + 0.5) * spec.steps / CURVE_BINS
+    longest = max(spec.trial_steps(a) for a in spec.arms)  # one x axis: arms of a smaller budget end early
+    x = (np.arange(CURVE_BINS) + 0.5) * longest / CURVE_BINS
     for arm, trials in arms.items():
         if arm == SCRATCH:
             continue
-        mean, half = _band(np.array([_binned_curve(r["curve"], spec.steps) for r in trials]))
+        mean, half = _band(np.array([_binned_curve(r["curve"], longest) for r in trials]))
         ax.plot(x, mean, label=arm)
         ax.fill_between(x, mean - half, mean + half, alpha=0.2)
     ax.set_xlabel("env steps (all members)")

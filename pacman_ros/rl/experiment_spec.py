@@ -48,6 +48,8 @@ class ArmSpec:
     method: str  # a cover method (gia, gea, gradient, kmeans) or "single" (K=1 on all training tasks)
     k: int = 1  # committee size (1 for "single")
     epsilon: float = 0.0  # cover radius (for "single": computed, the smallest ball holding every training task)
+    steps: int | None = None  # env steps of this arm's trials, all members together (None: the spec's steps);
+    # more than the others for a comparison at equal wall-clock time, e.g. a batched committee's 2x
 
 
 @dataclass(frozen=True)
@@ -98,9 +100,13 @@ class ExperimentSpec:
     cpus_per_trial: int = 1  # CPUs each trial asks Ray for (its torch threads too)
     max_retries: int = 3  # Ray retries of a trial whose worker died; each retry resumes from the last save
 
+    def trial_steps(self, arm: ArmSpec) -> int:
+        """Env steps of one trial of ``arm``, all members together."""
+        return self.steps if arm.steps is None else arm.steps
+
     def member_steps(self, arm: ArmSpec) -> int:
         """Env steps per member: the trial budget split evenly over the members."""
-        return self.steps // arm.k
+        return self.trial_steps(arm) // arm.k
 
     def to_doc(self) -> dict[str, Any]:
         """Plain values (lists, dicts, numbers, strings): what results.json and the Ray workers get."""
@@ -153,6 +159,7 @@ def _arm(doc: object, i: int) -> ArmSpec:
     _no_unknown(doc, ArmSpec, where)
     name = _get(doc, "name", str, where)
     method = _get(doc, "method", str, where)
+    steps = None if doc.get("steps") is None else _positive(_get(doc, "steps", int, where), f"{where}steps")
     if method not in ARM_METHODS:
         raise SpecError(f"{where}method", f"expected one of {', '.join(ARM_METHODS)}; got {method!r}")
     if method == SINGLE:
@@ -160,12 +167,12 @@ def _arm(doc: object, i: int) -> ArmSpec:
             raise SpecError(
                 f"{where}k", "a 'single' arm has K=1 and covers every training task: leave k and epsilon out"
             )
-        return ArmSpec(name, method)
+        return ArmSpec(name, method, steps=steps)
     k = _positive(_get(doc, "k", int, where), f"{where}k")
     epsilon = float(_get(doc, "epsilon", (int, float), where))
     if not math.isfinite(epsilon) or epsilon <= 0:
         raise SpecError(f"{where}epsilon", f"expected a finite number > 0; got {epsilon}")
-    return ArmSpec(name, method, k, epsilon)
+    return ArmSpec(name, method, k, epsilon, steps)
 
 
 def _section(doc: dict, name: str) -> dict | None:
@@ -194,8 +201,9 @@ def parse_spec(doc: object) -> ExperimentSpec:
         raise SpecError("seeds", f"expected distinct seeds; got {list(seeds)}")
     steps = _positive(_get(doc, "steps", int, ""), "steps")
     for i, arm in enumerate(arms):
-        if steps // arm.k < 1:
-            raise SpecError("steps", f"{steps} env steps leave nothing for each of arms[{i}]'s {arm.k} members")
+        budget, where = (steps, "steps") if arm.steps is None else (arm.steps, f"arms[{i}].steps")
+        if budget // arm.k < 1:
+            raise SpecError(where, f"{budget} env steps leave nothing for each of arms[{i}]'s {arm.k} members")
     norm = _get(doc, "norm", str, "", "linf")
     if norm not in NORMS:
         raise SpecError("norm", f"expected one of {', '.join(NORMS)}; got {norm!r}")

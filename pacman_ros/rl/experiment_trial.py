@@ -147,7 +147,7 @@ def _arm_trial(spec: ExperimentSpec, arm: ArmSpec, seed: int, directory: Path, d
         k,
         epsilon,
         method,
-        spec.steps // k,
+        spec.member_steps(arm),
         directory,
         seed=seed,
         norm=spec.norm,

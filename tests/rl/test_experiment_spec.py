@@ -1,0 +1,55 @@
+"""The spec's own rules without Ray: per-arm budgets, the order trials start in, and an older spec.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pacman_ros.rl.experiment import ExperimentError, prepare_directory
+from pacman_ros.rl.experiment_spec import SpecError, parse_spec
+from pacman_ros.rl.experiment_trial import trials_of
+
+REPO = Path(__file__).parents[2]
+SMOKE = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
+
+
+def _spec(**arm0: object) -> dict:
+    doc = json.loads(json.dumps(SMOKE))
+    doc["arms"][0].update(arm0)
+    return doc
+
+
+def test_an_arm_may_train_on_a_budget_of_its_own() -> None:
+    spec = parse_spec(_spec(steps=3 * SMOKE["steps"]))
+    own, other = spec.arms
+    assert spec.trial_steps(own) == 3 * SMOKE["steps"] and spec.member_steps(own) == 3 * SMOKE["steps"] // own.k
+    assert spec.trial_steps(other) == SMOKE["steps"]
+
+
+@pytest.mark.parametrize("steps", [0, -5, "many"])
+def test_a_bad_arm_budget_names_its_field(steps: object) -> None:
+    with pytest.raises(SpecError, match=r"arms\[0\]\.steps"):
+        parse_spec(_spec(steps=steps))
+
+
+def test_trials_start_seed_by_seed() -> None:
+    spec = parse_spec(SMOKE)
+    names = [t.name for t in trials_of(spec)]
+    per_seed = len(spec.arms) + (1 if spec.few_shot is not None and spec.few_shot.scratch else 0)
+    for i, seed in enumerate(spec.seeds):
+        assert all(n.endswith(f"-seed{seed}") for n in names[i * per_seed : (i + 1) * per_seed]), names
+
+
+def test_a_spec_json_from_before_arm_budgets_still_matches_its_yaml(tmp_path: Path) -> None:
+    spec = parse_spec(SMOKE)
+    prepare_directory(spec, tmp_path)
+    held = json.loads((tmp_path / "spec.json").read_text())
+    for arm in held["arms"]:
+        del arm["steps"]  # as an earlier version wrote it
+    (tmp_path / "spec.json").write_text(json.dumps(held))
+    prepare_directory(spec, tmp_path)  # the same spec: accepted
+    with pytest.raises(ExperimentError, match="arms"):
+        prepare_directory(parse_spec(_spec(steps=2 * SMOKE["steps"])), tmp_path)

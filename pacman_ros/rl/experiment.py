@@ -76,20 +76,31 @@ def start_ray(address: str | None = None, num_cpus: int | None = None, timeout: 
 
 
 def prepare_directory(spec: ExperimentSpec, out: Path, write: bool = True) -> None:
-    """Record the spec in ``out`` (unless not ``write``); refuse a directory holding an experiment of another spec."""
-    doc = spec.to_doc()
+    """Record the spec in ``out`` (unless not ``write``); refuse a directory holding an experiment of another spec.
+
+    A spec that only adds arms or seeds to the recorded one extends it: its finished trials stay valid."""
+    doc = json.loads(json.dumps(spec.to_doc()))
     path = out / SPEC_NAME
     if path.exists():
         held = _with_defaults(json.loads(path.read_text()))
-        if held != json.loads(json.dumps(doc)):
-            differs = sorted(k for k in doc if held.get(k) != json.loads(json.dumps(doc[k])))
+        if held == doc:
+            return
+        if not _extends(doc, held):
+            differs = sorted(k for k in doc if held.get(k) != doc[k])
             raise ExperimentError(
-                f"{out} holds an experiment of another spec (field(s) {', '.join(differs)} differ): use another --out"
+                f"{out} holds an experiment of another spec (field(s) {', '.join(differs)} differ; adding arms or "
+                "seeds is allowed, changing or removing them is not): use another --out"
             )
-        return
     if write:
         out.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc, indent=1))
+
+
+def _extends(doc: dict[str, Any], held: dict[str, Any]) -> bool:
+    """Whether ``doc`` is ``held`` with arms or seeds added and nothing else changed."""
+    rest = [{k: v for k, v in d.items() if k not in ("arms", "seeds")} for d in (doc, held)]
+    arms, seeds = held.get("arms", []), held.get("seeds", [])
+    return rest[0] == rest[1] and all(a in doc["arms"] for a in arms) and set(seeds) <= set(doc["seeds"])
 
 
 def _with_defaults(held: dict[str, Any]) -> dict[str, Any]:

@@ -53,3 +53,15 @@ def test_a_spec_json_from_before_arm_budgets_still_matches_its_yaml(tmp_path: Pa
     prepare_directory(spec, tmp_path)  # the same spec: accepted
     with pytest.raises(ExperimentError, match="arms"):
         prepare_directory(parse_spec(_spec(steps=2 * SMOKE["steps"])), tmp_path)
+
+
+def test_a_spec_may_add_arms_and_seeds_but_not_change_them(tmp_path: Path) -> None:
+    prepare_directory(parse_spec(SMOKE), tmp_path)
+    more = json.loads(json.dumps(SMOKE))
+    more["seeds"] = [*SMOKE["seeds"], 99]
+    more["arms"].append({"name": "pacman_wall", "method": "gia", "k": 2, "epsilon": 0.8, "steps": 2 * SMOKE["steps"]})
+    prepare_directory(parse_spec(more), tmp_path)  # extends the experiment: recorded
+    assert json.loads((tmp_path / "spec.json").read_text())["seeds"][-1] == 99
+    for change in ({"seeds": SMOKE["seeds"][:1]}, {"steps": 2 * SMOKE["steps"]}):
+        with pytest.raises(ExperimentError, match="another spec"):
+            prepare_directory(parse_spec(more | change), tmp_path)

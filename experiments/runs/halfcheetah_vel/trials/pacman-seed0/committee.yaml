@@ -14,20 +14,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: d571b45eb9877cc3e5032a7a61eb722fffaedd2c6ca415b18eac0a79c780efab
+  sha256: 477302612570ef886d72eccc4b143385f8624bfa9685bf8064fc1dcb26763dd4
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: f7a85ff2e9af177f6e448aab1cd466850a0fefe8b6e3959ab06863a7b354f3e3
+  sha256: 18b984e844dae0803d75d5ee3c1bd326707c102e56a0a3fb97471e32b6f3ab70
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: c5ba440d8ec1a579c5cbe96aa2ba13dbb65700342abd76041fd1935c37ff5b29
+  sha256: aa50655cd7d0c879c7b24f20ff4f218897c56d172ffce002fd46f36563876d2e
 tasks:
 - task_id: vel_1.911
   split: train

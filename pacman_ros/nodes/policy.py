@@ -38,6 +38,7 @@ from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
+from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.policy_status import ACTIVE, policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
@@ -62,6 +63,7 @@ class PolicyNode(LifecycleNode):
 
     def __init__(self) -> None:
         super().__init__("pacman_policy")
+        refuse_unavailable_transition_ids(self)
         directory, self.manifest, self.family = declare_committee(self)
         self.member = declare(
             self,

@@ -8,12 +8,15 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
 
-from tests.graph.graph_support import REPO, Graph, Probe, serving_graph, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 MANAGED = {k: {"autostart": False} for k in range(3)}  # as params/*.yaml: the launcher configures and activates
 
@@ -97,3 +100,21 @@ def test_cleanup_drops_the_weights_and_a_failed_configure_says_why(graph: Graph,
         shutil.move(kept, member)
     assert "unconfigured -> inactive" in lifecycle("pacman_policy_0", "configure").stdout
     assert "inactive -> active" in lifecycle("pacman_policy_0", "activate").stdout
+
+
+def test_an_unavailable_transition_id_is_refused_and_the_node_lives(graph: Graph, probe: Probe) -> None:
+    """`ros2 service call /pacman_policy_2/change_state` with configure's id on an active node: success false,
+    the same process, still active (rclpy alone raises inside the node's service callback and it dies)."""
+    before = graph.pids()["pacman_policy_2"]
+    client = probe.node.create_client(ChangeState, "/pacman_policy_2/change_state")
+    try:
+        assert client.wait_for_service(timeout_sec=10)
+        future = client.call_async(ChangeState.Request(transition=Transition(id=Transition.TRANSITION_CONFIGURE)))
+        wait_until(future.done, 10, "the change_state answer")
+        assert future.result().success is False
+    finally:
+        probe.node.destroy_client(client)
+    time.sleep(1.0)  # a node that died would be restarted by the launcher under a new pid
+    assert alive(before) and graph.pids()["pacman_policy_2"] == before
+    state = lifecycle("pacman_policy_2")
+    assert state.stdout.strip() == "pacman_policy_2: active", state

@@ -1,8 +1,8 @@
 """Driving a managed node through lifecycle_msgs' get_state and change_state: pacman-launch and pacman-ctl.
 
 Transitions are asked for by label ("configure", "activate", ...): the node checks a label against its
-current state and answers success=false for one that is not available, where an unavailable transition id
-would raise inside the node's service callback.
+current state and answers success=false for one that is not available (ids are guarded the same way only
+in our own nodes, nodes/lifecycle_guard.py; a label works with any managed node).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import JOINT_STATES_TOPIC
-from tests.graph.graph_support import RECORD, Graph, Probe, wait_until, write_params
+from tests.graph.graph_support import RECORD, REPO, Graph, Probe, wait_until, write_params
 
 TASKS = ["drawer-open-v3", "drawer-close-v3", "reach-v3"]
 BIN = Path(sys.executable).parent
@@ -169,6 +169,33 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
         assert new_episode > probe.observations[mark_obs - 1].episode
         assert all(len(o.observation) == 39 and np.isfinite(o.observation).all() for o in after)
         assert any(a.member == sel.member and a.episode == new_episode for a in probe.actions)
+        assert graph.stop() == 0, graph.output()[-3000:]
+    finally:
+        graph.kill()
+        probe.close()
+
+
+def test_the_shipped_committee_runs_as_is_and_serves_a_description() -> None:
+    """The README's commands: `pacman-launch params/metaworld_mt50.yaml`, then a task given only in words is
+    embedded by the selector and served by the member the shipped cover gives it."""
+    shipped = REPO / "committees" / "metaworld_mt50"
+    manifest = load_manifest(shipped)
+    probe = Probe()
+    graph = Graph(REPO / "params" / "metaworld_mt50.yaml")
+    try:
+        first = wait_until(
+            lambda: next((s for s in probe.selections if s.task_id == "reach-v3"), None), 60, "reach-v3 selected"
+        )
+        wait_until(lambda: any(a.member == first.member for a in probe.actions), 60, "the reach member acting")
+        probe.publish_task(description=DESCRIPTION)
+        sel = wait_until(
+            lambda: next((s for s in probe.selections if s.sequence > first.sequence), None),
+            60,
+            "a selection for the description (the selector loads MiniLM)",
+        )
+        expected = manifest.select(np.array(sel.parameters))
+        assert sel.task_id == "drawer-open-v3" and (sel.member, sel.covered) == (expected.member, expected.covered)
+        wait_until(lambda: any(a.member == sel.member for a in probe.actions), 60, "the description's member acting")
         assert graph.stop() == 0, graph.output()[-3000:]
     finally:
         graph.kill()

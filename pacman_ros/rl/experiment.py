@@ -31,9 +31,20 @@ class ExperimentError(RuntimeError):
     """The experiment cannot run (a directory of another spec, a Ray that does not answer, failed trials)."""
 
 
-def ray_environment() -> None:
-    """Before Ray loads: no usage statistics (the one setting Ray reads only from the environment)."""
+LOOPBACK_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's no-cluster mode, its node address stays loopback
+
+
+def ray_environment(local: bool = False) -> None:
+    """Before Ray loads: no usage statistics; for a ``local`` Ray also its no-cluster mode. Ray reads both only
+    from the environment, when it is imported (its worker processes inherit them).
+
+    Without the second, ``ray.init(_node_ip_address="127.0.0.1")`` still registers the node under the host's
+    own address (Ray turns a loopback address into a "remotely reachable" one), so workers would talk over
+    it; with it every Ray process is addressed at 127.0.0.1. Named for macOS and Windows, where it is Ray's
+    default; on Linux it is the same switch."""
     os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+    if local:
+        os.environ.setdefault(LOOPBACK_ONLY, "0")
 
 
 def _probe(address: str, timeout: float) -> None:
@@ -50,12 +61,18 @@ def _probe(address: str, timeout: float) -> None:
 
 def start_ray(address: str | None = None, num_cpus: int | None = None, timeout: float = CONNECT_TIMEOUT_S) -> None:
     """Join the cluster at ``address`` (or $RAY_ADDRESS); without one, start a local Ray on this machine."""
-    ray_environment()
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    ray_environment(local=address is None)
     import ray
 
-    address = address or os.environ.get("RAY_ADDRESS") or None
     if address is None:
         ray.init(num_cpus=num_cpus, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+        if (node := ray.util.get_node_ip_address()) != "127.0.0.1":  # ray imported before ray_environment ran
+            ray.shutdown()
+            raise ExperimentError(
+                f"the local Ray registered its node at {node}, not 127.0.0.1: start it with start_ray before "
+                f"anything imports ray, or set {LOOPBACK_ONLY}=0 in the environment"
+            )
         return
     _probe(address, timeout / 2)
     failure: list[BaseException] = []

@@ -22,10 +22,12 @@ SCRIPT = r"""
 import json, os, re
 from pathlib import Path
 from pacman_ros.rl.experiment import start_ray
+
+start_ray(num_cpus=2)  # before anything imports ray, as pacman-experiment does
 import ray
 
-start_ray(num_cpus=2)
 assert sum(ray.get([ray.remote(lambda x: x * x).remote(i) for i in range(8)])) == 140
+nodes = sorted({n["NodeManagerAddress"] for n in ray.nodes()})
 
 def tree(root):
     children = {}
@@ -51,14 +53,16 @@ for pid in tree(os.getpid()):
                 inodes.add(m.group(1))
     except OSError:
         continue
-ports = set()
+ports, listening = set(), set()
 for table in ("tcp", "tcp6", "udp", "udp6"):
     for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
         cols = line.split()
         if cols[9] in inodes:
             ports |= {int(cols[1].rsplit(":", 1)[1], 16), int(cols[2].rsplit(":", 1)[1], 16)}
+            if table.startswith("tcp") and cols[3] == "0A":  # LISTEN: the address it is bound to
+                listening.add(cols[1].rsplit(":", 1)[0])
 ray.shutdown()
-print(json.dumps(sorted(ports - {0})))
+print(json.dumps({"ports": sorted(ports - {0}), "nodes": nodes, "listening": sorted(listening)}))
 """
 
 
@@ -73,7 +77,11 @@ def test_local_ray_sends_no_packet_off_the_machine() -> None:
     time.sleep(0.5)  # frames still in flight reach the guard
     guard.stop()
     assert done.returncode == 0, done.stderr
-    ports = set(json.loads(done.stdout.splitlines()[-1]))
+    report = json.loads(done.stdout.splitlines()[-1])
+    assert report["nodes"] == ["127.0.0.1"], f"Ray registered its node at {report['nodes']}, not loopback"
+    loopback = {"0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000"}  # /proc/net hex
+    assert set(report["listening"]) <= loopback, f"Ray listens beyond loopback: {report['listening']}"
+    ports = set(report["ports"])
     assert len(ports) > 3, "Ray's processes hold sockets: the check sees them"
     leaked = [flow for flow, sport, dport in guard.flows if sport in ports or dport in ports]
     assert not leaked, f"Ray traffic left loopback: {leaked[:10]}"

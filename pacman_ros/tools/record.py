@@ -1,8 +1,9 @@
 """pacman-record --out RUN.mcap [--topics ...] [--seconds N] [--namespace NS]: the graph's topics to MCAP.
 
 The file follows rosbag2's MCAP layout: profile "ros2", one channel per topic with message encoding
-"cdr" (the bytes as DDS delivered them: the subscriptions are raw, nothing is re-serialized) and one
-"ros2msg" schema per type holding its full message definition, so `ros2 bag info`, Foxglove and
+"cdr" (the bytes as DDS delivered them: the subscriptions are raw, nothing is re-serialized) and the
+publishers' QoS as its "offered_qos_profiles" metadata, and one "ros2msg" schema per type holding its full
+message definition, so `ros2 bag info`, Foxglove and
 PlotJuggler open it. Each topic is subscribed with the QoS it is published with (nodes/qos.py); names
 are relative and resolve in --namespace, as pacman-ctl's do. The file is written beside RUN.mcap and
 renamed once the writer is closed, which happens on --seconds, Ctrl-C or SIGTERM: RUN.mcap is always a
@@ -20,7 +21,9 @@ from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
 
+import yaml
 from mcap.writer import Writer
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile
 
@@ -43,6 +46,33 @@ def recording_qos(profile: QoSProfile) -> QoSProfile:
         depth=RECORD_DEPTH,
         reliability=profile.reliability,
         durability=profile.durability,
+    )
+
+
+def offered_qos_profiles(profile: QoSProfile) -> str:
+    """A channel's "offered_qos_profiles" metadata as rosbag2 (Jazzy, bag version 9) writes it: a YAML list
+    of the publishers' profiles, policies by name. `ros2 bag play` offers these again, so a latched topic
+    replays latched; without them it falls back to reliable, volatile."""
+
+    def duration(d: Duration) -> dict[str, int]:
+        sec, nsec = divmod(d.nanoseconds, 1_000_000_000)
+        return {"sec": sec, "nsec": nsec}
+
+    return yaml.safe_dump(
+        [
+            {
+                "history": profile.history.name.lower(),
+                "depth": profile.depth,
+                "reliability": profile.reliability.name.lower(),
+                "durability": profile.durability.name.lower(),
+                "deadline": duration(profile.deadline),
+                "lifespan": duration(profile.lifespan),
+                "liveliness": profile.liveliness.name.lower(),
+                "liveliness_lease_duration": duration(profile.liveliness_lease_duration),
+                "avoid_ros_namespace_conventions": profile.avoid_ros_namespace_conventions,
+            }
+        ],
+        sort_keys=False,
     )
 
 
@@ -70,7 +100,8 @@ def record(
                     type_name(msg_type), "ros2msg", full_definition(type_name(msg_type)).encode()
                 )
             name = session.node.resolve_topic_name(topic)
-            channel = writer.register_channel(name, "cdr", schemas[msg_type])
+            offered = {"offered_qos_profiles": offered_qos_profiles(TOPIC_QOS[topic])}
+            channel = writer.register_channel(name, "cdr", schemas[msg_type], metadata=offered)
             counts[name] = 0
 
             def on_message(data: bytes, channel: int = channel, name: str = name) -> None:

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import rclpy
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -76,6 +77,13 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
         assert set(channels) >= {f"{NAMESPACE}/{t}" for t in TOPIC_QOS}
         assert all(c.message_encoding == "cdr" for c in channels.values())
         assert all(s.encoding == "ros2msg" for s in summary.schemas.values())
+        for topic, profile in TOPIC_QOS.items():  # the publishers' QoS, as ros2 bag play offers it again
+            (offered,) = yaml.safe_load(channels[f"{NAMESPACE}/{topic}"].metadata["offered_qos_profiles"])
+            assert (offered["reliability"], offered["durability"], offered["depth"]) == (
+                profile.reliability.name.lower(),
+                profile.durability.name.lower(),
+                profile.depth,
+            ), topic
         got: dict[str, list] = {}
         for _, channel, _, decoded in reader.iter_decoded_messages():
             got.setdefault(channel.topic.removeprefix(NAMESPACE + "/"), []).append(decoded)

@@ -6,10 +6,10 @@
 family: halfcheetah_vel
 seeds: [0, 1, 2]
 steps: 300000
-arms:
+arms:  # in the order a seed's trials start: the K=1 policy, the slowest, before KMeans++
   - {name: pacman, method: gia, k: 3, epsilon: 0.5}
-  - {name: kmeans, method: kmeans, k: 3, epsilon: 0.5}
   - {name: single, method: single}
+  - {name: kmeans, method: kmeans, k: 3, epsilon: 0.5}
 sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}
 save_every: 10000
 cpus_per_trial: 1

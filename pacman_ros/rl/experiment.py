@@ -25,10 +25,15 @@ from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, trials
 
 SPEC_NAME = "spec.json"  # the spec an experiment directory was made with (a rerun must match it)
 CONNECT_TIMEOUT_S = 20.0  # how long joining a cluster may take before the run gives up with an error
+STOP_TIMEOUT_S = 60.0  # how long interrupted trials may take to save (a resume state of a long run: seconds)
 
 
 class ExperimentError(RuntimeError):
     """The experiment cannot run (a directory of another spec, a Ray that does not answer, failed trials)."""
+
+
+class ExperimentInterrupted(ExperimentError):
+    """Ctrl-C: the running trials were stopped after saving; a rerun resumes them."""
 
 
 LOOPBACK_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's no-cluster mode, its node address stays loopback
@@ -113,6 +118,16 @@ def prepare_directory(spec: ExperimentSpec, out: Path, write: bool = True) -> No
         path.write_text(json.dumps(doc, indent=1))
 
 
+def _stop(refs: dict[Any, Trial]) -> None:
+    """Ctrl-C: cancel every unfinished trial; a running one gets KeyboardInterrupt in its worker, where
+    training saves its checkpoints and resume state before it ends (given STOP_TIMEOUT_S to do so)."""
+    import ray
+
+    for ref in refs:
+        ray.cancel(ref)
+    ray.wait(list(refs), num_returns=len(refs), timeout=STOP_TIMEOUT_S)
+
+
 def _extends(doc: dict[str, Any], held: dict[str, Any]) -> bool:
     """Whether ``doc`` is ``held`` with arms or seeds added and nothing else changed."""
     rest = [{k: v for k, v in d.items() if k not in ("arms", "seeds")} for d in (doc, held)]
@@ -148,18 +163,25 @@ def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: b
         bar = tqdm(total=len(trials), initial=len(trials) - len(pending), unit="trial", desc="pacman-experiment",
                    file=sys.stderr)  # fmt: skip
     failed = []
-    while refs:
-        ready, _ = ray.wait(list(refs), num_returns=1)
-        for ref in ready:
-            t = refs.pop(ref)
-            try:
-                ray.get(ref)
-            except ray.exceptions.RayError as err:
-                failed.append(f"{t.name}: {str(err).strip().splitlines()[-1]}")
-            if bar is not None:
-                bar.update(1)
-    if bar is not None:
-        bar.close()
+    try:
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1)
+            for ref in ready:
+                t = refs.pop(ref)
+                try:
+                    ray.get(ref)
+                except ray.exceptions.RayError as err:
+                    failed.append(f"{t.name}: {str(err).strip().splitlines()[-1]}")
+                if bar is not None:
+                    bar.update(1)
+    except KeyboardInterrupt:
+        _stop(refs)
+        raise ExperimentInterrupted(
+            f"interrupted: {len(refs)} unfinished trial(s) kept their work; the same command resumes them"
+        ) from None
+    finally:
+        if bar is not None:
+            bar.close()
     if failed:
         raise ExperimentError("trial(s) failed (rerun to resume them):\n  " + "\n  ".join(failed))
     return [r for t in trials if (r := read_result(out, t)) is not None]

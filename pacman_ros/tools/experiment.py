@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from pacman_ros.rl.experiment import ExperimentError, prepare_directory, run_trials, start_ray
+from pacman_ros.rl.experiment import ExperimentError, ExperimentInterrupted, prepare_directory, run_trials, start_ray
 from pacman_ros.rl.experiment_report import write_report
 from pacman_ros.rl.experiment_spec import SpecError, load_spec
 from pacman_ros.tools.train import positive_int
@@ -59,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         prepare_directory(spec, out)
         results = run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
+    except ExperimentInterrupted as err:
+        p.exit(130, f"pacman-experiment: {err}\n")
     except ExperimentError as err:
         p.exit(1, f"pacman-experiment: error: {err}\n")
     files = write_report(spec, out, results)

@@ -20,6 +20,7 @@ from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, TRIALS_DIR, read_attempts
 from pacman_ros.rl.resume import read_resume
 from pacman_ros.tools import experiment as experiment_cli
+from tests.support.processes import descendants
 
 REPO = Path(__file__).resolve().parents[2]
 SMOKE = REPO / "experiments" / "smoke.yaml"
@@ -84,6 +85,31 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
     assert again.returncode == 0, again.stderr
     for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
         assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)
+
+
+def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
+    """SIGINT to pacman-experiment: it cancels the running trials, each saves before it ends, and it exits 130
+    saying a rerun resumes them, with no Ray process left behind."""
+    out = tmp_path / "smoke"
+    run = subprocess.Popen(_command(out), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    trial = out / TRIALS_DIR / VICTIM
+    try:
+        while run.poll() is None and not _saved_mid_run(trial, final=200):
+            time.sleep(0.02)
+        assert run.poll() is None, "the experiment ended before the first trial saved"
+        ray_processes = descendants(run.pid)
+        assert ray_processes, "the local Ray runs as children of pacman-experiment"
+        run.send_signal(signal.SIGINT)
+        _, stderr = run.communicate(timeout=90)
+    finally:
+        run.kill()
+    assert run.returncode == 130, stderr[-3000:]
+    assert "the same command resumes them" in stderr
+    steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
+    assert 0 < steps <= 200 and all(m.checkpoint for m in load_manifest(trial).members)
+    assert not (trial / "result.json").exists()
+    time.sleep(1.0)
+    assert not [p for p in ray_processes if Path(f"/proc/{p}").exists()], "Ray processes outlived the experiment"
 
 
 def _bad_spec(tmp_path: Path, **change: object) -> Path:

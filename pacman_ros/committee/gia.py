@@ -3,24 +3,26 @@
 Under L-inf the epsilon-ball around task i is the box [theta_i - eps, theta_i + eps]. A point
 covers exactly the tasks whose boxes contain it, and any set of tasks a point can cover is also
 covered by the lower corner of their boxes' intersection, whose every coordinate is one of the
-tasks' theta_j - eps. Enumerating that grid (prod of the distinct lower edges per dimension, about
-n^d points) therefore sees every coverable set, and each greedy pick is the best point in R^d.
+tasks' theta_j - eps. The grid of those lower edges (prod of the distinct lower edges per dimension,
+about n^d points) therefore sees every coverable set, and each greedy pick is the best grid point.
 
-The count over the grid is done with sorting in 1-D (O(n log n) per pick) and with matrix
-products of 0/1 interval memberships in d >= 2 (the grid count factorises over dimensions).
-The cost is exponential in d, so GIA refuses grids over ``max_candidates`` and points to the
-gradient method instead.
+Finding the pick: in 1-D by sorting (O(n log n) per pick); in d = 2 by a sweep over sorted
+coordinates (gia_sweep.py), which finds the same point without the n^2 grid; in d >= 3 by matrix
+products of 0/1 interval memberships (the grid count factorises over dimensions). That cost is
+exponential in d, so GIA refuses grids over ``max_candidates`` there and points to the gradient method.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_norm, evaluate_cover
 from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.gia_sweep import Box, Sweep2D
 
 MAX_CANDIDATES = 20_000_000  # grid points; at this size one d=2 pick is a ~4472^3 matrix product (seconds)
 
@@ -39,6 +41,7 @@ def gia_cover(
     max_candidates: int = MAX_CANDIDATES,
     refine: bool = True,
     budget: Budget | None = None,
+    search: str = "auto",
 ) -> Cover:
     """K greedy picks, each the point of R^d covering the most uncovered tasks (ties: most tasks in total).
 
@@ -47,58 +50,102 @@ def gia_cover(
     Once everything is covered, further picks avoid the boxes already chosen, so members differ.
     With ``refine`` (default) a local search then moves members one at a time while coverage grows;
     ``refine=False`` returns the plain greedy, the algorithm with the (1 - 1/e) guarantee.
+    ``search`` finds each pick: "grid" counts every grid point (refused past ``max_candidates``),
+    "sweep" sweeps sorted coordinates (d = 2 only; same picks, no grid), "auto" sweeps in d = 2.
     """
     if check_norm(norm) != "linf":
         raise ValueError(
             "GIA is exact only under the L-inf norm (epsilon-balls are boxes); "
             "use method 'gea' or 'gradient' for norm 'l2'"
         )
+    if search not in SEARCHES:
+        raise ValueError(f"search must be one of {', '.join(SEARCHES)}; got {search!r}")
     params = as_points(params)
     n, d = params.shape
     k = check_k(k, n)
     eps = check_epsilon(epsilon)
-    size = grid_size(params, eps)
-    if size > max_candidates:
-        shown = f"{size:,}" if size < 10**15 else f"about 10^{math.log10(size):.0f}"
-        raise ValueError(
-            f"GIA would enumerate {shown} candidate points for n={n} tasks in d={d} (about n^d), more than "
-            f"max_candidates={max_candidates:,}; use method 'gea' (greedy over sampled task candidates, --candidates) "
-            "or 'gradient' (gradient-based coverage) for this instance"
-        )
-    lo, hi = params - eps, params + eps
-    grids = [np.unique(lo[:, t]) for t in range(d)]
     budget = budget or Budget()
-    if d >= 2:  # the 0/1 interval memberships (float32, grid values x tasks per dimension) and the counts
-        budget.require(
-            4.0 * (n * sum(g.size for g in grids) + size),
-            f"GIA's interval memberships for n={n:,} tasks",
-            "use method 'gea' (sampled candidates) or 'gradient', or raise --max-memory",
-        )
-    total = _grid_counts(grids, lo, hi, np.ones(n, dtype=bool))
-    uncovered = np.ones(n, dtype=bool)
-    boxes: list[tuple[np.ndarray, np.ndarray]] = []  # intersection box of each pick's tasks
+    lo, hi = params - eps, params + eps
+    if search == "sweep" or (search == "auto" and d == 2):
+        if d != 2:
+            raise ValueError(f"GIA's sweep is for d = 2; got d={d} (use search 'grid')")
+        find: Finder = _SweepSearch(lo, hi, budget)
+    else:
+        find = _GridSearch(params, lo, hi, eps, max_candidates, budget)
+    everything = np.ones(n, dtype=bool)
+    uncovered = everything.copy()
+    boxes: list[Box] = []  # intersection box of each pick's tasks
     for _ in range(k):
-        if uncovered.any():
-            score = _grid_counts(grids, lo, hi, uncovered).astype(np.float64) * (n + 1) + total
-        else:
-            score = total.astype(np.float64)
-            for box in boxes:
-                score[_grid_in_box(grids, *box)] = -1.0
-            if score.max() < 0:
-                raise ValueError(
-                    f"k={k} is more members than there are distinct ways to cover these tasks; use a smaller k"
-                )
-        box = _box_at(grids, np.unravel_index(int(np.argmax(score)), score.shape), lo, hi)
+        point = find(uncovered, True, [], -np.inf) if uncovered.any() else find(everything, False, boxes, -np.inf)
+        if point is None:
+            raise ValueError(
+                f"k={k} is more members than there are distinct ways to cover these tasks; use a smaller k"
+            )
+        box = _box_at(point, lo, hi)
         boxes.append(box)
         uncovered &= ~_in_box(lo, hi, box)
     if refine:
-        _refine(boxes, grids, lo, hi)
+        _refine(boxes, find, lo, hi)
     return evaluate_cover(params, np.stack([(b_lo + b_hi) / 2.0 for b_lo, b_hi in boxes]), eps, "linf", budget)
 
 
-def _refine(
-    boxes: list[tuple[np.ndarray, np.ndarray]], grids: list[np.ndarray], lo: np.ndarray, hi: np.ndarray
-) -> None:
+SEARCHES = ("auto", "grid", "sweep")  # how gia_cover finds a pick
+# The best grid point for the tasks of ``mask``: most of them covered, ties (if the flag is set) to most tasks in
+# total, then to the first point in grid order, never inside a box of the list; None when every point is inside
+# or none scores more than the floor (the last argument).
+Finder = Callable[[np.ndarray, bool, list[Box], float], "np.ndarray | None"]
+
+
+class _GridSearch:
+    """Count every grid point (the enumeration GIA is defined by): 1-D by sorting, d >= 2 by matrix products."""
+
+    def __init__(
+        self, params: np.ndarray, lo: np.ndarray, hi: np.ndarray, eps: float, max_candidates: int, budget: Budget
+    ) -> None:
+        n, d = params.shape
+        size = grid_size(params, eps)
+        if size > max_candidates:
+            shown = f"{size:,}" if size < 10**15 else f"about 10^{math.log10(size):.0f}"
+            raise ValueError(
+                f"GIA would enumerate {shown} candidate points for n={n} tasks in d={d} (about n^d), more than "
+                f"max_candidates={max_candidates:,}; use method 'gea' (greedy over sampled task candidates, "
+                "--candidates) or 'gradient' (gradient-based coverage) for this instance"
+            )
+        self.lo, self.hi = lo, hi
+        self.grids = [np.unique(lo[:, t]) for t in range(d)]
+        if d >= 2:  # the 0/1 interval memberships (float32, grid values x tasks per dimension) and the counts
+            budget.require(
+                4.0 * (n * sum(g.size for g in self.grids) + size),
+                f"GIA's interval memberships for n={n:,} tasks",
+                "use method 'gea' (sampled candidates) or 'gradient', or raise --max-memory",
+            )
+        self.total = _grid_counts(self.grids, lo, hi, np.ones(n, dtype=bool))
+
+    def __call__(self, mask: np.ndarray, tie: bool, exclude: list[Box], floor: float) -> np.ndarray | None:
+        score = _grid_counts(self.grids, self.lo, self.hi, mask).astype(np.float64)
+        if tie:
+            score = score * (mask.size + 1) + self.total
+        for box in exclude:
+            score[_grid_in_box(self.grids, *box)] = -1.0
+        if score.max() < 0 or not score.max() > floor:
+            return None
+        idx = np.unravel_index(int(np.argmax(score)), score.shape)
+        return np.array([g[i] for g, i in zip(self.grids, idx)])
+
+
+class _SweepSearch:
+    """The same picks as ``_GridSearch`` in d = 2, from ``Sweep2D`` with the tie-break folded into the weights."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, budget: Budget) -> None:
+        self.sweep = Sweep2D(lo, hi, budget)
+
+    def __call__(self, mask: np.ndarray, tie: bool, exclude: list[Box], floor: float) -> np.ndarray | None:
+        # The grid's score count * (n + 1) + total is a weighted count with weight n + 2 (in mask) or 1 (not).
+        weights = mask * np.int64(mask.size + 1) + 1 if tie else mask.astype(np.int64)
+        return self.sweep.best(weights, exclude, floor)
+
+
+def _refine(boxes: list[Box], find: Finder, lo: np.ndarray, hi: np.ndarray) -> None:
     """Local search after the greedy: move one member at a time to its exact best position.
 
     Member j is re-placed at the grid point covering the most tasks the other members miss, when
@@ -115,24 +162,26 @@ def _refine(
                     others |= _in_box(lo, hi, box)
             if others.all():
                 continue
-            counts = _grid_counts(grids, lo, hi, ~others)
-            current = int((_in_box(lo, hi, boxes[j]) & ~others).sum())
-            if counts.max() > current:
-                boxes[j] = _box_at(grids, np.unravel_index(int(np.argmax(counts)), counts.shape), lo, hi)
+            point = find(~others, False, [], float((_in_box(lo, hi, boxes[j]) & ~others).sum()))
+            if point is not None:  # it covers more of the missed tasks than member j does
+                boxes[j] = _box_at(point, lo, hi)
                 moved = True
 
 
-def _box_at(grids: list[np.ndarray], idx: tuple, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Intersection box of all tasks whose boxes contain grid point ``idx``; its centre is the representative."""
-    point = np.array([g[i] for g, i in zip(grids, idx)])
-    members = np.all((lo <= point) & (point <= hi), axis=1)
+def _covering(lo: np.ndarray, hi: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Tasks whose boxes contain ``point`` (exact comparisons, no distance rounding)."""
+    return np.all((lo <= point) & (point <= hi), axis=1)
+
+
+def _box_at(point: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Box:
+    """Intersection box of all tasks whose boxes contain ``point``; its centre is the representative."""
+    members = _covering(lo, hi, point)
     return lo[members].max(axis=0), hi[members].min(axis=0)
 
 
-def _in_box(lo: np.ndarray, hi: np.ndarray, box: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Tasks covered by the centre of ``box``: their boxes contain it (exact, no distance rounding)."""
-    centre = (box[0] + box[1]) / 2.0
-    return np.all((lo <= centre) & (centre <= hi), axis=1)
+def _in_box(lo: np.ndarray, hi: np.ndarray, box: Box) -> np.ndarray:
+    """Tasks covered by the centre of ``box``: their boxes contain it."""
+    return _covering(lo, hi, (box[0] + box[1]) / 2.0)
 
 
 def _grid_counts(grids: list[np.ndarray], lo: np.ndarray, hi: np.ndarray, tasks: np.ndarray) -> np.ndarray:

@@ -25,12 +25,14 @@ def build_cover(
     progress: bool = False,
     candidates: int | None = None,
     device: str = "cpu",
+    recentre: bool = True,
 ) -> Cover:
     """K representatives for the tasks ``params`` (n, d) chosen by ``method``, scored as an epsilon-cover.
 
     gia: exact greedy over R^d (L-inf, low d); gea: greedy over the tasks themselves; gradient: the
     official loss with Adam (any d); kmeans: the KMeans++ baseline. ``seed`` matters for gradient and kmeans
     (and gea's sampled ``candidates``); ``budget`` bounds memory and time; ``device`` is gradient's.
+    ``recentre`` (gea and gradient, L-inf) polishes the members with ``recentre.recentre_members``.
     """
     # Imported here, not with the package: the nodes read manifests through it and must not pay for
     # torch (gradient) and scikit-learn (kmeans) at start-up (about 250 MB and a second per process).
@@ -41,13 +43,22 @@ def build_cover(
     if method == "gea":
         from pacman_ros.committee.gea import gea_cover
 
-        return gea_cover(params, k, epsilon, norm, candidates=candidates, seed=seed, budget=budget, progress=progress)
+        return gea_cover(
+            params,
+            k,
+            epsilon,
+            norm,
+            candidates=candidates,
+            seed=seed,
+            budget=budget,
+            progress=progress,
+            recentre=recentre,
+        )
     if method == "gradient":
         from pacman_ros.committee.gradient import GradientConfig, gradient_cover
 
-        return gradient_cover(
-            params, k, epsilon, norm, seed=seed, config=GradientConfig(device=device), budget=budget, progress=progress
-        )
+        config = GradientConfig(device=device, recentre=recentre)
+        return gradient_cover(params, k, epsilon, norm, seed=seed, config=config, budget=budget, progress=progress)
     if method == "kmeans":
         from pacman_ros.committee.kmeans import kmeans_cover
 

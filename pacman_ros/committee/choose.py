@@ -25,6 +25,7 @@ def smallest_k(
     seed: int = 0,
     k_max: int | None = None,
     budget: Budget | None = None,
+    recentre: bool = True,
 ) -> tuple[int, Cover]:
     """The smallest K in 1..k_max (default n) whose ``method`` cover reaches ``target`` coverage.
 
@@ -38,7 +39,7 @@ def smallest_k(
     k_max = check_k(params.shape[0] if k_max is None else k_max, params.shape[0])
     best = 0.0
     for k in range(1, k_max + 1):
-        cover = build_cover(params, k, epsilon, method, norm, seed, budget)
+        cover = build_cover(params, k, epsilon, method, norm, seed, budget, recentre=recentre)
         if cover.coverage >= target - 1e-12:
             return k, cover
         best = max(best, cover.coverage)
@@ -63,7 +64,13 @@ def epsilon_candidates(params: np.ndarray, norm: Norm = "linf", budget: Budget |
 
 
 def smallest_epsilon(
-    params: np.ndarray, k: int, method: str = "gia", norm: Norm = "linf", seed: int = 0, budget: Budget | None = None
+    params: np.ndarray,
+    k: int,
+    method: str = "gia",
+    norm: Norm = "linf",
+    seed: int = 0,
+    budget: Budget | None = None,
+    recentre: bool = True,
 ) -> tuple[float, Cover]:
     """The smallest epsilon at which ``method`` with K members covers every task.
 
@@ -74,7 +81,7 @@ def smallest_epsilon(
     k = check_k(k, params.shape[0])
     values = epsilon_candidates(params, norm, budget)
     lo, hi = 0, values.size - 1
-    top = build_cover(params, k, float(values[hi]), method, norm, seed, budget)
+    top = build_cover(params, k, float(values[hi]), method, norm, seed, budget, recentre=recentre)
     if top.coverage < 1.0:
         raise ValueError(
             f"{method} with k={k} does not cover every task even at epsilon={values[hi]:.6g} "
@@ -83,7 +90,7 @@ def smallest_epsilon(
     best = (float(values[hi]), top)
     while lo < hi:
         mid = (lo + hi) // 2
-        cover = build_cover(params, k, float(values[mid]), method, norm, seed, budget)
+        cover = build_cover(params, k, float(values[mid]), method, norm, seed, budget, recentre=recentre)
         if cover.coverage >= 1.0:
             best, hi = (float(values[mid]), cover), mid
         else:

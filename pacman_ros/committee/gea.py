@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover, within, within_blocks
+from pacman_ros.committee.recentre import recentre_members
 
 DEFAULT_CANDIDATES = 2048  # sampled candidates when the full tasks x tasks matrix does not fit the budget
 DELTA = 0.01  # stochastic greedy: (1 - 1/e - DELTA) of the best K candidates, in expectation
@@ -159,6 +160,7 @@ def gea_cover(
     seed: int = 0,
     budget: Budget | None = None,
     progress: bool = False,
+    recentre: bool = True,
 ) -> Cover:
     """GEA with the training tasks' own parameters as the candidate representatives.
 
@@ -167,6 +169,8 @@ def gea_cover(
     When the matrix fits, the exact greedy runs on it lazily (plus ``refine_picks`` unless
     ``refine=False``: the plain greedy, with the (1 - 1/e) guarantee over the candidates); when it does
     not, ``stochastic_greedy`` streams it in chunks instead ((1 - 1/e - delta) in expectation, no refine).
+    With ``recentre`` (default) the picks are then polished by ``recentre_members`` (L-inf): members may
+    move off the tasks to free centres, and coverage never falls; ``recentre=False`` keeps task centres.
     """
     params = as_points(params)
     n = params.shape[0]
@@ -183,7 +187,10 @@ def gea_cover(
         del by_candidate
     else:
         picks = stochastic_greedy(params, params[pool], k, eps, norm, rng, budget=budget, progress=progress)
-    return evaluate_cover(params, params[pool[picks]], eps, norm, budget)
+    reps = params[pool[picks]]
+    if recentre:
+        reps = recentre_members(params, reps, eps, norm, seed, budget)
+    return evaluate_cover(params, reps, eps, norm, budget)
 
 
 def candidate_pool(n: int, k: int, candidates: int | None, budget: Budget, rng: np.random.Generator) -> np.ndarray:

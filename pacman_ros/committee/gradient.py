@@ -29,6 +29,7 @@ from pacman_ros.committee.cover import (
     within,
 )
 from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.recentre import recentre_members
 
 if TYPE_CHECKING:
     import torch
@@ -49,6 +50,7 @@ class GradientConfig:
     eval_every: int = 100  # minibatch: iterations between two hard-coverage checks on the full set
     patience: int = 5  # minibatch: stop after this many checks without a better full-set coverage
     device: str = "cpu"  # torch device of the optimisation ("cuda" on a GPU machine)
+    recentre: bool = True  # polish the best centres with recentre_members (L-inf; never lowers coverage)
 
 
 def gradient_cover(
@@ -68,6 +70,8 @@ def gradient_cover(
     elementwise, so batching changes nothing for any one of them); a restart stops by the official
     rule, and everything stops as soon as one restart covers every task, since nothing can do better.
     With more than ``config.batch_size`` tasks each step sees a random minibatch instead (``_minibatch``).
+    Unless ``config.recentre`` is off, the best centres are then polished by ``recentre_members`` (L-inf):
+    stranded members move to the tasks the others miss, and coverage never falls.
     """
     import torch  # lazily: reading a manifest (every node) must not load torch
 
@@ -92,6 +96,8 @@ def gradient_cover(
             best = _optimise(torch.from_numpy(params), torch.from_numpy(starts), eps, norm, cfg)
     finally:
         torch.set_num_threads(previous_threads)
+    if cfg.recentre:
+        best = recentre_members(params, best, eps, norm, seed, budget)
     return evaluate_cover(params, best, eps, norm, budget)
 
 

@@ -121,6 +121,13 @@ def _parser() -> argparse.ArgumentParser:
         f"{DEFAULT_CANDIDATES})",
     )
     p.add_argument("--device", default="cpu", help="gradient: torch device, e.g. cuda (default cpu)")
+    p.add_argument(
+        "--no-recentre",
+        dest="recentre",
+        action="store_false",
+        help="gea, gradient: keep the method's own centres (default: move members to the midrange of their tasks "
+        "and swap stranded ones while coverage rises; gea's members then need not be tasks)",
+    )
     p.add_argument("--out", type=Path, metavar="DIR", help=f"write DIR/{MANIFEST_NAME} and DIR/{PLOT_NAME}")
     p.add_argument("--force", action="store_true", help="overwrite a committee whose members already have checkpoints")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -208,9 +215,18 @@ def _cover(args: argparse.Namespace, tasks: TaskSet, budget: Budget, progress: b
     if args.k is None and args.epsilon is None:
         raise UsageError("give --k, --epsilon or both")
     if args.k is None:
-        return smallest_k(tasks.params, args.epsilon, args.target, args.method, args.norm, args.seed, budget=budget)[1]
+        return smallest_k(
+            tasks.params,
+            args.epsilon,
+            args.target,
+            args.method,
+            args.norm,
+            args.seed,
+            budget=budget,
+            recentre=args.recentre,
+        )[1]
     if args.epsilon is None:
-        return smallest_epsilon(tasks.params, args.k, args.method, args.norm, args.seed, budget)[1]
+        return smallest_epsilon(tasks.params, args.k, args.method, args.norm, args.seed, budget, args.recentre)[1]
     return build_cover(
         tasks.params,
         args.k,
@@ -222,6 +238,7 @@ def _cover(args: argparse.Namespace, tasks: TaskSet, budget: Budget, progress: b
         progress,
         args.candidates,
         args.device,
+        args.recentre,
     )
 
 

@@ -26,7 +26,8 @@ TINY = Budget(max_memory=1 << 20)  # chunks of 256 KiB
 def dense_greedy(covers: np.ndarray, k: int) -> list[int]:
     """The greedy as it was before it went lazy: one full score vector per pick."""
     n = covers.shape[0]
-    total, uncovered, picks = covers.sum(axis=0).astype(np.float64), np.ones(n), []
+    total, uncovered = covers.sum(axis=0).astype(np.float64), np.ones(n)
+    picks: list[int] = []
     for _ in range(k):
         score = (uncovered @ covers).astype(np.float64) * (n + 1) + total
         score[picks] = -1.0
@@ -90,11 +91,11 @@ def test_every_method_gives_the_same_cover_under_a_tiny_budget(instances: dict) 
 
 def test_gea_streams_with_stochastic_greedy_when_the_matrix_does_not_fit() -> None:
     params = np.random.default_rng(0).uniform(0, 1, (1500, 2))  # 1500 x 1500 booleans: over 1 MiB
-    exact = gea_cover(params, 6, 0.1, refine=False)
-    streamed = gea_cover(params, 6, 0.1, budget=TINY)
+    exact = gea_cover(params, 6, 0.1, refine=False, recentre=False)
+    streamed = gea_cover(params, 6, 0.1, budget=TINY, recentre=False)
     assert streamed.k == 6 and len({tuple(r) for r in streamed.representatives}) == 6
     assert streamed.coverage >= (1 - 1 / math.e - 0.01) * exact.coverage
-    sampled = gea_cover(params, 6, 0.1, candidates=100, seed=3)
+    sampled = gea_cover(params, 6, 0.1, candidates=100, seed=3, recentre=False)
     assert {tuple(r) for r in sampled.representatives} <= {tuple(p) for p in params}
 
 

@@ -30,8 +30,10 @@ def test_smallest_epsilon_on_a_known_line() -> None:
     params = np.array([[0.0], [1.0], [2.0], [3.0]])
     eps, cover = smallest_epsilon(params, 2, "gia")  # centres 0.5 and 2.5
     assert eps == pytest.approx(0.5) and cover.coverage == 1.0
-    eps_gea, _ = smallest_epsilon(params, 2, "gea")  # task-centred balls need the full gap
+    eps_gea, _ = smallest_epsilon(params, 2, "gea", recentre=False)  # task-centred balls need the full gap
     assert eps_gea == pytest.approx(1.0)
+    eps_gea, _ = smallest_epsilon(params, 2, "gea")  # recentred members move to the gaps' middles, as GIA's
+    assert eps_gea == pytest.approx(0.5)
 
 
 @pytest.mark.parametrize("method", ["gia", "gea"])

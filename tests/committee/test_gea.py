@@ -52,10 +52,12 @@ def test_gea_reaches_one_minus_one_over_e_of_the_best_task_centred_cover(seed: i
     params, k, eps = rng.uniform(0, 1, (10, 2)), 3, 0.2
     covers = np.all(np.abs(params[:, None] - params[None]) <= eps, axis=2)
     best = max(covers[:, list(c)].any(axis=1).sum() for c in itertools.combinations(range(10), k))
-    plain = gea_cover(params, k, eps, refine=False)
+    plain = gea_cover(params, k, eps, refine=False, recentre=False)
     assert plain.covered >= (1 - 1 / math.e) * best
-    assert plain.covered <= gea_cover(params, k, eps).covered <= best
-    assert {tuple(r) for r in gea_cover(params, k, eps).representatives} <= {tuple(p) for p in params}
+    refined = gea_cover(params, k, eps, recentre=False)
+    assert plain.covered <= refined.covered <= best
+    assert {tuple(r) for r in refined.representatives} <= {tuple(p) for p in params}
+    assert gea_cover(params, k, eps).covered >= refined.covered  # the recentre polish (free centres) never loses
 
 
 def test_gea_from_returns_picks_epsilon_optimal_policies() -> None:

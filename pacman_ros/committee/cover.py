@@ -98,6 +98,7 @@ def _blocks(n: int, m: int, pair_bytes: float, budget: Budget) -> Iterator[tuple
 
 PRUNE_HEAD = 8  # L-inf: coordinates tested on every pair before only the surviving pairs see the rest
 PRUNE_STEP = 32  # coordinates per later pass over the survivors
+GROUP_LEAF = 128  # L-inf, d > PRUNE_HEAD: columns per bounding box whose pairs are settled all at once
 
 
 def within_blocks(
@@ -113,7 +114,9 @@ def within_blocks(
     The same booleans as ``pairwise_distance(a, b) <= epsilon``, computed in chunks sized by ``budget``
     without ever holding n x m distances. Under L-inf a pair is dropped as soon as one coordinate
     differs by more than epsilon (the maximum is exact, so nothing changes but the work): in high d
-    most pairs go after the first ``PRUNE_HEAD`` coordinates.
+    most pairs go after the first ``PRUNE_HEAD`` coordinates. In high d with many columns, the columns
+    are also grouped into tight bounding boxes (``_box_groups``): a box inside a row's ball, or apart
+    from it in one coordinate, settles all its pairs at once, so dense clusters cost one test per box.
     """
     norm = check_norm(norm)
     eps = check_epsilon(epsilon)
@@ -121,13 +124,25 @@ def within_blocks(
     a = as_points(a, "a")
     b = as_points(b, "b", dim=a.shape[1])
     d = a.shape[1]
+    grouped = norm == "linf" and d > PRUNE_HEAD and b.shape[0] >= 4 * GROUP_LEAF
+    if grouped:
+        perm, cuts = _box_groups(b)
+        b = b[perm]
+        g_lo, g_hi = (np.ascontiguousarray(f.reduceat(b, cuts[:-1], axis=0).T) for f in (np.minimum, np.maximum))
     pair_bytes = 8.0 * (min(d, max(PRUNE_HEAD, PRUNE_STEP)) if norm == "linf" else d) + 16.0
     a_head, b_head = (np.ascontiguousarray(x[:, :PRUNE_HEAD].T) for x in (a, b))
     with tqdm(
         total=a.shape[0], desc="coverage", unit="task", disable=not progress, leave=False, file=sys.stderr
     ) as bar:
-        for rows, cols in _blocks(a.shape[0], b.shape[0], pair_bytes, budget):
+        if grouped:
+            row_bytes = b.shape[0] * 2.0 + 40.0 * (cuts.size - 1)  # the block, its unpermuted copy, box tests
+            blocks: Iterator[tuple[slice, list[slice]]] = ((rows, []) for rows in budget.rows(a.shape[0], row_bytes))
+        else:
+            blocks = _blocks(a.shape[0], b.shape[0], pair_bytes, budget)
+        for rows, cols in blocks:
             out = np.empty((rows.stop - rows.start, b.shape[0]), dtype=bool)
+            if grouped:
+                out[:, perm] = _linf_within_boxes(a[rows], b, a_head[:, rows], b_head, g_lo, g_hi, cuts, eps)
             for col in cols:
                 out[:, col] = (
                     _linf_within(a[rows], b[col], a_head[:, rows], b_head[:, col], eps)
@@ -137,6 +152,57 @@ def within_blocks(
             budget.check_time("counting coverage")
             bar.update(rows.stop - rows.start)
             yield rows, out
+
+
+def _box_groups(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A kd-tree order of ``b``'s rows and its leaves' boundaries: median splits on the widest coordinate.
+
+    Leaves hold at most ``GROUP_LEAF`` rows, close together in every coordinate where the points cluster.
+    """
+    order = np.arange(b.shape[0])
+    leaves, stack = [], [(0, b.shape[0])]
+    while stack:
+        start, stop = stack.pop()
+        if stop - start <= GROUP_LEAF:
+            leaves.append(start)
+            continue
+        pts = b[order[start:stop]]
+        t = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
+        half = (stop - start) // 2
+        order[start:stop] = order[start:stop][np.argpartition(pts[:, t], half)]
+        stack += [(start + half, stop), (start, start + half)]
+    return order, np.array(sorted(leaves) + [b.shape[0]])
+
+
+def _linf_within_boxes(
+    a: np.ndarray,
+    b: np.ndarray,
+    a_head: np.ndarray,
+    b_head: np.ndarray,
+    g_lo: np.ndarray,
+    g_hi: np.ndarray,
+    cuts: np.ndarray,
+    eps: float,
+) -> np.ndarray:
+    """``_linf_within`` of ``a`` against ``b`` whose rows come in boxes [cuts[g], cuts[g + 1]) spanning g_lo..g_hi.
+
+    Rounding is monotone, so when |a_t - g| <= eps at both box edges g in every coordinate t, it holds for
+    every point of the box, and when a_t is more than eps past one edge, for none: those (row, box) pairs
+    are exact without looking at the points. Only the rest go through ``_linf_within``.
+    """
+    near = np.full((a.shape[0], cuts.size - 1), -np.inf)  # max over t of the farther edge's gap
+    gap = np.full_like(near, np.inf)  # min over t of the signed gap to the nearer edge (< -eps: apart)
+    for t in range(a.shape[1]):
+        above, below = g_hi[t] - a[:, t : t + 1], a[:, t : t + 1] - g_lo[t]
+        np.maximum(near, np.maximum(above, below), out=near)
+        np.minimum(gap, np.minimum(above, below), out=gap)
+    inside = near <= eps
+    out = np.repeat(inside, np.diff(cuts), axis=1)
+    unsure = ~inside & (gap >= -eps)
+    for g in np.flatnonzero(unsure.any(axis=0)):
+        rows, cols = np.flatnonzero(unsure[:, g]), slice(cuts[g], cuts[g + 1])
+        out[rows, cols] = _linf_within(a[rows], b[cols], a_head[:, rows], b_head[:, cols], eps)
+    return out
 
 
 def _linf_within(a: np.ndarray, b: np.ndarray, a_head: np.ndarray, b_head: np.ndarray, eps: float) -> np.ndarray:

@@ -15,7 +15,7 @@ import pytest
 
 from pacman_ros.committee import build_cover
 from pacman_ros.committee.budget import Budget, BudgetError, parse_size
-from pacman_ros.committee.cover import evaluate_cover, pairwise_distance, within
+from pacman_ros.committee.cover import GROUP_LEAF, _box_groups, evaluate_cover, pairwise_distance, within
 from pacman_ros.committee.gea import gea_cover, greedy_max_coverage, lazy_greedy, refine_picks
 from pacman_ros.committee.gradient import GradientConfig, gradient_cover
 from pacman_ros.tools.cluster import main
@@ -66,6 +66,22 @@ def test_chunked_coverage_equals_the_dense_formula(n: int, m: int, d: int, norm:
     small, default = evaluate_cover(a, b[:7], eps, norm, TINY), evaluate_cover(a, b[:7], eps, norm)  # type: ignore[arg-type]
     assert small.memberships == default.memberships and small.uncovered == default.uncovered
     assert small.memberships == [np.flatnonzero(dense[:, j] <= eps).tolist() for j in range(7)]
+
+
+@pytest.mark.parametrize(("d", "spread"), [(12, 0.2), (60, 0.3), (300, 0.25), (20, 3.0)])
+def test_box_certificates_give_the_dense_booleans(d: int, spread: float) -> None:
+    """Many columns in d > 8: whole boxes of columns are settled inside or apart; results stay the dense ones."""
+    rng = np.random.default_rng(d)
+    widths = rng.uniform(0.3, 1.0, 6) * spread
+    label = rng.integers(0, 6, 900)
+    b = rng.normal(size=(6, d))[label] * 2 + rng.uniform(-1, 1, (900, d)) * widths[label, None]
+    a = np.concatenate([b[:40], rng.normal(size=(20, d)) * 2])
+    dense = np.abs(a[:, None, :] - b[None, :, :]).max(axis=2)
+    for eps in (float(np.quantile(dense, 0.2)), 0.6, float(dense[3, 7])):  # the last: a pair exactly at eps
+        np.testing.assert_array_equal(within(a, b, eps), dense <= eps)
+        np.testing.assert_array_equal(within(a, b, eps, budget=TINY), dense <= eps)
+    order, cuts = _box_groups(b)
+    assert sorted(order.tolist()) == list(range(900)) and np.diff(cuts).max() <= GROUP_LEAF
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -5,7 +5,7 @@ KMeans++ baseline (scikit-learn) runs the same way on the same instance. The mac
 repeat a row before trusting a small time difference.
 
     .venv/bin/python bench/bench_committee.py                 # every instance
-    .venv/bin/python bench/bench_committee.py --only gea_2d_100k --only gradient_384d_100k
+    .venv/bin/python bench/bench_committee.py --only d2_100k --only d384_100k
 """
 
 from __future__ import annotations
@@ -63,14 +63,18 @@ def _clusters(n: int, d: int) -> Callable[[], np.ndarray]:
     return make
 
 
-# "-greedy" variants are the plain greedy without the local search, i.e. the (1 - 1/e) algorithm alone;
-# "gea-1024" samples 1,024 candidates (the default takes 2,048 once all n do not fit the budget);
-# "gradient-1200" stops the minibatch run after 1,200 steps (the default allows 10,000).
+# "-greedy" variants are the plain greedy without the local search or the recentre polish, i.e. the (1 - 1/e)
+# algorithm alone; "gea-1024" samples 1,024 candidates (the default takes 2,048 once all n do not fit the budget);
+# "gradient-1200" stops the minibatch run after 1,200 steps (the default allows 10,000); "-plain": no recentre.
 VARIANTS: dict[str, Callable[[np.ndarray, int, float], Cover]] = {
     "gia-greedy": lambda p, k, e: gia_cover(p, k, e, refine=False),
-    "gea-greedy": lambda p, k, e: gea_cover(p, k, e, refine=False),
+    "gea-greedy": lambda p, k, e: gea_cover(p, k, e, refine=False, recentre=False),
     "gea-1024": lambda p, k, e: gea_cover(p, k, e, candidates=1024),
+    "gea-1024-plain": lambda p, k, e: gea_cover(p, k, e, candidates=1024, recentre=False),
     "gradient-1200": lambda p, k, e: gradient_cover(p, k, e, config=GradientConfig(max_iters=1200, eval_every=200)),
+    "gradient-1200-plain": lambda p, k, e: gradient_cover(
+        p, k, e, config=GradientConfig(max_iters=1200, eval_every=200, recentre=False)
+    ),
 }
 
 INSTANCES = [
@@ -79,7 +83,13 @@ INSTANCES = [
     Instance("gradient_3072d", _phi3_train, 3, 0.8, ("gradient", "gea")),
     Instance("d1_100k", _uniform(100_000, 1, 3.0), 8, 0.1, ("gia", "gea")),
     Instance("d2_100k", _uniform(100_000, 2), 8, 0.05, ("gia", "gea")),
-    Instance("d384_100k", _clusters(100_000, 384), 8, 0.6, ("gea-1024", "gradient-1200")),
+    Instance(
+        "d384_100k",
+        _clusters(100_000, 384),
+        8,
+        0.6,
+        ("gea-1024", "gea-1024-plain", "gradient-1200", "gradient-1200-plain"),
+    ),
     Instance("d2_1m", _uniform(1_000_000, 2), 8, 0.05, ("gea-1024",)),
 ]
 
@@ -127,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(one(*args.one)))
         return 0
     print(
-        f"{'instance':<15} {'n x d':>11} {'K':>2} {'eps':>5}  {'method':<10} {'coverage':>8} {'seconds':>8} "
+        f"{'instance':<15} {'n x d':>11} {'K':>2} {'eps':>5}  {'method':<19} {'coverage':>8} {'seconds':>8} "
         f"{'peak MiB':>8}  {'kmeans cov':>10} {'kmeans s':>8} {'kmeans MiB':>10}"
     )
     for inst in INSTANCES:
@@ -138,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
             row = child(inst.name, method)
             cov = f"{row['coverage']:>8.3f}" if isinstance(row["coverage"], float) else f"{'refused':>8}"
             print(
-                f"{inst.name:<15} {row['n']}x{row['d']:<5} {inst.k:>2} {inst.epsilon:>5g}  {method:<10} {cov} "
+                f"{inst.name:<15} {row['n']}x{row['d']:<5} {inst.k:>2} {inst.epsilon:>5g}  {method:<19} {cov} "
                 f"{row['seconds']:>8.2f} {row['peak_mib']:>8.0f}  {base['coverage']:>10.3f} {base['seconds']:>8.2f} "
                 f"{base['peak_mib']:>10.0f}"
             )

@@ -5,9 +5,9 @@ is not empty exactly when S spreads over at most 2 epsilon in every coordinate, 
 coordinate-wise midrange (max + min) / 2. Two moves follow, and neither can lower coverage:
 
 - **Grow.** A member's tasks all lie within epsilon of it, so the midrange of its tasks covers every
-  one of them again, with the widest margin, and may reach tasks just outside. Repeated while the
-  member's set grows (in high d a centre a little off a cluster's middle misses most of the cluster;
-  a few moves bring it to the middle).
+  one of them again, with the widest margin, and may reach tasks just outside. Taken while that adds
+  tasks no other member covers (in high d a centre a little off a cluster's middle misses most of
+  the cluster; a few moves bring it to the middle).
 - **Swap.** The member with the fewest tasks of its own (covered by no other member; an idle member
   has none) is replaced by a better free centre for the tasks the others miss, when that covers
   strictly more of them. Candidates: a seeded sample of the missed tasks, each also lifted to the
@@ -16,8 +16,8 @@ coordinate-wise midrange (max + min) / 2. Two moves follow, and neither can lowe
 
 This is what GIA does for its picks (the centre of the box intersection), applied to covers whose
 members started at a task (GEA) or where a gradient run left them. Representatives then need not
-be tasks: the manifest and the selector take any parameter vector. A member moves only when it
-gains tasks, so a cover nothing can improve comes back unchanged.
+be tasks: the manifest and the selector take any parameter vector. A member moves only when the
+cover gains tasks, so a cover nothing can improve (a full one, say) comes back unchanged.
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ def recentre_members(
 ) -> np.ndarray:
     """``representatives`` (K, d) grown and swapped as above while they gain tasks of ``params`` (n, d).
 
-    Coverage never falls, and every member that moves covers a strict superset of its tasks (grow)
-    or the cover gains tasks (swap). Returned unchanged under ``norm`` "l2", where the midrange of a
+    Every move raises coverage: a grown member covers a strict superset of its tasks, a swapped one
+    more of what the others miss. Returned unchanged under ``norm`` "l2", where the midrange of a
     member's tasks need not cover them.
     """
     params = as_points(params)
@@ -57,7 +57,7 @@ def recentre_members(
     rng = np.random.default_rng(seed)
     inside = within(params, reps, eps, norm, budget)
     for k in range(reps.shape[0]):
-        reps[k], inside[:, k] = _grow(params, reps[k], inside[:, k], eps, budget)
+        reps[k], inside[:, k] = _grow(params, reps[k], inside, k, eps, budget)
     for _ in range(MAX_MOVES):
         shared = inside.sum(axis=1)
         own = np.count_nonzero(inside & (shared == 1)[:, None], axis=0)
@@ -70,7 +70,7 @@ def recentre_members(
             break
         reps[k] = centre
         inside[:, k] = within(params, centre[None], eps, norm, budget)[:, 0]
-        reps[k], inside[:, k] = _grow(params, reps[k], inside[:, k], eps, budget)
+        reps[k], inside[:, k] = _grow(params, reps[k], inside, k, eps, budget)
         budget.check_time("recentring the cover")
     return reps
 
@@ -81,16 +81,18 @@ def _midrange(points: np.ndarray) -> np.ndarray:
 
 
 def _grow(
-    params: np.ndarray, centre: np.ndarray, mask: np.ndarray, eps: float, budget: Budget
+    params: np.ndarray, centre: np.ndarray, inside: np.ndarray, k: int, eps: float, budget: Budget
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Move ``centre`` to the midrange of its tasks (``mask``) while that covers a strict superset of them."""
+    """Member ``k`` (at ``centre``, covering ``inside[:, k]``) moved to its tasks' midrange while the cover gains."""
+    mask = inside[:, k].copy()
+    fresh = (inside.sum(axis=1) - mask) == 0  # tasks no other member covers
     for _ in range(MAX_MOVES):
         if not mask.any():
             break
         moved = _midrange(params[mask])
         now = within(params, moved[None], eps, "linf", budget)[:, 0]
         # A move could lose a task only by rounding, on a spread of exactly 2 epsilon: then it is not taken.
-        if (mask & ~now).any() or np.count_nonzero(now) <= np.count_nonzero(mask):
+        if (mask & ~now).any() or np.count_nonzero(now & fresh) <= np.count_nonzero(mask & fresh):
             break
         centre, mask = moved, now
     return centre, mask

@@ -50,6 +50,10 @@ def test_a_cover_nothing_improves_comes_back_unchanged() -> None:
     params = np.array([[0.0], [0.1], [3.0], [3.2]])
     reps = np.array([[0.05], [3.1]])  # full coverage already
     np.testing.assert_array_equal(recentre_members(params, reps, 0.5), reps)
+    # Member 0's midrange (0.4) would also reach 0.6, but member 1 covers it already: no gain, no move.
+    full = np.array([[0.0], [0.6]])
+    np.testing.assert_array_equal(recentre_members(np.array([[0.4], [0.6]]), full, 0.5), full)
+    np.testing.assert_array_equal(recentre_members(np.array([[0.4], [0.6]]), full[:1], 0.5), [[0.4]])  # alone: grows
     far = np.array([[10.0]])
     np.testing.assert_array_equal(recentre_members(params[:1], far, 0.5, "l2"), far)  # L2: not polished
 

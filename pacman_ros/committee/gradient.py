@@ -29,6 +29,7 @@ from pacman_ros.committee.cover import (
     within,
 )
 from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.recentre import recentre_members
 
 if TYPE_CHECKING:
     import torch
@@ -49,6 +50,7 @@ class GradientConfig:
     eval_every: int = 100  # minibatch: iterations between two hard-coverage checks on the full set
     patience: int = 5  # minibatch: stop after this many checks without a better full-set coverage
     device: str = "cpu"  # torch device of the optimisation ("cuda" on a GPU machine)
+    recentre: bool = True  # polish the best centres with recentre_members (L-inf; never lowers coverage)
 
 
 def gradient_cover(
@@ -68,6 +70,8 @@ def gradient_cover(
     elementwise, so batching changes nothing for any one of them); a restart stops by the official
     rule, and everything stops as soon as one restart covers every task, since nothing can do better.
     With more than ``config.batch_size`` tasks each step sees a random minibatch instead (``_minibatch``).
+    Unless ``config.recentre`` is off, the best centres are then polished by ``recentre_members`` (L-inf):
+    stranded members move to the tasks the others miss, and coverage never falls.
     """
     import torch  # lazily: reading a manifest (every node) must not load torch
 
@@ -92,6 +96,8 @@ def gradient_cover(
             best = _optimise(torch.from_numpy(params), torch.from_numpy(starts), eps, norm, cfg)
     finally:
         torch.set_num_threads(previous_threads)
+    if cfg.recentre:
+        best = recentre_members(params, best, eps, norm, seed, budget)
     return evaluate_cover(params, best, eps, norm, budget)
 
 
@@ -109,7 +115,8 @@ def _distances(centres: torch.Tensor, theta: torch.Tensor, norm: Norm) -> torch.
         return torch.linalg.vector_norm(diff, dim=-1)
     r, k, d = centres.shape
     with torch.no_grad():
-        coord = diff.abs_().argmax(dim=-1)  # (R, n, K); diff is no longer needed after this
+        # max(dim).indices: the first arg-max, as argmax gives, at under half its cost (torch 2.13, CPU)
+        coord = diff.abs_().max(dim=-1).indices  # (R, n, K); diff is no longer needed after this
     dev = centres.device
     offsets = (torch.arange(r, device=dev)[:, None, None] * k + torch.arange(k, device=dev)[None, None, :]) * d
     picked = centres.reshape(-1)[coord + offsets]

@@ -15,7 +15,7 @@ import pytest
 
 from pacman_ros.committee import build_cover
 from pacman_ros.committee.budget import Budget, BudgetError, parse_size
-from pacman_ros.committee.cover import evaluate_cover, pairwise_distance, within
+from pacman_ros.committee.cover import GROUP_LEAF, _box_groups, evaluate_cover, pairwise_distance, within
 from pacman_ros.committee.gea import gea_cover, greedy_max_coverage, lazy_greedy, refine_picks
 from pacman_ros.committee.gradient import GradientConfig, gradient_cover
 from pacman_ros.tools.cluster import main
@@ -26,7 +26,8 @@ TINY = Budget(max_memory=1 << 20)  # chunks of 256 KiB
 def dense_greedy(covers: np.ndarray, k: int) -> list[int]:
     """The greedy as it was before it went lazy: one full score vector per pick."""
     n = covers.shape[0]
-    total, uncovered, picks = covers.sum(axis=0).astype(np.float64), np.ones(n), []
+    total, uncovered = covers.sum(axis=0).astype(np.float64), np.ones(n)
+    picks: list[int] = []
     for _ in range(k):
         score = (uncovered @ covers).astype(np.float64) * (n + 1) + total
         score[picks] = -1.0
@@ -67,6 +68,22 @@ def test_chunked_coverage_equals_the_dense_formula(n: int, m: int, d: int, norm:
     assert small.memberships == [np.flatnonzero(dense[:, j] <= eps).tolist() for j in range(7)]
 
 
+@pytest.mark.parametrize(("d", "spread"), [(12, 0.2), (60, 0.3), (300, 0.25), (20, 3.0)])
+def test_box_certificates_give_the_dense_booleans(d: int, spread: float) -> None:
+    """Many columns in d > 8: whole boxes of columns are settled inside or apart; results stay the dense ones."""
+    rng = np.random.default_rng(d)
+    widths = rng.uniform(0.3, 1.0, 6) * spread
+    label = rng.integers(0, 6, 900)
+    b = rng.normal(size=(6, d))[label] * 2 + rng.uniform(-1, 1, (900, d)) * widths[label, None]
+    a = np.concatenate([b[:40], rng.normal(size=(20, d)) * 2])
+    dense = np.abs(a[:, None, :] - b[None, :, :]).max(axis=2)
+    for eps in (float(np.quantile(dense, 0.2)), 0.6, float(dense[3, 7])):  # the last: a pair exactly at eps
+        np.testing.assert_array_equal(within(a, b, eps), dense <= eps)
+        np.testing.assert_array_equal(within(a, b, eps, budget=TINY), dense <= eps)
+    order, cuts = _box_groups(b)
+    assert sorted(order.tolist()) == list(range(900)) and np.diff(cuts).max() <= GROUP_LEAF
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_lazy_greedy_and_lazy_refine_make_the_dense_picks(seed: int) -> None:
     rng = np.random.default_rng(seed)
@@ -90,11 +107,11 @@ def test_every_method_gives_the_same_cover_under_a_tiny_budget(instances: dict) 
 
 def test_gea_streams_with_stochastic_greedy_when_the_matrix_does_not_fit() -> None:
     params = np.random.default_rng(0).uniform(0, 1, (1500, 2))  # 1500 x 1500 booleans: over 1 MiB
-    exact = gea_cover(params, 6, 0.1, refine=False)
-    streamed = gea_cover(params, 6, 0.1, budget=TINY)
+    exact = gea_cover(params, 6, 0.1, refine=False, recentre=False)
+    streamed = gea_cover(params, 6, 0.1, budget=TINY, recentre=False)
     assert streamed.k == 6 and len({tuple(r) for r in streamed.representatives}) == 6
     assert streamed.coverage >= (1 - 1 / math.e - 0.01) * exact.coverage
-    sampled = gea_cover(params, 6, 0.1, candidates=100, seed=3)
+    sampled = gea_cover(params, 6, 0.1, candidates=100, seed=3, recentre=False)
     assert {tuple(r) for r in sampled.representatives} <= {tuple(p) for p in params}
 
 

@@ -184,4 +184,16 @@ def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: b
             bar.close()
     if failed:
         raise ExperimentError("trial(s) failed (rerun to resume them):\n  " + "\n  ".join(failed))
-    return [r for t in trials if (r := read_result(out, t)) is not None]
+    return finished_trials(spec, out)[0]
+
+
+def finished_trials(spec: ExperimentSpec, out: Path) -> tuple[list[dict[str, Any]], list[str]]:
+    """The results of the spec's finished trials in ``out``, and the names of those not finished."""
+    results, missing = [], []
+    for t in trials_of(spec):
+        result = read_result(out, t)
+        if result is None:
+            missing.append(t.name)
+        else:
+            results.append(result)
+    return results, missing

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -70,13 +71,17 @@ def summarize_experiment(results: list[dict[str, Any]]) -> dict[str, dict[str, d
     return summary
 
 
-def write_report(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> list[Path]:
-    """results.json, results.md and the plots; returns the files written."""
+def write_report(
+    spec: ExperimentSpec, out: Path, results: list[dict[str, Any]], missing: Sequence[str] = ()
+) -> list[Path]:
+    """results.json, results.md and the plots of the finished trials; ``missing`` names the unfinished ones.
+    Returns the files written."""
     summary = summarize_experiment(results)
-    doc = {"spec": spec.to_doc(), "summary": summary, "trials": results}
+    doc = {"spec": spec.to_doc(), "summary": summary, "trials": results, "missing": list(missing)}
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
-    atomic_write(out / "results.md", _markdown(spec, summary).encode())
-    return [out / "results.json", out / "results.md", *_plots(spec, out, results)]
+    atomic_write(out / "results.md", _markdown(spec, summary, missing).encode())
+    plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
+    return [out / "results.json", out / "results.md", *plots]
 
 
 def _fmt(cell: dict[str, Any] | None) -> str:
@@ -86,7 +91,7 @@ def _fmt(cell: dict[str, Any] | None) -> str:
     return f"{cell['mean']:.1f}{ci} (n={cell['n']})"
 
 
-def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]]) -> str:
+def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]], missing: Sequence[str]) -> str:
     names = sorted({n for arm in summary.values() for n in arm}, key=lambda n: (n.split(".")[0], n))
     lines = [
         f"# {spec.family}: {', '.join(a.name for a in spec.arms)}",
@@ -103,6 +108,8 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
     ]
     for arm, cells in summary.items():
         lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n)) for n in names) + " |")
+    if missing:
+        lines += ["", f"Not finished yet ({len(missing)}): {', '.join(missing)}. The same command runs them."]
     return "\n".join(lines) + "\n"
 
 

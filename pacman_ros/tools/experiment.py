@@ -6,9 +6,10 @@
 Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
 --address (or RAY_ADDRESS) a local Ray starts on this machine's cores; with one, the run joins that
-cluster. Run again on the same --out to skip finished trials and resume unfinished ones.
+cluster. Run again on the same --out to skip finished trials and resume unfinished ones; --report writes
+results and plots from the trials finished so far, without running any (while a run goes on, too).
 Exit codes: 0 done, 1 trials failed (rerun to resume them), 2 a bad spec or arguments, a directory of
-another spec, or a Ray cluster that does not answer (nothing changed).
+another spec, or a Ray cluster that does not answer (nothing changed), 130 Ctrl-C (trials saved first).
 """
 
 from __future__ import annotations
@@ -18,7 +19,14 @@ import json
 import sys
 from pathlib import Path
 
-from pacman_ros.rl.experiment import ExperimentError, ExperimentInterrupted, prepare_directory, run_trials, start_ray
+from pacman_ros.rl.experiment import (
+    ExperimentError,
+    ExperimentInterrupted,
+    finished_trials,
+    prepare_directory,
+    run_trials,
+    start_ray,
+)
 from pacman_ros.rl.experiment_report import write_report
 from pacman_ros.rl.experiment_spec import SpecError, load_spec
 from pacman_ros.tools.train import positive_int
@@ -38,6 +46,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="cpu", help="cpu or cuda: with cuda every trial asks Ray for a GPU")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object (no progress bar)")
+    p.add_argument(
+        "--report",
+        action="store_true",
+        help="only write results and plots from the trials finished so far (no Ray; names the missing ones)",
+    )
     return p
 
 
@@ -53,19 +66,25 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     try:
         prepare_directory(spec, out, write=False)  # a directory of another spec: refused before Ray starts
-        start_ray(args.address, args.num_cpus)
+        if args.report and not out.is_dir():
+            raise ExperimentError(f"{out}: no such experiment directory")
+        if not args.report:
+            start_ray(args.address, args.num_cpus)
     except ExperimentError as err:
         p.exit(2, f"pacman-experiment: error: {err}\n")
-    try:
-        prepare_directory(spec, out)
-        results = run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
-    except ExperimentInterrupted as err:
-        p.exit(130, f"pacman-experiment: {err}\n")
-    except ExperimentError as err:
-        p.exit(1, f"pacman-experiment: error: {err}\n")
-    files = write_report(spec, out, results)
+    if not args.report:
+        try:
+            prepare_directory(spec, out)
+            run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
+        except ExperimentInterrupted as err:
+            p.exit(130, f"pacman-experiment: {err}\n")
+        except ExperimentError as err:
+            p.exit(1, f"pacman-experiment: error: {err}\n")
+    results, missing = finished_trials(spec, out)
+    files = write_report(spec, out, results, missing)
     if args.json:
-        print(json.dumps({"directory": str(out), "trials": len(results), "files": [str(f) for f in files]}))
+        summary = {"directory": str(out), "trials": len(results), "missing": missing}
+        print(json.dumps(summary | {"files": [str(f) for f in files]}))
     else:
         print((out / "results.md").read_text())
         print("written: " + ", ".join(str(f) for f in files))

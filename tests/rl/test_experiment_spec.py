@@ -65,3 +65,20 @@ def test_a_spec_may_add_arms_and_seeds_but_not_change_them(tmp_path: Path) -> No
     for change in ({"seeds": SMOKE["seeds"][:1]}, {"steps": 2 * SMOKE["steps"]}):
         with pytest.raises(ExperimentError, match="another spec"):
             prepare_directory(parse_spec(more | change), tmp_path)
+
+
+def test_report_only_aggregates_the_finished_trials_and_names_the_rest(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`pacman-experiment SPEC --out DIR --report` starts no Ray and trains nothing: with no trial finished
+    yet it writes a report that names every trial as missing."""
+    from pacman_ros.tools import experiment as experiment_cli
+
+    spec = parse_spec(SMOKE)
+    prepare_directory(spec, tmp_path)
+    smoke = str(REPO / "experiments" / "smoke.yaml")
+    assert experiment_cli.main([smoke, "--out", str(tmp_path), "--report", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["trials"] == 0 and summary["missing"] == [t.name for t in trials_of(spec)]
+    assert "Not finished yet (6)" in (tmp_path / "results.md").read_text()
+    assert not (tmp_path / "trials").exists()

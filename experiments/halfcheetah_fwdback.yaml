@@ -10,6 +10,10 @@ arms:  # in the order a seed's trials start
   - {name: pacman, method: gia, k: 3, epsilon: 1.0}
   - {name: single, method: single}
   - {name: kmeans, method: kmeans, k: 3, epsilon: 1.0}
+  # equal wall-clock time: the batched K=3 committees trained 300,000 steps in 1/1.75 of the K=1 policy's time
+  # (HalfCheetahVel seed 0, 2026-12-16: 2,396 s against 4,201 s), so they get 1.75x the steps
+  - {name: pacman_wall, method: gia, k: 3, epsilon: 1.0, steps: 525000}
+  - {name: kmeans_wall, method: kmeans, k: 3, epsilon: 1.0, steps: 525000}
 sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}
 save_every: 10000
 cpus_per_trial: 1

@@ -14,20 +14,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 477302612570ef886d72eccc4b143385f8624bfa9685bf8064fc1dcb26763dd4
+  sha256: 9ef2afc430f8f6ae3e36c30c5da7777adda27f4807e9b5a5733f89058623ccc8
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: 18b984e844dae0803d75d5ee3c1bd326707c102e56a0a3fb97471e32b6f3ab70
+  sha256: 3b2ab9e01898e691219afca68c1d749411b79a81ff4433a220bd3de6f16396e9
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: aa50655cd7d0c879c7b24f20ff4f218897c56d172ffce002fd46f36563876d2e
+  sha256: 461fd83337b6d8cebcd6101f9f17b41ea340bb6c84bfdcb19261bf674096c11b
 tasks:
 - task_id: vel_1.911
   split: train

@@ -22,6 +22,7 @@ SCRIPT = r"""
 import json, os, re
 from pathlib import Path
 from pacman_ros.rl.experiment import start_ray
+from tests.support.processes import descendants
 
 start_ray(num_cpus=2)  # before anything imports ray, as pacman-experiment does
 import ray
@@ -29,23 +30,8 @@ import ray
 assert sum(ray.get([ray.remote(lambda x: x * x).remote(i) for i in range(8)])) == 140
 nodes = sorted({n["NodeManagerAddress"] for n in ray.nodes()})
 
-def tree(root):
-    children = {}
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
-    out, todo = set(), [root]
-    while todo:
-        pid = todo.pop()
-        out.add(pid)
-        todo += children.get(pid, [])
-    return out
-
 inodes = set()
-for pid in tree(os.getpid()):
+for pid in descendants(os.getpid()) | {os.getpid()}:
     try:
         for fd in Path(f"/proc/{pid}/fd").iterdir():
             m = re.fullmatch(r"socket:\[(\d+)\]", os.readlink(fd))

@@ -90,23 +90,29 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
 def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
     """SIGINT to pacman-experiment: it cancels the running trials, each saves before it ends, and it exits 130
     saying a rerun resumes them, with no Ray process left behind."""
+    long = tmp_path / "long.yaml"  # trials far longer than the test: Ctrl-C must not wait for one to end
+    long.write_text(yaml.safe_dump(yaml.safe_load(SMOKE.read_text()) | {"steps": 40_000}))
     out = tmp_path / "smoke"
-    run = subprocess.Popen(_command(out), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    command = [*_command(out)]
+    command[command.index(str(SMOKE))] = str(long)
+    run = subprocess.Popen(command, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     trial = out / TRIALS_DIR / VICTIM
     try:
-        while run.poll() is None and not _saved_mid_run(trial, final=200):
+        while run.poll() is None and not _saved_mid_run(trial, final=20_000):
             time.sleep(0.02)
         assert run.poll() is None, "the experiment ended before the first trial saved"
         ray_processes = descendants(run.pid)
         assert ray_processes, "the local Ray runs as children of pacman-experiment"
         run.send_signal(signal.SIGINT)
+        interrupted = time.monotonic()
         _, stderr = run.communicate(timeout=90)
+        assert time.monotonic() - interrupted < 45, "Ctrl-C waited for a trial to end"
     finally:
         run.kill()
     assert run.returncode == 130, stderr[-3000:]
     assert "the same command resumes them" in stderr
     steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
-    assert 0 < steps <= 200 and all(m.checkpoint for m in load_manifest(trial).members)
+    assert 0 < steps < 20_000 and all(m.checkpoint for m in load_manifest(trial).members)
     assert not (trial / "result.json").exists()
     time.sleep(1.0)
     assert not [p for p in ray_processes if Path(f"/proc/{p}").exists()], "Ray processes outlived the experiment"

@@ -13,20 +13,20 @@ members:
   representative: [0.3305555555555557]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.085, vel_0.373]
   checkpoint: members/member_0.safetensors
-  sha256: 9ff93b73f2aae1ed543a8aaa7d45fe49896dbb047f4bd3b30421bce7e7a8df4f
+  sha256: 44bb3863406e57b4907ba444e3051e0ea34efdcb2b075f0c99306ede8f0470cb
 - index: 1
   name: member_1
   representative: [2.691]
   tasks: [vel_2.440, vel_2.738, vel_2.805, vel_2.448, vel_2.572, vel_2.590, vel_2.992, vel_2.943]
   checkpoint: members/member_1.safetensors
-  sha256: 40543ba46349317ba819cb124c3f1bb9abb3241fc5d9977edb7ea934a62f456e
+  sha256: 515c74f149f8a68166cc4f23d7b12946b376568b4d02240962f84f7e0f5d6f7a
 - index: 2
   name: member_2
   representative: [1.8146153846153847]
   tasks: [vel_1.911, vel_1.820, vel_2.188, vel_1.631, vel_2.189, vel_1.624, vel_2.012, vel_1.942, vel_1.846,
     vel_2.057, vel_1.951]
   checkpoint: members/member_2.safetensors
-  sha256: 26cf944e681636cd058a2ed765ba0eb07b76495900cf3ebd2365eb06ef5a9987
+  sha256: 07f2faf874e2ef37617e0ae025bd67add63dc78fde65ee2d53e6707148e80cb6
 tasks:
 - task_id: vel_1.911
   split: train

@@ -144,8 +144,8 @@ def _with_defaults(held: dict[str, Any]) -> dict[str, Any]:
         return held
 
 
-def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> list[dict[str, Any]]:
-    """Every unfinished trial on Ray (Ray must be started); returns all finished trials' results."""
+def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> None:
+    """Every unfinished trial on Ray (Ray must be started); ``finished_trials`` reads what they wrote."""
     import ray
 
     trials = trials_of(spec)
@@ -184,7 +184,6 @@ def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: b
             bar.close()
     if failed:
         raise ExperimentError("trial(s) failed (rerun to resume them):\n  " + "\n  ".join(failed))
-    return finished_trials(spec, out)[0]
 
 
 def finished_trials(spec: ExperimentSpec, out: Path) -> tuple[list[dict[str, Any]], list[str]]:

@@ -16,6 +16,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 TRANSITIONS = ("configure", "activate", "deactivate", "cleanup", "shutdown")
+STATE_RETRY_S = 2.0  # get_state is asked again after this long without an answer
 
 
 class LifecycleError(Exception):
@@ -37,11 +38,18 @@ class LifecycleClient:
         return self.get.wait_for_service(timeout_sec=timeout_s) and self.change.wait_for_service(timeout_sec=timeout_s)
 
     def state(self, timeout_s: float) -> str:
-        """The node's current state label (e.g. "inactive")."""
-        future = self.get.call_async(GetState.Request())
-        if not self.wait(future, timeout_s) or future.result() is None:
-            raise LifecycleError(f"{self.target}/get_state did not answer within {timeout_s:g} s")
-        return str(future.result().current_state.label)
+        """The node's current state label (e.g. "inactive").
+
+        Asked again every ``STATE_RETRY_S`` until ``timeout_s``: right after discovery a server can answer
+        before it has matched the client's response reader, and Fast DDS then drops the answer ("failed to
+        send response (timeout)"). A get_state is safe to repeat; a transition is not, and is asked once."""
+        deadline = time.monotonic() + timeout_s
+        while (left := deadline - time.monotonic()) > 0:
+            future = self.get.call_async(GetState.Request())
+            if self.wait(future, min(STATE_RETRY_S, left)) and future.result() is not None:
+                return str(future.result().current_state.label)
+            self.get.remove_pending_request(future)
+        raise LifecycleError(f"{self.target}/get_state did not answer within {timeout_s:g} s")
 
     def transition(self, label: str, timeout_s: float) -> bool:
         """Ask for one transition; whether the node made it."""

@@ -18,7 +18,6 @@ import rclpy.logging
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
-from pacman_ros.nodes.parent_watch import exit_with_launcher
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 
 EXIT_OK, EXIT_FAILURE, EXIT_CONFIGURATION = 0, 1, 2
@@ -55,7 +54,6 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
     # handler only notes a Ctrl-C that comes before init.
     interrupted: list[int] = []
     signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(signum))
-    exit_with_launcher()  # started by pacman-launch: SIGTERM when it dies, however it dies
     rclpy.init(args=[prog, *argv])
     node: RunnableNode | None = None
     try:

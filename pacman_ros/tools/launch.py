@@ -24,8 +24,9 @@ Ctrl-C or SIGTERM stops every node: SIGINT, then SIGTERM and SIGKILL for a node 
 to be killed or was given up on; 2 for a bad parameter file.
 
 No orphans: every node the launcher starts is told the launcher's pid (``PACMAN_LAUNCHER_PID``) and
-asks the kernel for SIGTERM when its parent dies (nodes/runner.py), so a launcher killed by any signal,
-SIGKILL included, takes its nodes with it. A node started by hand is not affected.
+starts through nodes/parent_watch.py, which asks the kernel for SIGTERM when the launcher dies, before
+the node's own imports; so a launcher killed by any signal, SIGKILL included, even while its nodes
+start, takes them with it. A node started by hand is not affected.
 """
 
 from __future__ import annotations
@@ -45,8 +46,8 @@ from typing import IO, TYPE_CHECKING, Any
 
 import yaml
 
+from pacman_ros.nodes import parent_watch
 from pacman_ros.nodes.names import checked_namespace
-from pacman_ros.nodes.parent_watch import LAUNCHER_PID_VAR
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
 
@@ -75,12 +76,15 @@ class NodeSpec:
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
     managed: bool = False  # a lifecycle node the launcher brings to active
 
-    def command(self, params_file: Path, namespace: str = "") -> list[str]:
-        """``python -m MODULE --ros-args ...``; ``namespace`` (absolute, "" for the root) puts the node under it."""
+    def command(self, params_file: Path, namespace: str = "", watched: bool = False) -> list[str]:
+        """``python -m MODULE --ros-args ...``; ``namespace`` (absolute, "" for the root) puts the node under it;
+        ``watched`` runs MODULE through parent_watch (what the launcher starts: the node dies with it)."""
         remap_ns = ["-r", f"__ns:={namespace}"] if namespace else []
+        watch = [parent_watch.__name__] if watched else []
         return [
             sys.executable,
             "-m",
+            *watch,
             self.module,
             "--ros-args",
             "-r",
@@ -254,7 +258,7 @@ class Launcher:
         self.out_lock = threading.Lock()
         self.signals = 0
         self.namespace = namespace
-        self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{LAUNCHER_PID_VAR: str(os.getpid())})
+        self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{parent_watch.LAUNCHER_PID_VAR: str(os.getpid())})
         apply_ros_defaults(self.env)
         self.manager: LifecycleManager | None = None
 
@@ -265,7 +269,7 @@ class Launcher:
 
     def start(self, child: Child) -> None:
         child.process = subprocess.Popen(
-            child.spec.command(self.params_file, self.namespace),
+            child.spec.command(self.params_file, self.namespace, watched=True),
             env=self.env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
@@ -425,12 +429,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(err))
     except KeyboardInterrupt:  # Ctrl-C before anything started
         return 130
+    if args.dry_run:  # the printed commands run after this process: a namespaced parameter file is kept
+        params_file = (
+            namespaced_params(args.params, namespace, Path(tempfile.mkdtemp(prefix="pacman-launch-")))
+            if namespace
+            else args.params.resolve()
+        )
+        for spec in specs:
+            print(" ".join(spec.command(params_file, namespace)))
+        return 0
     with tempfile.TemporaryDirectory(prefix="pacman-launch-") as scratch:
         params_file = namespaced_params(args.params, namespace, Path(scratch)) if namespace else args.params.resolve()
-        if args.dry_run:
-            for spec in specs:
-                print(" ".join(spec.command(params_file, namespace)))
-            return 0
         return Launcher(
             specs,
             params_file,

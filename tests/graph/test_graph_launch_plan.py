@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -75,3 +76,35 @@ def test_dry_run_prints_the_commands(committee: Path, tmp_path: Path, capsys: py
     assert main([str(params), "--dry-run"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 5 and all("--params-file" in line for line in lines)
+
+
+def test_the_launcher_starts_each_node_through_the_parent_watch(committee: Path, tmp_path: Path) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    command = plan(params)[2].command(params, watched=True)
+    assert command[1:4] == ["-m", "pacman_ros.nodes.parent_watch", "pacman_ros.nodes.policy"]
+
+
+def test_dry_run_only_prints_the_named_nodes_and_refuses_unknown_names(
+    committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    assert main([str(params), "--dry-run", "--only", "pacman_sim,pacman_policy_2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split("__node:=")[1].split()[0] for line in lines] == ["pacman_sim", "pacman_policy_2"]
+    with pytest.raises(SystemExit) as exit_info:
+        main([str(params), "--dry-run", "--only", "pacman_sim,pacman_planner"])
+    assert exit_info.value.code == 2
+    assert "got ['pacman_planner']" in capsys.readouterr().err
+
+
+def test_a_namespaced_dry_run_keeps_the_parameter_file_its_commands_name(
+    committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    assert main([str(params), "--dry-run", "--namespace", "robot1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    files = {Path(line.split("--params-file ")[1].split()[0]) for line in lines}
+    assert len(files) == 1
+    (kept,) = files
+    assert "/robot1/pacman_sim" in yaml.safe_load(kept.read_text())
+    shutil.rmtree(kept.parent)

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from tests.graph.graph_support import REPO, Probe, alive, serving_graph, wait_until, write_params
+from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 EXIT_WITHIN_S = 2.0  # the issue's bar: every node gone this long after its launcher died
 QUIET = "start_new_session=True, stdout=s.DEVNULL, stderr=s.DEVNULL"  # the node holds none of the parent's pipes
@@ -33,6 +33,28 @@ def test_every_node_exits_within_two_seconds_of_a_sigkilled_launcher(
             poll_s=0.01,
         )
         print(f"all 5 nodes gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+
+
+def test_nodes_still_starting_exit_with_a_sigkilled_launcher(tmp_path: Path, committee: Path) -> None:
+    """Killed as soon as it has started its nodes, while they still import rclpy: none may be left behind."""
+    params = write_params(tmp_path / "graph.yaml", committee)
+    graph = Graph(params)
+    try:
+        graph.wait_line(r"started pacman_policy_2 \(pid", 30)
+        os.kill(graph.process.pid, signal.SIGKILL)
+        killed = time.monotonic()
+        pids = graph.pids()
+        assert len(pids) == 5
+        wait_until(
+            lambda: not any(alive(p) for p in pids.values()),
+            EXIT_WITHIN_S,
+            f"every starting node to exit after the launcher was SIGKILLed: still alive "
+            f"{[n for n, p in pids.items() if alive(p)]}",
+            poll_s=0.01,
+        )
+        print(f"all 5 starting nodes gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+    finally:
+        graph.kill()
 
 
 def test_a_node_started_by_hand_outlives_the_process_that_started_it(committee: Path, probe: Probe) -> None:

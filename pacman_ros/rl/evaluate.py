@@ -33,6 +33,7 @@ class Score:
     mean_return: float
     success_rate: float | None  # None for families without a success signal
     episodes: int
+    mean_velocity: float | None = None  # m/s, mean over steps of the velocity the task commands; None without one
 
     def key(self) -> tuple[float, float]:
         """Ordering for 'best member': success rate first where the family has it, then return."""
@@ -65,8 +66,10 @@ class FewShotResult:
 
 def run_episodes(policy: Policy, env, task: Task, episodes: int, seed: int) -> Score:
     """Deterministic episodes of one policy on one task; episode e resets with seed + e."""
+    from pacman_ros.sim.env import TASK_VELOCITY
+
     env.set_task(task)
-    returns, successes = [], []
+    returns, successes, velocities = [], [], []
     for e in range(episodes):
         obs, _ = env.reset(seed=seed + e)
         total, success, done = 0.0, False, False
@@ -74,11 +77,13 @@ def run_episodes(policy: Policy, env, task: Task, episodes: int, seed: int) -> S
             obs, reward, terminated, truncated, info = env.step(policy.act(obs, task.params))
             total += float(reward)
             success |= bool(info["success"])
+            if TASK_VELOCITY in info:
+                velocities.append(float(info[TASK_VELOCITY]))
             done = terminated or truncated
         returns.append(total)
         successes.append(success)
     rate = float(np.mean(successes)) if env.family.has_success else None
-    return Score(float(np.mean(returns)), rate, episodes)
+    return Score(float(np.mean(returns)), rate, episodes, float(np.mean(velocities)) if velocities else None)
 
 
 def select_tasks(family: TaskFamily, split: str, task_ids: Sequence[str] | None) -> list[Task]:
@@ -231,6 +236,8 @@ def summarize(results: list[TaskEvaluation]) -> dict:
         "selector_return_covered": mean([r.selected_score.mean_return for r in covered]),
         "selector_is_oracle": mean([float(r.selected == r.oracle) for r in results]),
     }
+    if results and results[0].selected_score.mean_velocity is not None:
+        out["selector_velocity"] = mean([v for r in results if (v := r.selected_score.mean_velocity) is not None])
     if results and results[0].selected_score.success_rate is not None:
         out["selector_success"] = mean([s for r in results if (s := r.selected_score.success_rate) is not None])
         out["oracle_success"] = mean([s for r in results if (s := r.oracle_score.success_rate) is not None])

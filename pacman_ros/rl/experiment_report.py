@@ -49,7 +49,7 @@ def trial_metrics(result: dict[str, Any]) -> dict[str, float]:
     """One trial's headline numbers (each a mean over tasks): what results.md averages over seeds."""
     out: dict[str, float] = {}
     for split, block in result.get("zero_shot", {}).items():
-        for key in ("selector_return", "oracle_return", "selector_success", "oracle_success"):
+        for key in ("selector_return", "oracle_return", "selector_success", "oracle_success", "selector_velocity"):
             if block["summary"].get(key) is not None:
                 out[f"{split}.{key}"] = block["summary"][key]
     for steps, rows in result.get("few_shot", {}).items():

@@ -3,7 +3,9 @@
 ``TaskEnv`` adds to a raw Gymnasium / Meta-World environment what the deployment needs: the task it
 runs (changeable on the live environment), the family's reward and episode length, seeding of
 everything from one seed, ``info["success"]`` and ``info["task_id"]`` on every step, and the robot's
-joints for sensor_msgs/JointState.
+joints for sensor_msgs/JointState. Families that command a velocity also report what the robot did:
+``info[TASK_VELOCITY]`` (m/s), HalfCheetah's forward velocity, Humanoid's centre-of-mass velocity along
+its commanded direction; evaluation averages it, so a score says how fast, not only how well.
 
 Simulator faults. When the state goes bad (NaN, inf or beyond 1e10 in qpos, qvel or qacc), MuJoCo
 counts a warning and silently resets the model to its initial pose, so the step returns finite numbers
@@ -28,6 +30,8 @@ from gymnasium.spaces import Box
 
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
+
+TASK_VELOCITY = "task_velocity"  # info key: the measured velocity a task commands (m/s), where it commands one
 
 # Joints that JointState can carry: one scalar position each. Free and ball joints (a floating base, a
 # loose object) have 7 or 4 position values and are left out.

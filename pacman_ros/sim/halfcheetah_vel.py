@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 
-from pacman_ros.sim.env import TaskEnv
+from pacman_ros.sim.env import TASK_VELOCITY, TaskEnv
 from pacman_ros.tasks.family import Task
 from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
 
@@ -29,6 +29,7 @@ class HalfCheetahVelEnv(TaskEnv):
     def _task_reward(self, action: np.ndarray, reward: float, info: dict[str, Any]) -> float:
         velocity = float(info["x_velocity"])
         ctrl_cost = self.family.ctrl_cost_weight * float(action @ action)
+        info[TASK_VELOCITY] = velocity
         info["target_velocity"] = self._target
         info["reward_velocity"] = -abs(velocity - self._target)
         info["reward_ctrl"] = -ctrl_cost

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.envs.mujoco.humanoid_v5 import HumanoidEnv
 
-from pacman_ros.sim.env import TaskEnv
+from pacman_ros.sim.env import TASK_VELOCITY, TaskEnv
 from pacman_ros.tasks.family import Task
 from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
 
@@ -26,5 +26,5 @@ class HumanoidDirEnv(TaskEnv):
     def _task_reward(self, action: np.ndarray, reward: float, info: dict[str, Any]) -> float:
         velocity = np.array([info["x_velocity"], info["y_velocity"]], dtype=np.float64)
         along = float(velocity @ self._direction)
-        info["reward_direction"] = along
+        info[TASK_VELOCITY] = along
         return along + float(info["reward_survive"]) + float(info["reward_ctrl"])

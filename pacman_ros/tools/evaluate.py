@@ -135,20 +135,24 @@ def _fmt(score) -> str:
 
 
 def _print_table(results, summary: dict) -> None:
+    velocity = bool(results) and results[0].selected_score.mean_velocity is not None  # the family commands one
     print(
         f"{'task':<24} {'split':<5} {'covered':<7} {'dist':>6}  "
         f"{'selector':>8} {'return':>9}  {'oracle':>6} {'return':>9}"
+        + ("  velocity (selector, m/s)" if velocity else "")
     )
     for r in results:
         print(
             f"{r.task_id:<24} {r.split:<5} {'yes' if r.covered else 'NO':<7} {r.distance:6.3f}  "
             f"{r.selected:>8} {_fmt(r.selected_score)}  {r.oracle:>6} {_fmt(r.oracle_score)}"
+            + (f"  {r.selected_score.mean_velocity:8.3f}" if velocity else "")
         )
     if summary["tasks"]:
         print(
             f"mean return: selector {summary['selector_return']:.1f}, oracle {summary['oracle_return']:.1f}; "
             f"covered {summary['covered']}/{summary['tasks']}; selector picked the oracle's member on "
             f"{summary['selector_is_oracle']:.0%} of tasks"
+            + (f"; selector velocity {summary['selector_velocity']:.2f} m/s" if "selector_velocity" in summary else "")
         )
 
 

@@ -67,6 +67,10 @@ def test_eval_reads_the_committee(committee: Path, capsys: pytest.CaptureFixture
         assert t["oracle_score"]["mean_return"] >= t["selected_score"]["mean_return"]
         assert t["oracle_score"]["mean_return"] == max(t["member_returns"])
         assert t["selected_score"]["success_rate"] is None  # halfcheetah_vel has no success signal
+        assert -5.0 < t["selected_score"]["mean_velocity"] < 15.0  # m/s forward: the velocity the task commands
+    assert doc["summary"]["selector_velocity"] == pytest.approx(
+        sum(t["selected_score"]["mean_velocity"] for t in doc["tasks"]) / 20
+    )
 
 
 def test_few_shot_with_finetuning(committee: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from pacman_ros.sim.env import TaskEnv, make_env
+from pacman_ros.sim.env import TASK_VELOCITY, TaskEnv, make_env
 from pacman_ros.tasks.family import DescriptorError, Task
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import get_family
@@ -73,6 +73,7 @@ def test_halfcheetah_task_switch_is_live_and_episodes_last_200_steps() -> None:
     assert env.unwrapped is inner and env.elapsed_steps == 10
     _, _, _, _, info = env.step(env.action_space.sample())  # no reset needed
     assert info["task_id"] == family.tasks()[1].task_id and info["target_velocity"] == family.tasks()[1].params[0]
+    assert info[TASK_VELOCITY] == info["x_velocity"]
     truncated = False
     while not truncated:
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
@@ -96,6 +97,7 @@ def test_humanoid_reward_is_velocity_along_the_direction_plus_alive_minus_contro
         direction = family.get_task(task_id).params
         along = info["x_velocity"] * direction[0] + info["y_velocity"] * direction[1]
         assert reward == pytest.approx(along + info["reward_survive"] + info["reward_ctrl"], abs=1e-9)
+        assert info[TASK_VELOCITY] == pytest.approx(along, abs=1e-12)  # what evaluation reports per direction
         rewards[task_id] = reward
     alive_minus_ctrl = rewards["dir_000"] + rewards["dir_180"]  # the velocity terms cancel
     assert alive_minus_ctrl / 2 == pytest.approx(info["reward_survive"] + info["reward_ctrl"], abs=1e-9)

@@ -3,6 +3,8 @@ means with 95 % confidence intervals over seeds) and the plots a person looks at
 
     learning_curves.png     return against env steps (all members together) per arm, CI band over seeds
     per_task_<split>.png    the selector's return per task and arm (bars, CI whiskers), the oracle's as dots
+    velocity_<split>.png    the selected member's velocity per task and arm, where the family commands one
+                            (HalfCheetah's forward velocity, Humanoid's velocity along its direction)
     few_shot.png            return against fine-tuning steps on the few-shot tasks: each arm's best member
                             fine-tuned, the single arm's policy fine-tuned, SAC from scratch
 """
@@ -168,26 +170,14 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
     ax.legend()
     written.append(_save(fig, out / "learning_curves.png"))
 
+    shown = [(a, t) for a, t in arms.items() if a != SCRATCH]
     for split in spec.evaluation.splits:
-        shown = [(a, t) for a, t in arms.items() if a != SCRATCH]
-        n_tasks = len(shown[0][1][0]["zero_shot"][split]["tasks"]) if shown else 0
-        fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * n_tasks + 2), 4))
-        width = 0.8 / max(len(shown), 1)
-        for i, (arm, trials) in enumerate(shown):
-            tasks = [row["task_id"] for row in trials[0]["zero_shot"][split]["tasks"]]
-            sel = np.array([[row["selected_score"]["mean_return"] for row in r["zero_shot"][split]["tasks"]]
-                            for r in trials])  # fmt: skip
-            orc = np.array([[row["oracle_score"]["mean_return"] for row in r["zero_shot"][split]["tasks"]]
-                            for r in trials])  # fmt: skip
-            mean, half = _band(sel)
-            pos = np.arange(len(tasks)) + i * width
-            ax.bar(pos, mean, width, yerr=half, label=f"{arm} selector", capsize=2)
-            ax.plot(pos, orc.mean(0), "k.", markersize=4)
-            ax.set_xticks(np.arange(len(tasks)) + 0.4 - width / 2, tasks, rotation=90, fontsize=6)
-        ax.set_ylabel("return (dots: oracle)")
-        ax.set_title(f"{spec.family}: zero-shot per task, {split} split")
-        ax.legend(fontsize=7)
-        written.append(_save(fig, out / f"per_task_{split}.png"))
+        written.append(_per_task(plt, spec, shown, split, "mean_return", out / f"per_task_{split}.png"))
+        scored = [
+            row["selected_score"] for _, trials in shown for r in trials for row in r["zero_shot"][split]["tasks"]
+        ]
+        if any(score.get("mean_velocity") is not None for score in scored):  # trials before it: blank
+            written.append(_per_task(plt, spec, shown, split, "mean_velocity", out / f"velocity_{split}.png"))
 
     if spec.few_shot is not None:
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -211,6 +201,35 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
         ax.legend(fontsize=7)
         written.append(_save(fig, out / "few_shot.png"))
     return written
+
+
+def _per_task(
+    plt: Any, spec: ExperimentSpec, shown: list[tuple[str, list[dict[str, Any]]]], split: str, metric: str, path: Path
+) -> Path:
+    """Bars of the selector's ``metric`` per task and arm (CI whiskers over seeds); the oracle's return as dots."""
+    n_tasks = len(shown[0][1][0]["zero_shot"][split]["tasks"]) if shown else 0
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * n_tasks + 2), 4))
+    width = 0.8 / max(len(shown), 1)
+    for i, (arm, trials) in enumerate(shown):
+        rows = [r["zero_shot"][split]["tasks"] for r in trials]
+        tasks = [row["task_id"] for row in rows[0]]
+        scores = [[row["selected_score"].get(metric) for row in r] for r in rows]
+        mean, half = _band(np.array(scores, dtype=float))  # None (a metric the trial predates) is NaN
+        pos = np.arange(len(tasks)) + i * width
+        ax.bar(pos, mean, width, yerr=half, label=f"{arm} selector", capsize=2)
+        if metric == "mean_return":
+            ax.plot(
+                pos, np.array([[row["oracle_score"][metric] for row in r] for r in rows]).mean(0), "k.", markersize=4
+            )
+        ax.set_xticks(np.arange(len(tasks)) + 0.4 - width / 2, tasks, rotation=90, fontsize=6)
+    if metric == "mean_return":
+        ax.set_ylabel("return (dots: oracle)")
+        ax.set_title(f"{spec.family}: zero-shot per task, {split} split")
+    else:
+        ax.set_ylabel("velocity the task commands (m/s)")
+        ax.set_title(f"{spec.family}: the selected member's velocity per task, {split} split")
+    ax.legend(fontsize=7)
+    return _save(fig, path)
 
 
 def _save(fig: Any, path: Path) -> Path:

@@ -77,7 +77,14 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
             assert len(trial["zero_shot"]["test"]["tasks"]) == 3 and trial["few_shot"]["60"]
     assert set(doc["summary"]) == {"pacman", "single", "scratch"}
     assert doc["summary"]["pacman"]["test.selector_return"]["n"] == 2
-    for name in ("results.md", "learning_curves.png", "per_task_train.png", "per_task_test.png", "few_shot.png"):
+    for name in (
+        "results.md",
+        "learning_curves.png",
+        "per_task_train.png",
+        "per_task_test.png",
+        "velocity_test.png",
+        "few_shot.png",
+    ):
         assert (out / name).stat().st_size > 0
     assert "± " in (out / "results.md").read_text()
 

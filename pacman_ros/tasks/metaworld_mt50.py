@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.tasks.embedding import EMBEDDING_DIM, MODEL_NAME, default_embedder, text_sha256
-from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily, quoted
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 DESCRIPTIONS_PATH = DATA_DIR / "metaworld_descriptions.json"
@@ -166,10 +166,19 @@ class MetaWorldMT50Family(TaskFamily):
         return Task(self.most_similar_task(params).task_id, params, description)
 
     def check_task(self, task: Task) -> Task:
-        """Valid params and a known task id: the simulator can only run the 50 Meta-World environments."""
+        """Valid params and a known task id (the simulator runs only the 50 environments) that agrees with them:
+        the params' most similar task (a new text's embedding) or their nearest one (a parameter vector)."""
         super().check_task(task)
         if task.task_id not in self._by_id:
             self.get_task(task.task_id)
+        similar = self.most_similar_task(task.params).task_id
+        nearest = self.nearest_task(task.params)[0].task_id
+        if task.task_id not in (similar, nearest):
+            raise DescriptorError(
+                f"task id {quoted(task.task_id)} of {self.name!r} does not match its params: they are most "
+                f"similar to {similar!r} (nearest under L-inf: {nearest!r}); expected an id and params that agree "
+                "(as resolve() builds them)"
+            )
         return task
 
 

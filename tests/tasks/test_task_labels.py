@@ -10,7 +10,10 @@ import pytest
 
 from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.family import MAX_LABEL_CHARS, DescriptorError
+from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import get_family
+
+needs_phi3 = pytest.mark.skipif(not default_phi3_path().is_file(), reason=f"no {default_phi3_path()}")
 
 LABELLED = {  # a label, the parameters, and the family's own id for those parameters
     "halfcheetah_vel": ("my fast run", [2.25], "vel_2.250"),
@@ -69,3 +72,30 @@ def test_text_tasks_keep_their_ids_and_descriptions() -> None:
         family.resolve(task_id="my-drawer", params=known.params)
     assert family.resolve(description=known.description) is known
     assert family.resolve(task_id=known.task_id, params=0.99 * known.params).task_id == known.task_id
+
+
+def test_a_known_text_task_id_must_agree_with_the_params() -> None:
+    family = get_family("metaworld_mt50")
+    hammer = family.get_task("hammer-v3").params
+    with pytest.raises(DescriptorError, match="'faucet-open-v3'.*most similar to 'hammer-v3'"):
+        family.resolve(task_id="faucet-open-v3", params=hammer)
+    noisy = np.clip(hammer + np.random.default_rng(0).normal(0.0, 0.005, hammer.size), -1, 1)
+    assert family.resolve(task_id="hammer-v3", params=noisy).task_id == "hammer-v3"
+    # Between two tasks the params' most similar task (how a new text is labelled) and their nearest one under
+    # L-inf (how a parameter vector is labelled) differ here: both ids agree with them, a third does not.
+    mixed = 0.6 * family.get_task("faucet-open-v3").params + 0.4 * hammer
+    mixed /= np.linalg.norm(mixed)
+    assert family.most_similar_task(mixed).task_id == "faucet-open-v3"
+    assert family.resolve(params=mixed).task_id == "faucet-close-v3"
+    for task_id in ("faucet-open-v3", "faucet-close-v3"):
+        assert family.check_task(family.resolve(task_id=task_id, params=mixed)).task_id == task_id
+    with pytest.raises(DescriptorError, match="'hammer-v3'.*most similar to 'faucet-open-v3'"):
+        family.resolve(task_id="hammer-v3", params=mixed)
+
+
+@pytest.mark.parametrize("name", ["metaworld_mt50", pytest.param("metaworld_mt50_phi3", marks=needs_phi3)])
+def test_every_text_task_agrees_with_its_own_params(name: str) -> None:
+    family = get_family(name)
+    for task in family.tasks("all"):
+        assert family.resolve(task_id=task.task_id, params=task.params) is task
+        assert family.check_task(task) is task

@@ -4,7 +4,8 @@
 # Stamp of the selection; frame_id is unused.
 std_msgs/Header header
 
-# Id of the task the selection answers (copied from the descriptor, or resolved by the selector).
+# Id of the task the selection answers (copied from the descriptor, or resolved by the selector); the
+# user's label where the descriptor gave one with parameters (see TaskDescriptor).
 string task_id
 
 # Index of the selected member, 0..K-1.

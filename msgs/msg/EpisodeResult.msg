@@ -1,6 +1,6 @@
 # Summary of a finished episode, published on /pacman/episode.
 
-# Id of the task the episode ran.
+# Id of the task the episode ran: the selection's task_id, a user's label included.
 string task_id
 
 # Index of the member that acted last in the episode (-1 when no action was received).

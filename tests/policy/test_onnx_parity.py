@@ -1,5 +1,6 @@
-"""ONNX members match Policy.act: pacman-export --onnx on a committee, then onnxruntime and numpy on 1,000
-observations recorded from the member's own rollout in the simulator."""
+"""ONNX members match Policy.act: pacman-export --onnx on the shipped HalfCheetahVel committee (trained
+normalisation statistics and the environment's bounds), then onnxruntime and numpy on 1,000 observations
+recorded from the committee's own rollouts in the simulator, over tasks of every member."""
 
 from __future__ import annotations
 
@@ -11,36 +12,49 @@ import pytest
 
 from pacman_ros.committee.directory import checkpoint_path, member_onnx_name, onnx_path
 from pacman_ros.committee.manifest import load_manifest
-from pacman_ros.policy.inference import load_member
+from pacman_ros.policy.inference import load_committee_members
 from pacman_ros.policy.onnx_member import INPUTS, OUTPUT, load_onnx_member
 from pacman_ros.sim.env import make_env
-from pacman_ros.tasks.registry import get_family
+from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tools import export
+from tests.graph.graph_support import REPO
 
 RECORDED = 1_000
+SHIPPED = REPO / "committees" / "halfcheetah_vel"
 
 
 @pytest.fixture(scope="module")
-def exported(committee: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+def exported(tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("onnx") / "committee"
-    shutil.copytree(committee, directory)
+    shutil.copytree(SHIPPED, directory)
     assert export.main(["--onnx", str(directory)]) == 0
     return directory
 
 
-def recorded_observations(policy, family, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """n observations of the policy acting in the simulator (resetting at each episode's end), with their task."""
-    task = family.tasks("train")[0]
-    env = make_env(family, task, seed=0)
-    obs, _ = env.reset(seed=0)
-    observations = []
-    for _ in range(n):
-        observations.append(obs)
-        obs, _, terminated, truncated, _ = env.step(policy.act(obs, task.params))
-        if terminated or truncated:
-            obs, _ = env.reset()
-    env.close()
-    return np.stack(observations), np.broadcast_to(task.params, (n, family.param_dim))
+def rollout_tasks(family: TaskFamily, directory: Path) -> list[Task]:
+    """One training task of each member, then test tasks: 200-step episodes that fill RECORDED rows."""
+    manifest = load_manifest(directory)
+    own = [family.get_task(member.tasks[0]) for member in manifest.members]
+    episodes = -(-RECORDED // family.max_episode_steps)
+    return own + family.tasks("test")[: episodes - len(own)]
+
+
+def recorded_observations(directory: Path) -> tuple[np.ndarray, np.ndarray]:
+    """RECORDED observations of the committee acting in the simulator, each row with its episode's task
+    parameters; the member the committee selects for the task acts."""
+    manifest, family, policies = load_committee_members(directory)
+    observations, params = [], []
+    for seed, task in enumerate(rollout_tasks(family, directory)):
+        policy = policies[manifest.select(task.params).member]
+        with make_env(family, task, seed=seed) as env:
+            obs, _ = env.reset(seed=seed)
+            done = False
+            while not done and len(observations) < RECORDED:
+                observations.append(obs)
+                params.append(task.params)
+                obs, _, terminated, truncated, _ = env.step(policy.act(obs, task.params))
+                done = terminated or truncated
+    return np.stack(observations), np.stack(params)
 
 
 def test_export_lists_every_onnx_member_with_its_sha256(exported: Path) -> None:
@@ -51,19 +65,20 @@ def test_export_lists_every_onnx_member_with_its_sha256(exported: Path) -> None:
 
 
 def test_onnxruntime_matches_policy_act_on_recorded_observations(exported: Path) -> None:
-    manifest = load_manifest(exported)
-    family = get_family(manifest.family)
-    member = manifest.members[1]
-    numpy_policy = load_member(checkpoint_path(exported, member), family)
-    onnx_policy = load_onnx_member(
-        onnx_path(exported, member), family, sha256=member.onnx_sha256, source_sha256=member.sha256
-    )
-    obs, params = recorded_observations(numpy_policy, family, RECORDED)
-    batch = np.max(np.abs(onnx_policy.act(obs, params) - numpy_policy.act(obs, params)))
-    one_by_one = max(np.max(np.abs(onnx_policy.act(o, p) - numpy_policy.act(o, p))) for o, p in zip(obs, params))
-    assert batch < 1e-5 and one_by_one < 1e-5, (batch, one_by_one)
-    again = onnx_policy.act(obs, params)
-    assert np.array_equal(again, onnx_policy.act(obs, params))  # deterministic
+    manifest, family, policies = load_committee_members(exported)
+    obs, params = recorded_observations(exported)
+    assert obs.shape == (RECORDED, family.obs_dim)
+    assert len({manifest.select(p).member for p in params}) == len(manifest.members)  # every member's tasks
+    assert not np.allclose(policies[0].meta.obs_std, 1.0)  # trained statistics, not the identity
+    for member, numpy_policy in zip(manifest.members, policies):
+        onnx_policy = load_onnx_member(
+            onnx_path(exported, member), family, sha256=member.onnx_sha256, source_sha256=member.sha256
+        )
+        expected = numpy_policy.act(obs, params)
+        batch = np.max(np.abs(onnx_policy.act(obs, params) - expected))
+        one_by_one = max(np.max(np.abs(onnx_policy.act(o, p) - e)) for o, p, e in zip(obs, params, expected))
+        assert batch <= 1e-5 and one_by_one <= 1e-5, (member.index, batch, one_by_one)
+        assert np.array_equal(onnx_policy.act(obs, params), onnx_policy.act(obs, params))  # deterministic
 
 
 def test_the_graph_has_named_io_and_the_contract(exported: Path) -> None:

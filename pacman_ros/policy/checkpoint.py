@@ -272,8 +272,12 @@ def read_checkpoint(
         tensors = st_load(data)
     except Exception as exc:  # safetensors raises its own error type (and others on odd input)
         raise CheckpointError(f"{where}: corrupt or truncated tensor data ({exc})") from None
-    if content_sha256(metadata["meta"], tensors) != metadata["sha256"]:
-        raise CheckpointError(f"{where}: corrupt: the metadata or tensors do not match the stored sha256")
+    computed = content_sha256(metadata["meta"], tensors)
+    if computed != metadata["sha256"]:
+        raise CheckpointError(
+            f"{where}: corrupt: the metadata or tensors do not match the stored sha256 (stored "
+            f"{metadata['sha256']}, computed {computed})"
+        )
     _check_tensors(meta, tensors, where)
     for name, want in (("family", family), ("obs_dim", obs_dim), ("act_dim", act_dim), ("param_dim", param_dim)):
         if want is not None and getattr(meta, name) != want:

@@ -144,8 +144,8 @@ def load_onnx_member(
     _check_graph(model, meta, where)
     if source_sha256 is not None and contract["source_sha256"] != source_sha256:
         raise OnnxMemberError(
-            f"{where}: built from a checkpoint with sha256 {contract['source_sha256']}, the manifest's member "
-            f"checkpoint has {source_sha256} (re-run pacman-export --onnx)"
+            f"{where}: source sha256 mismatch: the manifest holds {source_sha256} for the member's checkpoint, "
+            f"the file was built from one with {contract['source_sha256']} (re-run pacman-export --onnx)"
         )
     for name, want in (
         ("family", family.name),

@@ -262,7 +262,7 @@ def test_a_false_or_missing_hash_and_a_foreign_format_are_refused(good: Path, tm
     doc, tensors = parts(good.read_bytes())
     path = tmp_path / "lying.safetensors"
     path.write_bytes(rebuild({**doc, "sha256": "0" * 64}, tensors))
-    refused(path, "corrupt", "sha256")
+    refused(path, "corrupt", f"stored {'0' * 64}, computed {content_sha256(doc['meta'], tensors)}")
     path.write_bytes(rebuild({k: v for k, v in doc.items() if k != "sha256"}, tensors))
     refused(path, "'sha256' string")
     path.write_bytes(rebuild({**doc, "format": "pacman-policy/0"}, tensors))

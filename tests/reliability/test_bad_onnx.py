@@ -84,8 +84,12 @@ def test_missing_and_foreign_files_are_refused(good: tuple[Path, str], tmp_path:
 
 def test_a_hash_mismatch_with_the_manifest_is_refused(good: tuple[Path, str]) -> None:
     path, sha = good
-    refused(path, "sha256 mismatch", sha256="0" * 64)
-    refused(path, "built from a checkpoint", source_sha256="1" * 64)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    refused(path, f"sha256 mismatch: the manifest holds {'0' * 64}, the file has {digest}", sha256="0" * 64)
+    manifest_first = (
+        f"the manifest holds {'1' * 64} for the member's checkpoint, the file was built from one with {sha}"
+    )
+    refused(path, "source sha256 mismatch", manifest_first, source_sha256="1" * 64)
 
 
 @pytest.mark.parametrize(

@@ -34,6 +34,11 @@ def main() -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGTERM between two waits of the executor: rclpy raises RCLError ("the given context is not valid")
+        # instead of ExternalShutdownException (seen under load as a teardown error of the round-trip test)
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

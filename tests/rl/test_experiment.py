@@ -189,4 +189,5 @@ def test_shipped_specs_are_valid(path: Path) -> None:
     from pacman_ros.rl.experiment_spec import load_spec
 
     spec = load_spec(path)
-    assert {a.method for a in spec.arms} >= {"single"} and len(spec.seeds) >= 2
+    if len(spec.arms) > 1:  # a comparison has the single policy and seeds to compare; one arm measures one committee
+        assert {a.method for a in spec.arms} >= {"single"} and len(spec.seeds) >= 2

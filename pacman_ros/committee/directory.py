@@ -83,6 +83,11 @@ def require_inside(file: Path, directory: Path, where: str, field: str) -> None:
         )
 
 
+def sha256_bytes(data: bytes) -> str:
+    """Hex sha256 of bytes already read, so a check hashes exactly what was parsed."""
+    return hashlib.sha256(data).hexdigest()
+
+
 def sha256_file(path: str | Path) -> str:
     """Hex sha256 of a file, read in chunks so large checkpoints do not need to fit in memory."""
     digest = hashlib.sha256()

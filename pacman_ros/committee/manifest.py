@@ -10,7 +10,6 @@ the directory's layout: directory.py).
 
 from __future__ import annotations
 
-import hashlib
 import io
 import math
 import re
@@ -23,7 +22,14 @@ import yaml
 
 from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS, Cover, Selection, evaluate_cover, select_member
-from pacman_ros.committee.directory import ARRAYS_NAME, MANIFEST_NAME, atomic_write, require_inside, sha256_file
+from pacman_ros.committee.directory import (
+    ARRAYS_NAME,
+    MANIFEST_NAME,
+    atomic_write,
+    require_inside,
+    sha256_bytes,
+    sha256_file,
+)
 from pacman_ros.committee.manifest_fields import (
     SHORT,
     AliasFreeDumper,
@@ -191,7 +197,7 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
         )
         data = buf.getvalue()
         atomic_write(directory / ARRAYS_NAME, data)
-        doc["arrays"] = {"file": ARRAYS_NAME, "sha256": hashlib.sha256(data).hexdigest()}
+        doc["arrays"] = {"file": ARRAYS_NAME, "sha256": sha256_bytes(data)}
     doc["members"] = [_member_doc(m, inline) for m in manifest.members]
     doc["tasks"] = [
         {"task_id": t.task_id, "split": t.split, **({"params": _floats(t.params)} if inline else {})}
@@ -406,7 +412,7 @@ def _arrays(
         data = file.read_bytes()
     except OSError as err:
         raise ManifestError(f"{where}: field 'arrays.file': cannot read {file}: {err.strerror}") from None
-    if hashlib.sha256(data).hexdigest() != digest:
+    if sha256_bytes(data) != digest:
         raise ManifestError(f"{where}: field 'arrays.sha256': {file} does not match it (changed or corrupt)")
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:

@@ -29,7 +29,7 @@ import numpy as np
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.committee.directory import atomic_write
+from pacman_ros.committee.directory import atomic_write, sha256_bytes
 
 FORMAT = "pacman-policy/2"
 OLD_FORMAT = "pacman-policy/1"  # its hash did not cover the metadata: refused with a message saying so
@@ -278,4 +278,4 @@ def read_checkpoint(
     for name, want in (("family", family), ("obs_dim", obs_dim), ("act_dim", act_dim), ("param_dim", param_dim)):
         if want is not None and getattr(meta, name) != want:
             raise CheckpointError(f"{where}: {name} is {getattr(meta, name)!r}, expected {want!r}")
-    return meta, tensors, hashlib.sha256(data).hexdigest()
+    return meta, tensors, sha256_bytes(data)

@@ -18,7 +18,6 @@ would read other files) and a file whose sha256 differs from the one the manifes
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -30,6 +29,7 @@ import onnxruntime
 from google.protobuf.message import DecodeError
 from onnx import TensorProto, helper, numpy_helper
 
+from pacman_ros.committee.directory import sha256_bytes
 from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_member_file
 from pacman_ros.policy.inference import batch_inputs
 from pacman_ros.tasks.family import TaskFamily
@@ -130,7 +130,7 @@ def load_onnx_member(
     path = Path(path)
     where = str(path)
     data = read_member_file(path, "member ONNX", MAX_ONNX_BYTES, OnnxMemberError)
-    digest = hashlib.sha256(data).hexdigest()
+    digest = sha256_bytes(data)
     if sha256 is not None and digest != sha256:
         raise OnnxMemberError(
             f"{where}: sha256 mismatch: the manifest holds {sha256}, the file has {digest} "

@@ -9,14 +9,13 @@ sha256. A member that cannot be exported stops the export with the reason and no
 from __future__ import annotations
 
 import argparse
-import hashlib
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from pacman_ros.committee.directory import atomic_write, checkpoint_path, member_onnx_name
+from pacman_ros.committee.directory import atomic_write, checkpoint_path, member_onnx_name, sha256_bytes
 from pacman_ros.committee.manifest import ManifestError, load_manifest, write_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, read_checkpoint
 from pacman_ros.policy.inference import Policy
@@ -57,7 +56,7 @@ def export_onnx(committee: str | Path) -> list[Path]:
     paths = []
     for member, (relative, data) in zip(manifest.members, built):
         atomic_write(committee / relative, data)
-        member.onnx, member.onnx_sha256 = relative, hashlib.sha256(data).hexdigest()
+        member.onnx, member.onnx_sha256 = relative, sha256_bytes(data)
         paths.append(committee / relative)
     write_manifest(committee, manifest)
     return paths

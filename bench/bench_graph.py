@@ -37,7 +37,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
 
 from pacman_msgs.msg import Observation  # noqa: E402
-from pacman_ros.committee.directory import checkpoint_path  # noqa: E402
+from pacman_ros.committee.directory import MEMBERS_DIR, checkpoint_path  # noqa: E402
 from pacman_ros.committee.manifest import load_manifest  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds, to_wire  # noqa: E402
@@ -204,7 +204,7 @@ def run(args: argparse.Namespace, committee: Path, work: Path) -> int:
         member, theta = 2, np.array([2.5])  # the last switch selected member 2 on 2.5 m/s
         files = [
             checkpoint_path(committee, load_manifest(committee).members[member]),
-            member_checkpoint(committee / "members" / "bench_swap.safetensors", seed=99),
+            member_checkpoint(committee / MEMBERS_DIR / "bench_swap.safetensors", seed=99),
         ]
         answer_ms, act_ms, worst_gap, median_gap = [], [], [], []
         probe.parameter_client(f"pacman_policy_{member}")

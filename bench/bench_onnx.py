@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.directory import MANIFEST_NAME, checkpoint_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.checkpoint import read_checkpoint
 from pacman_ros.policy.inference import Policy
@@ -29,7 +29,7 @@ BLOCK = 250
 
 
 def member_source(committee: Path, scratch: Path) -> Path:
-    if (committee / "committee.yaml").is_file():
+    if (committee / MANIFEST_NAME).is_file():
         manifest = load_manifest(committee)
         return checkpoint_path(committee, manifest.members[0])
     from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint

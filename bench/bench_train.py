@@ -22,6 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from pacman_ros.committee.directory import LOG_NAME
+
 REPO = Path(__file__).resolve().parents[1]
 EPISODE = 200  # HalfCheetahVel episode length: the log has one row per member every 200 steps
 
@@ -32,7 +34,7 @@ def ours(k: int, steps: int, learning_starts: int, threads: int) -> float:
                    "--epsilon", "0.5", "--method", "gia", "--steps", str(steps), "--learning-starts",
                    str(learning_starts), "--threads", str(threads), "--out", tmp, "--no-progress"]  # fmt: skip
         subprocess.run(command, check=True, capture_output=True, cwd=REPO)
-        with open(Path(tmp) / "training_log.csv", newline="") as f:
+        with open(Path(tmp) / LOG_NAME, newline="") as f:
             rows = [r for r in csv.DictReader(f) if int(r["member_step"]) > learning_starts + EPISODE]
     first = min(int(r["member_step"]) for r in rows)
     window = [r for r in rows if int(r["member_step"]) > first]

@@ -25,6 +25,7 @@ from pacman_ros.committee import build_cover
 from pacman_ros.rl.evaluate import evaluate_committee, summarize
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import TrainingError, train_committee
+from pacman_ros.tasks.family import TASK_SPLITS
 from pacman_ros.tasks.registry import get_family
 
 PAPER_PHI3_SIZES = (11, 15, 12)  # the paper's released clusters at K=3, epsilon 0.8 (DESIGN section 2)
@@ -141,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
                 }
                 for r in evals
             },
-            "summary": {split: summarize([r for r in evals if r.split == split]) for split in ("train", "test")},
+            "summary": {split: summarize([r for r in evals if r.split == split]) for split in TASK_SPLITS},
         }
     doc["committees"] = results
     doc["hardware"]["load_avg_end"] = os.getloadavg()[0]
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{s['oracle_success']:>7.3f} {r['train_s']:>8.0f} {r['env_steps_per_s']:>8.0f}"
             )
     if len(trained) == 2:
-        for split in ("train", "test"):
+        for split in TASK_SPLITS:
             g, k = (results[m]["summary"][split] for m in METHODS)
             print(
                 f"{split}: gradient - kmeans success, selector {g['selector_success'] - k['selector_success']:+.3f}, "

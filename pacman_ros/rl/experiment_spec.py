@@ -25,6 +25,7 @@ import yaml
 
 from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS
+from pacman_ros.tasks.family import TASK_SPLITS
 from pacman_ros.tasks.registry import get_family
 
 SINGLE = "single"  # the arm method that trains one multi-task policy on all training tasks (K=1)
@@ -67,7 +68,7 @@ class EvalSpec:
     """Zero-shot evaluation of every trained trial: the selector's member and the oracle (best member)."""
 
     episodes: int = 5  # evaluation episodes per member and task
-    splits: tuple[str, ...] = ("train", "test")  # which task splits to score
+    splits: tuple[str, ...] = TASK_SPLITS  # which task splits to score
     max_tasks: int | None = None  # score only the first N tasks of each split (None: all)
 
 
@@ -246,7 +247,7 @@ def _sac(doc: dict) -> SACSpec:
 def _evaluation(doc: dict) -> EvalSpec:
     _no_unknown(doc, EvalSpec, "evaluation.")
     splits = tuple(_get(doc, "splits", list, "evaluation.", list(EvalSpec.splits)))
-    if not splits or any(s not in ("train", "test") for s in splits):
+    if not splits or any(s not in TASK_SPLITS for s in splits):
         raise SpecError("evaluation.splits", f"expected a non-empty list of train and/or test; got {list(splits)}")
     max_tasks = _get(doc, "max_tasks", (int, type(None)), "evaluation.", None)
     return EvalSpec(

@@ -27,6 +27,7 @@ from pacman_ros.committee.gea import DEFAULT_CANDIDATES
 from pacman_ros.committee.kmeans import kmeans_cover
 from pacman_ros.committee.manifest import ManifestError, TaskEntry, load_manifest, manifest_from_cover, write_manifest
 from pacman_ros.committee.plot import plot_cover
+from pacman_ros.tasks.family import SPLITS, TASK_SPLITS
 
 PLOT_NAME = "cover.png"
 
@@ -88,9 +89,7 @@ def _parser() -> argparse.ArgumentParser:
         help="array 'params' or 'embeddings' (n, d); optional 'names' (else 'names_v3') and 'split'",
     )
     src.add_argument("--family", metavar="NAME", help="a registered task family (see pacman_ros.tasks.registry)")
-    p.add_argument(
-        "--split", choices=("train", "test", "all"), default="train", help="which tasks to cover (default train)"
-    )
+    p.add_argument("--split", choices=SPLITS, default="train", help="which tasks to cover (default train)")
     p.add_argument("--k", type=_positive_int, help="committee size; omitted: the smallest K reaching --target")
     p.add_argument(
         "--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k"
@@ -169,7 +168,7 @@ def _from_family(name: str, split: str) -> TaskSet:
     from pacman_ros.tasks.registry import get_family  # tasks pull in their own data; only load them when asked
 
     family = get_family(name)
-    chosen = [(t, s) for s in (("train", "test") if split == "all" else (split,)) for t in family.tasks(s)]
+    chosen = [(t, s) for s in (TASK_SPLITS if split == "all" else (split,)) for t in family.tasks(s)]
     return TaskSet(
         family=family.name,
         params=np.stack([t.params for t, _ in chosen]) if chosen else np.zeros((0, 1)),
@@ -199,7 +198,7 @@ def _from_file(path: Path, split: str) -> TaskSet:
         raise UsageError(f"{path}: '{names_key}' and 'split' must have one entry per row of '{key}' ({n})")
     if len(set(names)) != n:
         raise UsageError(f"{path}: task names must be unique")
-    bad = sorted(set(splits) - {"train", "test"})
+    bad = sorted(set(splits) - set(TASK_SPLITS))
     if bad:
         raise UsageError(f"{path}: 'split' values must be 'train' or 'test'; got {bad}")
     keep = [i for i in range(n) if split == "all" or splits[i] == split]

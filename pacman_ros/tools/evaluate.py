@@ -18,7 +18,7 @@ from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.evaluate import FewShotResult, TaskEvaluation, as_json, evaluate_committee, few_shot, summarize
 from pacman_ros.rl.sac import SACConfig
-from pacman_ros.tasks.family import DescriptorError
+from pacman_ros.tasks.family import SPLITS, DescriptorError
 from pacman_ros.tools.train import positive_int
 
 
@@ -30,7 +30,7 @@ def parser() -> argparse.ArgumentParser:
         epilog=__doc__.split("\n\n", 1)[1],
     )
     p.add_argument("--committee", required=True, help="committee directory (committee.yaml + member checkpoints)")
-    p.add_argument("--split", choices=("train", "test", "all"), default="test", help="which tasks (default test)")
+    p.add_argument("--split", choices=SPLITS, default="test", help="which tasks (default test)")
     p.add_argument(
         "--tasks",
         metavar="ID,ID",

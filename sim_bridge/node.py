@@ -48,7 +48,7 @@ from pacman_ros.nodes.qos import (
     TOPIC_QOS,
 )
 from pacman_ros.nodes.runner import ConfigurationError, run_node
-from pacman_ros.nodes.sim_status import sim_status_values
+from pacman_ros.nodes.sim_status import MEMBER_KEY, sim_status_values
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
 from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes, StepOutcome
@@ -291,7 +291,7 @@ class SimNode(Node):
             self.diagnostics.publish(
                 WARN,
                 message,
-                {"episode": self.episodes.episode, "step": self.episodes.step, "selected_member": gate},
+                {"episode": self.episodes.episode, "step": self.episodes.step, MEMBER_KEY: gate},
                 part="watchdog",
             )
         self.apply(self.episodes.safe_action, -1)

@@ -18,8 +18,9 @@ switches the task and the member it takes actions from at the same control step.
 other member, or from any member before the first selection, are ignored.
 
 Actions are clipped to the action space. The episodes themselves (who may act, what an action does,
-how a fault ends an episode) are ``pacman_ros.sim.episodes.SimEpisodes``, without ROS; this node adds
-the clocks, the watchdog, and the messages: each fault is logged and put on /diagnostics.
+how a fault ends an episode) are ``pacman_ros.sim.episodes.SimEpisodes``, and the real-time hold and
+watchdog ``pacman_ros.sim.realtime.ActionHold``, both without ROS; this node adds the clocks and the
+messages: each fault and watchdog change is logged and put on /diagnostics.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_status import MEMBER_KEY, sim_status_values
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
-from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes, StepOutcome
+from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes
+from pacman_ros.sim.realtime import ActionHold, WatchdogChange
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tasks.registry import get_family
 
@@ -121,15 +123,10 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.episodes = SimEpisodes(self.env, _Messages(self))
-        self.held: Action | None = None  # realtime: the action being held
-        self.held_at = 0.0
-        self.watchdog_active = False
-        # Counters of the clocks (main thread writes, status timer reads); the episodes keep their own.
+        self.hold = ActionHold(self.episodes, self.report_watchdog)  # realtime
+        # Counters of the clocks (main thread writes, status timer reads); the episodes and the hold keep theirs.
         self.timeouts = 0
-        self.safe_steps = 0
         self.skipped_ticks = 0
-        self.fresh_ticks = 0  # realtime: ticks that applied an action received since the tick before
-        self.held_fresh = False
         self.ignored = 0
         self.rate_mark = (0, time.monotonic())
         # Work handed over by the executor thread.
@@ -211,12 +208,8 @@ class SimNode(Node):
                 if sub is self.selection_sub:  # selections come first: they were added first
                     self.take_selection(action)
                     deadline = time.monotonic() + self.action_timeout
-                elif (
-                    action.episode == episodes.episode
-                    and action.step == episodes.step
-                    and episodes.member_ok(action.member)
-                ):
-                    self.apply(from_wire(action.action), action.member)
+                elif episodes.answers(action.episode, action.step, action.member):
+                    episodes.apply(from_wire(action.action), action.member)
                     deadline = time.monotonic() + self.action_timeout
                 else:
                     self.ignored += 1
@@ -246,59 +239,18 @@ class SimNode(Node):
                 if sub is self.selection_sub:
                     self.take_selection(action)
                     continue
-                newer = self.held is None or (action.episode, action.step) >= (self.held.episode, self.held.step)
-                if newer and action.episode <= self.episodes.episode and self.episodes.member_ok(action.member):
-                    self.held, self.held_at, self.held_fresh = action, time.monotonic(), True
-                else:
+                if not self.hold.offer(
+                    action.episode, action.step, action.member, from_wire(action.action), time.monotonic()
+                ):
                     self.ignored += 1
             now = time.monotonic()
             if now >= next_tick:
-                self.tick(now)
+                self.hold.tick(now, self.watchdog_timeout)
                 next_tick += period
                 behind = now - next_tick
                 if behind > MAX_CATCH_UP_S:  # a long stall: drop its ticks rather than burst through them
                     self.skipped_ticks += int(behind / period) + 1
                     next_tick = now + period
-
-    def tick(self, now: float) -> None:
-        """One real-time step: the held action if fresh, else the safe action and a watchdog report."""
-        age = now - self.held_at
-        gate = self.episodes.gate
-        if self.held is not None and age <= self.watchdog_timeout:
-            if self.watchdog_active:
-                self.watchdog_active = False
-                self.get_logger().info(f"watchdog: actions from member {self.held.member} are back")
-                self.diagnostics.publish(
-                    OK,
-                    f"watchdog: actions from member {self.held.member} are back",
-                    {"safe_action_steps": self.safe_steps},
-                    part="watchdog",
-                )
-            if self.held_fresh:
-                self.fresh_ticks += 1
-                self.held_fresh = False
-            self.apply(from_wire(self.held.action), self.held.member)
-            return
-        self.safe_steps += 1
-        if not self.watchdog_active:
-            self.watchdog_active = True
-            waited = f"for {age:.3f} s" if self.held_at else "yet"
-            message = (
-                f"watchdog: no valid action from member {gate} {waited} (timeout {self.watchdog_timeout:g} s): "
-                "applying the safe action (zeros)"
-            )
-            self.get_logger().warning(message)
-            self.diagnostics.publish(
-                WARN,
-                message,
-                {"episode": self.episodes.episode, "step": self.episodes.step, MEMBER_KEY: gate},
-                part="watchdog",
-            )
-        self.apply(self.episodes.safe_action, -1)
-
-    def apply(self, action: np.ndarray, member: int) -> None:
-        if self.episodes.apply(action, member) is StepOutcome.BAD_ACTION:
-            self.held = None  # realtime: never hold an invalid command; the watchdog applies the safe action
 
     def apply_resets(self) -> bool:
         """Between two steps: the ~/reset requests; True if a new episode started."""
@@ -353,6 +305,16 @@ class SimNode(Node):
             )
         )
 
+    def report_watchdog(self, change: WatchdogChange) -> None:
+        """Before the tick's step: the episode and step it names are the ones the watchdog judged."""
+        if change.tripped:
+            self.get_logger().warning(change.message)
+            values = {"episode": self.episodes.episode, "step": self.episodes.step, MEMBER_KEY: self.episodes.gate}
+            self.diagnostics.publish(WARN, change.message, values, part="watchdog")
+        else:
+            self.get_logger().info(change.message)
+            self.diagnostics.publish(OK, change.message, {"safe_action_steps": self.hold.safe_steps}, part="watchdog")
+
     def report_fault(self, reason: str) -> None:
         self.get_logger().error(reason)
         self.diagnostics.publish(
@@ -375,10 +337,10 @@ class SimNode(Node):
             "steps": episodes.steps,
             "steps_per_s": round(rate, 1),
             "timeouts": self.timeouts,
-            "safe_action_steps": self.safe_steps,
+            "safe_action_steps": self.hold.safe_steps,
             "skipped_ticks": self.skipped_ticks,
-            "fresh_action_ticks": self.fresh_ticks,
-            "watchdog_active": self.watchdog_active,
+            "fresh_action_ticks": self.hold.fresh_ticks,
+            "watchdog_active": self.hold.watchdog_active,
             "ignored_actions": self.ignored,
             "refused_actions": episodes.refused,
             "faults": episodes.faults,
@@ -394,9 +356,9 @@ class SimNode(Node):
                 last_length=result.length,
                 last_success=result.success,
             )
-        level = WARN if self.watchdog_active else OK
+        level = WARN if self.hold.watchdog_active else OK
         summary = f"{self.mode}, {rate:.0f} steps/s, episode {episodes.episode}, task {self.env.task.task_id}"
-        if self.watchdog_active:
+        if self.hold.watchdog_active:
             summary += ", watchdog: applying the safe action"
         self.diagnostics.publish(level, summary, values)
 

@@ -1,9 +1,9 @@
 """The sim node's episodes without ROS: which member may act, what one action does, how faults end episodes.
 
 ``SimEpisodes`` owns the environment and the running episode. The node (sim_bridge/node.py) decides
-when to step (its clocks, the watchdog) and turns what happens here into ROS messages through an
-``EpisodeSink``; everything that decides an episode's fate is here, where a test can drive it
-without DDS.
+when to step (its clocks; the real-time hold and watchdog are realtime.py) and turns what happens here
+into ROS messages through an ``EpisodeSink``; everything that decides an episode's fate is here, where a
+test can drive it without DDS.
 
 Faults never end the process: a NaN or inf in an action or in the state, a simulator error or a fault
 the environment reports (``info["fault"]``: MuJoCo caught an unstable state) ends the episode with
@@ -95,6 +95,10 @@ class SimEpisodes:
     def member_ok(self, member: int) -> bool:
         """Only the selected member acts; before the first selection nobody does (the task is not known yet)."""
         return member == self.gate
+
+    def answers(self, episode: int, step: int, member: int) -> bool:
+        """Lock-step: an action counts only if the selected member sent it for the current episode and step."""
+        return episode == self.episode and step == self.step and self.member_ok(member)
 
     def resend(self) -> None:
         """The current state again (a policy that started late, or missed it, gets it)."""

@@ -3,60 +3,13 @@ stands where the node's publishers are."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pytest
 
 from pacman_ros.sim.env import make_env
-from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes, StepOutcome
+from pacman_ros.sim.episodes import SimEpisodes, StepOutcome
 from pacman_ros.tasks.registry import get_family
-
-
-@dataclass
-class Recorder:
-    """An EpisodeSink that keeps every event in order."""
-
-    episodes: SimEpisodes | None = None
-    events: list[tuple] = field(default_factory=list)
-
-    def observation(self, obs: np.ndarray, reward: float, terminated: bool, truncated: bool, success: bool) -> None:
-        assert self.episodes is not None
-        self.events.append(("obs", self.episodes.episode, self.episodes.step, truncated))
-
-    def stepped(self) -> None:
-        self.events.append(("stepped",))
-
-    def result(self, outcome: EpisodeOutcome) -> None:
-        self.events.append(("result", outcome))
-
-    def fault(self, reason: str) -> None:
-        self.events.append(("fault", reason))
-
-    def info(self, message: str) -> None:
-        self.events.append(("info", message))
-
-    def refusal(self, message: str) -> None:
-        self.events.append(("refusal", message))
-
-    def kinds(self) -> list[str]:
-        return [e[0] for e in self.without_info()]
-
-    def without_info(self) -> list[tuple]:
-        return [e for e in self.events if e[0] != "info"]
-
-
-@pytest.fixture
-def sim() -> tuple[SimEpisodes, Recorder]:
-    family = get_family("halfcheetah_vel")
-    recorder = Recorder()
-    episodes = SimEpisodes(make_env(family, family.get_task("vel_1.000"), seed=0), recorder)
-    recorder.episodes = episodes
-    episodes.start_episode()
-    episodes.take_selection(1, "vel_1.000", np.array([1.0]), sequence=1)
-    recorder.events.clear()
-    yield episodes, recorder
-    episodes.env.close()
+from tests.sim.episode_recorder import Recorder
 
 
 def test_only_the_selected_member_acts_and_nobody_before_a_selection() -> None:

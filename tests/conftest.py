@@ -1,9 +1,11 @@
 """Suite-wide set-up: DDS on loopback, a ROS domain of this run's own, and a check that no DDS
-packet left loopback while the tests ran. Subprocesses inherit the environment set here."""
+packet left loopback while the tests ran. Subprocesses inherit the environment set here. Also the
+fixture that keeps MuJoCo's log out of the repository, for every test that makes MuJoCo warn."""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -14,6 +16,13 @@ from tests.support.loopback_guard import LoopbackGuard
 pytest_plugins = ["tests.support.graph_fixtures"]  # one tiny committee and one probe for every test that runs the graph
 
 _state: dict[str, object] = {}
+
+
+@pytest.fixture()
+def mujoco_log_here(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """MuJoCo appends its warnings to MUJOCO_LOG.TXT in the working directory: keep that out of the repository."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path / "MUJOCO_LOG.TXT"
 
 
 def pytest_configure(config: pytest.Config) -> None:

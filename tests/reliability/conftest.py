@@ -112,10 +112,3 @@ class Payload:
 def payload() -> type[Payload]:
     """The payload class: ``payload(marker)`` is an object whose unpickling creates ``marker``."""
     return Payload
-
-
-@pytest.fixture()
-def mujoco_log_here(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    """MuJoCo appends its warnings to MUJOCO_LOG.TXT in the working directory: keep that out of the repository."""
-    monkeypatch.chdir(tmp_path)
-    return tmp_path / "MUJOCO_LOG.TXT"

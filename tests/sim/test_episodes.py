@@ -3,6 +3,8 @@ stands where the node's publishers are."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -67,7 +69,9 @@ def test_a_non_finite_action_ends_the_episode_with_a_fault(sim: tuple[SimEpisode
     assert (episodes.episode, episodes.step, episodes.faults) == (1, 0, 1)
 
 
-def test_a_simulator_state_gone_bad_ends_the_episode_and_the_next_is_clean(sim: tuple[SimEpisodes, Recorder]) -> None:
+def test_a_simulator_state_gone_bad_ends_the_episode_and_the_next_is_clean(
+    sim: tuple[SimEpisodes, Recorder], mujoco_log_here: Path
+) -> None:
     episodes, recorder = sim
     data = episodes.env.unwrapped.data
     data.qvel[:] = 1e12  # MuJoCo catches it and resets the model; the env reports a fault

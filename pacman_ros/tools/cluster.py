@@ -28,6 +28,7 @@ from pacman_ros.committee.kmeans import kmeans_cover
 from pacman_ros.committee.manifest import ManifestError, TaskEntry, load_manifest, manifest_from_cover, write_manifest
 from pacman_ros.committee.plot import plot_cover
 from pacman_ros.tasks.family import SPLITS, TASK_SPLITS
+from pacman_ros.tools.args import positive_float, positive_int
 
 PLOT_NAME = "cover.png"
 
@@ -90,9 +91,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     src.add_argument("--family", metavar="NAME", help="a registered task family (see pacman_ros.tasks.registry)")
     p.add_argument("--split", choices=SPLITS, default="train", help="which tasks to cover (default train)")
-    p.add_argument("--k", type=_positive_int, help="committee size; omitted: the smallest K reaching --target")
+    p.add_argument("--k", type=positive_int, help="committee size; omitted: the smallest K reaching --target")
     p.add_argument(
-        "--epsilon", type=_positive_float, help="cover radius; omitted: the smallest for full coverage with --k"
+        "--epsilon", type=positive_float, help="cover radius; omitted: the smallest for full coverage with --k"
     )
     p.add_argument("--target", type=float, default=1.0, help="coverage target when --k is omitted (default 1.0)")
     p.add_argument(
@@ -110,11 +111,11 @@ def _parser() -> argparse.ArgumentParser:
         help=f"memory budget for the cover's arrays, e.g. 512MiB (default {format_size(DEFAULT_MAX_MEMORY)})",
     )
     p.add_argument(
-        "--max-seconds", type=_positive_float, metavar="S", help="time budget; over it: an error (default none)"
+        "--max-seconds", type=positive_float, metavar="S", help="time budget; over it: an error (default none)"
     )
     p.add_argument(
         "--candidates",
-        type=_positive_int,
+        type=positive_int,
         metavar="M",
         help="gea: sample M tasks as candidates (default all while the matrix fits --max-memory, else "
         f"{DEFAULT_CANDIDATES})",
@@ -133,13 +134,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text}")
-    return value
-
-
 def _size(text: str) -> int:
     try:
         value = parse_size(text)
@@ -147,13 +141,6 @@ def _size(text: str) -> int:
         raise argparse.ArgumentTypeError(str(err)) from None
     if value < 1 << 20:
         raise argparse.ArgumentTypeError(f"expected at least 1MiB; got {text}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not np.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text}")
     return value
 
 

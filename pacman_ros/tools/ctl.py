@@ -47,6 +47,7 @@ from pacman_ros.nodes.qos import (
 )
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
+from pacman_ros.tools.args import positive_seconds
 from pacman_ros.tools.lifecycle_client import TRANSITIONS, LifecycleClient, LifecycleError
 
 KNOWN_TYPES: dict[str, type] = {
@@ -315,13 +316,6 @@ def namespace_arg(text: str) -> str:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
-def positive(text: str) -> float:
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds; got {text}")
-    return value
-
-
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pacman-ctl", description="Control and inspect a running pacman graph.")
     p.add_argument(
@@ -340,18 +334,20 @@ def parser() -> argparse.ArgumentParser:
         "--label", default="", help="with --params: your own name for the task, kept on its selection and episodes"
     )
     task.add_argument("--family", default="", help="task family (default: the committee's)")
-    task.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the selection")
+    task.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the selection")
     swap = commands.add_parser("swap", help="set a policy node's checkpoint parameter (validated by the node)")
     swap.add_argument("--member", type=int, required=True, help="member index K (node pacman_policy_K)")
     swap.add_argument("--checkpoint", required=True, help="checkpoint file (made absolute from the current directory)")
     swap.add_argument("--node", default="", help="policy node name if not pacman_policy_K")
-    swap.add_argument("--timeout", type=positive, default=10.0, help="seconds to wait for the node")
+    swap.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the node")
     status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
-    status.add_argument("--duration", type=positive, default=2.5, help="seconds to listen (nodes report every second)")
+    status.add_argument(
+        "--duration", type=positive_seconds, default=2.5, help="seconds to listen (nodes report every second)"
+    )
     lifecycle = commands.add_parser("lifecycle", help="a managed node's lifecycle state, or one transition")
     lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")
     lifecycle.add_argument("transition", nargs="?", choices=TRANSITIONS[:-1], help="default: print the state")
-    lifecycle.add_argument("--timeout", type=positive, default=20.0, help="seconds to wait for each answer")
+    lifecycle.add_argument("--timeout", type=positive_seconds, default=20.0, help="seconds to wait for each answer")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
     echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")

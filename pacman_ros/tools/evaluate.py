@@ -19,7 +19,7 @@ from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.evaluate import FewShotResult, TaskEvaluation, as_json, evaluate_committee, few_shot, summarize
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.tasks.family import SPLITS, DescriptorError
-from pacman_ros.tools.train import positive_int
+from pacman_ros.tools.args import positive_int
 
 
 def parser() -> argparse.ArgumentParser:

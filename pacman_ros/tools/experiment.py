@@ -29,7 +29,7 @@ from pacman_ros.rl.experiment import (
 )
 from pacman_ros.rl.experiment_report import write_report
 from pacman_ros.rl.experiment_spec import SpecError, load_spec
-from pacman_ros.tools.train import positive_int
+from pacman_ros.tools.args import positive_int
 
 
 def parser() -> argparse.ArgumentParser:

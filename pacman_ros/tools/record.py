@@ -28,7 +28,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.qos import HistoryPolicy, QoSProfile
 
 from pacman_ros.nodes.qos import TOPIC_QOS, graph_topic
-from pacman_ros.tools.ctl import KNOWN_TYPES, Session, namespace_arg, positive
+from pacman_ros.tools.args import positive_seconds
+from pacman_ros.tools.ctl import KNOWN_TYPES, Session, namespace_arg
 from pacman_ros.tools.msg_definition import full_definition
 
 PROFILE = "ros2"
@@ -132,7 +133,9 @@ def parser() -> argparse.ArgumentParser:
         default=list(TOPIC_QOS),
         help=f"graph topics to record, relative or absolute (default: all of {', '.join(TOPIC_QOS)})",
     )
-    p.add_argument("--seconds", type=positive, default=None, help="stop after this long (default: until Ctrl-C)")
+    p.add_argument(
+        "--seconds", type=positive_seconds, default=None, help="stop after this long (default: until Ctrl-C)"
+    )
     p.add_argument(
         "--namespace",
         default="",

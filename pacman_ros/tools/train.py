@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from typing import Any
@@ -22,28 +21,7 @@ from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import TrainingError, train_committee
 from pacman_ros.tasks.family import DescriptorError
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (shared by pacman-train and pacman-eval)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1; got {text}")
-    return value
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0; got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0; got {text}")
-    return value
+from pacman_ros.tools.args import positive_float, positive_int
 
 
 def _hidden(text: str) -> tuple[int, ...]:

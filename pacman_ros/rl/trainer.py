@@ -1,8 +1,9 @@
 """Train a committee: cover the family's training tasks, train one SAC member per cluster, write the directory.
 
 the committee directory's layout is committee/directory.py's. The run reads top to bottom: the plan
-(training_plan.py: cover, task table, resume point), the loop below, and around it the callbacks
-(training_callbacks.py: episode log, progress bar, saving) and the learning curves (curves.py).
+(training_plan.py: cover, task table, resume point), the set-up (_setup_learner: environments, learner,
+resume state), the loop below, and around it the callbacks (training_callbacks.py: episode log, progress
+bar, saving) and the learning curves (curves.py).
 
 All K members train side by side as one batched ensemble (sac.py), each on its own cluster's tasks
 in turn, with its own environment and replay buffer. Checkpoints and the exact-resume state
@@ -37,7 +38,7 @@ from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.rl.training_callbacks import EpisodeLog, Progress, RecentEpisodes, save_training
-from pacman_ros.rl.training_plan import TrainingError, plan_training
+from pacman_ros.rl.training_plan import TrainingError, TrainingPlan, plan_training
 from pacman_ros.tasks.registry import get_family
 
 if TYPE_CHECKING:
@@ -84,8 +85,6 @@ def train_committee(
     task_ids: train on these tasks of the family instead of its training split (small pipelines, tests).
     ball_tasks: also train each member on this many tasks spread over its epsilon-ball (continuous families).
     """
-    from pacman_ros.sim.env import make_env  # the simulators load only when training actually starts
-
     if steps < 1:
         raise TrainingError(f"steps must be >= 1; got {steps}")
     out = Path(out)
@@ -95,7 +94,60 @@ def train_committee(
     )
     manifest, tasks = plan.manifest, plan.tasks
 
-    cfg = config or SACConfig(seed=seed)
+    members = _setup_learner(plan, k, steps, out, seed, config or SACConfig(seed=seed))
+    learner, runner, point = members.learner, members.runner, members.point
+    remaining = max(steps - (point.steps if point else plan.done), 0)
+    save_every = save_every or max(steps // 10, 1000)
+    recent = RecentEpisodes(k, family.has_success)
+    start = time.perf_counter()
+    keep = point.log_bytes if point else None
+    with EpisodeLog(out, tasks, plan.resumed, keep) as log, Progress(remaining * k, progress, recent) as bar:
+        try:
+            for step in range(1, remaining + 1):
+                for record in runner.step():
+                    recent.add(record)
+                    log.write(record)
+                    if on_episode is not None:
+                        on_episode(record)
+                bar.advance(step, k)
+                if step % save_every == 0 and step < remaining:
+                    manifest = save_training(learner, runner, manifest, out, family.name, log)
+        except KeyboardInterrupt:
+            save_training(learner, runner, manifest, out, family.name, log)  # Ctrl-C keeps the work: rerun
+            raise
+        elapsed = time.perf_counter() - start
+        manifest = save_training(learner, runner, manifest, out, family.name, log)
+    plot_learning_curves(out, k)
+    for env in members.envs:
+        env.close()
+    return TrainReport(
+        out,
+        manifest,
+        int(learner.steps.min()),
+        remaining,
+        remaining * k / elapsed if remaining else 0.0,
+        list(manifest.uncovered),
+        recent.mean_returns(),
+        recent.success_rates(),
+    )
+
+
+@dataclass
+class _Members:
+    """What the loop steps: one environment per member, the batched learner, the runner over both, and the
+    exact-resume point (None: a fresh start, or a resume from the checkpoints alone)."""
+
+    envs: list[TaskEnv]
+    learner: EnsembleSAC
+    runner: LockstepRunner
+    point: ResumePoint | None
+
+
+def _setup_learner(plan: TrainingPlan, k: int, steps: int, out: Path, seed: int, cfg: SACConfig) -> _Members:
+    """Build the members' environments and learner from the plan, and load what a resumed run continues."""
+    from pacman_ros.sim.env import make_env  # the simulators load only when training actually starts
+
+    family, manifest, tasks = plan.family, plan.manifest, plan.tasks
     envs = [make_env(family, tasks[plan.member_tasks[j][0]], seed=seed * 1000 + j) for j in range(k)]
     space = cast(Box, envs[0].action_space)
     learner = EnsembleSAC(
@@ -125,37 +177,4 @@ def train_committee(
     elif plan.resumed:
         for j, m in enumerate(manifest.members):
             learner.load_member(j, checkpoint_path(out, m), family.name)
-    remaining = max(steps - (point.steps if point else plan.done), 0)
-    save_every = save_every or max(steps // 10, 1000)
-    recent = RecentEpisodes(k, family.has_success)
-    start = time.perf_counter()
-    keep = point.log_bytes if point else None
-    with EpisodeLog(out, tasks, plan.resumed, keep) as log, Progress(remaining * k, progress, recent) as bar:
-        try:
-            for step in range(1, remaining + 1):
-                for record in runner.step():
-                    recent.add(record)
-                    log.write(record)
-                    if on_episode is not None:
-                        on_episode(record)
-                bar.advance(step, k)
-                if step % save_every == 0 and step < remaining:
-                    manifest = save_training(learner, runner, manifest, out, family.name, log)
-        except KeyboardInterrupt:
-            save_training(learner, runner, manifest, out, family.name, log)  # Ctrl-C keeps the work: rerun
-            raise
-        elapsed = time.perf_counter() - start
-        manifest = save_training(learner, runner, manifest, out, family.name, log)
-    plot_learning_curves(out, k)
-    for env in envs:
-        env.close()
-    return TrainReport(
-        out,
-        manifest,
-        int(learner.steps.min()),
-        remaining,
-        remaining * k / elapsed if remaining else 0.0,
-        list(manifest.uncovered),
-        recent.mean_returns(),
-        recent.success_rates(),
-    )
+    return _Members(envs, learner, runner, point)

@@ -2,11 +2,11 @@
 
 The sim and the selector run on one network namespace ("robot"), the three policies on another
 ("compute"); the two are joined by a veth pair. Faults go on that pair: iptables drops a share of
-the packets in each direction, or the link goes down. For each case the bench measures the
+the packets in each direction, all of them (a partition), or the link goes down. For each case the bench measures the
 real-time graph at 50 Hz: the share of ticks served by a fresh action, the ticks the watchdog
 filled with the safe action, the time from the fault's end to the first fresh action, and whether
-any node restarted or the selection changed. It then measures the lock-step rate under each loss
-level. The no-fault case, measured in the same run, is the reference. Needs root, ip and iptables.
+any node restarted or the selection changed. It then measures the lock-step rate under each
+case. The no-fault case, measured in the same run, is the reference. Needs root, ip and iptables.
 
     .venv/bin/python bench/bench_network.py                 # about 2 minutes
     .venv/bin/python bench/bench_network.py --seconds 20    # longer windows
@@ -50,12 +50,13 @@ def main() -> int:
     domain, _lock = claim_domain_id()
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     s = args.seconds
-    loss_cases = [
+    cases = [
         FaultCase("no fault (reference)", s),
         FaultCase("5 % loss", s, loss=0.05),
         FaultCase("20 % loss", s, loss=0.20),
+        FaultCase("2 s partition", 2.0, partition="drop"),
+        FaultCase("2 s link down", 2.0, partition="link"),
     ]
-    realtime_cases = [*loss_cases, FaultCase("2 s partition", 2.0, partition=True)]
     with tempfile.TemporaryDirectory() as tmp:
         committee = build_committee(Path(tmp) / "committee")
         results: dict[str, list[FaultResult]] = {"realtime": [], "lockstep": []}
@@ -67,11 +68,11 @@ def main() -> int:
             serve(graphs)
             netem = netem_available(robot)
             if not netem:
-                realtime_cases += [
+                cases += [
                     FaultCase("delay 5 ms +- 2 ms", s, delay="5ms 2ms"),
                     FaultCase("delay 20 ms", s, delay="20ms"),
                 ]
-            for case in realtime_cases:
+            for case in cases:
                 results["realtime"].append(run_case(case, robot, compute, graphs))
                 print(f"realtime  {results['realtime'][-1]}", file=sys.stderr)
         with split_graph(write_params(Path(tmp) / "ls.yaml", committee, task_id="vel_1.500")) as (
@@ -80,7 +81,7 @@ def main() -> int:
             graphs,
         ):
             serve(graphs)
-            for case in loss_cases:
+            for case in cases:  # the same faults
                 results["lockstep"].append(run_case(case, robot, compute, graphs))
                 print(f"lockstep  {results['lockstep'][-1]}", file=sys.stderr)
     print(f"real-time graph at 50 Hz over two hosts (veth pair, static peers, UDP); netem: {netem or 'available'}")

@@ -4,13 +4,17 @@ Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions
 /pacman/action and the task from /pacman/selection; offers ~/reset. Two clocks (parameter ``mode``):
 
 - ``lockstep``: one env step per Action that answers the current (episode, step). If none comes within
-  ``action_timeout``, the observation is sent again (a policy that started late gets it).
+  ``resend_after``, the observation is sent again, then after twice as long each time
+  (``pacman_ros.sim.resend``: a lost packet costs milliseconds, not the timeout); after
+  ``action_timeout`` the wait is counted and logged (a policy that started late gets it too).
 - ``realtime``: a step every 1/``rate_hz`` seconds with the last action held (zero-order hold, also
   across a member switch until the new member's first action); when no action has come for
   ``watchdog_timeout`` the safe action (zeros, clipped to the action space) is applied and reported
   (log and /diagnostics) until actions come back. Simulated time follows the wall clock: a tick that
   comes late (the process was not scheduled in time, common on a loaded machine) is made up at once,
   up to ``MAX_CATCH_UP_S`` behind; a longer stall drops its ticks and counts them (``skipped_ticks``).
+  An observation still unanswered ``resend_after`` into its tick is sent once more, so a lost packet
+  costs a resend, not the tick's fresh action.
 
 Why the task comes from /pacman/selection and not /pacman/task: the selection carries the task the
 selector resolved (its id and parameters) together with the member that serves it, so the sim
@@ -25,6 +29,7 @@ messages: each fault and watchdog change is logged and put on /diagnostics.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -54,11 +59,12 @@ from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
 from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes
 from pacman_ros.sim.realtime import ActionHold, WatchdogChange
+from pacman_ros.sim.resend import Due, ResendSchedule
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tasks.registry import get_family
 
 MODES = ("lockstep", "realtime")
-RUNTIME_PARAMETERS = ("action_timeout", "rate_hz", "watchdog_timeout", "joint_states_every")
+RUNTIME_PARAMETERS = ("action_timeout", "resend_after", "rate_hz", "watchdog_timeout", "joint_states_every")
 MAX_CATCH_UP_S = 0.1  # realtime: late ticks within this are made up; a longer stall is skipped, not burst through
 STATUS_PERIOD_S = 1.0
 LOG_THROTTLE_S = 5.0
@@ -94,6 +100,15 @@ class SimNode(Node):
             "answers the current step before sending the observation again.",
             float_range=(0.001, 3600.0),
         )
+        self.resend_after = declare(
+            self,
+            "resend_after",
+            0.005,
+            "Seconds without an answer after which the observation is sent again (a lost packet): lockstep "
+            "doubles the wait at each resend up to action_timeout; realtime resends once per tick, if this is "
+            "shorter than the control period. 0: lockstep resends at action_timeout only, realtime never.",
+            float_range=(0.0, 3600.0),
+        )
         self.rate_hz = declare(
             self, "rate_hz", 50.0, "realtime: control rate in steps per second.", float_range=(0.1, 10_000.0)
         )
@@ -126,6 +141,7 @@ class SimNode(Node):
         self.hold = ActionHold(self.episodes, self.report_watchdog)  # realtime
         # Counters of the clocks (main thread writes, status timer reads); the episodes and the hold keep theirs.
         self.timeouts = 0
+        self.resends = 0
         self.skipped_ticks = 0
         self.ignored = 0
         self.rate_mark = (0, time.monotonic())
@@ -141,8 +157,9 @@ class SimNode(Node):
         self.obs_msg = Observation()
         self.joint_msg = JointState()
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        # Real time acts on the newest action only: best effort, so a lost one does not stall those after it.
-        self.hot.subscribe(Action, ACTION_TOPIC, NEWEST if self.mode == "realtime" else None)
+        # Both clocks act on the newest action only: best effort, so a lost one does not stall those after it
+        # (a reliable reader waits for the repair); the observation sent again brings a lost answer again.
+        self.hot.subscribe(Action, ACTION_TOPIC, NEWEST)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(
@@ -199,21 +216,30 @@ class SimNode(Node):
 
     def run_lockstep(self) -> None:
         episodes = self.episodes
-        deadline = time.monotonic() + self.action_timeout
+        wait = ResendSchedule()
+
+        def restart() -> None:  # a new observation went out (or a selection came): a new wait for its answer
+            wait.restart(time.monotonic(), self.resend_after, self.action_timeout)
+
+        restart()
         while self.hot.ok():
-            taken, woken = self.hot.wait(deadline - time.monotonic())
+            taken, woken = self.hot.wait(wait.deadline - time.monotonic())
             if woken and self.apply_resets():
-                deadline = time.monotonic() + self.action_timeout
+                restart()
             for sub, action in taken:
                 if sub is self.selection_sub:  # selections come first: they were added first
                     self.take_selection(action)
-                    deadline = time.monotonic() + self.action_timeout
+                    restart()
                 elif episodes.answers(action.episode, action.step, action.member):
                     episodes.apply(from_wire(action.action), action.member)
-                    deadline = time.monotonic() + self.action_timeout
+                    restart()
                 else:
                     self.ignored += 1
-            if time.monotonic() >= deadline:
+            due = wait.due(time.monotonic())
+            if due is Due.RESEND and episodes.gate is not None:  # nobody answers before a selection anyway
+                self.resends += 1
+                episodes.resend()
+            elif due is Due.TIMEOUT:
                 self.timeouts += 1
                 if episodes.gate is None:
                     self.get_logger().info(
@@ -226,13 +252,14 @@ class SimNode(Node):
                         throttle_duration_sec=LOG_THROTTLE_S,
                     )
                 episodes.resend()
-                deadline = time.monotonic() + self.action_timeout
+                restart()
 
     def run_realtime(self) -> None:
         next_tick = time.monotonic() + 1.0 / self.rate_hz
+        resend_at = math.inf
         while self.hot.ok():
             period = 1.0 / self.rate_hz  # rate_hz may be set at run time
-            taken, woken = self.hot.wait(next_tick - time.monotonic())
+            taken, woken = self.hot.wait(min(next_tick, resend_at) - time.monotonic())
             if woken:
                 self.apply_resets()
             for sub, action in taken:
@@ -246,11 +273,17 @@ class SimNode(Node):
             now = time.monotonic()
             if now >= next_tick:
                 self.hold.tick(now, self.watchdog_timeout)
+                resend_at = now + self.resend_after if 0.0 < self.resend_after < period else math.inf
                 next_tick += period
                 behind = now - next_tick
                 if behind > MAX_CATCH_UP_S:  # a long stall: drop its ticks rather than burst through them
                     self.skipped_ticks += int(behind / period) + 1
                     next_tick = now + period
+            elif now >= resend_at:  # once per tick: the next tick sends a new observation anyway
+                resend_at = math.inf
+                if self.episodes.gate is not None and not self.hold.answered():
+                    self.resends += 1
+                    self.episodes.resend()
 
     def apply_resets(self) -> bool:
         """Between two steps: the ~/reset requests; True if a new episode started."""
@@ -337,6 +370,7 @@ class SimNode(Node):
             "steps": episodes.steps,
             "steps_per_s": round(rate, 1),
             "timeouts": self.timeouts,
+            "resends": self.resends,
             "safe_action_steps": self.hold.safe_steps,
             "skipped_ticks": self.skipped_ticks,
             "fresh_action_ticks": self.hold.fresh_ticks,

@@ -45,11 +45,13 @@ NEWEST = QoSProfile(
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""A reader of the control stream that acts on the newest message only (the real-time sim's actions): best
-effort, so one lost packet does not hold back the ones after it. A reliable reader gets its samples in
-order, and a loss stops delivery until the repair: measured over two hosts at 5 % loss, the real-time
-sim then filled 29 % of its ticks with the safe action (docs/deploy.md). A best-effort reader matches the
-reliable writers, so writers and every other reader stay as they are."""
+"""A reader of the control stream that acts on the newest message only (the sim's actions, the policies'
+observations): best effort, so one lost packet does not hold back the ones after it. A reliable reader
+gets its samples in order, and a loss stops delivery until the repair: measured over two hosts at 5 %
+loss, the real-time sim then filled 29 % of its ticks with the safe action, and lock-step ran at 26
+steps/s (docs/deploy.md). What is lost is asked for again: the sim sends an unanswered observation
+again after ``resend_after`` (sim/resend.py), and the policy answers it again. A best-effort reader
+matches the reliable writers, so writers and every other reader stay as they are."""
 
 EVENTS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

@@ -79,6 +79,7 @@ class SimEpisodes:
         self.episode = -1
         self.step = 0
         self.obs = np.zeros(0)
+        self.last_reward, self.last_success = 0.0, False  # of the step that led to obs (a resend repeats them)
         self.episode_return = 0.0
         self.episode_success = False
         self.last_member = -1
@@ -101,8 +102,8 @@ class SimEpisodes:
         return episode == self.episode and step == self.step and self.member_ok(member)
 
     def resend(self) -> None:
-        """The current state again (a policy that started late, or missed it, gets it)."""
-        self.sink.observation(self.obs, 0.0, False, False, False)
+        """The current state again, as it was sent (a policy that started late, or missed it, gets it)."""
+        self.sink.observation(self.obs, self.last_reward, False, False, self.last_success)
 
     def take_selection(self, member: int, task_id: str, params: np.ndarray, sequence: int) -> None:
         """Switch task and acting member together; the new member answers the current step."""
@@ -154,13 +155,12 @@ class SimEpisodes:
             return StepOutcome.FAULT
         self.step += 1
         self.steps += 1
-        self.obs = obs
+        self.obs, self.last_reward, self.last_success = obs, reward, bool(info.get("success", False))
         self.episode_return += reward
         if "fault" in info:  # the simulator caught a bad state (and truncated the episode): say why it ended
             self.fault(f"simulator fault at episode {self.episode} step {self.step}: {info['fault']}")
-        success = bool(info.get("success", False))
-        self.episode_success = self.episode_success or success
-        self.sink.observation(obs, reward, bool(terminated), bool(truncated), success)
+        self.episode_success = self.episode_success or self.last_success
+        self.sink.observation(obs, reward, bool(terminated), bool(truncated), self.last_success)
         self.sink.stepped()
         if terminated or truncated:
             self.report_result()
@@ -181,7 +181,7 @@ class SimEpisodes:
         obs, _ = self.env.reset()
         self.episode += 1
         self.step = 0
-        self.obs = obs
+        self.obs, self.last_reward, self.last_success = obs, 0.0, False
         self.episode_return = 0.0
         self.episode_success = False
         self.last_member = -1

@@ -42,13 +42,22 @@ class ActionHold:
         self.fresh_ticks = 0  # ticks that applied an action received since the tick before
 
     def offer(self, episode: int, step: int, member: int, action: np.ndarray, now: float) -> bool:
-        """Hold an action from the selected member unless it is older than the held one or from a future
-        episode; False if it was ignored."""
-        newer = self.action is None or (episode, step) >= self.stamp
+        """Hold an action from the selected member unless it is older than the held one, a second answer of the
+        held member to the same step (a resent observation answered twice) or from a future episode; False if
+        it was ignored."""
+        newer = (
+            self.action is None
+            or (episode, step) > self.stamp
+            or ((episode, step) == self.stamp and member != self.member)
+        )
         if not (newer and episode <= self.episodes.episode and self.episodes.member_ok(member)):
             return False
         self.action, self.member, self.stamp, self.held_at, self.fresh = action, member, (episode, step), now, True
         return True
+
+    def answered(self) -> bool:
+        """Whether the held action answers the observation sent last (else it may be worth sending again)."""
+        return self.action is not None and self.stamp == (self.episodes.episode, self.episodes.step)
 
     def tick(self, now: float, watchdog_timeout: float) -> None:
         """One real-time step: the held action if fresh enough, else the safe action and a watchdog report."""

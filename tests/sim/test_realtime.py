@@ -57,8 +57,8 @@ def test_only_the_newest_action_of_the_selected_member_in_a_started_episode_is_h
     assert not h.offer(0, 2, 1, np.ones(6), now=1.01)  # older than the held one
     assert not h.offer(1, 0, 1, np.ones(6), now=1.01)  # an episode that has not started
     assert not h.offer(0, 4, 0, np.ones(6), now=1.01)  # not the selected member
-    assert h.offer(0, 3, 1, np.full(6, 0.5), now=1.02)  # the same step again: the later one wins
-    assert np.array_equal(h.action, np.full(6, 0.5)) and h.held_at == 1.02
+    assert not h.offer(0, 3, 1, np.full(6, 0.5), now=1.02)  # its second answer to a step (a resent observation)
+    assert np.array_equal(h.action, np.zeros(6)) and h.held_at == 1.0
     episodes.take_selection(2, "vel_1.000", np.array([1.0]), sequence=2)
     h.tick(1.03, TIMEOUT)
     assert episodes.last_member == 1  # held across the switch until member 2's first action
@@ -103,3 +103,30 @@ def test_lockstep_takes_only_the_answer_to_the_current_step_from_the_selected_me
     episodes.apply(np.zeros(6), 1)
     assert episodes.answers(0, 1, 1)
     assert not episodes.answers(0, 0, 1) and not episodes.answers(1, 1, 1) and not episodes.answers(0, 1, 0)
+
+
+def test_answered_says_whether_the_held_action_answers_the_observation_sent_last(
+    sim: tuple[SimEpisodes, Recorder], hold: tuple[ActionHold, list]
+) -> None:
+    """What the real-time sim asks before it sends an observation again within a tick."""
+    episodes, _ = sim
+    h, _ = hold
+    assert not h.answered()  # nothing held yet
+    assert h.offer(0, 0, 1, np.zeros(6), now=1.0)
+    assert h.answered()
+    h.tick(1.01, TIMEOUT)  # the step sends the observation of step 1
+    assert episodes.step == 1 and not h.answered()
+    assert h.offer(0, 1, 1, np.zeros(6), now=1.015) and h.answered()
+    h.tick(1.03, TIMEOUT)
+    assert h.fresh_ticks == 2  # each tick applied an action that came since the tick before
+
+
+def test_a_resend_repeats_the_observation_as_it_was_sent(sim: tuple[SimEpisodes, Recorder]) -> None:
+    episodes, _ = sim
+    sent: list[tuple[np.ndarray, float, bool, bool, bool]] = []
+    episodes.sink = type("Sink", (Recorder,), {"observation": lambda self, *args: sent.append(args)})()
+    episodes.apply(np.full(6, 0.3), 1)
+    episodes.resend()
+    (obs, reward, *flags), again = sent
+    assert reward != 0.0 and again[1] == reward and list(again[2:]) == flags
+    assert np.array_equal(again[0], obs)

@@ -3,7 +3,7 @@
 The addresses (10.<a>.<b>.1 and .2 on a /30) exist only inside the two namespaces; nothing routes
 between them and the machine's own interfaces, so the graph's DDS traffic crosses the veth pair and
 nothing else. Faults go on that pair: iptables' statistic match drops packets (this kernel has no
-netem qdisc), and setting the link down is a partition.
+netem qdisc); a partition drops every packet, or sets the link down.
 """
 
 from __future__ import annotations

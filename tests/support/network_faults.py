@@ -33,7 +33,7 @@ class FaultCase:
     name: str
     seconds: float
     loss: float = 0.0  # share of packets dropped in each direction
-    partition: bool = False  # the link set down
+    partition: str = ""  # "drop": every packet over the pair dropped, the link up; "link": the link set down
     delay: str = ""  # netem delay ("5ms 2ms"), where the kernel has netem
 
 
@@ -42,7 +42,7 @@ class FaultResult:
     """What the graph did while one fault was on (and right after it)."""
 
     case: FaultCase
-    ticks: int  # sim steps while the fault was on
+    ticks: int  # sim steps between its first and last status report inside the fault
     fresh_share: float  # of those, the share that applied an action received since the tick before
     safe_ticks: int  # ticks the watchdog filled with the safe action
     heal_to_fresh_s: float | None  # after the fault: until the first action answering a post-fault observation
@@ -93,7 +93,9 @@ def apply(case: FaultCase, hosts: tuple[Host, Host], on: bool) -> None:
     for host in hosts:
         if case.loss:
             host.drop(case.loss if on else 0.0)
-        if case.partition:
+        if case.partition == "drop":
+            host.drop(1.0 if on else 0.0)
+        elif case.partition == "link":
             host.link_up(not on)
         if case.delay:
             verb = (
@@ -130,7 +132,9 @@ def run_case(case: FaultCase, robot: Host, compute: Host, graphs: list[Graph]) -
 
 def measure(case: FaultCase, record: dict, start: float, healed: float, restarts: int) -> FaultResult:
     sims = record["sim"]
-    before = max((s for s in sims if s[0] <= start), key=lambda s: s[0], default=sims[0])
+    # the sim's counters come in its 1 s status reports: compare the first and the last report inside the fault,
+    # so the window holds no tick from before or after it (a 2 s partition spans one or two reports)
+    before = min((s for s in sims if s[0] >= start), key=lambda s: s[0])
     during = max((s for s in sims if s[0] <= healed), key=lambda s: s[0])
     ticks = int(during[1]["steps"]) - int(before[1]["steps"])
     fresh = int(during[1].get("fresh_action_ticks", 0)) - int(before[1].get("fresh_action_ticks", 0))

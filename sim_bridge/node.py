@@ -364,7 +364,7 @@ class SimNode(Node):
         values: dict[str, object] = {
             "mode": self.mode,
             "family": self.family.name,
-            **sim_status_values(self.env.task.task_id, episodes.gate),
+            **sim_status_values(self.family, self.env.task, episodes.gate),
             "episode": episodes.episode,
             "step": episodes.step,
             "steps": episodes.steps,

@@ -30,7 +30,7 @@ from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.policy_status import ACTIVE, policy_state
 from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
 from pacman_ros.nodes.runner import ConfigurationError, run_node
-from pacman_ros.nodes.sim_status import following_task
+from pacman_ros.nodes.sim_status import FollowedTask, following_task
 from pacman_ros.nodes.wire import stamp_now, to_wire
 from pacman_ros.tasks.family import DescriptorError, Task
 
@@ -60,7 +60,7 @@ class SelectorNode(Node):
             self.initial_task = self.family.resolve(task_id=initial) if initial else None
         except DescriptorError as err:
             raise ConfigurationError(f"parameter 'task_id': {err}") from None
-        self.sim_task: str | None = None  # the task a sim reports following ("" for none yet); None: no report yet
+        self.sim_task: FollowedTask | None = None  # the task a sim reports following; None: no report yet
         self.starting = True
         self.member_states: dict[int, str] = {}  # lifecycle state of each member's policy node, from its status
         self.sequence = 0
@@ -105,11 +105,11 @@ class SelectorNode(Node):
         self.starting = False
         if self.current is not None:  # a descriptor came first
             return
-        if self.sim_task:
+        if self.sim_task is not None and self.sim_task.task_id:
             try:
-                task = self.family.resolve(task_id=self.sim_task)
+                task = self.family.resolve(task_id=self.sim_task.task_id, params=self.sim_task.params)
             except DescriptorError as err:
-                self.get_logger().error(f"cannot resume the sim's task {self.sim_task!r}: {err}")
+                self.get_logger().error(f"cannot resume the sim's task {self.sim_task.task_id!r}: {err}")
                 return
             self.get_logger().info(f"resuming the task the sim is running, {task.task_id} (this selector restarted)")
             self.select(task)

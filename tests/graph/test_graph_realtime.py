@@ -100,10 +100,20 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
     assert int(status["safe_action_steps"]) > 0 and status["watchdog_active"] == "False"
 
 
-def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph, probe: Probe) -> None:
+@pytest.mark.parametrize("label", ["my_fast_run", ""], ids=["user-label", "id"])  # the next test expects vel_2.600
+def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph, probe: Probe, label: str) -> None:
     probe.withdraw_task()  # no live publisher holds a descriptor: the restarted selector must find the task itself
+    task_id = label or "vel_2.600"  # a label names no task: the sim's status carries its parameters too
     done = subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "task", "--params", "2.6"],
+        [
+            sys.executable,
+            "-m",
+            "pacman_ros.tools.ctl",
+            "task",
+            "--params",
+            "2.6",
+            *(["--label", label] if label else []),
+        ],
         cwd=REPO,
         capture_output=True,
         text=True,
@@ -115,9 +125,10 @@ def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph,
     selections, statuses, lines = len(probe.selections), len(probe.statuses), len(graph.lines)
     os.kill(graph.pids()["pacman_selector"], signal.SIGKILL)
     graph.wait_line(r"\[launch\] started pacman_selector", 10, after=lines)
-    graph.wait_line(r"\[pacman_selector\] .*resuming the task the sim is running, vel_2.600", 30, after=lines)
+    graph.wait_line(rf"\[pacman_selector\] .*resuming the task the sim is running, {task_id}", 30, after=lines)
     resumed = wait_until(lambda: probe.selections[selections:], 10, "the resumed selection")[0]
-    assert (resumed.task_id, resumed.member, resumed.sequence) == ("vel_2.600", 2, 1)
+    assert (resumed.task_id, resumed.member, resumed.sequence) == (task_id, 2, 1)
+    assert list(resumed.parameters) == [2.6]
     assert not [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"], (
         "control stopped while the selector was down"
     )

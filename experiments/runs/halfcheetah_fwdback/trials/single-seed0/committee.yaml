@@ -16,7 +16,7 @@ members:
     vel_-1.202, vel_-0.464, vel_-2.830, vel_-2.254, vel_1.024, vel_0.883, vel_0.692, vel_-0.698, vel_2.983,
     vel_2.885, vel_1.113, vel_0.903]
   checkpoint: members/member_0.safetensors
-  sha256: 95e6870eff5a4e0731bf57c55fe84e721ea3c8829302cdc4ad069bd1304a213e
+  sha256: 93d0b72a79273a388e0321f7546bc3b8f1e19f7d760b48c561fd2c3d5f5d6b20
 tasks:
 - task_id: vel_0.822
   split: train

@@ -16,6 +16,21 @@ EXIT_WITHIN_S = 2.0  # the issue's bar: every node gone this long after its laun
 QUIET = "start_new_session=True, stdout=s.DEVNULL, stderr=s.DEVNULL"  # the node holds none of the parent's pipes
 
 
+def kill_the_launcher(graph: Graph, pids: dict[str, int], what: str) -> None:
+    """SIGKILL ``graph``'s launcher; every node in ``pids`` must be gone within EXIT_WITHIN_S."""
+    os.kill(graph.process.pid, signal.SIGKILL)
+    killed = time.monotonic()
+    try:
+        wait_until(
+            lambda: not any(alive(p) for p in pids.values()), EXIT_WITHIN_S, f"every {what} to exit", poll_s=0.01
+        )
+    except AssertionError as err:
+        raise AssertionError(
+            f"{err} after SIGKILL to the launcher: alive {[n for n, p in pids.items() if alive(p)]}"
+        ) from None
+    print(f"all {len(pids)} {what}s gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+
+
 def test_every_node_exits_within_two_seconds_of_a_sigkilled_launcher(
     tmp_path: Path, committee: Path, probe: Probe
 ) -> None:
@@ -23,16 +38,7 @@ def test_every_node_exits_within_two_seconds_of_a_sigkilled_launcher(
     with serving_graph(params, probe) as graph:
         pids = graph.pids()
         assert len(pids) == 5 and all(alive(p) for p in pids.values())
-        os.kill(graph.process.pid, signal.SIGKILL)
-        killed = time.monotonic()
-        wait_until(
-            lambda: not any(alive(p) for p in pids.values()),
-            EXIT_WITHIN_S,
-            f"every node to exit after the launcher was SIGKILLed: still alive "
-            f"{[n for n, p in pids.items() if alive(p)]}",
-            poll_s=0.01,
-        )
-        print(f"all 5 nodes gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+        kill_the_launcher(graph, pids, "node")
 
 
 def test_nodes_still_starting_exit_with_a_sigkilled_launcher(tmp_path: Path, committee: Path) -> None:
@@ -41,18 +47,9 @@ def test_nodes_still_starting_exit_with_a_sigkilled_launcher(tmp_path: Path, com
     graph = Graph(params)
     try:
         graph.wait_line(r"started pacman_policy_2 \(pid", 30)
-        os.kill(graph.process.pid, signal.SIGKILL)
-        killed = time.monotonic()
         pids = graph.pids()
         assert len(pids) == 5
-        wait_until(
-            lambda: not any(alive(p) for p in pids.values()),
-            EXIT_WITHIN_S,
-            f"every starting node to exit after the launcher was SIGKILLed: still alive "
-            f"{[n for n, p in pids.items() if alive(p)]}",
-            poll_s=0.01,
-        )
-        print(f"all 5 starting nodes gone {time.monotonic() - killed:.2f} s after SIGKILL to the launcher")
+        kill_the_launcher(graph, pids, "starting node")
     finally:
         graph.kill()
 

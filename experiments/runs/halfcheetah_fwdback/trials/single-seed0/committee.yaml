@@ -16,7 +16,7 @@ members:
     vel_-1.202, vel_-0.464, vel_-2.830, vel_-2.254, vel_1.024, vel_0.883, vel_0.692, vel_-0.698, vel_2.983,
     vel_2.885, vel_1.113, vel_0.903]
   checkpoint: members/member_0.safetensors
-  sha256: 93d0b72a79273a388e0321f7546bc3b8f1e19f7d760b48c561fd2c3d5f5d6b20
+  sha256: 309f56d430fda7fd473c73e0115c2e9ae4decf87519d239b8efaa45ce453e3ef
 tasks:
 - task_id: vel_0.822
   split: train

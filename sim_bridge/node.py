@@ -59,7 +59,7 @@ from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
 from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes
 from pacman_ros.sim.realtime import ActionHold, WatchdogChange
-from pacman_ros.sim.resend import Due, ResendSchedule
+from pacman_ros.sim.resend import AnswerTime, Due, ResendSchedule
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tasks.registry import get_family
 
@@ -104,9 +104,10 @@ class SimNode(Node):
             self,
             "resend_after",
             0.005,
-            "Seconds without an answer after which the observation is sent again (a lost packet): lockstep "
-            "doubles the wait at each resend up to action_timeout; realtime resends once per tick, if this is "
-            "shorter than the control period. 0: lockstep resends at action_timeout only, realtime never.",
+            "Seconds without an answer after which the observation is sent again (a lost packet), at least 3x "
+            "the smoothed answer time: lockstep doubles the wait at each resend up to action_timeout; realtime "
+            "resends once per tick, if that is shorter than the control period. 0: lockstep resends at "
+            "action_timeout only, realtime never.",
             float_range=(0.0, 3600.0),
         )
         self.rate_hz = declare(
@@ -142,6 +143,7 @@ class SimNode(Node):
         # Counters of the clocks (main thread writes, status timer reads); the episodes and the hold keep theirs.
         self.timeouts = 0
         self.resends = 0
+        self.answer_time = AnswerTime()  # how long answers take: a resend waits for a slow one
         self.skipped_ticks = 0
         self.ignored = 0
         self.rate_mark = (0, time.monotonic())
@@ -219,7 +221,7 @@ class SimNode(Node):
         wait = ResendSchedule()
 
         def restart() -> None:  # a new observation went out (or a selection came): a new wait for its answer
-            wait.restart(time.monotonic(), self.resend_after, self.action_timeout)
+            wait.restart(time.monotonic(), self.answer_time.resend_after(self.resend_after), self.action_timeout)
 
         restart()
         while self.hot.ok():
@@ -231,6 +233,8 @@ class SimNode(Node):
                     self.take_selection(action)
                     restart()
                 elif episodes.answers(action.episode, action.step, action.member):
+                    if not wait.resent:
+                        self.answer_time.observe(time.monotonic() - wait.started)
                     episodes.apply(from_wire(action.action), action.member)
                     restart()
                 else:
@@ -253,10 +257,12 @@ class SimNode(Node):
                     )
                 episodes.resend()
                 restart()
+                wait.resent = True  # the answer may be to the first send: not timed
 
     def run_realtime(self) -> None:
         next_tick = time.monotonic() + 1.0 / self.rate_hz
         resend_at = math.inf
+        sent_at, resent = time.monotonic(), True  # when this tick's observation went out; whether it went out twice
         while self.hot.ok():
             period = 1.0 / self.rate_hz  # rate_hz may be set at run time
             taken, woken = self.hot.wait(min(next_tick, resend_at) - time.monotonic())
@@ -264,16 +270,22 @@ class SimNode(Node):
                 self.apply_resets()
             for sub, action in taken:
                 if sub is self.selection_sub:
-                    self.take_selection(action)
+                    self.take_selection(action)  # sends the observation again, for the member it selects
+                    resent = True
                     continue
+                answers_now = not self.hold.answered()
                 if not self.hold.offer(
                     action.episode, action.step, action.member, from_wire(action.action), time.monotonic()
                 ):
                     self.ignored += 1
+                elif answers_now and self.hold.answered() and not resent:  # an answer later than a tick counts as one
+                    self.answer_time.observe(min(time.monotonic() - sent_at, period))
             now = time.monotonic()
             if now >= next_tick:
                 self.hold.tick(now, self.watchdog_timeout)
-                resend_at = now + self.resend_after if 0.0 < self.resend_after < period else math.inf
+                after = self.answer_time.resend_after(self.resend_after)
+                sent_at, resent = now, False
+                resend_at = now + after if 0.0 < after < period else math.inf
                 next_tick += period
                 behind = now - next_tick
                 if behind > MAX_CATCH_UP_S:  # a long stall: drop its ticks rather than burst through them
@@ -283,6 +295,7 @@ class SimNode(Node):
                 resend_at = math.inf
                 if self.episodes.gate is not None and not self.hold.answered():
                     self.resends += 1
+                    resent = True
                     self.episodes.resend()
 
     def apply_resets(self) -> bool:

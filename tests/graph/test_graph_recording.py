@@ -17,6 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -25,6 +26,7 @@ from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, EPISODE_TOPIC, JOINT_STATES_
 from tests.graph.graph_support import REPO, wait_until
 
 NAMESPACE = f"/rec{os.getpid()}"
+ACKED = Duration(seconds=10)  # a reliable sample acknowledged by every matched reader (the recorder)
 
 
 def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
@@ -51,12 +53,14 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
         wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 30, "the recorder")
         time.sleep(0.5)  # the writer has matched the reader; give the reader's side of the match time too
         publishers[TASK_TOPIC].publish(TaskDescriptor(task_id="vel_1.500", parameters=[1.5]))
+        # Each sample acknowledged before the next: the writers keep 10 (nodes/qos.py EVENTS), and a recorder that
+        # matched late on a loaded machine otherwise got only the last 10 of 25 episode results.
         for i in range(25):
             publishers[EPISODE_TOPIC].publish(EpisodeResult(task_id=f"t{i}", member=i % 3, episode_return=i * 0.5))
-            time.sleep(0.01)  # depth 10 (nodes/qos.py EVENTS): a burst of 25 would overwrite unacknowledged samples
+            assert publishers[EPISODE_TOPIC].wait_for_all_acked(ACKED), f"episode result {i} not acknowledged"
         for i in range(10):
             publishers[JOINT_STATES_TOPIC].publish(JointState(name=["a", "b"], position=[float(i), -float(i)]))
-            time.sleep(0.01)
+            assert publishers[JOINT_STATES_TOPIC].wait_for_all_acked(ACKED), f"joint state {i} not acknowledged"
         status = DiagnosticStatus(name="pacman_sim", message="ok", values=[KeyValue(key="steps", value="7")])
         for _ in range(5):
             publishers[DIAGNOSTICS_TOPIC].publish(DiagnosticArray(status=[status]))

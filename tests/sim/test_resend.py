@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from pacman_ros.sim.resend import Due, ResendSchedule
+from pacman_ros.sim.resend import AnswerTime, Due, ResendSchedule
 
 
 def test_resends_back_off_by_doubling_until_the_timeout_starts_over() -> None:
@@ -30,3 +30,25 @@ def test_no_resends_when_off_or_not_shorter_than_the_timeout(resend_after: float
     wait.restart(0.0, resend_after, 0.1)
     assert wait.resend_at == math.inf and wait.deadline == pytest.approx(0.1)
     assert wait.due(0.099) is Due.NOTHING and wait.due(0.1) is Due.TIMEOUT
+
+
+def test_slow_answers_push_the_first_resend_out_and_resends_off_stays_off() -> None:
+    """A loaded machine answers late rather than loses packets: no resend before 3x the smoothed answer time."""
+    answers = AnswerTime()
+    assert answers.resend_after(0.005) == 0.005  # nothing timed yet: the floor
+    for _ in range(50):
+        answers.observe(0.008)
+    assert answers.smoothed == pytest.approx(0.008)
+    assert answers.resend_after(0.005) == pytest.approx(0.024)
+    answers.observe(0.0)
+    assert answers.smoothed == pytest.approx(0.007)  # a new answer weighs 1/8, as TCP's smoothed round trip
+    assert answers.resend_after(0.0) == 0.0
+
+
+def test_an_answer_after_a_resend_is_marked_not_to_be_timed() -> None:
+    wait = ResendSchedule()
+    wait.restart(0.0, 0.005, 0.1)
+    assert not wait.resent and wait.started == 0.0
+    assert wait.due(0.005) is Due.RESEND and wait.resent
+    wait.restart(0.02, 0.005, 0.1)
+    assert not wait.resent and wait.started == 0.02

@@ -17,6 +17,7 @@ import math
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from pacman_msgs.msg import TaskDescriptor
@@ -70,7 +71,9 @@ def main() -> int:
         if pause > 0:
             time.sleep(pause)
     elapsed = time.monotonic() - start
-    time.sleep(1.0)  # let reliable delivery of the last samples finish before the writer goes away
+    # the final descriptor must reach every reader before the writer goes away: a fixed 1 s was too short for a
+    # selector still working through the flood on a loaded machine (a clean-clone run lost it)
+    pub.wait_for_all_acked(Duration(seconds=20))
     print(json.dumps({"sent": sent, "malformed": bad, "rate": sent / elapsed}), flush=True)
     node.destroy_node()
     rclpy.try_shutdown()

@@ -73,8 +73,10 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
     old = [(a.episode, a.step) for a in window if a.member == 1]
     # The new member answers the step at which the sim switched (at most one step later) ...
     assert (episode, step) in new or (episode, step + 1) in new, (episode, step, new[:5])
-    # ... and the old member answers nothing after it.
-    assert all(s <= (episode, step) for s in old), (episode, step, old[-5:])
+    # ... and the old member stops answering right after it. Its deselection comes from the selector, its
+    # observations from the sim: nothing orders the two, so on a loaded machine it may still answer the
+    # step the sim sent again and the next one (seen on a clean clone); the sim takes none of them.
+    assert all(s <= (episode, step + 1) for s in old), (episode, step, old[-5:])
     # The new member acts on the new task's parameters.
     later = next(a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1))
     observation = wait_until(lambda: observation_at(probe, later.episode, later.step), 5, "the answered observation")

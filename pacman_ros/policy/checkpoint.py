@@ -10,7 +10,8 @@ One file per committee member. The safetensors header's "__metadata__" has one k
           that still parses is refused. "pacman-policy/1" hashed the tensors only and is refused.
 Tensors (float32, weights laid out (in, out) so a layer is x @ W + b):
   actor.hidden.{i}.weight/bias, actor.mean.weight/bias, actor.log_std.weight/bias
-  train.*  optional training state for resuming: critic.{q}.{i}, target.{q}.{i}, log_alpha
+  train.*  optional training state for resuming: critic.{q}.{i}, target.{q}.{i}, log_alpha, and for
+          layer-normalised critics the gain and shift of each hidden layer, critic.{q}.{i}.norm
 Loading reads the bytes once (so the sha256 is of exactly what was parsed), checks every field
 against every tensor shape and never unpickles anything.
 """
@@ -138,7 +139,12 @@ def actor_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def training_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
+def critic_layer_norm(tensors: Mapping[str, object]) -> bool:
+    """Whether a checkpoint's training state holds layer-normalised critics (their gains are stored)."""
+    return "train.critic.0.0.norm.weight" in tensors
+
+
+def training_shapes(meta: CheckpointMeta, layer_norm: bool = False) -> dict[str, tuple[int, ...]]:
     """The optional train.* tensors (twin critic, its target copy, log alpha) for resuming."""
     shapes: dict[str, tuple[int, ...]] = {"train.log_alpha": (1,)}
     sizes = (meta.obs_dim + meta.param_dim + meta.act_dim, *meta.hidden, 1)
@@ -146,6 +152,8 @@ def training_shapes(meta: CheckpointMeta) -> dict[str, tuple[int, ...]]:
         for q in (0, 1):
             for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
                 shapes[f"train.{net}.{q}.{i}.weight"], shapes[f"train.{net}.{q}.{i}.bias"] = (a, b), (b,)
+                if layer_norm and i < len(meta.hidden):
+                    shapes[f"train.{net}.{q}.{i}.norm.weight"] = shapes[f"train.{net}.{q}.{i}.norm.bias"] = (b,)
     return shapes
 
 
@@ -167,7 +175,7 @@ def _check_tensors(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], wher
     expected = actor_shapes(meta)
     train_names = [n for n in tensors if n.startswith("train.")]
     if train_names:
-        expected |= training_shapes(meta)
+        expected |= training_shapes(meta, critic_layer_norm(tensors))
     missing = sorted(set(expected) - set(tensors))
     extra = sorted(set(tensors) - set(expected))
     if missing or extra:

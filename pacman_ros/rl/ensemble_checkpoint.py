@@ -39,10 +39,13 @@ def member_tensors(
     if critic is not None and target is not None and log_alpha is not None:
         for name, net in (("critic", critic), ("target", target)):
             for q in (0, 1):
+                j = q * net.k + k
                 for i, layer in enumerate(net.net.layers):
-                    j = q * net.k + k
                     out[f"train.{name}.{q}.{i}.weight"] = arr(layer.weight[j])
                     out[f"train.{name}.{q}.{i}.bias"] = arr(layer.bias[j, 0])
+                for i, norm in enumerate(net.net.norms):
+                    out[f"train.{name}.{q}.{i}.norm.weight"] = arr(norm.weight[j, 0])
+                    out[f"train.{name}.{q}.{i}.norm.bias"] = arr(norm.bias[j, 0])
         out["train.log_alpha"] = arr(log_alpha[k].reshape(1))
     return out
 
@@ -73,9 +76,13 @@ def load_member_into(
     if critic is not None and target is not None and log_alpha is not None:
         for name, net in (("critic", critic), ("target", target)):
             for q in (0, 1):
+                j = q * net.k + k
                 for i, layer in enumerate(net.net.layers):
-                    put(layer.weight[q * net.k + k], f"train.{name}.{q}.{i}.weight")
-                    put(layer.bias[q * net.k + k, 0], f"train.{name}.{q}.{i}.bias")
+                    put(layer.weight[j], f"train.{name}.{q}.{i}.weight")
+                    put(layer.bias[j, 0], f"train.{name}.{q}.{i}.bias")
+                for i, norm in enumerate(net.net.norms):
+                    put(norm.weight[j, 0], f"train.{name}.{q}.{i}.norm.weight")
+                    put(norm.bias[j, 0], f"train.{name}.{q}.{i}.norm.bias")
         put(log_alpha[k], "train.log_alpha")
 
 

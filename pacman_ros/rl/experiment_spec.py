@@ -61,6 +61,7 @@ class SACSpec:
     batch_size: int = 256  # transitions per member per gradient step
     learning_starts: int = 5000  # random-action env steps per member before updates
     matmul_dtype: str = "auto"  # hidden-layer matmul precision (SACConfig.matmul_dtype)
+    critic_layer_norm: bool = False  # layer-normalised critics (SACConfig.critic_layer_norm)
 
 
 @dataclass(frozen=True)
@@ -241,6 +242,7 @@ def _sac(doc: dict) -> SACSpec:
             _get(doc, "learning_starts", int, "sac.", SACSpec.learning_starts), "sac.learning_starts"
         ),
         matmul_dtype=dtype,
+        critic_layer_norm=_get(doc, "critic_layer_norm", bool, "sac.", SACSpec.critic_layer_norm),
     )
 
 

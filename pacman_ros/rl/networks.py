@@ -31,22 +31,40 @@ class EnsembleLinear(nn.Module):
         nn.init.uniform_(self.bias, -bound, bound)
 
 
-Weights = list[tuple[torch.Tensor, torch.Tensor]]
+class EnsembleLayerNorm(nn.Module):
+    """Per-member gain and shift of a layer normalisation, (K, 1, width) each: starts as the identity."""
+
+    def __init__(self, k: int, width: int) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(torch.ones(k, 1, width))
+        self.bias = nn.Parameter(torch.zeros(k, 1, width))
+
+
+# Per layer (W, b), or (W, b, gain, shift) for a hidden layer that is layer-normalised.
+Weights = list[tuple[torch.Tensor, ...]]
 
 
 class EnsembleMLP(nn.Module):
     """ReLU MLP of EnsembleLinear layers, `sizes` = (in, hidden..., out), linear output layer.
+
+    layer_norm: every hidden layer is layer-normalised (with a learned gain and shift) before its ReLU,
+    as in RLPD's critics (Ball et al., 2023): it bounds the features, and so the Q-values a critic can
+    extrapolate to on actions its data never held. Each row is normalised on its own: members never mix.
 
     Every layer but the output one can compute in a lower precision (bfloat16: AMX on recent Xeons,
     several times the float32 matmul rate); the output layer stays float32, so Q-values and action
     means keep full precision, and the parameters and their gradients are float32 throughout.
     """
 
-    def __init__(self, k: int, sizes: Sequence[int]) -> None:
+    def __init__(self, k: int, sizes: Sequence[int], layer_norm: bool = False) -> None:
         super().__init__()
         # A ModuleList registers the layers; typed as what it holds.
         self.layers = cast(
             Sequence[EnsembleLinear], nn.ModuleList(EnsembleLinear(k, a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        )
+        self.norms = cast(
+            Sequence[EnsembleLayerNorm],
+            nn.ModuleList(EnsembleLayerNorm(k, width) for width in sizes[1:-1]) if layer_norm else nn.ModuleList(),
         )
         self.compute_dtype = torch.float32
 
@@ -59,18 +77,25 @@ class EnsembleMLP(nn.Module):
         out: Weights = []
         last = len(self.layers) - 1
         for i, layer in enumerate(self.layers):
-            w, b = (layer.weight.detach(), layer.bias.detach()) if frozen else (layer.weight, layer.bias)
+            params: list[torch.Tensor] = [layer.weight, layer.bias]
+            if i < len(self.norms):
+                params += [self.norms[i].weight, self.norms[i].bias]
+            if frozen:
+                params = [p.detach() for p in params]
             if i < last and dtype != torch.float32:
-                w, b = w.to(dtype), b.to(dtype)
-            out.append((w, b))
+                params = [p.to(dtype) for p in params]
+            out.append(tuple(params))
         return out
 
     def forward(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:
         """x: (K, B, in) -> (K, B, out) float32."""
         weights = self.weights() if weights is None else weights
         last = len(weights) - 1
-        for i, (w, b) in enumerate(weights):
+        for i, (w, b, *norm) in enumerate(weights):
             x = torch.baddbmm(b, x.to(w.dtype), w)
+            if norm:
+                gain, shift = norm
+                x = torch.addcmul(shift, torch.layer_norm(x, (x.shape[-1],)), gain)
             if i < last:
                 x = torch.relu_(x)
         return x
@@ -133,10 +158,10 @@ class EnsembleActor(nn.Module):
 class EnsembleTwinCritic(nn.Module):
     """Both Q-networks of all K members as one ensemble of 2K MLPs (index q * K + k)."""
 
-    def __init__(self, k: int, in_dim: int, hidden: Sequence[int]) -> None:
+    def __init__(self, k: int, in_dim: int, hidden: Sequence[int], layer_norm: bool = False) -> None:
         super().__init__()
         self.k = k
-        self.net = EnsembleMLP(2 * k, (in_dim, *hidden, 1))
+        self.net = EnsembleMLP(2 * k, (in_dim, *hidden, 1), layer_norm)
 
     def forward(self, x: torch.Tensor, weights: Weights | None = None) -> torch.Tensor:
         """x: (K, B, obs+params+act) -> Q values (2, K, B)."""

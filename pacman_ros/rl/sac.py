@@ -23,7 +23,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint, save_policy
+from pacman_ros.policy.checkpoint import (
+    CheckpointError,
+    CheckpointMeta,
+    critic_layer_norm,
+    read_checkpoint,
+    save_policy,
+)
 from pacman_ros.rl.ensemble_checkpoint import load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
 from pacman_ros.rl.replay import EnsembleReplay
@@ -55,6 +61,8 @@ class SACConfig:
     autotune: bool = True  # learn the temperature so the policy entropy tracks target_entropy
     target_entropy: float | None = None  # None means -act_dim (CleanRL)
     normalize_obs: bool = True  # observation mean/std taken from the warm-up data, then frozen (ours)
+    critic_layer_norm: bool = False  # layer-normalise the critics' hidden layers (RLPD, Ball et al. 2023);
+    # the actor, and so what a deployed member computes, is unchanged
     matmul_dtype: str = "auto"  # "bfloat16": hidden layers multiply in bf16 (AMX on recent Xeons); parameters,
     # optimiser, output layers and losses stay float32. "auto": bf16 where the
     # CPU has native bf16, else "float32" (ours)
@@ -125,8 +133,8 @@ class EnsembleSAC:
         self.actor = EnsembleActor(
             k, in_dim, act_dim, cfg.hidden, torch.tensor(self.action_low), torch.tensor(self.action_high)
         ).to(dev)
-        self.critic = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden).to(dev)
-        self.target = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden).to(dev)
+        self.critic = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden, cfg.critic_layer_norm).to(dev)
+        self.target = EnsembleTwinCritic(k, in_dim + act_dim, cfg.hidden, cfg.critic_layer_norm).to(dev)
         self.target.load_state_dict(self.critic.state_dict())
         self.target.requires_grad_(False)
         self.log_alpha = torch.full((k,), float(np.log(cfg.alpha)), device=dev, requires_grad=cfg.autotune)
@@ -320,6 +328,11 @@ class EnsembleSAC:
                 "(pass param_stats from the checkpoint)"
             )
         has_train = "train.log_alpha" in tensors
+        if has_train and critic_layer_norm(tensors) != self.config.critic_layer_norm:
+            raise CheckpointError(
+                f"{path}: its critics were trained with critic_layer_norm={critic_layer_norm(tensors)}, "
+                f"this learner has {self.config.critic_layer_norm}"
+            )
         load_member_into(
             tensors, k, self.actor, *((self.critic, self.target, self.log_alpha) if has_train else (None, None, None))
         )

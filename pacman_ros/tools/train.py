@@ -78,6 +78,11 @@ def parser() -> argparse.ArgumentParser:
         default="auto",
         help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)",
     )
+    p.add_argument(
+        "--critic-layer-norm",
+        action="store_true",
+        help="layer-normalise the critics' hidden layers (RLPD); the deployed actor is unchanged",
+    )
     p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
     p.add_argument(
         "--threads",
@@ -101,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
             batch_size=args.batch_size,
             learning_starts=args.learning_starts,
             matmul_dtype=args.matmul_dtype,
+            critic_layer_norm=args.critic_layer_norm,
             device=args.device,
             threads=args.threads,
             seed=args.seed,

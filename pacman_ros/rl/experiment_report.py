@@ -121,7 +121,7 @@ def _own_budgets(spec: ExperimentSpec) -> str:
     return f" ({', '.join(own)})" if own else ""
 
 
-def _binned_curve(curve: list[list[float]], budget: int) -> np.ndarray:
+def binned_curve(curve: list[list[float]], budget: int) -> np.ndarray:
     """Mean episode return within each of CURVE_BINS slices of the budget (NaN where none ended)."""
     out = np.full(CURVE_BINS, np.nan)
     if not curve:
@@ -161,14 +161,14 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
     for arm, trials in arms.items():
         if arm == SCRATCH:
             continue
-        mean, half = _band(np.array([_binned_curve(r["curve"], longest) for r in trials]))
+        mean, half = _band(np.array([binned_curve(r["curve"], longest) for r in trials]))
         ax.plot(x, mean, label=arm)
         ax.fill_between(x, mean - half, mean + half, alpha=0.2)
     ax.set_xlabel("env steps (all members)")
     ax.set_ylabel("training episode return")
     ax.set_title(f"{spec.family}: learning curves, 95 % CI over seeds")
     ax.legend()
-    written.append(_save(fig, out / "learning_curves.png"))
+    written.append(save_figure(fig, out / "learning_curves.png"))
 
     shown = [(a, t) for a, t in arms.items() if a != SCRATCH]
     for split in spec.evaluation.splits:
@@ -199,7 +199,7 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
         ax.set_ylabel("mean return on the few-shot tasks")
         ax.set_title(f"{spec.family}: few-shot, 95 % CI over seeds")
         ax.legend(fontsize=7)
-        written.append(_save(fig, out / "few_shot.png"))
+        written.append(save_figure(fig, out / "few_shot.png"))
     return written
 
 
@@ -229,10 +229,10 @@ def _per_task(
         ax.set_ylabel("velocity the task commands (m/s)")
         ax.set_title(f"{spec.family}: the selected member's velocity per task, {split} split")
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig: Any, path: Path) -> Path:
+def save_figure(fig: Any, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig.tight_layout()

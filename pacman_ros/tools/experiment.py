@@ -2,6 +2,7 @@
 
     pacman-experiment experiments/smoke.yaml --out out/smoke
     pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --address 10.0.0.5:6379 --device cuda
+    pacman-experiment experiments/halfcheetah_vel_layernorm.yaml --out out/ln --report --baseline out/cheetah
 
 Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
@@ -27,6 +28,7 @@ from pacman_ros.rl.experiment import (
     run_trials,
     start_ray,
 )
+from pacman_ros.rl.experiment_baseline import load_baseline, write_baseline_report
 from pacman_ros.rl.experiment_report import write_report
 from pacman_ros.rl.experiment_spec import SpecError, load_spec
 from pacman_ros.tools.args import positive_int
@@ -51,6 +53,12 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="only write results and plots from the trials finished so far (no Ray; names the missing ones)",
     )
+    p.add_argument(
+        "--baseline",
+        metavar="DIR",
+        help="also compare with this experiment directory, trial by trial (arm and seed): baseline.md and "
+        "baseline_curves.png, for a learner change measured on the same arms, seeds and budget",
+    )
     return p
 
 
@@ -68,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
         prepare_directory(spec, out, write=False)  # a directory of another spec: refused before Ray starts
         if args.report and not out.is_dir():
             raise ExperimentError(f"{out}: no such experiment directory")
+        baseline = None if args.baseline is None else load_baseline(spec, Path(args.baseline))
         if not args.report:
             start_ray(args.address, args.num_cpus)
     except ExperimentError as err:
@@ -82,11 +91,15 @@ def main(argv: list[str] | None = None) -> int:
             p.exit(1, f"pacman-experiment: error: {err}\n")
     results, missing = finished_trials(spec, out)
     files = write_report(spec, out, results, missing)
+    if baseline is not None:
+        files += write_baseline_report(spec, out, baseline, Path(args.baseline))
     if args.json:
         summary = {"directory": str(out), "trials": len(results), "missing": missing}
         print(json.dumps(summary | {"files": [str(f) for f in files]}))
     else:
         print((out / "results.md").read_text())
+        if baseline is not None:
+            print((out / "baseline.md").read_text())
         print("written: " + ", ".join(str(f) for f in files))
     return 0
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import yaml
 
 from pacman_ros.committee.directory import RESUME_NAME
 from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.rl.experiment_spec import load_spec
 from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, TRIALS_DIR, read_attempts
 from pacman_ros.rl.resume import read_resume
 from pacman_ros.tools import experiment as experiment_cli
@@ -92,6 +94,33 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
     assert again.returncode == 0, again.stderr
     for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
         assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)
+    _compare_with_a_baseline(out, tmp_path)
+
+
+def _compare_with_a_baseline(baseline: Path, tmp_path: Path) -> None:
+    """--baseline pairs trials by arm and seed and names the learner change; a baseline that measures something
+    else (another evaluation) exits 2 and writes nothing. The finished smoke run stands in for both sides."""
+    doc = yaml.safe_load(SMOKE.read_text())
+    doc["sac"]["batch_size"] = 16
+    changed, out = tmp_path / "changed.yaml", tmp_path / "changed"
+    changed.write_text(yaml.safe_dump(doc))
+    shutil.copytree(baseline, out)
+    (out / "spec.json").write_text(json.dumps(load_spec(changed).to_doc()))
+    args = [str(changed), "--out", str(out), "--report", "--json", "--baseline", str(baseline)]
+    assert experiment_cli.main(args) == 0
+    report = (out / "baseline.md").read_text()
+    assert "batch_size 16 (baseline 32)" in report and "| pacman | 1 | test.selector_return |" in report
+    assert "| pacman | test.selector_return | 2 | +0.00 |" in report and "left out" not in report
+    assert (out / "baseline_curves.png").stat().st_size > 0
+
+    doc["evaluation"]["episodes"] = 2
+    other, elsewhere = tmp_path / "other.yaml", tmp_path / "other"
+    other.write_text(yaml.safe_dump(doc))
+    shutil.copytree(baseline, elsewhere)
+    (elsewhere / "spec.json").write_text(json.dumps(load_spec(other).to_doc()))
+    with pytest.raises(SystemExit) as exc:
+        experiment_cli.main([str(other), "--out", str(elsewhere), "--report", "--baseline", str(baseline)])
+    assert exc.value.code == 2 and not (elsewhere / "baseline.md").exists()
 
 
 def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
@@ -186,8 +215,6 @@ def test_an_address_nobody_answers_on_fails_clearly_within_30_s(tmp_path: Path) 
 
 @pytest.mark.parametrize("path", sorted((REPO / "experiments").glob("*.yaml")), ids=lambda p: p.name)
 def test_shipped_specs_are_valid(path: Path) -> None:
-    from pacman_ros.rl.experiment_spec import load_spec
-
     spec = load_spec(path)
     if len(spec.arms) > 1:  # a comparison has the single policy and seeds to compare; one arm measures one committee
         assert {a.method for a in spec.arms} >= {"single"} and len(spec.seeds) >= 2

@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_sac.py                 # K=3, 1000 timed steps after 2,000, 2 rounds
     .venv/bin/python bench/bench_sac.py --steps 2000 --rounds 3
+    .venv/bin/python bench/bench_sac.py --threads 1 --dtypes bfloat16 --with-k1 --with-layer-norm   # LN critics' cost
 
 Both train HalfCheetah-v5 with 256x256 MLPs, batch 256 and one gradient step per env step per
 network (the same update-to-data ratio). Throughput = env steps per second summed over all
@@ -46,10 +47,10 @@ def reference(threads: int, warmup: int, settle: int, steps: int, flush_denormal
     return steps / (time.perf_counter() - start)
 
 
-def ours(k: int, dtype: str, threads: int, warmup: int, settle: int, steps: int) -> float:
+def ours(k: int, dtype: str, threads: int, warmup: int, settle: int, steps: int, layer_norm: bool = False) -> float:
     envs = [gym.make(ENV_ID) for _ in range(k)]
     space = envs[0].action_space
-    cfg = SACConfig(learning_starts=warmup, matmul_dtype=dtype, threads=threads)
+    cfg = SACConfig(learning_starts=warmup, matmul_dtype=dtype, threads=threads, critic_layer_norm=layer_norm)
     learner = EnsembleSAC(
         k,
         envs[0].observation_space.shape[0],
@@ -102,6 +103,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--threads", default="1,2", help="thread counts to try for every variant (default 1,2)")
     p.add_argument("--dtypes", default="bfloat16,float32", help="our matmul precisions to measure")
     p.add_argument("--with-k1", action="store_true", help="also measure ours with K=1 (no batching across members)")
+    p.add_argument(
+        "--with-layer-norm",
+        action="store_true",
+        help="also measure ours with layer-normalised critics (SACConfig.critic_layer_norm): its cost per step",
+    )
     p.add_argument("--measure", help=argparse.SUPPRESS)  # internal: one variant as JSON, run in a fresh process
     args = p.parse_args(argv)
     if args.measure:
@@ -109,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         rate = (
             reference(spec[1], args.warmup, args.settle, args.steps, spec[2])
             if spec[0] == "ref"
-            else ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps)
+            else ours(spec[1], spec[2], spec[3], args.warmup, args.settle, args.steps, *spec[4:])
         )
         print(json.dumps({"rate": rate}))
         return 0
@@ -121,6 +127,8 @@ def main(argv: list[str] | None = None) -> int:
     for dtype in args.dtypes.split(","):
         ks = [args.k, 1] if args.with_k1 and args.k != 1 else [args.k]
         variants += [(f"ours K={k} {dtype} t={t}", ("ours", k, dtype, t)) for k in ks for t in threads]
+        if args.with_layer_norm:
+            variants += [(f"ours K={k} {dtype} t={t} LN", ("ours", k, dtype, t, True)) for k in ks for t in threads]
     best: dict[str, tuple[float, float]] = {}
     print(
         f"{ENV_ID}: {args.steps} timed steps after {args.warmup} warm-up and {args.settle} untimed training steps, "

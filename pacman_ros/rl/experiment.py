@@ -17,6 +17,7 @@ import os
 import socket
 import sys
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -144,11 +145,28 @@ def _with_defaults(held: dict[str, Any]) -> dict[str, Any]:
         return held
 
 
-def run_trials(spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True) -> None:
-    """Every unfinished trial on Ray (Ray must be started); ``finished_trials`` reads what they wrote."""
+def select_trials(spec: ExperimentSpec, names: Sequence[str] | None) -> list[Trial]:
+    """The spec's trials named in ``names`` (all of them for None), in the spec's order; ExperimentError
+    naming the valid names for one the spec does not have."""
+    trials = trials_of(spec)
+    if names is None:
+        return trials
+    unknown = sorted(set(names) - {t.name for t in trials})
+    if unknown:
+        raise ExperimentError(
+            f"no such trial(s) in this spec: {', '.join(unknown)}; its trials are {', '.join(t.name for t in trials)}"
+        )
+    return [t for t in trials if t.name in names]
+
+
+def run_trials(
+    spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True, names: Sequence[str] | None = None
+) -> None:
+    """Every unfinished trial on Ray, or those of them in ``names`` (Ray must be started); ``finished_trials``
+    reads what they wrote."""
     import ray
 
-    trials = trials_of(spec)
+    trials = select_trials(spec, names)
     pending = [t for t in trials if read_result(out, t) is None]
     gpus = 1 if device.startswith("cuda") else 0
     task = ray.remote(run_trial)

@@ -3,6 +3,7 @@
     pacman-experiment experiments/smoke.yaml --out out/smoke
     pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --address 10.0.0.5:6379 --device cuda
     pacman-experiment experiments/halfcheetah_vel_layernorm.yaml --out out/ln --report --baseline out/cheetah
+    pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --trials pacman-seed1 single-seed1
 
 Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
@@ -26,6 +27,7 @@ from pacman_ros.rl.experiment import (
     finished_trials,
     prepare_directory,
     run_trials,
+    select_trials,
     start_ray,
 )
 from pacman_ros.rl.experiment_baseline import load_baseline, write_baseline_report
@@ -54,6 +56,13 @@ def parser() -> argparse.ArgumentParser:
         help="only write results and plots from the trials finished so far (no Ray; names the missing ones)",
     )
     p.add_argument(
+        "--trials",
+        nargs="+",
+        metavar="NAME",
+        help="run only these of the spec's trials (ARM-seedS, e.g. pacman-seed1 single-seed1; the order stays the "
+        "spec's); the report still covers every finished trial",
+    )
+    p.add_argument(
         "--baseline",
         metavar="DIR",
         help="also compare with this experiment directory, trial by trial (arm and seed): baseline.md and "
@@ -77,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.report and not out.is_dir():
             raise ExperimentError(f"{out}: no such experiment directory")
         baseline = None if args.baseline is None else load_baseline(spec, Path(args.baseline))
+        select_trials(spec, args.trials)  # an unknown trial name: refused before Ray starts
         if not args.report:
             start_ray(args.address, args.num_cpus)
     except ExperimentError as err:
@@ -84,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.report:
         try:
             prepare_directory(spec, out)
-            run_trials(spec, out, args.device, progress=not (args.no_progress or args.json))
+            run_trials(spec, out, args.device, progress=not (args.no_progress or args.json), names=args.trials)
         except ExperimentInterrupted as err:
             p.exit(130, f"pacman-experiment: {err}\n")
         except ExperimentError as err:

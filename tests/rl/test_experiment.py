@@ -188,6 +188,23 @@ def test_a_bad_spec_exits_2_naming_the_field(
     assert not out.exists()
 
 
+def test_trials_runs_only_the_named_ones_and_refuses_unknown_names(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "some"
+    with pytest.raises(SystemExit) as exc:
+        experiment_cli.main([str(SMOKE), "--out", str(out), "--trials", "single-seed1", "pacman-seed7"])
+    assert exc.value.code == 2 and "pacman-seed7" in capsys.readouterr().err and not out.exists()
+
+    done = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
+                          timeout=180)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert [d.name for d in (out / TRIALS_DIR).iterdir()] == ["single-seed1"]
+    doc = json.loads((out / "results.json").read_text())
+    assert [f"{t['arm']}-seed{t['seed']}" for t in doc["trials"]] == ["single-seed1"]
+    assert "pacman-seed0" in doc["missing"]
+
+
 def test_an_address_nobody_answers_on_fails_clearly_within_30_s(tmp_path: Path) -> None:
     out = tmp_path / "out"
     start = time.monotonic()

@@ -17,16 +17,18 @@ import os
 import socket
 import sys
 import threading
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from pacman_ros.rl.experiment_spec import ExperimentSpec, spec_from_doc
-from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, trials_of
+from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, running_progress, trials_of
 
 SPEC_NAME = "spec.json"  # the spec an experiment directory was made with (a rerun must match it)
 CONNECT_TIMEOUT_S = 20.0  # how long joining a cluster may take before the run gives up with an error
 STOP_TIMEOUT_S = 60.0  # how long interrupted trials may take to save (a resume state of a long run: seconds)
+PROGRESS_S = 10.0  # how often the progress bar re-reads the running trials' member steps
 
 
 class ExperimentError(RuntimeError):
@@ -181,9 +183,12 @@ def run_trials(
         bar = tqdm(total=len(trials), initial=len(trials) - len(pending), unit="trial", desc="pacman-experiment",
                    file=sys.stderr)  # fmt: skip
     failed = []
+    started = time.time()
     try:
         while refs:
-            ready, _ = ray.wait(list(refs), num_returns=1)
+            ready, _ = ray.wait(list(refs), num_returns=1, timeout=PROGRESS_S if bar is not None else None)
+            if bar is not None:  # the running trials' member steps: a trial can take an hour
+                bar.set_postfix_str(running_progress(spec, out, refs.values(), started), refresh=True)
             for ref in ready:
                 t = refs.pop(ref)
                 try:

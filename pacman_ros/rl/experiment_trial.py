@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ from pacman_ros.committee.directory import RESUME_NAME, atomic_write
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.rl.evaluate import evaluate_committee, few_shot, summarize
 from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec, spec_from_doc
-from pacman_ros.rl.resume import read_resume
+from pacman_ros.rl.resume import ResumeError, read_resume_doc
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import train_committee
 from pacman_ros.rl.training_callbacks import read_training_log
@@ -77,7 +78,7 @@ def _record_attempt(directory: Path) -> int:
     directory.mkdir(parents=True, exist_ok=True)
     start = 0
     if (directory / RESUME_NAME).exists():
-        start = int(min(read_resume(directory / RESUME_NAME)[0]["steps"]))
+        start = int(min(read_resume_doc(directory / RESUME_NAME)["steps"]))
     with open(directory / ATTEMPTS_NAME, "a") as f:
         f.write(json.dumps({"pid": os.getpid(), "start_step": start, "time": time.time()}) + "\n")
     return start
@@ -86,6 +87,24 @@ def _record_attempt(directory: Path) -> int:
 def read_attempts(directory: Path) -> list[dict[str, Any]]:
     path = directory / ATTEMPTS_NAME
     return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def running_progress(spec: ExperimentSpec, out: Path, trials: Iterable[Trial], since: float) -> str:
+    """ "<trial> <member steps>/<budget>" for each committee trial started at or after ``since`` (a wall-clock
+    time) and not finished, from its last save: what a progress bar shows between trials that take hours."""
+    arms = {a.name: a for a in spec.arms}
+    shown = []
+    for trial in trials:
+        directory = trial_dir(out, trial)
+        attempts = read_attempts(directory)
+        if trial.arm not in arms or not attempts or attempts[-1]["time"] < since or read_result(out, trial):
+            continue
+        try:
+            steps = int(min(read_resume_doc(directory / RESUME_NAME)["steps"]))
+        except ResumeError:  # not saved yet (or being replaced): the trial has only begun
+            steps = 0
+        shown.append(f"{trial.name} {steps:,}/{spec.member_steps(arms[trial.arm]):,}")
+    return ", ".join(shown)
 
 
 def _sac_config(spec: ExperimentSpec, seed: int, device: str, learning_starts: int | None = None) -> SACConfig:

@@ -25,6 +25,7 @@ from safetensors.torch import load as st_load
 from safetensors.torch import save as st_save
 
 from pacman_ros.committee.directory import atomic_write
+from pacman_ros.policy.checkpoint import MAX_HEADER_BYTES  # safetensors' own limit on the JSON header
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC
 
@@ -121,15 +122,36 @@ def read_resume(path: Path) -> tuple[dict[str, Any], dict[str, torch.Tensor]]:
     try:
         data = path.read_bytes()
         tensors = st_load(data)
-        n = int.from_bytes(data[:8], "little")
-        doc = json.loads(json.loads(data[8 : 8 + n])["__metadata__"][METADATA_KEY])
-    except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError) as err:
+    except OSError as err:
         raise ResumeError(f"{path}: not a readable resume file ({err})") from None
     except Exception as err:  # safetensors raises its own error type on damaged data
         raise ResumeError(f"{path}: damaged resume file ({err})") from None
+    return _document(path, data[8 : 8 + int.from_bytes(data[:8], "little")]), tensors
+
+
+def read_resume_doc(path: Path) -> dict[str, Any]:
+    """The JSON document of a resume file from its header alone: the steps taken, without reading the replay
+    buffers behind it (hundreds of MB on a long run); ResumeError if it is not one."""
+    try:
+        with open(path, "rb") as f:
+            n = int.from_bytes(f.read(8), "little")
+            if not 0 < n <= MAX_HEADER_BYTES:
+                raise ValueError(f"header length {n}")
+            header = f.read(n)
+    except (OSError, ValueError) as err:
+        raise ResumeError(f"{path}: not a readable resume file ({err})") from None
+    return _document(path, header)
+
+
+def _document(path: Path, header: bytes) -> dict[str, Any]:
+    """The resume document inside a safetensors header (its JSON bytes)."""
+    try:
+        doc = json.loads(json.loads(header)["__metadata__"][METADATA_KEY])
+    except (ValueError, KeyError, TypeError) as err:  # json.JSONDecodeError and UnicodeDecodeError are ValueErrors
+        raise ResumeError(f"{path}: not a readable resume file ({err})") from None
     if not isinstance(doc, dict) or doc.get("format") != RESUME_FORMAT:
         raise ResumeError(f"{path}: not a resume file of format {RESUME_FORMAT!r}")
-    return doc, tensors
+    return doc
 
 
 def load_resume(path: Path, learner: EnsembleSAC, runner: LockstepRunner) -> ResumePoint:

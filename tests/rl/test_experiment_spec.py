@@ -8,9 +8,13 @@ from pathlib import Path
 import pytest
 import yaml
 
+from pacman_ros.committee.directory import RESUME_NAME
 from pacman_ros.rl.experiment import ExperimentError, prepare_directory
 from pacman_ros.rl.experiment_spec import SpecError, parse_spec
-from pacman_ros.rl.experiment_trial import trials_of
+from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, running_progress, trial_dir, trials_of
+from pacman_ros.rl.resume import read_resume, read_resume_doc
+from pacman_ros.rl.sac import SACConfig
+from pacman_ros.rl.trainer import train_committee
 
 REPO = Path(__file__).parents[2]
 SMOKE = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
@@ -82,3 +86,19 @@ def test_report_only_aggregates_the_finished_trials_and_names_the_rest(
     assert summary["trials"] == 0 and summary["missing"] == [t.name for t in trials_of(spec)]
     assert "Not finished yet (6)" in (tmp_path / "results.md").read_text()
     assert not (tmp_path / "trials").exists()
+
+
+def test_the_progress_bar_shows_running_trials_member_steps_from_their_last_save(tmp_path: Path) -> None:
+    """What pacman-experiment's bar shows between trials: started in this run, not finished, read from the
+    resume file's header alone (the same document read_resume parses)."""
+    spec = parse_spec(SMOKE)
+    pacman, single = trials_of(spec)[:2]
+    directory = trial_dir(tmp_path, pacman)
+    config = SACConfig(hidden=(32, 32), batch_size=32, learning_starts=50, threads=1)
+    train_committee("halfcheetah_vel", 2, 0.8, "gia", 100, directory, config=config, progress=False, save_every=50)
+    assert read_resume_doc(directory / RESUME_NAME) == read_resume(directory / RESUME_NAME)[0]
+    (directory / ATTEMPTS_NAME).write_text(json.dumps({"pid": 1, "start_step": 0, "time": 1000.0}) + "\n")
+    trial_dir(tmp_path, single).mkdir(parents=True)  # started, not saved yet
+    (trial_dir(tmp_path, single) / ATTEMPTS_NAME).write_text(json.dumps({"pid": 2, "start_step": 0, "time": 1000.0}))
+    assert running_progress(spec, tmp_path, [pacman, single], since=999.0) == "pacman-seed0 100/200, single-seed0 0/400"
+    assert running_progress(spec, tmp_path, [pacman, single], since=1001.0) == ""  # an earlier run's attempts

@@ -13,7 +13,7 @@ members:
   representative: [2.065]
   tasks: [vel_2.065]
   checkpoint: members/member_0.safetensors
-  sha256: c6e6cb6df2a0ea8bbf39312af33e57463a248e0cb621c63f9eeef8c7c89e4281
+  sha256: f6b1cdaba4f77c290a8f554bd34410b4e844b43d0ad124c24f467423e655a998
 tasks:
 - task_id: vel_2.065
   split: train

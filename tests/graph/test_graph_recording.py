@@ -69,7 +69,12 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         recorder.send_signal(signal.SIGINT)
-        _, err = recorder.communicate(timeout=30)
+        try:
+            _, err = recorder.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            recorder.kill()  # a recorder that did not stop must not outlive the test
+            recorder.communicate()
+            raise
     assert recorder.returncode == 0, err
     assert not list(tmp_path.glob(".*.part")), "the partial file is renamed"
 

@@ -172,6 +172,7 @@ def run_trials(
     pending = [t for t in trials if read_result(out, t) is None]
     gpus = 1 if device.startswith("cuda") else 0
     task = ray.remote(run_trial)
+    started = time.time()  # before any trial can start: the progress shows trials started from here on
     refs: dict[Any, Trial] = {}
     for t in pending:
         options = {"num_cpus": spec.cpus_per_trial, "num_gpus": gpus, "max_retries": spec.max_retries}
@@ -183,7 +184,6 @@ def run_trials(
         bar = tqdm(total=len(trials), initial=len(trials) - len(pending), unit="trial", desc="pacman-experiment",
                    file=sys.stderr)  # fmt: skip
     failed = []
-    started = time.time()
     try:
         while refs:
             ready, _ = ray.wait(list(refs), num_returns=1, timeout=PROGRESS_S if bar is not None else None)

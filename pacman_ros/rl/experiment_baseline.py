@@ -58,9 +58,12 @@ def _learner_difference(spec: ExperimentSpec, held: ExperimentSpec) -> str:
     return ", ".join(changed) if changed else "none (the same learner settings)"
 
 
-def write_baseline_report(spec: ExperimentSpec, out: Path, held: ExperimentSpec, baseline: Path) -> list[Path]:
-    """baseline.md and baseline_curves.png in ``out``; returns the files written."""
-    mine = {(r["arm"], r["seed"]): r for r in finished_trials(spec, out)[0]}
+def write_baseline_report(
+    spec: ExperimentSpec, out: Path, results: list[dict[str, Any]], held: ExperimentSpec, baseline: Path
+) -> list[Path]:
+    """baseline.md and baseline_curves.png in ``out`` from its finished trials' ``results``; returns the files
+    written."""
+    mine = {(r["arm"], r["seed"]): r for r in results}
     theirs = {(r["arm"], r["seed"]): r for r in finished_trials(held, baseline)[0]}
     paired = sorted(set(mine) & set(theirs))
     shared = {a.name for a in spec.arms} & {a.name for a in held.arms} | {SCRATCH}

@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     results, missing = finished_trials(spec, out)
     files = write_report(spec, out, results, missing)
     if baseline is not None:
-        files += write_baseline_report(spec, out, baseline, Path(args.baseline))
+        files += write_baseline_report(spec, out, results, baseline, Path(args.baseline))
     if args.json:
         summary = {"directory": str(out), "trials": len(results), "missing": missing}
         print(json.dumps(summary | {"files": [str(f) for f in files]}))

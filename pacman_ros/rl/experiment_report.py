@@ -5,6 +5,7 @@ means with 95 % confidence intervals over seeds) and the plots a person looks at
     per_task_<split>.png    the selector's return per task and arm (bars, CI whiskers), the oracle's as dots
     velocity_<split>.png    the selected member's velocity per task and arm, where the family commands one
                             (HalfCheetah's forward velocity, Humanoid's velocity along its direction)
+    success_<split>.png     the selector's success rate per task and arm, where the family has one (Meta-World)
     few_shot.png            return against fine-tuning steps on the few-shot tasks: each arm's best member
                             fine-tuned, the single arm's policy fine-tuned, SAC from scratch
 """
@@ -86,11 +87,16 @@ def write_report(
     return [out / "results.json", out / "results.md", *plots]
 
 
-def _fmt(cell: dict[str, Any] | None) -> str:
+def _fmt(cell: dict[str, Any] | None, digits: int = 1) -> str:
     if cell is None or cell["mean"] is None:
         return "-"
-    ci = "" if cell["ci95"] is None else f" ± {cell['ci95']:.1f}"
-    return f"{cell['mean']:.1f}{ci} (n={cell['n']})"
+    ci = "" if cell["ci95"] is None else f" ± {cell['ci95']:.{digits}f}"
+    return f"{cell['mean']:.{digits}f}{ci} (n={cell['n']})"
+
+
+def _digits(metric: str) -> int:
+    """Success rates lie in [0, 1]: one decimal would round 0.35 and 0.44 alike."""
+    return 3 if "success" in metric else 1
 
 
 def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]], missing: Sequence[str]) -> str:
@@ -109,7 +115,7 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
         "|---|" + "---|" * len(names),
     ]
     for arm, cells in summary.items():
-        lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n)) for n in names) + " |")
+        lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n), _digits(n)) for n in names) + " |")
     if missing:
         lines += ["", f"Not finished yet ({len(missing)}): {', '.join(missing)}. The same command runs them."]
     return "\n".join(lines) + "\n"
@@ -178,6 +184,8 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
         ]
         if any(score.get("mean_velocity") is not None for score in scored):  # trials before it: blank
             written.append(_per_task(plt, spec, shown, split, "mean_velocity", out / f"velocity_{split}.png"))
+        if any(score.get("success_rate") is not None for score in scored):
+            written.append(_per_task(plt, spec, shown, split, "success_rate", out / f"success_{split}.png"))
 
     if spec.few_shot is not None:
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -206,7 +214,8 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
 def _per_task(
     plt: Any, spec: ExperimentSpec, shown: list[tuple[str, list[dict[str, Any]]]], split: str, metric: str, path: Path
 ) -> Path:
-    """Bars of the selector's ``metric`` per task and arm (CI whiskers over seeds); the oracle's return as dots."""
+    """Bars of the selector's ``metric`` per task and arm (CI whiskers over seeds); the oracle's return or
+    success as dots."""
     n_tasks = len(shown[0][1][0]["zero_shot"][split]["tasks"]) if shown else 0
     fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * n_tasks + 2), 4))
     width = 0.8 / max(len(shown), 1)
@@ -217,7 +226,7 @@ def _per_task(
         mean, half = _band(np.array(scores, dtype=float))  # None (a metric the trial predates) is NaN
         pos = np.arange(len(tasks)) + i * width
         ax.bar(pos, mean, width, yerr=half, label=f"{arm} selector", capsize=2)
-        if metric == "mean_return":
+        if metric != "mean_velocity":  # the oracle's velocity is not what it is picked for
             ax.plot(
                 pos, np.array([[row["oracle_score"][metric] for row in r] for r in rows]).mean(0), "k.", markersize=4
             )
@@ -225,6 +234,10 @@ def _per_task(
     if metric == "mean_return":
         ax.set_ylabel("return (dots: oracle)")
         ax.set_title(f"{spec.family}: zero-shot per task, {split} split")
+    elif metric == "success_rate":
+        ax.set_ylabel("success rate (dots: oracle)")
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"{spec.family}: success per task, {split} split")
     else:
         ax.set_ylabel("velocity the task commands (m/s)")
         ax.set_title(f"{spec.family}: the selected member's velocity per task, {split} split")

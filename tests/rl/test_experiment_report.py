@@ -1,0 +1,60 @@
+"""The experiment report of a family with a success signal (Meta-World): success rates keep three decimals in
+results.md, and each split gets a per-task success plot. Trials are built from real evaluation records."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from pacman_ros.rl.evaluate import Score, TaskEvaluation, summarize
+from pacman_ros.rl.experiment_report import write_report
+from pacman_ros.rl.experiment_spec import load_spec
+
+REPO = Path(__file__).resolve().parents[2]
+SPEC = REPO / "experiments" / "metaworld_mt50_one_core.yaml"
+
+
+def _trial(arm: str, seed: int, successes: list[float]) -> dict[str, Any]:
+    rows = [
+        TaskEvaluation(
+            task_id=f"task-{i}",
+            split=split,
+            covered=True,
+            distance=0.1,
+            selected=0,
+            selected_score=Score(mean_return=100.0 * s, success_rate=s, episodes=3),
+            oracle=0,
+            oracle_score=Score(mean_return=100.0 * s, success_rate=s, episodes=3),
+            member_returns=[100.0 * s],
+        )
+        for split in ("train", "test")
+        for i, s in enumerate(successes)
+    ]
+    zero_shot = {
+        split: {
+            "summary": summarize([r for r in rows if r.split == split]),
+            "tasks": [asdict(r) for r in rows if r.split == split],
+        }
+        for split in ("train", "test")
+    }
+    return {"arm": arm, "seed": seed, "k": 3, "curve": [[100, 1.0], [200, 2.0]], "zero_shot": zero_shot,
+            "few_shot": {}}  # fmt: skip
+
+
+def test_success_rates_keep_their_decimals_and_get_a_plot(tmp_path: Path) -> None:
+    spec = load_spec(SPEC)
+    results = [
+        _trial("pacman", 0, [1.0, 0.0, 1 / 3]),  # mean 0.444
+        _trial("pacman", 1, [1.0, 0.0, 0.0]),  # mean 0.333
+        _trial("single", 0, [0.0, 0.0, 1 / 3]),
+    ]
+    written = write_report(spec, tmp_path, results, missing=["kmeans-seed0"])
+    table = (tmp_path / "results.md").read_text()
+    # columns test.oracle_return, then test.oracle_success: returns keep one decimal, success rates three
+    assert "| pacman | 38.9 ± 70.6 (n=2) | 0.389 ± 0.706 (n=2) |" in table
+    assert "0.111 (n=1)" in table and "kmeans-seed0" in table
+    for split in ("train", "test"):
+        assert tmp_path / f"success_{split}.png" in written
+        assert (tmp_path / f"success_{split}.png").stat().st_size > 0
+    assert not (tmp_path / "velocity_test.png").exists()  # Meta-World commands no velocity

@@ -82,7 +82,7 @@ def write_report(
     summary = summarize_experiment(results)
     doc = {"spec": spec.to_doc(), "summary": summary, "trials": results, "missing": list(missing)}
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
-    atomic_write(out / "results.md", _markdown(spec, summary, missing).encode())
+    atomic_write(out / "results.md", (_markdown(spec, summary, missing) + _per_trial_markdown(results)).encode())
     plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
     return [out / "results.json", out / "results.md", *plots]
 
@@ -119,6 +119,26 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
     if missing:
         lines += ["", f"Not finished yet ({len(missing)}): {', '.join(missing)}. The same command runs them."]
     return "\n".join(lines) + "\n"
+
+
+def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
+    """Each trial's selector score per split with a 95 % CI over its tasks: the spread a single seed shows
+    (success rate where the family has one, return otherwise)."""
+    rows = []
+    for r in sorted(results, key=lambda r: (r["seed"], r["arm"])):
+        cells = []
+        for split, block in r.get("zero_shot", {}).items():
+            scores = [row["selected_score"] for row in block["tasks"]]
+            success = all(s.get("success_rate") is not None for s in scores)
+            metric = "success_rate" if success else "mean_return"
+            cells.append(f"{split} {metric} {_fmt(mean_ci([s[metric] for s in scores]), 3 if success else 1)}")
+        if cells:
+            rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + " |")
+    if not rows:
+        return ""
+    head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks.", "",
+            "| trial | zero-shot |", "|---|---|"]  # fmt: skip
+    return "\n".join(head + rows) + "\n"
 
 
 def _own_budgets(spec: ExperimentSpec) -> str:

@@ -58,3 +58,4 @@ def test_success_rates_keep_their_decimals_and_get_a_plot(tmp_path: Path) -> Non
         assert tmp_path / f"success_{split}.png" in written
         assert (tmp_path / f"success_{split}.png").stat().st_size > 0
     assert not (tmp_path / "velocity_test.png").exists()  # Meta-World commands no velocity
+    assert "| pacman-seed1 | train success_rate 0.333 ± 1.434 (n=3); test success_rate" in table  # CI over tasks

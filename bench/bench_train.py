@@ -20,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from pacman_ros.committee.directory import LOG_NAME
@@ -28,14 +29,23 @@ REPO = Path(__file__).resolve().parents[1]
 EPISODE = 200  # HalfCheetahVel episode length: the log has one row per member every 200 steps
 
 
-def ours(k: int, steps: int, learning_starts: int, threads: int) -> float:
+def ours(
+    k: int,
+    steps: int,
+    learning_starts: int,
+    threads: int,
+    cover: Sequence[str] = ("--family", "halfcheetah_vel", "--epsilon", "0.5", "--method", "gia"),
+    episode: int = EPISODE,
+) -> float:
+    """Env steps/s of one real pacman-train run (``cover``: its family and cover arguments, and any other
+    options), in the steady state its training_log.csv shows (episodes of ``episode`` steps)."""
     with tempfile.TemporaryDirectory() as tmp:
-        command = [sys.executable, "-m", "pacman_ros.tools.train", "--family", "halfcheetah_vel", "--k", str(k),
-                   "--epsilon", "0.5", "--method", "gia", "--steps", str(steps), "--learning-starts",
-                   str(learning_starts), "--threads", str(threads), "--out", tmp, "--no-progress"]  # fmt: skip
+        command = [sys.executable, "-m", "pacman_ros.tools.train", *cover, "--k", str(k), "--steps", str(steps),
+                   "--learning-starts", str(learning_starts), "--threads", str(threads), "--out", tmp,
+                   "--no-progress"]  # fmt: skip
         subprocess.run(command, check=True, capture_output=True, cwd=REPO)
         with open(Path(tmp) / LOG_NAME, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if int(r["member_step"]) > learning_starts + EPISODE]
+            rows = [r for r in csv.DictReader(f) if int(r["member_step"]) > learning_starts + episode]
     first = min(int(r["member_step"]) for r in rows)
     window = [r for r in rows if int(r["member_step"]) > first]
     t0 = max(float(r["wall_s"]) for r in rows if int(r["member_step"]) == first)

@@ -62,6 +62,7 @@ class SACSpec:
     learning_starts: int = 5000  # random-action env steps per member before updates
     matmul_dtype: str = "auto"  # hidden-layer matmul precision (SACConfig.matmul_dtype)
     critic_layer_norm: bool = False  # layer-normalised critics (SACConfig.critic_layer_norm)
+    project_params: bool = False  # networks see the task parameters projected on the training tasks' span
 
 
 @dataclass(frozen=True)
@@ -243,6 +244,7 @@ def _sac(doc: dict) -> SACSpec:
         ),
         matmul_dtype=dtype,
         critic_layer_norm=_get(doc, "critic_layer_norm", bool, "sac.", SACSpec.critic_layer_norm),
+        project_params=_get(doc, "project_params", bool, "sac.", SACSpec.project_params),
     )
 
 

@@ -114,6 +114,7 @@ def _sac_config(spec: ExperimentSpec, seed: int, device: str, learning_starts: i
         learning_starts=learning_starts or spec.sac.learning_starts,
         matmul_dtype=spec.sac.matmul_dtype,
         critic_layer_norm=spec.sac.critic_layer_norm,
+        project_params=spec.sac.project_params,
         device=device,
         threads=spec.cpus_per_trial,
         seed=seed,

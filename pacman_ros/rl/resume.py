@@ -159,7 +159,8 @@ def load_resume(path: Path, learner: EnsembleSAC, runner: LockstepRunner) -> Res
     doc, tensors = read_resume(path)
     wanted = {"config": _config_doc(learner), "k": learner.k, "obs_dim": learner.obs_dim}
     wanted |= {"act_dim": learner.act_dim, "param_dim": learner.param_dim}
-    doc["config"].setdefault("critic_layer_norm", False)  # resume files from before the option had none
+    for option in ("critic_layer_norm", "project_params"):  # resume files from before an option had none
+        doc["config"].setdefault(option, False)
     for field, value in wanted.items():
         if doc[field] != value:
             raise ResumeError(f"{path}: field '{field}' is {doc[field]!r}; this run has {value!r}")

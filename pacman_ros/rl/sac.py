@@ -12,7 +12,9 @@ one gradient step, exactly as K separate SAC runs would; what changes is the cos
     with each weight cast once per update;
   - the actor loss backpropagates through a frozen view of the critic (no critic weight grads),
     and the temperature reuses the actor loss's log-probabilities (no extra policy forward);
-  - replay sampling is one index_select; no .item() on the update path.
+  - replay sampling is one index_select; no .item() on the update path;
+  - optionally, task parameters of many numbers (text embeddings) enter the networks as their coordinates
+    in the training tasks' span (param_projection.py); checkpoints keep the full input.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from pacman_ros.policy.checkpoint import (
 )
 from pacman_ros.rl.ensemble_checkpoint import load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
+from pacman_ros.rl.param_projection import fold, principal_basis, unfold
 from pacman_ros.rl.replay import EnsembleReplay
 
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
@@ -63,6 +66,9 @@ class SACConfig:
     normalize_obs: bool = True  # observation mean/std taken from the warm-up data, then frozen (ours)
     critic_layer_norm: bool = False  # layer-normalise the critics' hidden layers (RLPD, Ball et al. 2023);
     # the actor, and so what a deployed member computes, is unchanged
+    project_params: bool = False  # feed the networks the task parameters' coordinates in the span of the
+    # training tasks' (param_projection.py): a 3072-d text embedding then costs what n_tasks numbers do;
+    # checkpoints keep the full input (ours)
     matmul_dtype: str = "auto"  # "bfloat16": hidden layers multiply in bf16 (AMX on recent Xeons); parameters,
     # optimiser, output layers and losses stay float32. "auto": bf16 where the
     # CPU has native bf16, else "float32" (ours)
@@ -128,7 +134,19 @@ class EnsembleSAC:
         self.k, self.obs_dim, self.act_dim, self.param_dim = k, obs_dim, act_dim, task_params.shape[1]
         self.action_low = np.asarray(action_low, dtype=np.float64).reshape(act_dim)
         self.action_high = np.asarray(action_high, dtype=np.float64).reshape(act_dim)
-        in_dim = obs_dim + self.param_dim
+
+        # task params normalised with the whole table's statistics (or the given ones), optionally projected
+        if param_stats is None:
+            pmean, pstd = task_params.mean(0), _normalisation_std(torch.tensor(task_params.std(0))).numpy()
+        else:
+            pmean, pstd = (np.asarray(v, dtype=np.float64).reshape(self.param_dim) for v in param_stats)
+        self.param_mean, self.param_std = pmean, pstd
+        normalised = (task_params - pmean) / pstd
+        self.param_basis = principal_basis(normalised) if cfg.project_params else None
+        inputs = normalised if self.param_basis is None else normalised @ self.param_basis
+        self.params_table = torch.tensor(inputs, dtype=torch.float32, device=dev)
+        self.input_param_dim = inputs.shape[1]  # what the networks see of the task: param_dim, or r projected
+        in_dim = obs_dim + self.input_param_dim
 
         self.actor = EnsembleActor(
             k, in_dim, act_dim, cfg.hidden, torch.tensor(self.action_low), torch.tensor(self.action_high)
@@ -151,13 +169,7 @@ class EnsembleSAC:
         self._critic_params: list[torch.Tensor] = list(self.critic.parameters())
         self._target_params: list[torch.Tensor] = list(self.target.parameters())
 
-        # normalisation: task params from the whole table, observations from the warm-up data
-        if param_stats is None:
-            pmean, pstd = task_params.mean(0), _normalisation_std(torch.tensor(task_params.std(0))).numpy()
-        else:
-            pmean, pstd = (np.asarray(v, dtype=np.float64).reshape(self.param_dim) for v in param_stats)
-        self.param_mean, self.param_std = pmean, pstd
-        self.params_table = torch.tensor((task_params - pmean) / self.param_std, dtype=torch.float32, device=dev)
+        # observation normalisation: from the warm-up data
         self.obs_mean = torch.zeros(k, 1, obs_dim, device=dev)
         self.obs_std = torch.ones(k, 1, obs_dim, device=dev)
         self.normalisation_frozen = not cfg.normalize_obs
@@ -172,9 +184,9 @@ class EnsembleSAC:
     def _inputs(self, obs: torch.Tensor, tasks: torch.Tensor) -> torch.Tensor:
         """(K, B, obs) raw + (K, B) task indices -> (K, B, obs + params) normalised network input."""
         x = (obs - self.obs_mean) / self.obs_std
-        if self.param_dim == 0:
+        if self.input_param_dim == 0:
             return x
-        p = self.params_table.index_select(0, tasks.reshape(-1)).view(*tasks.shape, self.param_dim)
+        p = self.params_table.index_select(0, tasks.reshape(-1)).view(*tasks.shape, self.input_param_dim)
         return torch.cat((x, p), dim=-1)
 
     def _freeze_normalisation(self) -> None:
@@ -307,7 +319,10 @@ class EnsembleSAC:
     def save_member(self, k: int, path: str | Path, family: str, training_state: bool = True) -> Path:
         """Member k as a checkpoint; training_state adds critics, targets and temperature for resuming."""
         extra = (self.critic, self.target, self.log_alpha) if training_state else (None, None, None)
-        return save_policy(path, self.member_meta(k, family), member_tensors(self.actor, k, *extra))
+        tensors = member_tensors(self.actor, k, *extra)
+        if self.param_basis is not None:
+            tensors = fold(tensors, self.param_basis, self.obs_dim)
+        return save_policy(path, self.member_meta(k, family), tensors)
 
     def load_member(self, k: int, path: str | Path, family: str) -> CheckpointMeta:
         """Resume member k from its checkpoint (CheckpointError if it does not fit this learner).
@@ -333,6 +348,8 @@ class EnsembleSAC:
                 f"{path}: its critics were trained with critic_layer_norm={critic_layer_norm(tensors)}, "
                 f"this learner has {self.config.critic_layer_norm}"
             )
+        if self.param_basis is not None:
+            tensors = unfold(tensors, self.param_basis, self.obs_dim)
         load_member_into(
             tensors, k, self.actor, *((self.critic, self.target, self.log_alpha) if has_train else (None, None, None))
         )

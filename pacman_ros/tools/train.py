@@ -83,6 +83,12 @@ def parser() -> argparse.ArgumentParser:
         action="store_true",
         help="layer-normalise the critics' hidden layers (RLPD); the deployed actor is unchanged",
     )
+    p.add_argument(
+        "--project-params",
+        action="store_true",
+        help="networks see the task parameters projected on the span of the training tasks' (a text embedding "
+        "of thousands of numbers then costs what a few dozen do); checkpoints keep the full input",
+    )
     p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
     p.add_argument(
         "--threads",
@@ -107,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
             learning_starts=args.learning_starts,
             matmul_dtype=args.matmul_dtype,
             critic_layer_norm=args.critic_layer_norm,
+            project_params=args.project_params,
             device=args.device,
             threads=args.threads,
             seed=args.seed,

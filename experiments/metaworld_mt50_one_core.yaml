@@ -1,10 +1,11 @@
 # Meta-World MT50 on the official Phi-3 embeddings, sized for one core: the three arms of
 # experiments/metaworld_mt50.yaml (gradient cover K=3 at epsilon 0.8, which covers all 30 training tasks;
 # KMeans++ at the same K and epsilon; one multi-task policy) at 150,000 env steps per trial (50,000 per member
-# for K=3), one torch thread per trial. On this 2-core machine beside other work a K=3 trial takes about
-# 30-40 min and the K=1 one about an hour (the shipped committee trained 83 env steps/s), so a seed is
-# about 2 h: the grid spans sessions and pacman-experiment resumes it. Success rate is the metric
-# (results.json has *_success per split); 3 episodes per member and task. No few-shot stage.
+# for K=3), one torch thread per trial. The 3072-d embeddings make every update slow: measured 17-21 env
+# steps/s for the K=3 trial beside other work (2026-12-16), so a K=3 trial takes over 2 h and the grid
+# spans sessions (pacman-experiment resumes it). metaworld_mt50_one_core_projected.yaml is the same spec
+# with sac.project_params, 5x faster. Success rate is the metric (results.json has *_success per split);
+# 3 episodes per member and task. No few-shot stage.
 family: metaworld_mt50_phi3
 seeds: [0, 1, 2]
 steps: 150000

@@ -131,7 +131,7 @@ def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
             scores = [row["selected_score"] for row in block["tasks"]]
             success = all(s.get("success_rate") is not None for s in scores)
             metric = "success_rate" if success else "mean_return"
-            cells.append(f"{split} {metric} {_fmt(mean_ci([s[metric] for s in scores]), 3 if success else 1)}")
+            cells.append(f"{split} {metric} {_fmt(mean_ci([s[metric] for s in scores]), _digits(metric))}")
         if cells:
             rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + " |")
     if not rows:

@@ -14,7 +14,7 @@ Loading a checkpoint back takes W_p = B^T W, exact for a checkpoint saved with t
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -28,13 +28,11 @@ def principal_basis(table: np.ndarray) -> np.ndarray:
     largest-magnitude entry is positive (SVD leaves the sign free), which a resume elsewhere relies on.
     """
     table = np.asarray(table, dtype=np.float64)
-    if table.size == 0:
-        return np.zeros((table.shape[1] if table.ndim == 2 else 0, 0))
+    if table.size == 0:  # no task parameters, or no tasks: nothing to span
+        return np.zeros((table.shape[1], 0))
     _, s, vt = np.linalg.svd(table, full_matrices=False)
-    keep = s > RANK_TOL * s.max() if s.size and s.max() > 0 else np.zeros(s.shape, dtype=bool)
-    basis = vt[keep].T
-    signs = np.sign(basis[np.abs(basis).argmax(0), np.arange(basis.shape[1])])
-    return basis * np.where(signs == 0, 1.0, signs)
+    basis = vt[s > RANK_TOL * s.max()].T  # an all-zero table keeps no direction
+    return basis * np.sign(basis[np.abs(basis).argmax(0), np.arange(basis.shape[1])])  # a unit column: never 0
 
 
 def first_layer_names(tensors: Mapping[str, np.ndarray]) -> list[str]:
@@ -44,22 +42,24 @@ def first_layer_names(tensors: Mapping[str, np.ndarray]) -> list[str]:
     return [n for n in names if n in tensors]
 
 
-def fold(tensors: Mapping[str, np.ndarray], basis: np.ndarray, obs_dim: int) -> dict[str, np.ndarray]:
-    """Member tensors of a projecting learner -> checkpoint tensors: the r projected rows become B @ W_p."""
-    r = basis.shape[1]
+def _map_param_rows(
+    tensors: Mapping[str, np.ndarray], obs_dim: int, rows: int, transform: Callable[[np.ndarray], np.ndarray]
+) -> dict[str, np.ndarray]:
+    """``tensors`` with the ``rows`` task-parameter rows of every first layer (after the observation's)
+    replaced by ``transform`` of them, computed in float64."""
     out = dict(tensors)
     for name in first_layer_names(tensors):
         w = np.asarray(tensors[name], dtype=np.float64)
-        out[name] = np.concatenate([w[:obs_dim], basis @ w[obs_dim : obs_dim + r], w[obs_dim + r :]]).astype(np.float32)
+        params = transform(w[obs_dim : obs_dim + rows])
+        out[name] = np.concatenate([w[:obs_dim], params, w[obs_dim + rows :]]).astype(np.float32)
     return out
+
+
+def fold(tensors: Mapping[str, np.ndarray], basis: np.ndarray, obs_dim: int) -> dict[str, np.ndarray]:
+    """Member tensors of a projecting learner -> checkpoint tensors: the r projected rows become B @ W_p."""
+    return _map_param_rows(tensors, obs_dim, basis.shape[1], lambda w_p: basis @ w_p)
 
 
 def unfold(tensors: Mapping[str, np.ndarray], basis: np.ndarray, obs_dim: int) -> dict[str, np.ndarray]:
     """Checkpoint tensors -> a projecting learner's: the param_dim rows become W_p = B^T W."""
-    param_dim = basis.shape[0]
-    out = dict(tensors)
-    for name in first_layer_names(tensors):
-        w = np.asarray(tensors[name], dtype=np.float64)
-        rows = w[obs_dim : obs_dim + param_dim]
-        out[name] = np.concatenate([w[:obs_dim], basis.T @ rows, w[obs_dim + param_dim :]]).astype(np.float32)
-    return out
+    return _map_param_rows(tensors, obs_dim, basis.shape[0], lambda w: basis.T @ w)

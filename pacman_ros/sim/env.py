@@ -163,10 +163,10 @@ class TaskEnv(gymnasium.Wrapper):
 
         The MuJoCo state is mjSTATE_INTEGRATION (time, qpos, qvel, act, warm-start, ...), so the next step
         computes what it would have computed; the fields hold the episode counters and the reset RNG.
-        Bit for bit where the step reads only that state (HalfCheetah, tested). Not captured: quantities
-        MuJoCo derived in the previous step (xpos, sensors: Humanoid's centre of mass reads one before it
-        steps) and Meta-World's Python-side episode state (its previous-frame observation, the path length):
-        there a resume continues, but not bit for bit. restore() deliberately does not call mj_forward: it
+        Bit for bit where the step reads only that state (HalfCheetah, tested; Meta-World adds its
+        Python-side episode state, metaworld_mt50.py). Not captured: quantities MuJoCo derived in the
+        previous step (xpos, sensors: Humanoid's centre of mass reads one before it steps): there a resume
+        continues, but not bit for bit. restore() deliberately does not call mj_forward: it
         leaves a trace in the data that the next mj_step reads, and the physics then drift apart (measured).
         """
         env = self.mujoco_env

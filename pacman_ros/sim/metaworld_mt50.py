@@ -8,6 +8,7 @@ numpy state, so a seed fixes every goal. Built one task at a time: metaworld.MT5
 
 from __future__ import annotations
 
+import math
 from typing import Any, cast
 
 import numpy as np
@@ -80,6 +81,37 @@ class MetaWorldMT50Env(TaskEnv):
             self.sawyer_env.seed(seed)
         return self.env.reset()
 
+    def snapshot(self) -> tuple[dict[str, Any], np.ndarray]:
+        """Adds Meta-World's Python-side episode state: every plain number and numeric array on the task's
+        environment (the goal vector its reset drew, the path length, the previous frame, the per-episode
+        reward constants some tasks compute at reset from stale kinematics, so that a replayed reset cannot
+        recompute them)."""
+        fields, state = super().snapshot()
+        if not self._needs_reset:
+            fields["metaworld"] = _numeric_attributes(self.sawyer_env)
+        return fields, state
+
+    def restore(self, fields: dict[str, Any], state: np.ndarray) -> None:
+        """Replay the episode's reset with its saved goal vector (which places the task's bodies and sites in
+        the model), set the saved attributes back, then the MuJoCo state: bit for bit on all 50 tasks (tested).
+
+        A snapshot without those attributes (written before they were saved) continues its episode from the
+        saved physics with a goal drawn afresh.
+        """
+        if not fields["needs_reset"]:
+            env = self.sawyer_env
+            episode = fields.get("metaworld")
+            if episode is not None:
+                env._last_rand_vec = _attribute_value(episode["_last_rand_vec"])
+                env._freeze_rand_vec = True  # the reset reuses the saved goal instead of drawing one
+            try:
+                env.reset()
+            finally:
+                env._freeze_rand_vec = False
+            for name, value in (episode or {"curr_path_length": fields["elapsed"]}).items():
+                setattr(env, name, _attribute_value(value))
+        super().restore(fields, state)
+
     @property
     def sawyer_env(self) -> SawyerXYZEnv:
         """The current task's Meta-World environment."""
@@ -89,3 +121,35 @@ class MetaWorldMT50Env(TaskEnv):
         for env in self._envs.values():
             env.close()
         self._envs.clear()
+
+
+def _numeric_attributes(env: SawyerXYZEnv) -> dict[str, Any]:
+    """env's attributes that are finite numbers or small numeric arrays, as JSON ([dtype, shape, values] for
+    an array); the rest (models, spaces, callables, strings, live views) a replayed reset rebuilds."""
+    out: dict[str, Any] = {}
+    for name, value in vars(env).items():
+        if isinstance(value, (bool, int, float)) and not isinstance(value, np.generic):
+            if isinstance(value, bool) or math.isfinite(value):
+                out[name] = value
+        elif isinstance(value, (np.ndarray, np.generic)) and value.dtype.kind in "biuf" and value.size <= 4096:
+            array = np.asarray(value)
+            if np.isfinite(array).all() and not _views_mujoco(array):
+                out[name] = [array.dtype.str, list(array.shape), array.ravel().tolist()]
+    return out
+
+
+def _attribute_value(doc: Any) -> Any:
+    """Inverse of one _numeric_attributes entry."""
+    if isinstance(doc, list):
+        dtype, shape, values = doc
+        return np.asarray(values, dtype=np.dtype(dtype)).reshape(shape)
+    return doc
+
+
+def _views_mujoco(array: np.ndarray) -> bool:
+    """True for a view into MuJoCo's data, which moves with the simulation: pick-place's "initial" pad
+    positions are such views, and the replayed reset makes them again where a saved copy would freeze them."""
+    owner = array
+    while isinstance(owner.base, np.ndarray):
+        owner = owner.base
+    return owner.base is not None

@@ -63,3 +63,26 @@ def test_without_a_resume_state_a_changed_member_file_is_refused(tmp_path: Path)
     with pytest.raises(ManifestError, match="sha256"):
         _train(out, STEPS)
     assert (out / "committee.yaml").read_bytes() == manifest_before
+
+
+def test_meta_world_half_resume_half_is_bit_identical_to_straight(tmp_path: Path) -> None:
+    """Meta-World keeps part of its episode in Python: a resume mid-episode rebuilds it (sim/metaworld_mt50.py)."""
+    straight, halves = tmp_path / "straight", tmp_path / "halves"
+    tasks = ["reach-v3", "push-v3", "drawer-close-v3"]
+    steps = 140  # per member: the half (70) ends mid-episode (episodes are 500 steps) and after learning_starts
+
+    def train(out: Path, n: int) -> None:
+        train_committee(
+            "metaworld_mt50", 2, 0.8, "gea", n, out, config=CONFIG, progress=False, save_every=35, task_ids=tasks
+        )
+
+    train(straight, steps)
+    train(halves, steps // 2)
+    train(halves, steps)
+    for m in load_manifest(straight).members:
+        assert checkpoint_path(straight, m).read_bytes() == checkpoint_path(halves, m).read_bytes()
+    (doc_a, a), (doc_b, b) = read_resume(straight / RESUME_NAME), read_resume(halves / RESUME_NAME)
+    assert all("metaworld" in env for env in doc_a["envs"])
+    for name in a:
+        assert torch.equal(a[name], b[name]), name
+    assert doc_a == doc_b

@@ -23,7 +23,15 @@ from pathlib import Path
 from typing import Any
 
 from pacman_ros.rl.experiment_spec import ExperimentSpec, spec_from_doc
-from pacman_ros.rl.experiment_trial import Trial, read_result, run_trial, running_progress, trials_of
+from pacman_ros.rl.experiment_trial import (
+    ERROR_NAME,
+    Trial,
+    read_result,
+    run_trial,
+    running_progress,
+    trial_dir,
+    trials_of,
+)
 
 SPEC_NAME = "spec.json"  # the spec an experiment directory was made with (a rerun must match it)
 CONNECT_TIMEOUT_S = 20.0  # how long joining a cluster may take before the run gives up with an error
@@ -194,7 +202,7 @@ def run_trials(
                 try:
                     ray.get(ref)
                 except ray.exceptions.RayError as err:
-                    failed.append(f"{t.name}: {str(err).strip().splitlines()[-1]}")
+                    failed.append(_failure(t, err, out))
                 if bar is not None:
                     bar.update(1)
     except KeyboardInterrupt:
@@ -207,6 +215,15 @@ def run_trials(
             bar.close()
     if failed:
         raise ExperimentError("trial(s) failed (rerun to resume them):\n  " + "\n  ".join(failed))
+
+
+def _failure(trial: Trial, err: Exception, out: Path) -> str:
+    """One line for a failed trial: the exception the trial raised (not Ray's wrapper), and where its traceback is."""
+    cause = getattr(err, "cause", None) or err
+    text = str(cause).strip()
+    line = f"{type(cause).__name__}: {text.splitlines()[0]}" if text else type(cause).__name__
+    log = trial_dir(out, trial) / ERROR_NAME
+    return f"{trial.name}: {line}" + (f" (traceback: {log})" if log.exists() else "")
 
 
 def finished_trials(spec: ExperimentSpec, out: Path) -> tuple[list[dict[str, Any]], list[str]]:

@@ -5,6 +5,7 @@ A trial is a normal committee directory, trained by train_committee (the code of
     attempts.jsonl   one line per start of the trial: its process id and the member step it started at
                      (above 0: it resumed a run a dead worker left behind)
     result.json      written last and atomically: its presence marks the trial finished
+    error.log        the traceback of the last start, if it failed (removed when the trial starts again)
 Run twice, a trial resumes: training continues exactly from the last saved state (resume.py), and
 the evaluation, which is cheap next to training, runs again. The few-shot baseline "SAC from scratch"
 is a trial of its own per seed (<experiment>/trials/scratch-seed<seed>/, one committee per task and budget).
@@ -15,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import traceback
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -35,6 +37,7 @@ from pacman_ros.tasks.registry import get_family
 TRIALS_DIR = "trials"
 RESULT_NAME = "result.json"
 ATTEMPTS_NAME = "attempts.jsonl"
+ERROR_NAME = "error.log"
 SINGLE_MARGIN = 1e-6  # the single arm's ball: the farthest training task's distance, widened by this fraction
 
 
@@ -150,10 +153,15 @@ def run_trial(spec_doc: dict[str, Any], arm: str, seed: int, out: str, device: s
     trial = Trial(arm, seed)
     directory = trial_dir(Path(out), trial)
     _record_attempt(directory)
-    if arm == SCRATCH:
-        result = _scratch(spec, seed, directory, device)
-    else:
-        result = _arm_trial(spec, next(a for a in spec.arms if a.name == arm), seed, directory, device)
+    (directory / ERROR_NAME).unlink(missing_ok=True)
+    try:
+        if arm == SCRATCH:
+            result = _scratch(spec, seed, directory, device)
+        else:
+            result = _arm_trial(spec, next(a for a in spec.arms if a.name == arm), seed, directory, device)
+    except Exception:  # the summary names the error; the file says where it came from
+        atomic_write(directory / ERROR_NAME, traceback.format_exc().encode())
+        raise
     result |= {"arm": arm, "seed": seed, "attempts": read_attempts(directory)}
     _write_json(directory / RESULT_NAME, result)
     return str(directory / RESULT_NAME)

@@ -19,7 +19,7 @@ import yaml
 from pacman_ros.committee.directory import RESUME_NAME
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.rl.experiment_spec import load_spec
-from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, TRIALS_DIR, read_attempts
+from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, ERROR_NAME, TRIALS_DIR, read_attempts
 from pacman_ros.rl.resume import read_resume
 from pacman_ros.tools import experiment as experiment_cli
 from tests.support.processes import descendants
@@ -203,6 +203,27 @@ def test_trials_runs_only_the_named_ones_and_refuses_unknown_names(
     doc = json.loads((out / "results.json").read_text())
     assert [f"{t['arm']}-seed{t['seed']}" for t in doc["trials"]] == ["single-seed1"]
     assert "pacman-seed0" in doc["missing"]
+
+
+def test_a_failed_trial_is_named_with_its_error_and_its_traceback_is_kept(tmp_path: Path) -> None:
+    """A trial that raises gives one line (the exception, not the last line of Ray's wrapper: a YAML error's
+    last line is a caret) and leaves its traceback in error.log, which the next start clears."""
+    out = tmp_path / "failing"
+    trial = out / TRIALS_DIR / "single-seed1"
+    trial.mkdir(parents=True)
+    (trial / "committee.yaml").write_text("members: [\n")  # a committee file cut off mid-write
+    done = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
+                          timeout=180)  # fmt: skip
+    assert done.returncode == 1
+    summary = next(line for line in done.stderr.splitlines() if line.strip().startswith("single-seed1:"))
+    assert "Error" in summary.split(":")[1] and f"(traceback: {trial / ERROR_NAME})" in summary
+    assert "Traceback (most recent call last)" in (trial / ERROR_NAME).read_text()
+
+    (trial / "committee.yaml").unlink()
+    again = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
+                           timeout=180)  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    assert not (trial / ERROR_NAME).exists()
 
 
 def test_an_address_nobody_answers_on_fails_clearly_within_30_s(tmp_path: Path) -> None:

@@ -10,16 +10,16 @@ import pytest
 import torch
 import yaml
 
-from pacman_ros.committee.directory import RESUME_NAME, checkpoint_path
+from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_checkpoint
 from pacman_ros.rl.evaluate import few_shot
 from pacman_ros.rl.experiment_spec import SpecError, parse_spec
 from pacman_ros.rl.experiment_trial import _sac_config
 from pacman_ros.rl.networks import EnsembleMLP, EnsembleTwinCritic
-from pacman_ros.rl.resume import read_resume
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.rl.trainer import train_committee
+from tests.support.resume_check import assert_halves_match
 
 REPO = Path(__file__).parents[2]
 CONFIG = SACConfig(
@@ -67,15 +67,8 @@ def straight(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_half_resume_half_is_bit_identical_with_normalised_critics(straight: Path, tmp_path: Path) -> None:
-    halves = tmp_path / "halves"
-    _train(halves, STEPS // 2)
-    _train(halves, STEPS)
-    for m in load_manifest(straight).members:
-        assert checkpoint_path(straight, m).read_bytes() == checkpoint_path(halves, m).read_bytes()
-    (_, a), (_, b) = read_resume(straight / RESUME_NAME), read_resume(halves / RESUME_NAME)
-    assert any(".norms." in name for name in a)
-    for name in a:
-        assert torch.equal(a[name], b[name]), name
+    _, tensors = assert_halves_match(_train, straight, tmp_path / "halves", STEPS)
+    assert any(".norms." in name for name in tensors)
 
 
 def test_a_member_says_its_critics_are_normalised_and_a_plain_learner_refuses_it(straight: Path) -> None:

@@ -12,16 +12,14 @@ import pytest
 import torch
 import yaml
 
-from pacman_ros.committee.directory import RESUME_NAME, checkpoint_path
-from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.checkpoint import read_checkpoint
 from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.experiment_spec import SpecError, parse_spec
 from pacman_ros.rl.experiment_trial import _sac_config
 from pacman_ros.rl.param_projection import fold, principal_basis, unfold
-from pacman_ros.rl.resume import read_resume
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.rl.trainer import train_committee
+from tests.support.resume_check import assert_halves_match
 
 REPO = Path(__file__).parents[2]
 OBS, ACT, TASKS, PARAMS = 5, 2, 6, 400  # a few tasks described by many numbers, as text embeddings are
@@ -108,14 +106,8 @@ def test_half_resume_half_is_bit_identical_with_projected_params(tmp_path: Path)
     steps = 130  # per member: the half ends after learning_starts
     straight, halves = tmp_path / "straight", tmp_path / "halves"
     _train(straight, steps)
-    _train(halves, steps // 2)
-    _train(halves, steps)
-    for m in load_manifest(straight).members:
-        assert checkpoint_path(straight, m).read_bytes() == checkpoint_path(halves, m).read_bytes()
-    (doc, a), (_, b) = read_resume(straight / RESUME_NAME), read_resume(halves / RESUME_NAME)
+    doc, _ = assert_halves_match(_train, straight, halves, steps)
     assert doc["config"]["project_params"]
-    for name in a:
-        assert torch.equal(a[name], b[name]), name
 
 
 def test_the_spec_passes_the_option_and_refuses_a_non_boolean() -> None:

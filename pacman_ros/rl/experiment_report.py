@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from pacman_ros.committee.directory import atomic_write
-from pacman_ros.rl.experiment_spec import SCRATCH, ExperimentSpec
+from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ExperimentSpec
 
 CURVE_BINS = 20  # learning curves: episode returns averaged within this many slices of the budget
 
@@ -82,7 +82,10 @@ def write_report(
     summary = summarize_experiment(results)
     doc = {"spec": spec.to_doc(), "summary": summary, "trials": results, "missing": list(missing)}
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
-    atomic_write(out / "results.md", (_markdown(spec, summary, missing) + _per_trial_markdown(results)).encode())
+    markdown = (
+        _markdown(spec, summary, missing) + _against_single_markdown(spec, results) + _per_trial_markdown(results)
+    )
+    atomic_write(out / "results.md", markdown.encode())
     plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
     return [out / "results.json", out / "results.md", *plots]
 
@@ -121,23 +124,64 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
     return "\n".join(lines) + "\n"
 
 
+def _task_scores(block: dict[str, Any]) -> tuple[str, dict[str, float]]:
+    """A split's selector score per task: success rate where the family has one, return otherwise."""
+    scores = {row["task_id"]: row["selected_score"] for row in block["tasks"]}
+    metric = "success_rate" if all(s.get("success_rate") is not None for s in scores.values()) else "mean_return"
+    return metric, {task: s[metric] for task, s in scores.items()}
+
+
 def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
-    """Each trial's selector score per split with a 95 % CI over its tasks: the spread a single seed shows
-    (success rate where the family has one, return otherwise)."""
+    """Each trial's selector score per split with a 95 % CI over its tasks: the spread a single seed shows."""
     rows = []
     for r in sorted(results, key=lambda r: (r["seed"], r["arm"])):
         cells = []
         for split, block in r.get("zero_shot", {}).items():
-            scores = [row["selected_score"] for row in block["tasks"]]
-            success = all(s.get("success_rate") is not None for s in scores)
-            metric = "success_rate" if success else "mean_return"
-            cells.append(f"{split} {metric} {_fmt(mean_ci([s[metric] for s in scores]), _digits(metric))}")
+            metric, scores = _task_scores(block)
+            cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), _digits(metric))}")
         if cells:
             rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + " |")
     if not rows:
         return ""
     head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks.", "",
             "| trial | zero-shot |", "|---|---|"]  # fmt: skip
+    return "\n".join(head + rows) + "\n"
+
+
+def _against_single_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]) -> str:
+    """Each arm against the single policy task by task: its selector score minus the single arm's on the same
+    task and seed, pooled over the seeds both finished. Pairing by task takes out how much the tasks differ,
+    which the means over seeds above keep in, so it can tell apart arms those cannot."""
+    single = next((a.name for a in spec.arms if a.method == SINGLE), None)
+    trials = {(r["arm"], r["seed"]): r for r in results if r.get("zero_shot")}
+    rows = []
+    for arm in spec.arms:
+        seeds = sorted(seed for name, seed in trials if name == arm.name and (single, seed) in trials)
+        if arm.name == single or not seeds:
+            continue
+        for split in trials[(arm.name, seeds[0])]["zero_shot"]:
+            diffs = []
+            for seed in seeds:
+                metric, mine = _task_scores(trials[(arm.name, seed)]["zero_shot"][split])
+                _, theirs = _task_scores(trials[(single, seed)]["zero_shot"][split])
+                diffs += [mine[task] - theirs[task] for task in mine if task in theirs]
+            cell = _fmt(mean_ci(diffs), _digits(metric))
+            ahead = sum(d > 0 for d in diffs)
+            rows.append(f"| {arm.name} | {split} {metric} | {seeds} | {cell} | {ahead} of {len(diffs)} |")
+    if not rows:
+        return ""
+    caption = (
+        f"Against `{single}`, task by task: the arm's selector score minus `{single}`'s on the same task and seed, "
+        "pooled over the seeds both finished; mean ± 95 % CI, n = task-seed pairs (above 0: the arm is ahead). The "
+        "interval counts tasks, not seeds: it tells a gap from the spread between tasks, not from another seed."
+    )
+    head = [
+        "",
+        caption,
+        "",
+        "| arm | metric | seeds | difference | pairs the arm is ahead on |",
+        "|---|---|---|---|---|",
+    ]
     return "\n".join(head + rows) + "\n"
 
 

@@ -59,3 +59,20 @@ def test_success_rates_keep_their_decimals_and_get_a_plot(tmp_path: Path) -> Non
         assert (tmp_path / f"success_{split}.png").stat().st_size > 0
     assert not (tmp_path / "velocity_test.png").exists()  # Meta-World commands no velocity
     assert "| pacman-seed1 | train success_rate 0.333 ± 1.434 (n=3); test success_rate" in table  # CI over tasks
+
+
+def test_each_arm_is_set_against_the_single_policy_task_by_task(tmp_path: Path) -> None:
+    """Only seeds both arms finished are paired: pacman's seed 1 has no single trial beside it."""
+    spec = load_spec(SPEC)
+    results = [
+        _trial("pacman", 0, [1.0, 0.0, 1 / 3]),
+        _trial("pacman", 1, [1.0, 1.0, 1.0]),  # unpaired: left out
+        _trial("single", 0, [0.0, 0.0, 1 / 3]),
+        _trial("kmeans", 1, [0.0, 0.0, 0.0]),  # no single at seed 1: no row
+    ]
+    write_report(spec, tmp_path, results)
+    table = (tmp_path / "results.md").read_text()
+    # differences per task at seed 0: +1, 0, 0 -> mean 0.333, ahead on 1 of 3
+    assert "| pacman | train success_rate | [0] | 0.333 ± 1.434 (n=3) | 1 of 3 |" in table
+    assert "| pacman | test success_rate | [0] |" in table
+    assert "| kmeans |" not in table.split("Against `single`")[1].split("Per trial")[0]

@@ -20,7 +20,7 @@ import numpy as np
 
 from pacman_ros.committee.directory import atomic_write
 from pacman_ros.rl.experiment import SPEC_NAME, ExperimentError, finished_trials
-from pacman_ros.rl.experiment_report import CURVE_BINS, binned_curve, save_figure, trial_metrics
+from pacman_ros.rl.experiment_report import CURVE_BINS, binned_curve, metric_digits, save_figure, trial_metrics
 from pacman_ros.rl.experiment_spec import SCRATCH, ArmSpec, ExperimentSpec, spec_from_doc
 
 SAME = ("family", "norm", "evaluation", "few_shot")  # spec fields two compared experiments must share
@@ -82,12 +82,14 @@ def write_baseline_report(
         a, b = trial_metrics(mine[arm, seed]), trial_metrics(theirs[arm, seed])
         for name in sorted(set(a) & set(b)):
             differences.setdefault((arm, name), []).append(a[name] - b[name])
-            lines.append(f"| {arm} | {seed} | {name} | {a[name]:.2f} | {b[name]:.2f} | {a[name] - b[name]:+.2f} |")
+            d = metric_digits(name)
+            cells = f"{a[name]:.{d}f} | {b[name]:.{d}f} | {a[name] - b[name]:+.{d}f}"
+            lines.append(f"| {arm} | {seed} | {name} | {cells} |")
     if differences:
         lines += ["", "Mean difference over the paired seeds:", "", "| arm | metric | seeds | mean difference |"]
         lines.append("|---|---|---|---|")
         for (arm, name), ds in sorted(differences.items()):
-            lines.append(f"| {arm} | {name} | {len(ds)} | {np.mean(ds):+.2f} |")
+            lines.append(f"| {arm} | {name} | {len(ds)} | {np.mean(ds):+.{metric_digits(name)}f} |")
     if unpaired:
         lines += ["", "Finished in only one of the two (left out): " + ", ".join(f"{a}-seed{s}" for a, s in unpaired)]
     atomic_write(out / "baseline.md", ("\n".join(lines) + "\n").encode())

@@ -97,7 +97,7 @@ def _fmt(cell: dict[str, Any] | None, digits: int = 1) -> str:
     return f"{cell['mean']:.{digits}f}{ci} (n={cell['n']})"
 
 
-def _digits(metric: str) -> int:
+def metric_digits(metric: str) -> int:
     """Success rates lie in [0, 1]: one decimal would round 0.35 and 0.44 alike."""
     return 3 if "success" in metric else 1
 
@@ -118,7 +118,7 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
         "|---|" + "---|" * len(names),
     ]
     for arm, cells in summary.items():
-        lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n), _digits(n)) for n in names) + " |")
+        lines.append(f"| {arm} | " + " | ".join(_fmt(cells.get(n), metric_digits(n)) for n in names) + " |")
     if missing:
         lines += ["", f"Not finished yet ({len(missing)}): {', '.join(missing)}. The same command runs them."]
     return "\n".join(lines) + "\n"
@@ -138,7 +138,7 @@ def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
         cells = []
         for split, block in r.get("zero_shot", {}).items():
             metric, scores = _task_scores(block)
-            cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), _digits(metric))}")
+            cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), metric_digits(metric))}")
         if cells:
             rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + " |")
     if not rows:
@@ -165,7 +165,7 @@ def _against_single_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]
                 metric, mine = _task_scores(trials[(arm.name, seed)]["zero_shot"][split])
                 _, theirs = _task_scores(trials[(single, seed)]["zero_shot"][split])
                 diffs += [mine[task] - theirs[task] for task in mine if task in theirs]
-            cell = _fmt(mean_ci(diffs), _digits(metric))
+            cell = _fmt(mean_ci(diffs), metric_digits(metric))
             ahead = sum(d > 0 for d in diffs)
             rows.append(f"| {arm.name} | {split} {metric} | {seeds} | {cell} | {ahead} of {len(diffs)} |")
     if not rows:

@@ -110,7 +110,7 @@ def _compare_with_a_baseline(baseline: Path, tmp_path: Path) -> None:
     assert experiment_cli.main(args) == 0
     report = (out / "baseline.md").read_text()
     assert "batch_size 16 (baseline 32)" in report and "| pacman | 1 | test.selector_return |" in report
-    assert "| pacman | test.selector_return | 2 | +0.00 |" in report and "left out" not in report
+    assert "| pacman | test.selector_return | 2 | +0.0 |" in report and "left out" not in report
     assert (out / "baseline_curves.png").stat().st_size > 0
 
     doc["evaluation"]["episodes"] = 2

@@ -131,8 +131,20 @@ def _task_scores(block: dict[str, Any]) -> tuple[str, dict[str, float]]:
     return metric, {task: s[metric] for task, s in scores.items()}
 
 
+def _training_time(result: dict[str, Any]) -> str:
+    """The last attempt's training seconds, and the member step it resumed from when it did not start at 0: what
+    an equal wall-clock comparison is checked against."""
+    seconds = result.get("train_seconds_this_attempt")
+    if seconds is None:
+        return "-"
+    attempts = result.get("attempts") or [{}]
+    start = int(attempts[-1].get("start_step", 0))
+    return f"{seconds:,.0f} s" + (f" (resumed at member step {start:,})" if start else "")
+
+
 def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
-    """Each trial's selector score per split with a 95 % CI over its tasks: the spread a single seed shows."""
+    """Each trial's selector score per split with a 95 % CI over its tasks (the spread a single seed shows), and
+    its training time."""
     rows = []
     for r in sorted(results, key=lambda r: (r["seed"], r["arm"])):
         cells = []
@@ -140,11 +152,12 @@ def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
             metric, scores = _task_scores(block)
             cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), metric_digits(metric))}")
         if cells:
-            rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + " |")
+            rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + f" | {_training_time(r)} |")
     if not rows:
         return ""
-    head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks.", "",
-            "| trial | zero-shot |", "|---|---|"]  # fmt: skip
+    head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks; and the training "
+            "time of the trial's last start (trials running side by side share the machine's cores).", "",
+            "| trial | zero-shot | training time |", "|---|---|---|"]  # fmt: skip
     return "\n".join(head + rows) + "\n"
 
 

@@ -61,6 +61,20 @@ def test_success_rates_keep_their_decimals_and_get_a_plot(tmp_path: Path) -> Non
     assert "| pacman-seed1 | train success_rate 0.333 ± 1.434 (n=3); test success_rate" in table  # CI over tasks
 
 
+def test_each_trial_shows_its_training_time_and_where_it_resumed(tmp_path: Path) -> None:
+    spec = load_spec(SPEC)
+    straight = _trial("pacman", 0, [1.0]) | {"train_seconds_this_attempt": 3135.9, "attempts": [{"start_step": 0}]}
+    resumed = _trial("single", 0, [0.0]) | {
+        "train_seconds_this_attempt": 1200.2,
+        "attempts": [{"start_step": 0}, {"start_step": 50_000}],
+    }
+    write_report(spec, tmp_path, [straight, resumed])
+    table = (tmp_path / "results.md").read_text()
+    assert "| trial | zero-shot | training time |" in table
+    assert "(n=1) | 3,136 s |" in table
+    assert "(n=1) | 1,200 s (resumed at member step 50,000) |" in table
+
+
 def test_each_arm_is_set_against_the_single_policy_task_by_task(tmp_path: Path) -> None:
     """Only seeds both arms finished are paired: pacman's seed 1 has no single trial beside it."""
     spec = load_spec(SPEC)

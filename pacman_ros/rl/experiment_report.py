@@ -238,19 +238,31 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
 
     arms = _by_arm(results)
     written = []
-    fig, ax = plt.subplots(figsize=(7, 4))
+    # left the whole run, right its second half on its own scale: the early returns would flatten the gaps
+    fig, (ax, late) = plt.subplots(1, 2, figsize=(12, 4))
     longest = max(spec.trial_steps(a) for a in spec.arms)  # one x axis: arms of a smaller budget end early
     x = (np.arange(CURVE_BINS) + 0.5) * longest / CURVE_BINS
+    tail = slice(CURVE_BINS // 2, None)
+    tail_means = []
     for arm, trials in arms.items():
         if arm == SCRATCH:
             continue
         mean, half = _band(np.array([binned_curve(r["curve"], longest) for r in trials]))
-        ax.plot(x, mean, label=arm)
-        ax.fill_between(x, mean - half, mean + half, alpha=0.2)
+        for axis, part in ((ax, slice(None)), (late, tail)):
+            (line,) = axis.plot(x[part], mean[part], label=f"{arm} (n={len(trials)})")
+            axis.fill_between(x[part], (mean - half)[part], (mean + half)[part], alpha=0.2, color=line.get_color())
+        tail_means.append(mean[tail])
     ax.set_xlabel("env steps (all members)")
     ax.set_ylabel("training episode return")
-    ax.set_title(f"{spec.family}: learning curves, 95 % CI over seeds")
+    ax.set_title(f"{spec.family}: learning curves, 95 % CI over n seeds")
     ax.legend()
+    late.set_xlabel("env steps (all members)")
+    late.set_title("second half of the longest budget, scaled to the means")
+    shown_tail = np.concatenate(tail_means) if tail_means else np.array([])
+    if np.isfinite(shown_tail).any():
+        low, high = np.nanmin(shown_tail), np.nanmax(shown_tail)
+        pad = max(high - low, 1e-3) * 0.5
+        late.set_ylim(low - pad, high + pad)  # the bands may leave it: the means decide the scale
     written.append(save_figure(fig, out / "learning_curves.png"))
 
     shown = [(a, t) for a, t in arms.items() if a != SCRATCH]

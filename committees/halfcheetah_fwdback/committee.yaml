@@ -4,7 +4,7 @@ norm: linf
 epsilon: 1.0
 k: 3
 method: gia
-seed: 1
+seed: 2
 param_dim: 1
 coverage: 1.0
 members:
@@ -14,21 +14,21 @@ members:
   tasks: [vel_0.822, vel_0.640, vel_0.262, vel_0.249, vel_-0.464, vel_1.024, vel_0.883, vel_0.692, vel_-0.698,
     vel_0.903]
   checkpoint: members/member_0.safetensors
-  sha256: 67bb85a26e5bf5e94d467f71852d224afdef0994dd45772dbdc44accbe2d2b14
+  sha256: 90b33c47ed8099276d82c0ab8446beb55aa775b0a9d9988f1adceeae0fae40ca
 - index: 1
   name: member_1
   representative: [-2.093]
   tasks: [vel_-1.381, vel_-2.754, vel_-2.901, vel_-2.984, vel_-2.798, vel_-1.946, vel_-1.202, vel_-2.830,
     vel_-2.254]
   checkpoint: members/member_1.safetensors
-  sha256: 9dc9fb0a8ef16916cee6a4fc87fa7285ebcaadea5a73746f29c482290a50c54f
+  sha256: 9c68ae7179c30a44f030ce1c97a4c23afc58392a018c8ed0548d874833bee87c
 - index: 2
   name: member_2
   representative: [2.0035]
   tasks: [vel_1.880, vel_2.477, vel_1.377, vel_2.610, vel_1.895, vel_2.144, vel_1.378, vel_2.179, vel_1.024,
     vel_2.983, vel_2.885, vel_1.113]
   checkpoint: members/member_2.safetensors
-  sha256: 67cb034b0fc942328f8f5f85d56f7faebc69bb045532512a66f94f70dda17134
+  sha256: ea38d72453f114c0a9e83ef9b1d35436aea00b9a2f361974c86a1a91ee8bfe64
 tasks:
 - task_id: vel_0.822
   split: train

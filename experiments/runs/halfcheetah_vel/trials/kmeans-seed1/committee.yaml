@@ -14,19 +14,19 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_2.188, vel_1.631, vel_2.189, vel_1.624, vel_2.012, vel_1.942, vel_1.846,
     vel_2.057, vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 7d37f810f17757f08d6687c95427c396c840d51d7b53c5808b7cfba615d442ba
+  sha256: 79c7b89ee7ea16aa2171715fcca28083ee32cda5472626a702a64393b3269447
 - index: 1
   name: member_1
   representative: [0.3305555555555557]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: 76a2290e2a9e09e2b83cd859828b988a6428e46cbd804abe7db9b7bd7dfcf3e8
+  sha256: adf440471fd4c1481dcdbb6d0f6400ae9479a8d00ca01fdcf45f0dc9823fbacb
 - index: 2
   name: member_2
   representative: [2.691]
   tasks: [vel_2.440, vel_2.738, vel_2.805, vel_2.448, vel_2.572, vel_2.590, vel_2.992, vel_2.943]
   checkpoint: members/member_2.safetensors
-  sha256: 85226229ceb0c8c56cae5a6519dae3024c56648afdd5df646799fd72c56267f1
+  sha256: e98d30aa8fdb1119e210c457a6b00fc61247db999504ad035ea1933ba0438f6a
 tasks:
 - task_id: vel_1.911
   split: train

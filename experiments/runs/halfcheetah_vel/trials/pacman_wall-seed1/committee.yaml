@@ -14,20 +14,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 682c5c58f5865a99c0eff89bd8c4a7212406c9a122500ae3b3053b2f1fedb3cd
+  sha256: 55265677538ba44275173f15a20d7ceef4f8d524fe0a1ac697d55045686f5501
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: ff5e1a31917b6032ff4f0e926c47f821994c7124e917c71e6884feb968cfafff
+  sha256: fb0792e3bfb6ad480d05bf517a7a0ba11387760d4374eafdea392642a453419c
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: cc826a4d73c0f0459580cf2f3f7b3a67c9ff6f6bab75273251485b8c582a7b24
+  sha256: c8d45c2698e1ae8264df6c1d29262dd3c9f09cdc45837523de138448c760f31b
 tasks:
 - task_id: vel_1.911
   split: train

@@ -11,7 +11,8 @@ import numpy as np
 from pacman_ros.committee.budget import Budget
 from pacman_ros.committee.cover import Cover, Norm, Selection, evaluate_cover, pairwise_distance, select_member
 
-METHODS = ("gia", "gea", "gradient", "kmeans")  # what build_cover takes
+KMEANS = "kmeans"  # the KMeans++ baseline, the method the covers are measured against
+METHODS = ("gia", "gea", "gradient", KMEANS)  # what build_cover takes
 
 
 def build_cover(
@@ -59,7 +60,7 @@ def build_cover(
 
         config = GradientConfig(device=device, recentre=recentre)
         return gradient_cover(params, k, epsilon, norm, seed=seed, config=config, budget=budget, progress=progress)
-    if method == "kmeans":
+    if method == KMEANS:
         from pacman_ros.committee.kmeans import kmeans_cover
 
         return kmeans_cover(params, k, epsilon, norm, seed=seed, budget=budget)
@@ -67,6 +68,7 @@ def build_cover(
 
 
 __all__ = [
+    "KMEANS",
     "METHODS",
     "Cover",
     "Norm",

@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from pacman_ros.committee import KMEANS
 from pacman_ros.committee.directory import atomic_write
-from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ExperimentSpec
+from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec
 
 CURVE_BINS = 20  # learning curves: episode returns averaged within this many slices of the budget
 
@@ -82,9 +83,7 @@ def write_report(
     summary = summarize_experiment(results)
     doc = {"spec": spec.to_doc(), "summary": summary, "trials": results, "missing": list(missing)}
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
-    markdown = (
-        _markdown(spec, summary, missing) + _against_single_markdown(spec, results) + _per_trial_markdown(results)
-    )
+    markdown = _markdown(spec, summary, missing) + _paired_markdown(spec, results) + _per_trial_markdown(results)
     atomic_write(out / "results.md", markdown.encode())
     plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
     return [out / "results.json", out / "results.md", *plots]
@@ -161,39 +160,54 @@ def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
     return "\n".join(head + rows) + "\n"
 
 
-def _against_single_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]) -> str:
-    """Each arm against the single policy task by task: its selector score minus the single arm's on the same
-    task and seed, pooled over the seeds both finished. Pairing by task takes out how much the tasks differ,
-    which the means over seeds above keep in, so it can tell apart arms those cannot."""
+def _paired_arms(spec: ExperimentSpec) -> list[tuple[str, str]]:
+    """(arm, reference) pairs to compare task by task: every arm against the single policy, and every cover arm
+    against the KMeans++ arm of the same K, epsilon and budget (the seed's comparison of covers)."""
     single = next((a.name for a in spec.arms if a.method == SINGLE), None)
+    pairs = [(a.name, single) for a in spec.arms if single is not None and a.name != single]
+
+    def settings(a: ArmSpec) -> tuple[int, float, int]:
+        return a.k, a.epsilon, spec.trial_steps(a)
+
+    for arm in spec.arms:
+        if arm.method not in (SINGLE, KMEANS):
+            pairs += [(arm.name, b.name) for b in spec.arms if b.method == KMEANS and settings(b) == settings(arm)]
+    return pairs
+
+
+def _paired_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]) -> str:
+    """Each arm against a reference arm task by task: its selector score minus the reference's on the same task
+    and seed, pooled over the seeds both finished. Pairing by task takes out how much the tasks differ, which
+    the means over seeds above keep in, so it can tell apart arms those cannot."""
     trials = {(r["arm"], r["seed"]): r for r in results if r.get("zero_shot")}
     rows = []
-    for arm in spec.arms:
-        seeds = sorted(seed for name, seed in trials if name == arm.name and (single, seed) in trials)
-        if arm.name == single or not seeds:
+    for arm, reference in _paired_arms(spec):
+        seeds = sorted(seed for name, seed in trials if name == arm and (reference, seed) in trials)
+        if not seeds:
             continue
-        for split in trials[(arm.name, seeds[0])]["zero_shot"]:
+        for split in trials[(arm, seeds[0])]["zero_shot"]:
             diffs = []
             for seed in seeds:
-                metric, mine = _task_scores(trials[(arm.name, seed)]["zero_shot"][split])
-                _, theirs = _task_scores(trials[(single, seed)]["zero_shot"][split])
+                metric, mine = _task_scores(trials[(arm, seed)]["zero_shot"][split])
+                _, theirs = _task_scores(trials[(reference, seed)]["zero_shot"][split])
                 diffs += [mine[task] - theirs[task] for task in mine if task in theirs]
             cell = _fmt(mean_ci(diffs), metric_digits(metric))
             ahead = sum(d > 0 for d in diffs)
-            rows.append(f"| {arm.name} | {split} {metric} | {seeds} | {cell} | {ahead} of {len(diffs)} |")
+            rows.append(f"| {arm} | {reference} | {split} {metric} | {seeds} | {cell} | {ahead} of {len(diffs)} |")
     if not rows:
         return ""
     caption = (
-        f"Against `{single}`, task by task: the arm's selector score minus `{single}`'s on the same task and seed, "
-        "pooled over the seeds both finished; mean ± 95 % CI, n = task-seed pairs (above 0: the arm is ahead). The "
+        "Task by task: the arm's selector score minus the reference arm's on the same task and seed, pooled over "
+        "the seeds both finished; mean ± 95 % CI, n = task-seed pairs (above 0: the arm is ahead). Every arm is set "
+        "against the single policy, and every cover arm against KMeans++ at the same K, epsilon and budget. The "
         "interval counts tasks, not seeds: it tells a gap from the spread between tasks, not from another seed."
     )
     head = [
         "",
         caption,
         "",
-        "| arm | metric | seeds | difference | pairs the arm is ahead on |",
-        "|---|---|---|---|---|",
+        "| arm | against | metric | seeds | difference | pairs the arm is ahead on |",
+        "|---|---|---|---|---|---|",
     ]
     return "\n".join(head + rows) + "\n"
 

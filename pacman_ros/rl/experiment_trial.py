@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from pacman_ros.committee import KMEANS
 from pacman_ros.committee.cover import pairwise_distance
 from pacman_ros.committee.directory import RESUME_NAME, atomic_write
 from pacman_ros.committee.manifest import load_manifest
@@ -130,7 +131,7 @@ def cover_settings(spec: ExperimentSpec, arm: ArmSpec, family: TaskFamily) -> tu
         return arm.k, arm.epsilon, arm.method
     params = family.params_matrix("train")
     radius = float(pairwise_distance(params, params.mean(0, keepdims=True), spec.norm).max())  # type: ignore[arg-type]
-    return 1, max(radius * (1 + SINGLE_MARGIN), 1e-9), "kmeans"
+    return 1, max(radius * (1 + SINGLE_MARGIN), 1e-9), KMEANS
 
 
 def few_shot_tasks(spec: ExperimentSpec, family: TaskFamily) -> list[Task]:

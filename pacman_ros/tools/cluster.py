@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pacman_ros.committee import METHODS, build_cover
+from pacman_ros.committee import KMEANS, METHODS, build_cover
 from pacman_ros.committee.budget import DEFAULT_MAX_MEMORY, Budget, format_size, parse_size
 from pacman_ros.committee.choose import smallest_epsilon, smallest_k
 from pacman_ros.committee.cover import NORMS, Cover
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         cover = _cover(args, tasks, budget, progress=not args.json and sys.stderr.isatty())
         baseline = (
             cover
-            if args.method == "kmeans"
+            if args.method == KMEANS
             else kmeans_cover(tasks.params, cover.k, cover.epsilon, args.norm, args.seed, budget)
         )
         written = _write(args, tasks, cover) if args.out else None

@@ -75,18 +75,21 @@ def test_each_trial_shows_its_training_time_and_where_it_resumed(tmp_path: Path)
     assert "(n=1) | 1,200 s (resumed at member step 50,000) |" in table
 
 
-def test_each_arm_is_set_against_the_single_policy_task_by_task(tmp_path: Path) -> None:
-    """Only seeds both arms finished are paired: pacman's seed 1 has no single trial beside it."""
+def test_each_arm_is_set_against_the_single_policy_and_kmeans_task_by_task(tmp_path: Path) -> None:
+    """Only seeds both arms finished are paired: pacman's seed 1 has no single trial beside it, kmeans's seed 1
+    none either; pacman meets kmeans (same K, epsilon and budget) at seed 1 only."""
     spec = load_spec(SPEC)
     results = [
         _trial("pacman", 0, [1.0, 0.0, 1 / 3]),
-        _trial("pacman", 1, [1.0, 1.0, 1.0]),  # unpaired: left out
+        _trial("pacman", 1, [1.0, 1.0, 1.0]),
         _trial("single", 0, [0.0, 0.0, 1 / 3]),
-        _trial("kmeans", 1, [0.0, 0.0, 0.0]),  # no single at seed 1: no row
+        _trial("kmeans", 1, [0.0, 0.0, 1.0]),
     ]
     write_report(spec, tmp_path, results)
-    table = (tmp_path / "results.md").read_text()
+    table = (tmp_path / "results.md").read_text().split("Task by task")[1].split("Per trial")[0]
     # differences per task at seed 0: +1, 0, 0 -> mean 0.333, ahead on 1 of 3
-    assert "| pacman | train success_rate | [0] | 0.333 ± 1.434 (n=3) | 1 of 3 |" in table
-    assert "| pacman | test success_rate | [0] |" in table
-    assert "| kmeans |" not in table.split("Against `single`")[1].split("Per trial")[0]
+    assert "| pacman | single | train success_rate | [0] | 0.333 ± 1.434 (n=3) | 1 of 3 |" in table
+    assert "| pacman | single | test success_rate | [0] |" in table
+    # against kmeans at seed 1: +1, +1, 0 -> mean 0.667, ahead on 2 of 3
+    assert "| pacman | kmeans | train success_rate | [1] | 0.667 ± 1.434 (n=3) | 2 of 3 |" in table
+    assert "| kmeans | single |" not in table  # no seed both finished

@@ -13,7 +13,7 @@ members:
   representative: [1.1669999999999998]
   tasks: [vel_1.167]
   checkpoint: members/member_0.safetensors
-  sha256: a92281bbe3ffac98eff614f7c20acd55a00bc0e6e68341f9643ca92d541e7e89
+  sha256: 0b5b07cc4ab63847eb8dc86049e3177f06a783dab9900c121b555bd5e5213662
 tasks:
 - task_id: vel_1.167
   split: train

@@ -14,20 +14,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 55265677538ba44275173f15a20d7ceef4f8d524fe0a1ac697d55045686f5501
+  sha256: 12d1615303b0b40d622431a7c6ee5a52b8b2452560f3cb74007e39c904d6c904
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: fb0792e3bfb6ad480d05bf517a7a0ba11387760d4374eafdea392642a453419c
+  sha256: 08e5c258a5966b83508a6b18e52b8ceb0480b4ec78e65545f9ad789077ddecb2
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: c8d45c2698e1ae8264df6c1d29262dd3c9f09cdc45837523de138448c760f31b
+  sha256: 638be4615bfc6a469d12525d7be81d2b40e8223c4614d8d5e67db894dfd44855
 tasks:
 - task_id: vel_1.911
   split: train

@@ -1,7 +1,8 @@
 """An experiment's results: results.json (every number per task, trial and seed), results.md (per-arm
 means with 95 % confidence intervals over seeds) and the plots a person looks at first.
 
-    learning_curves.png     return against env steps (all members together) per arm, CI band over seeds
+    learning_curves.png     return against env steps (all members together) per arm, CI band over seeds;
+                            beside it the second half of the budget on the means' own scale
     per_task_<split>.png    the selector's return per task and arm (bars, CI whiskers), the oracle's as dots
     velocity_<split>.png    the selected member's velocity per task and arm, where the family commands one
                             (HalfCheetah's forward velocity, Humanoid's velocity along its direction)

@@ -19,14 +19,28 @@ from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
 from pacman_msgs.msg import EpisodeResult, TaskDescriptor
-from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, EPISODE_TOPIC, EVENTS, JOINT_STATES_TOPIC, TASK_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, EPISODE_TOPIC, JOINT_STATES_TOPIC, TASK_TOPIC, TOPIC_QOS
 from tests.graph.graph_support import REPO, wait_until
 
 NAMESPACE = f"/rec{os.getpid()}"
 ACKED = Duration(seconds=10)  # a reliable sample acknowledged by every matched reader (the recorder)
+
+
+def publish_acked(publisher: Publisher, messages: list, depth: int) -> None:
+    """Publish in batches of the writer's history depth, each acknowledged by every reader before the next.
+
+    A recorder that matched late on a loaded machine otherwise got only the last 10 of 25 episode results (the
+    writer keeps `depth`). Not once per message: each wait lasts until the writer's next heartbeat, about 3 s,
+    and 35 of them made this test take 107 s.
+    """
+    for start in range(0, len(messages), depth):
+        for message in messages[start : start + depth]:
+            publisher.publish(message)
+        assert publisher.wait_for_all_acked(ACKED), f"{publisher.topic_name}: messages from {start} not acknowledged"
 
 
 def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
@@ -53,16 +67,16 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
         wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 30, "the recorder")
         time.sleep(0.5)  # the writer has matched the reader; give the reader's side of the match time too
         publishers[TASK_TOPIC].publish(TaskDescriptor(task_id="vel_1.500", parameters=[1.5]))
-        # Acknowledged once per history's worth: the writers keep EVENTS.depth samples, and a recorder that matched
-        # late on a loaded machine otherwise got only the last 10 of 25 episode results. Not once per sample: an
-        # acknowledgement waits for the writer's heartbeat, about 3 s each (35 of them made this test 107 s).
-        for i in range(25):
-            publishers[EPISODE_TOPIC].publish(EpisodeResult(task_id=f"t{i}", member=i % 3, episode_return=i * 0.5))
-            if (i + 1) % EVENTS.depth == 0 or i == 24:
-                assert publishers[EPISODE_TOPIC].wait_for_all_acked(ACKED), f"episode results to {i} not acknowledged"
-        for i in range(10):
-            publishers[JOINT_STATES_TOPIC].publish(JointState(name=["a", "b"], position=[float(i), -float(i)]))
-        assert publishers[JOINT_STATES_TOPIC].wait_for_all_acked(ACKED), "joint states not acknowledged"
+        publish_acked(
+            publishers[EPISODE_TOPIC],
+            [EpisodeResult(task_id=f"t{i}", member=i % 3, episode_return=i * 0.5) for i in range(25)],
+            TOPIC_QOS[EPISODE_TOPIC].depth,
+        )
+        publish_acked(
+            publishers[JOINT_STATES_TOPIC],
+            [JointState(name=["a", "b"], position=[float(i), -float(i)]) for i in range(10)],
+            TOPIC_QOS[JOINT_STATES_TOPIC].depth,
+        )
         status = DiagnosticStatus(name="pacman_sim", message="ok", values=[KeyValue(key="steps", value="7")])
         for _ in range(5):
             publishers[DIAGNOSTICS_TOPIC].publish(DiagnosticArray(status=[status]))

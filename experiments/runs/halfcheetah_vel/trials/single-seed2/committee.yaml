@@ -1,0 +1,111 @@
+format: pacman-committee/1
+family: halfcheetah_vel
+norm: linf
+epsilon: 1.5951015951000003
+k: 1
+method: kmeans
+seed: 2
+param_dim: 1
+coverage: 1.0
+members:
+- index: 0
+  name: member_0
+  representative: [1.6031]
+  tasks: [vel_1.911, vel_0.809, vel_0.123, vel_0.050, vel_2.440, vel_2.738, vel_1.820, vel_2.188, vel_1.631,
+    vel_2.805, vel_2.448, vel_0.008, vel_2.572, vel_0.101, vel_2.189, vel_0.527, vel_2.590, vel_1.624,
+    vel_0.899, vel_1.268, vel_0.085, vel_0.373, vel_2.012, vel_1.942, vel_1.846, vel_1.151, vel_2.992,
+    vel_2.943, vel_2.057, vel_1.951]
+  checkpoint: members/member_0.safetensors
+  sha256: da5a032614094e0ba071f974738921c7ad99e712b6b34f3a45a1440523cb777d
+tasks:
+- task_id: vel_1.911
+  split: train
+  params: [1.911]
+- task_id: vel_0.809
+  split: train
+  params: [0.809]
+- task_id: vel_0.123
+  split: train
+  params: [0.123]
+- task_id: vel_0.050
+  split: train
+  params: [0.05]
+- task_id: vel_2.440
+  split: train
+  params: [2.44]
+- task_id: vel_2.738
+  split: train
+  params: [2.738]
+- task_id: vel_1.820
+  split: train
+  params: [1.82]
+- task_id: vel_2.188
+  split: train
+  params: [2.188]
+- task_id: vel_1.631
+  split: train
+  params: [1.631]
+- task_id: vel_2.805
+  split: train
+  params: [2.805]
+- task_id: vel_2.448
+  split: train
+  params: [2.448]
+- task_id: vel_0.008
+  split: train
+  params: [0.008]
+- task_id: vel_2.572
+  split: train
+  params: [2.572]
+- task_id: vel_0.101
+  split: train
+  params: [0.101]
+- task_id: vel_2.189
+  split: train
+  params: [2.189]
+- task_id: vel_0.527
+  split: train
+  params: [0.527]
+- task_id: vel_2.590
+  split: train
+  params: [2.59]
+- task_id: vel_1.624
+  split: train
+  params: [1.624]
+- task_id: vel_0.899
+  split: train
+  params: [0.899]
+- task_id: vel_1.268
+  split: train
+  params: [1.268]
+- task_id: vel_0.085
+  split: train
+  params: [0.085]
+- task_id: vel_0.373
+  split: train
+  params: [0.373]
+- task_id: vel_2.012
+  split: train
+  params: [2.012]
+- task_id: vel_1.942
+  split: train
+  params: [1.942]
+- task_id: vel_1.846
+  split: train
+  params: [1.846]
+- task_id: vel_1.151
+  split: train
+  params: [1.151]
+- task_id: vel_2.992
+  split: train
+  params: [2.992]
+- task_id: vel_2.943
+  split: train
+  params: [2.943]
+- task_id: vel_2.057
+  split: train
+  params: [2.057]
+- task_id: vel_1.951
+  split: train
+  params: [1.951]
+uncovered: []

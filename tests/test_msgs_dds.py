@@ -96,9 +96,15 @@ def test_every_message_round_trips_between_processes(echo_process: subprocess.Po
             p.get_subscription_count() and node.count_publishers(f"/pacman_test/{n}/out") for n, p in publishers.items()
         ):
             rclpy.spin_once(node, timeout_sec=0.05)
-        for sample in SAMPLES:
-            publishers[type(sample).__name__].publish(sample)
+        # Sent again every half second until it comes back: the graph shows the echo's publishers before its
+        # writers have matched this reader, and a volatile sample published into that gap is gone (seen under load).
+        resend_at = 0.0
         while time.monotonic() < deadline and len(received) < len(SAMPLES):
+            if time.monotonic() >= resend_at:
+                for sample in SAMPLES:
+                    if type(sample).__name__ not in received:
+                        publishers[type(sample).__name__].publish(sample)
+                resend_at = time.monotonic() + 0.5
             rclpy.spin_once(node, timeout_sec=0.05)
         for sample in SAMPLES:
             name = type(sample).__name__

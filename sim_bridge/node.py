@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -54,6 +55,7 @@ from pacman_ros.nodes.qos import (
     TOPIC_QOS,
 )
 from pacman_ros.nodes.runner import ConfigurationError, run_node
+from pacman_ros.nodes.sim_reset import reset_answer
 from pacman_ros.nodes.sim_status import MEMBER_KEY, sim_status_values
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
@@ -69,6 +71,14 @@ MAX_CATCH_UP_S = 0.1  # realtime: late ticks within this are made up; a longer s
 STATUS_PERIOD_S = 1.0
 LOG_THROTTLE_S = 5.0
 RESET_WAIT_S = 5.0
+
+
+@dataclass
+class ResetRequest:
+    """A ~/reset call handed to the control loop, which answers it with the episode it started."""
+
+    done: threading.Event = field(default_factory=threading.Event)
+    episode: int = -1
 
 
 class SimNode(Node):
@@ -149,7 +159,7 @@ class SimNode(Node):
         self.rate_mark = (0, time.monotonic())
         # Work handed over by the executor thread.
         self.lock = threading.Lock()
-        self.reset_requests: list[threading.Event] = []
+        self.reset_requests: list[ResetRequest] = []
 
         self.hot = HotLoop(self)
         self.diagnostics = Diagnostics(self)
@@ -194,13 +204,13 @@ class SimNode(Node):
 
     # -- hand-over from the executor thread ----------------------------------------------------
     def on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        done = threading.Event()
+        reset = ResetRequest()
         with self.lock:
-            self.reset_requests.append(done)
+            self.reset_requests.append(reset)
         self.hot.wake()
-        response.success = done.wait(RESET_WAIT_S)
+        response.success = reset.done.wait(RESET_WAIT_S)
         response.message = (
-            f"episode {self.episodes.episode} started"
+            reset_answer(reset.episode)
             if response.success
             else f"the control loop did not reset within {RESET_WAIT_S:g} s"
         )
@@ -305,8 +315,9 @@ class SimNode(Node):
         if not resets:
             return False
         self.episodes.restart("reset requested on ~/reset", fault=False)
-        for done in resets:
-            done.set()
+        for reset in resets:
+            reset.episode = self.episodes.episode
+            reset.done.set()
         return True
 
     def take_selection(self, selection: CommitteeSelection) -> None:
@@ -343,6 +354,7 @@ class SimNode(Node):
     def publish_result(self, outcome: EpisodeOutcome) -> None:
         self.episode_pub.publish(
             EpisodeResult(
+                episode=outcome.episode,
                 task_id=outcome.task_id,
                 member=outcome.member,
                 episode_return=outcome.episode_return,

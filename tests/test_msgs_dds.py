@@ -52,7 +52,7 @@ SAMPLES = [
         success=True,
     ),
     Action(header=header(4), episode=4, step=198, member=1, action=[-1.0, 0.0, 0.25, 1.0, -0.5, 0.125]),
-    EpisodeResult(task_id="drawer-open-v3", member=0, episode_return=-123.5, success=True, length=500),
+    EpisodeResult(episode=7, task_id="drawer-open-v3", member=0, episode_return=-123.5, success=True, length=500),
 ]
 
 

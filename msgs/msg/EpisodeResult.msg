@@ -1,5 +1,8 @@
 # Summary of a finished episode, published on /pacman/episode.
 
+# The episode's number, as its observations on /sim/observation and the actions answering them carry it.
+uint32 episode
+
 # Id of the task the episode ran: the selection's task_id, a user's label included.
 string task_id
 

@@ -27,6 +27,7 @@ from pacman_ros.tasks.family import DescriptorError, Task
 class EpisodeOutcome:
     """How an episode ended, as /pacman/episode reports it."""
 
+    episode: int  # its number, as its observations carry it
     task_id: str
     member: int  # the member whose action was applied last (-1: none, or the safe action)
     episode_return: float
@@ -198,6 +199,7 @@ class SimEpisodes:
 
     def report_result(self) -> None:
         outcome = EpisodeOutcome(
+            episode=self.episode,
             task_id=self.episode_task_id,
             member=self.last_member,
             episode_return=self.episode_return,

@@ -179,6 +179,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
 
     from pacman_msgs.msg import CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
     from pacman_ros.nodes.qos import EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
+    from pacman_ros.nodes.sim_reset import RESET_SERVICE, started_episode
     from pacman_ros.tools.ctl import Session
 
     session = Session()
@@ -187,20 +188,22 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
 
     def on_observation(msg: Observation) -> None:
         run = state["run"]
-        if run is not None and msg.step > 0:
-            run.episode, run.steps = msg.episode, msg.step
+        if run is not None and msg.episode == run.episode:
+            run.steps = msg.step
 
     def on_selection(msg: CommitteeSelection) -> None:
         state["selection"] = msg
 
-    def on_result(msg: EpisodeResult) -> None:
-        state["result"] = msg
+    def on_result(msg: EpisodeResult) -> None:  # the episode the reset cut reports too, and the one after
+        run = state["run"]
+        if run is not None and msg.episode == run.episode:
+            state["result"] = msg
 
     task_pub = node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
     node.create_subscription(Observation, OBSERVATION_TOPIC, on_observation, TOPIC_QOS[OBSERVATION_TOPIC])
     node.create_subscription(CommitteeSelection, SELECTION_TOPIC, on_selection, TOPIC_QOS[SELECTION_TOPIC])
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, on_result, TOPIC_QOS[EPISODE_TOPIC])
-    reset = node.create_client(Trigger, "/pacman_sim/reset")
+    reset = node.create_client(Trigger, RESET_SERVICE)
     swap: dict = {"task": swap_at[0], "step": swap_at[1], "member": -1, "accepted": False, "reason": ""}
     try:
         if not session.spin_until(lambda: reset.service_is_ready() and state["selection"] is not None, GRAPH_TIMEOUT_S):
@@ -218,6 +221,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
             future = reset.call_async(Trigger.Request())
             if not session.spin_until(future.done, GRAPH_TIMEOUT_S) or not future.result().success:
                 raise RuntimeError(f"the sim did not reset for {run.task.task_id}")
+            run.episode = started_episode(future.result().message)
             state["result"], state["run"] = None, run
             if index == swap_at[0]:
                 session.spin_until(lambda: run.steps >= swap_at[1], EPISODE_TIMEOUT_S)
@@ -268,7 +272,7 @@ def plot(runs: list[TaskRun], swap: dict, path: Path) -> None:
     start, seen = 0, set()
     swap_time = None
     for index, run in enumerate(runs):
-        t = (start + np.arange(len(run.velocities))) * CONTROL_DT
+        t = (start + np.arange(max(len(run.velocities), 1))) * CONTROL_DT  # one point of time for a lost episode
         v = np.asarray(run.velocities)
         for member in sorted(set(run.members)):
             mask = np.asarray(run.members) == member
@@ -281,7 +285,7 @@ def plot(runs: list[TaskRun], swap: dict, path: Path) -> None:
             ax.axvspan(t[0], t[-1], color="red", alpha=0.08, label="out of cover")
         if index == swap["task"] and swap["member"] >= 0:
             swap_time = (start + swap["step"]) * CONTROL_DT
-        start += len(run.velocities) + 10
+        start += len(t) + 10
     if swap_time is not None:
         ax.axvline(
             swap_time,
@@ -355,6 +359,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pacman-demo: {error or f'pacman-record exited with code {record_code}'}", file=sys.stderr)
         return 1
     read_recording(recording, runs)
+    for run in runs:
+        if len(run.velocities) < run.length:  # a reliable writer drops what a starved reader has not taken
+            log(
+                f"the recording holds {len(run.velocities)} of the {run.length} steps of {run.task.task_id}'s "
+                "episode: the recorder fell behind (a loaded machine); its table row and plot are partial"
+            )
     print(table(runs))
     plot(runs, swap, out / "demo.png")
     (out / "demo.json").write_text(

@@ -36,6 +36,7 @@ from pacman_ros.nodes.qos import (
     TASK_TOPIC,
     TOPIC_QOS,
 )
+from pacman_ros.nodes.sim_reset import RESET_SERVICE
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 REPO = Path(__file__).resolve().parents[2]
@@ -287,8 +288,8 @@ class Probe:
 
     def reset_sim(self, timeout_s: float = 20.0) -> Any:
         """Call the sim's ~/reset service (std_srvs/Trigger); the response."""
-        client = self.node.create_client(Trigger, "/pacman_sim/reset")
-        assert client.wait_for_service(timeout_sec=timeout_s), "the /pacman_sim/reset service"
+        client = self.node.create_client(Trigger, RESET_SERVICE)
+        assert client.wait_for_service(timeout_sec=timeout_s), f"the {RESET_SERVICE} service"
         future = client.call_async(Trigger.Request())
         wait_until(future.done, timeout_s, "the reset answer")
         self.node.destroy_client(client)

@@ -42,3 +42,12 @@ def test_the_shipped_committee_tracks_every_covered_demo_target(tmp_path: Path) 
     assert len(covered) == 5 and {t["kind"] for t in covered} == {"train", "test"}
     assert all(t["tracking_error"] < 0.3 for t in covered), [(t["task_id"], t["tracking_error"]) for t in covered]
     assert result["swap"]["accepted"] and 100 <= result["swap"]["step"] < 190, result["swap"]  # inside the episode
+
+
+def test_the_plot_draws_an_episode_the_recorder_lost(tmp_path: Path) -> None:
+    """On a loaded machine the recorder can fall behind and lose an episode's states: the plot still comes."""
+    kept = demo.TaskRun(demo.ScriptedTask("vel_1.000", 1.0, "train"), member=0, covered=True, length=3)
+    kept.velocities, kept.members = [0.5, 0.9, 1.0], [0, 0, 0]
+    lost = demo.TaskRun(demo.ScriptedTask("vel_2.000", 2.0, "test"), member=1, covered=False, length=200)
+    demo.plot([kept, lost], {"task": 1, "step": 100, "member": 1, "accepted": True}, tmp_path / "demo.png")
+    assert (tmp_path / "demo.png").stat().st_size > 0 and np.isnan(lost.tracking_error)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pacman_ros.nodes.sim_reset import started_episode
 from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
@@ -253,11 +254,13 @@ def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe:
     episodes = len(probe.episodes)
     response = probe.reset_sim()
     assert response.success, response.message
-    started = int(re.search(r"episode (\d+) started", response.message).group(1))
+    started = started_episode(response.message)
+    with pytest.raises(ValueError, match="not the answer of a successful reset"):
+        started_episode("the control loop did not reset within 5 s")
     cut = wait_until(
         lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode"
     )
-    assert 0 < cut.length < 200
+    assert 0 < cut.length < 200 and cut.episode == started - 1
     wait_until(
         lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 10, "the new episode"
     )

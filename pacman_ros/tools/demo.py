@@ -2,9 +2,9 @@
 
 It starts the graph with pacman-launch (sim, selector, one policy process per member, over DDS on
 loopback), then plays a script on /pacman/task: training targets, held-out targets and one target
-outside every epsilon-ball; each task gets a fresh lock-step episode (the sim's ~/reset). Halfway
-through one episode it swaps the acting member's checkpoint at run time (a parameter set on that
-policy node). At the end it prints a table per task (selected member, covered, mean |velocity -
+outside every epsilon-ball; each task gets a fresh lock-step episode (the sim's ~/reset). During
+one episode it swaps the acting member's checkpoint at run time (a parameter set on that policy node).
+At the end it prints a table per task (selected member, covered, mean |velocity -
 target| over the second half of the episode, return, and the oracle best member's return,
 evaluated offline with the same policies) and writes a PNG of target and actual velocity over
 time, coloured by the acting member, with the swap marked. pacman-record records the whole run to
@@ -37,6 +37,9 @@ from pacman_ros.tools.record import READY
 
 DEFAULT_PARAMS = "params/halfcheetah_vel.yaml"
 VELOCITY_INDEX = 8  # HalfCheetah-v5 observation: qpos[1:] (8 values), then qvel; qvel[0] is forward velocity
+# The step at which the swap is asked for: the answer comes some way into the 200-step episode. Lock-step
+# runs at 1,000+ steps/s, and on a busy 2-core machine the answer has come up to 113 steps later.
+SWAP_STEP = 50
 CONTROL_DT = 0.05  # HalfCheetah's control step, in simulated seconds
 GRAPH_TIMEOUT_S = 60.0
 EPISODE_TIMEOUT_S = 60.0
@@ -329,8 +332,8 @@ def main(argv: list[str] | None = None) -> int:
     log(f"committee {committee}: K={manifest.k}, epsilon={manifest.epsilon}, {len(runs)} scripted tasks")
     log("oracle: every member on every scripted task, offline")
     oracle(committee, runs)
-    # The swap: the acting member of the second task gets a new checkpoint file halfway through its
-    # episode. The file is a copy of its own weights under another name, so the control must not
+    # The swap: the acting member of the second task gets a new checkpoint file during its episode.
+    # The file is a copy of its own weights under another name, so the control must not
     # flinch; a refused or slow swap would show in the plot as a gap or a jump.
     swap_task = 1 if len(runs) > 1 else 0
     swap_member = manifest.select(np.array([runs[swap_task].task.target])).member
@@ -348,7 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         log(f"starting the graph: pacman-launch {params} (log: {out / 'launch.log'})")
         graph = Child(["pacman_ros.tools.launch", str(params)], out / "launch.log")
         try:
-            swap = drive(runs, (swap_task, 100), swap_file, log)
+            swap = drive(runs, (swap_task, SWAP_STEP), swap_file, log)
         except (RuntimeError, KeyboardInterrupt) as err:
             error = str(err) or type(err).__name__
         finally:

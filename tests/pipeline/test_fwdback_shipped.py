@@ -27,6 +27,16 @@ def _episode_velocity(probe: Probe, episode: int) -> float:
     return float(np.mean([o.observation[X_VELOCITY] for o in rows]))
 
 
+def _run_by(probe: Probe, member: int) -> int:
+    """An episode ``member`` ran from its first step: the one after the first the sim ended on its actions.
+    (An episode begun when the probe saw a selection may still start under the old member: the sim's copy
+    of the selection can come later.)"""
+    ended = wait_until(
+        lambda: next((r for r in list(probe.episodes) if r.member == member), None), 60, f"an episode of {member}"
+    )
+    return ended.episode + 1
+
+
 def test_the_shipped_committee_runs_each_target_the_way_it_points() -> None:
     manifest = load_manifest(SHIPPED)
     backward = manifest.select(np.array([-2.254])).member  # the start-up task of the params file
@@ -36,21 +46,14 @@ def test_the_shipped_committee_runs_each_target_the_way_it_points() -> None:
             back = wait_until(
                 lambda: next((s for s in probe.selections if s.task_id == "vel_-2.254"), None), 30, "the start-up task"
             )
-            first = wait_until(lambda: next((o for o in probe.observations if o.step == 0), None), 60, "a reset")
-            assert _episode_velocity(probe, first.episode) < -1.0
+            assert _episode_velocity(probe, _run_by(probe, backward)) < -1.0
 
             probe.publish_task(parameters=[2.0])
             forward = wait_until(
                 lambda: next((s for s in probe.selections if s.sequence > back.sequence), None), 30, "the target"
             )
             assert forward.member == manifest.select(np.array([2.0])).member != backward
-            seen = len(probe.observations)  # the switch has been published: an episode begun after it runs forward
-            started = wait_until(
-                lambda: next((o for o in list(probe.observations)[seen:] if o.step == 0), None),
-                60,
-                "an episode begun after the switch",
-            )
-            assert _episode_velocity(probe, started.episode) > 1.0
+            assert _episode_velocity(probe, _run_by(probe, forward.member)) > 1.0
             assert graph.stop() == 0, graph.output()[-3000:]
     finally:
         probe.close()

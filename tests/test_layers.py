@@ -21,6 +21,7 @@ MAY_IMPORT = {
     "sim": {"tasks", "sim"},
     "policy": {"tasks", "committee", "policy"},
     "rl": {*GROUND, "rl"},
+    "experiments": {*GROUND, "rl", "experiments"},
     "nodes": {*GROUND, "nodes"},
     "sim_bridge": {*GROUND, "nodes", "sim_bridge"},
 }
@@ -60,8 +61,9 @@ def test_the_ground_loads_neither_rclpy_nor_torch(package: str) -> None:
     assert not loaded & {"rclpy", "torch", "pacman_msgs"}, f"pacman_ros.{package} loaded {loaded & {'rclpy', 'torch'}}"
 
 
-def test_training_loads_torch_but_never_rclpy() -> None:
-    loaded = top_level(loaded_after_import(modules("rl")))
+@pytest.mark.parametrize("package", ["rl", "experiments"])
+def test_training_loads_torch_but_never_rclpy(package: str) -> None:
+    loaded = top_level(loaded_after_import(modules(package)))
     assert "torch" in loaded and "rclpy" not in loaded and "pacman_msgs" not in loaded
 
 
@@ -69,7 +71,8 @@ def test_training_loads_torch_but_never_rclpy() -> None:
 def test_the_nodes_never_import_training_code_or_torch(package: str) -> None:
     loaded = loaded_after_import(modules(package))
     assert "rclpy" in loaded
-    assert not [m for m in loaded if m == "torch" or m.startswith(("pacman_ros.rl", "torch."))]
+    training = ("pacman_ros.rl", "pacman_ros.experiments", "torch.")
+    assert not [m for m in loaded if m == "torch" or m.startswith(training)]
 
 
 def imported_layers(path: Path) -> set[str]:

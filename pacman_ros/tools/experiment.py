@@ -21,7 +21,9 @@ import json
 import sys
 from pathlib import Path
 
-from pacman_ros.rl.experiment import (
+from pacman_ros.experiments.baseline import load_baseline, write_baseline_report
+from pacman_ros.experiments.report import write_report
+from pacman_ros.experiments.runner import (
     ExperimentError,
     ExperimentInterrupted,
     finished_trials,
@@ -30,9 +32,7 @@ from pacman_ros.rl.experiment import (
     select_trials,
     start_ray,
 )
-from pacman_ros.rl.experiment_baseline import load_baseline, write_baseline_report
-from pacman_ros.rl.experiment_report import write_report
-from pacman_ros.rl.experiment_spec import SpecError, load_spec
+from pacman_ros.experiments.spec import SpecError, load_spec
 from pacman_ros.tools.args import positive_int
 
 

@@ -12,10 +12,10 @@ import yaml
 
 from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.experiments.spec import SpecError, parse_spec
+from pacman_ros.experiments.trial import _sac_config
 from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_checkpoint
 from pacman_ros.rl.evaluate import few_shot
-from pacman_ros.rl.experiment_spec import SpecError, parse_spec
-from pacman_ros.rl.experiment_trial import _sac_config
 from pacman_ros.rl.networks import EnsembleMLP, EnsembleTwinCritic
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.rl.trainer import train_committee

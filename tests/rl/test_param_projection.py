@@ -12,10 +12,10 @@ import pytest
 import torch
 import yaml
 
+from pacman_ros.experiments.spec import SpecError, parse_spec
+from pacman_ros.experiments.trial import _sac_config
 from pacman_ros.policy.checkpoint import read_checkpoint
 from pacman_ros.policy.inference import load_policy
-from pacman_ros.rl.experiment_spec import SpecError, parse_spec
-from pacman_ros.rl.experiment_trial import _sac_config
 from pacman_ros.rl.param_projection import fold, principal_basis, unfold
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 from pacman_ros.rl.trainer import train_committee

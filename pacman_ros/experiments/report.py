@@ -24,7 +24,7 @@ import numpy as np
 
 from pacman_ros.committee import KMEANS
 from pacman_ros.committee.directory import atomic_write
-from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec
+from pacman_ros.experiments.spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec
 
 CURVE_BINS = 20  # learning curves: episode returns averaged within this many slices of the budget
 

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from pacman_ros.committee.directory import atomic_write
-from pacman_ros.rl.experiment import SPEC_NAME, ExperimentError, finished_trials
-from pacman_ros.rl.experiment_report import CURVE_BINS, binned_curve, metric_digits, save_figure, trial_metrics
-from pacman_ros.rl.experiment_spec import SCRATCH, ArmSpec, ExperimentSpec, spec_from_doc
+from pacman_ros.experiments.report import CURVE_BINS, binned_curve, metric_digits, save_figure, trial_metrics
+from pacman_ros.experiments.runner import SPEC_NAME, ExperimentError, finished_trials
+from pacman_ros.experiments.spec import SCRATCH, ArmSpec, ExperimentSpec, spec_from_doc
 
 SAME = ("family", "norm", "evaluation", "few_shot")  # spec fields two compared experiments must share
 

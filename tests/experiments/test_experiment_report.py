@@ -7,9 +7,9 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from pacman_ros.experiments.report import write_report
+from pacman_ros.experiments.spec import load_spec
 from pacman_ros.rl.evaluate import Score, TaskEvaluation, summarize
-from pacman_ros.rl.experiment_report import write_report
-from pacman_ros.rl.experiment_spec import load_spec
 
 REPO = Path(__file__).resolve().parents[2]
 SPEC = REPO / "experiments" / "metaworld_mt50_one_core.yaml"

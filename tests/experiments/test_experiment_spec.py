@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from pacman_ros.committee.directory import RESUME_NAME
-from pacman_ros.rl.experiment import ExperimentError, prepare_directory
-from pacman_ros.rl.experiment_spec import SpecError, parse_spec
-from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, running_progress, trial_dir, trials_of
+from pacman_ros.experiments.runner import ExperimentError, prepare_directory
+from pacman_ros.experiments.spec import SpecError, parse_spec
+from pacman_ros.experiments.trial import ATTEMPTS_NAME, running_progress, trial_dir, trials_of
 from pacman_ros.rl.resume import read_resume, read_resume_doc
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import train_committee

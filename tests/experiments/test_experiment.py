@@ -18,8 +18,8 @@ import yaml
 
 from pacman_ros.committee.directory import RESUME_NAME
 from pacman_ros.committee.manifest import load_manifest
-from pacman_ros.rl.experiment_spec import load_spec
-from pacman_ros.rl.experiment_trial import ATTEMPTS_NAME, ERROR_NAME, TRIALS_DIR, read_attempts
+from pacman_ros.experiments.spec import load_spec
+from pacman_ros.experiments.trial import ATTEMPTS_NAME, ERROR_NAME, TRIALS_DIR, read_attempts
 from pacman_ros.rl.resume import read_resume
 from pacman_ros.tools import experiment as experiment_cli
 from tests.support.processes import descendants

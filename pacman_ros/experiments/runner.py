@@ -2,7 +2,7 @@
 
 Ray schedules: each trial is one ray.remote task asking for its CPUs (and a GPU with device cuda), with
 max_retries for a worker that dies; a retried trial resumes from its last saved state
-(experiment_trial.py). Tasks get plain values only (the spec as a dict, names, a path): every trial
+(trial.py). Tasks get plain values only (the spec as a dict, names, a path): every trial
 reads and writes the experiment directory, the one place results land, so the driver and the workers
 must share it (one machine, or a shared filesystem on a cluster). A second run on the same directory
 skips finished trials and resumes unfinished ones.
@@ -22,8 +22,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from pacman_ros.rl.experiment_spec import ExperimentSpec, spec_from_doc
-from pacman_ros.rl.experiment_trial import (
+from pacman_ros.experiments.spec import ExperimentSpec, spec_from_doc
+from pacman_ros.experiments.trial import (
     ERROR_NAME,
     Trial,
     read_result,

@@ -26,12 +26,12 @@ from pacman_ros.committee import KMEANS
 from pacman_ros.committee.cover import pairwise_distance
 from pacman_ros.committee.directory import RESUME_NAME, atomic_write
 from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.experiments.spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec, spec_from_doc
 from pacman_ros.rl.evaluate import evaluate_committee, few_shot, summarize
-from pacman_ros.rl.experiment_spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec, spec_from_doc
 from pacman_ros.rl.resume import ResumeError, read_resume_doc
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import train_committee
-from pacman_ros.rl.training_callbacks import read_training_log
+from pacman_ros.rl.training_log import read_training_log
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 

@@ -21,7 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 SCRIPT = r"""
 import json, os, re
 from pathlib import Path
-from pacman_ros.rl.experiment import start_ray
+from pacman_ros.experiments.runner import start_ray
 from tests.support.processes import descendants
 
 start_ray(num_cpus=2)  # before anything imports ray, as pacman-experiment does

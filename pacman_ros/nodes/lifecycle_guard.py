@@ -1,11 +1,15 @@
 """A managed node answers an unavailable lifecycle transition id with success=false instead of dying.
 
-rclpy's LifecycleNode checks a transition *label* against the current state, but hands a transition *id*
-straight to the state machine, which raises inside the service callback and ends the node (a raw
-`ros2 service call .../change_state` with id 3, activate, on an unconfigured node). The guard wraps the
-change_state service: an id the current state does not offer is refused and logged; everything else goes
-to rclpy's own handler unchanged.
-"""
+The rclpy bug this works around: ros2/rclpy issue 1209. rclpy's LifecycleNode checks a transition *label*
+against the current state, but hands a transition *id* straight to the state machine, whose RCLError escapes
+the change_state service callback and ends the node's executor (a raw `ros2 service call .../change_state`
+with id 3, activate, on an unconfigured node kills the node). The fix it waits for is ros2/rclpy PR 1319,
+which answers such a request with success=false; rclpy 7.1.6, the Jazzy wheel here, predates it.
+tests/graph/test_lifecycle_guard.py checks that the wheel still has the bug and fails once it does not:
+then this module and its call in nodes/policy.py can go.
+
+The guard wraps the change_state service: an id the current state does not offer is refused and logged;
+everything else goes to rclpy's own handler unchanged."""
 
 from __future__ import annotations
 

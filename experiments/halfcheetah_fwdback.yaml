@@ -4,17 +4,19 @@
 # Set up like experiments/halfcheetah_vel.yaml: one torch thread per trial, trials seed by seed, K=1 before
 # KMeans++, about 2 h per seed on this 2-core machine; the grid spans sessions (pacman-experiment resumes).
 family: halfcheetah_fwdback
-seeds: [0, 1, 2]
+seeds: [0, 1, 2, 3, 4]  # seeds 0-2 trained with matmul_dtype auto (not recorded), 3-4 float32
 steps: 300000
 arms:  # in the order a seed's trials start
   - {name: pacman, method: gia, k: 3, epsilon: 1.0}
   - {name: single, method: single}
   - {name: kmeans, method: kmeans, k: 3, epsilon: 1.0}
-  # equal wall-clock time: the batched K=3 committees trained 300,000 steps in 1/1.75 of the K=1 policy's time
-  # (HalfCheetahVel seed 0, 2026-12-16: 2,396 s against 4,201 s), so they get 1.75x the steps
-  - {name: pacman_wall, method: gia, k: 3, epsilon: 1.0, steps: 525000}
-  - {name: kmeans_wall, method: kmeans, k: 3, epsilon: 1.0, steps: 525000}
-sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}
+  # equal compute: each committee trains until its training process has used as many CPU seconds as the
+  # single trial at the same seed (one torch thread each; every member at most 300,000 steps). These replace
+  # the *_wall arms, which took a fixed 1.75x the steps from one loaded timing (issue 30); their trials stay in
+  # the run directory's history (docs/experiments.md)
+  - {name: pacman_cpu, method: gia, k: 3, epsilon: 1.0, cpu_seconds_of: single}
+  - {name: kmeans_cpu, method: kmeans, k: 3, epsilon: 1.0, cpu_seconds_of: single}
+sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}  # matmul_dtype float32 (the default)
 save_every: 10000
 cpus_per_trial: 1
 evaluation: {episodes: 3, splits: [train, test]}

@@ -8,7 +8,7 @@ arms:
   - {name: pacman, method: gia, k: 3, epsilon: 1.0}
   - {name: kmeans, method: kmeans, k: 3, epsilon: 1.0}
   - {name: single, method: single}
-sac: {hidden: [256, 256], batch_size: 256, learning_starts: 2000}
+sac: {hidden: [256, 256], batch_size: 256, learning_starts: 2000, matmul_dtype: auto}  # what these trials ran with (before float32 became the default): bf16 on CPUs with native bf16
 save_every: 2000
 cpus_per_trial: 2
 evaluation: {episodes: 1, splits: [train, test], max_tasks: 10}

@@ -4,17 +4,19 @@
 # updates all members at once; K=1 ~60 min: one update per env step), so the grid spans sessions:
 # pacman-experiment resumes unfinished trials and skips finished ones. Trials start seed by seed.
 family: halfcheetah_vel
-seeds: [0, 1, 2]
+seeds: [0, 1, 2]  # trained with matmul_dtype auto (not recorded); the *_cpu arms float32
 steps: 300000
 arms:  # in the order a seed's trials start: the K=1 policy, the slowest, before KMeans++
   - {name: pacman, method: gia, k: 3, epsilon: 0.5}
   - {name: single, method: single}
   - {name: kmeans, method: kmeans, k: 3, epsilon: 0.5}
-  # equal wall-clock time: the batched K=3 committees trained 300,000 steps in 1/1.75 of the K=1 policy's time
-  # (HalfCheetahVel seed 0, 2026-12-16: 2,396 s against 4,201 s), so they get 1.75x the steps
-  - {name: pacman_wall, method: gia, k: 3, epsilon: 0.5, steps: 525000}
-  - {name: kmeans_wall, method: kmeans, k: 3, epsilon: 0.5, steps: 525000}
-sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}
+  # equal compute: each committee trains until its training process has used as many CPU seconds as the
+  # single trial at the same seed (one torch thread each; every member at most 300,000 steps). These replace
+  # the *_wall arms, which took a fixed 1.75x the steps from one loaded timing (issue 30); their trials stay in
+  # the run directory's history (docs/experiments.md)
+  - {name: pacman_cpu, method: gia, k: 3, epsilon: 0.5, cpu_seconds_of: single}
+  - {name: kmeans_cpu, method: kmeans, k: 3, epsilon: 0.5, cpu_seconds_of: single}
+sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000}  # matmul_dtype float32 (the default)
 save_every: 10000
 cpus_per_trial: 1
 evaluation: {episodes: 3, splits: [train, test]}

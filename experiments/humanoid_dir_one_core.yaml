@@ -8,7 +8,7 @@ seeds: [0]
 steps: 300000
 arms:
   - {name: pacman, method: gia, k: 3, epsilon: 0.5}
-sac: {hidden: [256, 256], batch_size: 256, learning_starts: 10000}
+sac: {hidden: [256, 256], batch_size: 256, learning_starts: 10000, matmul_dtype: auto}  # what these trials ran with (before float32 became the default): bf16 on CPUs with native bf16
 save_every: 10000
 cpus_per_trial: 1
 evaluation: {episodes: 3, splits: [train, test]}

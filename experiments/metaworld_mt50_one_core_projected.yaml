@@ -11,7 +11,7 @@ arms:
   - {name: pacman, method: gradient, k: 3, epsilon: 0.8}
   - {name: single, method: single}
   - {name: kmeans, method: kmeans, k: 3, epsilon: 0.8}
-sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000, project_params: true}
+sac: {hidden: [256, 256], batch_size: 256, learning_starts: 5000, project_params: true, matmul_dtype: auto}  # what these trials ran with (before float32 became the default): bf16 on CPUs with native bf16
 save_every: 10000
 cpus_per_trial: 1
 evaluation: {episodes: 3, splits: [train, test]}

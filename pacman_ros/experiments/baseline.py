@@ -19,7 +19,14 @@ from typing import Any
 import numpy as np
 
 from pacman_ros.committee.directory import atomic_write
-from pacman_ros.experiments.report import CURVE_BINS, binned_curve, metric_digits, save_figure, trial_metrics
+from pacman_ros.experiments.report import (
+    CURVE_BINS,
+    binned_curve,
+    longest_steps,
+    metric_digits,
+    save_figure,
+    trial_metrics,
+)
 from pacman_ros.experiments.runner import SPEC_NAME, ExperimentError, finished_trials
 from pacman_ros.experiments.spec import SCRATCH, ArmSpec, ExperimentSpec, spec_from_doc
 
@@ -49,7 +56,7 @@ def load_baseline(spec: ExperimentSpec, baseline: Path) -> ExperimentSpec:
 
 
 def _arm_setup(spec: ExperimentSpec, arm: ArmSpec) -> tuple[Any, ...]:
-    return arm.method, arm.k, arm.epsilon, spec.trial_steps(arm)
+    return arm.method, arm.k, arm.epsilon, spec.trial_steps(arm), arm.cpu_seconds, arm.cpu_seconds_of
 
 
 def _learner_difference(spec: ExperimentSpec, held: ExperimentSpec) -> str:
@@ -103,7 +110,7 @@ def _curves(spec: ExperimentSpec, out: Path, pairs: list[tuple[dict[str, Any], d
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    longest = max(spec.trial_steps(a) for a in spec.arms)
+    longest = longest_steps(spec, [r for pair in pairs for r in pair])
     x = (np.arange(CURVE_BINS) + 0.5) * longest / CURVE_BINS
     for i, (a, b) in enumerate(pairs):
         colour = f"C{i % 10}"

@@ -167,8 +167,8 @@ def _paired_arms(spec: ExperimentSpec) -> list[tuple[str, str]]:
     single = next((a.name for a in spec.arms if a.method == SINGLE), None)
     pairs = [(a.name, single) for a in spec.arms if single is not None and a.name != single]
 
-    def settings(a: ArmSpec) -> tuple[int, float, int]:
-        return a.k, a.epsilon, spec.trial_steps(a)
+    def settings(a: ArmSpec) -> tuple[Any, ...]:
+        return a.k, a.epsilon, spec.trial_steps(a), a.cpu_seconds, a.cpu_seconds_of
 
     for arm in spec.arms:
         if arm.method not in (SINGLE, KMEANS):
@@ -216,7 +216,16 @@ def _paired_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]) -> str
 def _own_budgets(spec: ExperimentSpec) -> str:
     """The arms trained on a budget of their own, as a clause of the table's caption."""
     own = [f"{a.name} {a.steps}" for a in spec.arms if a.steps is not None]
+    own += [f"{a.name} {a.cpu_seconds:,.0f} CPU s" for a in spec.arms if a.cpu_seconds is not None]
+    own += [f"{a.name} the CPU seconds of {a.cpu_seconds_of} at the same seed" for a in spec.arms if a.cpu_seconds_of]
     return f" ({', '.join(own)})" if own else ""
+
+
+def longest_steps(spec: ExperimentSpec, results: list[dict[str, Any]]) -> int:
+    """The x axis of the learning curves: the largest step budget, or the most steps a CPU-budget trial took."""
+    budgets = [spec.trial_steps(a) for a in spec.arms if not a.cpu_budget]
+    taken = [int(r["env_steps"]) for r in results if r.get("env_steps") is not None]
+    return max(budgets + taken + [1])
 
 
 def binned_curve(curve: list[list[float]], budget: int) -> np.ndarray:
@@ -255,7 +264,7 @@ def _plots(spec: ExperimentSpec, out: Path, results: list[dict[str, Any]]) -> li
     written = []
     # left the whole run, right its second half on its own scale: the early returns would flatten the gaps
     fig, (ax, late) = plt.subplots(1, 2, figsize=(12, 4))
-    longest = max(spec.trial_steps(a) for a in spec.arms)  # one x axis: arms of a smaller budget end early
+    longest = longest_steps(spec, results)  # one x axis: arms of a smaller budget end early
     x = (np.arange(CURVE_BINS) + 0.5) * longest / CURVE_BINS
     tail = slice(CURVE_BINS // 2, None)
     tail_means = []

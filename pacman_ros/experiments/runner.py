@@ -169,22 +169,50 @@ def select_trials(spec: ExperimentSpec, names: Sequence[str] | None) -> list[Tri
     return [t for t in trials if t.name in names]
 
 
+def reference_of(spec: ExperimentSpec, trial: Trial) -> Trial | None:
+    """The trial whose CPU seconds ``trial``'s budget is (its arm's cpu_seconds_of at the same seed), if any."""
+    arm = next((a for a in spec.arms if a.name == trial.arm), None)
+    return None if arm is None or arm.cpu_seconds_of is None else Trial(arm.cpu_seconds_of, trial.seed)
+
+
+def check_references(spec: ExperimentSpec, out: Path, trials: Sequence[Trial]) -> None:
+    """Refuse, before anything runs, a trial whose CPU budget is another trial's CPU seconds when that trial has
+    neither finished nor is to run now."""
+    names = {t.name for t in trials}
+    for trial in trials:
+        reference = reference_of(spec, trial)
+        if reference is None or reference.name in names or read_result(out, trial) is not None:
+            continue
+        if read_result(out, reference) is None:
+            raise ExperimentError(
+                f"{trial.name} trains for as many CPU seconds as {reference.name}, which has not finished: run "
+                f"{reference.name} first, or with it"
+            )
+
+
 def run_trials(
     spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True, names: Sequence[str] | None = None
 ) -> None:
     """Every unfinished trial on Ray, or those of them in ``names`` (Ray must be started); ``finished_trials``
-    reads what they wrote."""
+    reads what they wrote. A trial on another's CPU seconds starts once that one has finished."""
     import ray
 
     trials = select_trials(spec, names)
     pending = [t for t in trials if read_result(out, t) is None]
+    check_references(spec, out, pending)
     gpus = 1 if device.startswith("cuda") else 0
     task = ray.remote(run_trial)
     started = time.time()  # before any trial can start: the progress shows trials started from here on
     refs: dict[Any, Trial] = {}
-    for t in pending:
+
+    def submit(t: Trial) -> None:
         options = {"num_cpus": spec.cpus_per_trial, "num_gpus": gpus, "max_retries": spec.max_retries}
         refs[task.options(name=f"trial {t.name}", **options).remote(spec.to_doc(), t.arm, t.seed, str(out), device)] = t
+
+    waiting = [t for t in pending if (r := reference_of(spec, t)) is not None and read_result(out, r) is None]
+    for t in pending:
+        if t not in waiting:
+            submit(t)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -205,6 +233,12 @@ def run_trials(
                     failed.append(_failure(t, err, out))
                 if bar is not None:
                     bar.update(1)
+                for w in [w for w in waiting if reference_of(spec, w) == t]:
+                    waiting.remove(w)
+                    if read_result(out, t) is None:
+                        failed.append(f"{w.name}: not started, {t.name} (whose CPU seconds it trains for) failed")
+                    else:
+                        submit(w)
     except KeyboardInterrupt:
         _stop(refs)
         raise ExperimentInterrupted(

@@ -6,6 +6,7 @@
     arms:
       - {name: pacman, method: gia, k: 2, epsilon: 0.8}
       - {name: single, method: single}
+      - {name: pacman_cpu, method: gia, k: 2, epsilon: 0.8, cpu_seconds_of: single}  # single's CPU seconds
     evaluation: {episodes: 1, max_tasks: 4}
     few_shot: {tasks: 2, shots: 1, finetune_steps: [100], episodes: 1}
 
@@ -49,8 +50,16 @@ class ArmSpec:
     method: str  # a cover method (gia, gea, gradient, kmeans) or "single" (K=1 on all training tasks)
     k: int = 1  # committee size (1 for "single")
     epsilon: float = 0.0  # cover radius (for "single": computed, the smallest ball holding every training task)
-    steps: int | None = None  # env steps of this arm's trials, all members together (None: the spec's steps);
-    # more than the others for a comparison at equal wall-clock time, e.g. a batched committee's 2x
+    steps: int | None = None  # env steps of this arm's trials, all members together (None: the spec's steps)
+    cpu_seconds: float | None = None  # instead of a step budget: train until the trial's training process has
+    # used this many CPU seconds (its torch threads fixed by cpus_per_trial), each member at most `steps` steps
+    cpu_seconds_of: str | None = None  # instead of a step budget: as many CPU seconds as this (step-budgeted,
+    # earlier) arm's trial at the same seed used: equal compute, measured rather than assumed
+
+    @property
+    def cpu_budget(self) -> bool:
+        """Whether the arm trains on CPU seconds (the spec's steps then only cap each member)."""
+        return self.cpu_seconds is not None or self.cpu_seconds_of is not None
 
 
 @dataclass(frozen=True)
@@ -60,7 +69,8 @@ class SACSpec:
     hidden: tuple[int, ...] = (256, 256)  # hidden widths of actor and critics
     batch_size: int = 256  # transitions per member per gradient step
     learning_starts: int = 5000  # random-action env steps per member before updates
-    matmul_dtype: str = "auto"  # hidden-layer matmul precision (SACConfig.matmul_dtype)
+    matmul_dtype: str = "float32"  # hidden-layer matmul precision (SACConfig.matmul_dtype): float32 on every
+    # machine unless a spec opts into bfloat16 or auto (what a trial used is in its result.json)
     critic_layer_norm: bool = False  # layer-normalised critics (SACConfig.critic_layer_norm)
     project_params: bool = False  # networks see the task parameters projected on the training tasks' span
 
@@ -104,12 +114,13 @@ class ExperimentSpec:
     max_retries: int = 3  # Ray retries of a trial whose worker died; each retry resumes from the last save
 
     def trial_steps(self, arm: ArmSpec) -> int:
-        """Env steps of one trial of ``arm``, all members together."""
-        return self.steps if arm.steps is None else arm.steps
+        """Env steps of one trial of ``arm``, all members together (for a CPU budget: the most it may take)."""
+        return self.member_steps(arm) * arm.k if arm.cpu_budget else self.steps if arm.steps is None else arm.steps
 
     def member_steps(self, arm: ArmSpec) -> int:
-        """Env steps per member: the trial budget split evenly over the members."""
-        return self.trial_steps(arm) // arm.k
+        """Env steps per member: the trial budget split evenly over the members. Under a CPU budget each member
+        may take at most the spec's steps (what a K=1 policy takes in all)."""
+        return self.steps if arm.cpu_budget else self.trial_steps(arm) // arm.k
 
     def to_doc(self) -> dict[str, Any]:
         """Plain values (lists, dicts, numbers, strings): what results.json and the Ray workers get."""
@@ -163,6 +174,7 @@ def _arm(doc: object, i: int) -> ArmSpec:
     name = _get(doc, "name", str, where)
     method = _get(doc, "method", str, where)
     steps = None if doc.get("steps") is None else _positive(_get(doc, "steps", int, where), f"{where}steps")
+    budget = _cpu_budget(doc, where, steps)
     if method not in ARM_METHODS:
         raise SpecError(f"{where}method", f"expected one of {', '.join(ARM_METHODS)}; got {method!r}")
     if method == SINGLE:
@@ -170,12 +182,26 @@ def _arm(doc: object, i: int) -> ArmSpec:
             raise SpecError(
                 f"{where}k", "a 'single' arm has K=1 and covers every training task: leave k and epsilon out"
             )
-        return ArmSpec(name, method, steps=steps)
+        return ArmSpec(name, method, steps=steps, **budget)
     k = _positive(_get(doc, "k", int, where), f"{where}k")
     epsilon = float(_get(doc, "epsilon", (int, float), where))
     if not math.isfinite(epsilon) or epsilon <= 0:
         raise SpecError(f"{where}epsilon", f"expected a finite number > 0; got {epsilon}")
-    return ArmSpec(name, method, k, epsilon, steps)
+    return ArmSpec(name, method, k, epsilon, steps, **budget)
+
+
+def _cpu_budget(doc: dict, where: str, steps: int | None) -> dict[str, Any]:
+    """An arm's CPU budget fields: at most one budget of any kind, and a CPU budget above zero."""
+    given = [f for f in ("steps", "cpu_seconds", "cpu_seconds_of") if doc.get(f) is not None]
+    if len(given) > 1:
+        raise SpecError(
+            f"{where}{given[1]}", f"an arm has one budget: {' and '.join(given)} both given (leave one out)"
+        )
+    seconds = _get(doc, "cpu_seconds", (int, float, type(None)), where, None)
+    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
+        raise SpecError(f"{where}cpu_seconds", f"expected a number of CPU seconds > 0; got {seconds}")
+    of = _get(doc, "cpu_seconds_of", (str, type(None)), where, None)
+    return {"cpu_seconds": None if seconds is None else float(seconds), "cpu_seconds_of": of}
 
 
 def _section(doc: dict, name: str) -> dict | None:
@@ -205,8 +231,17 @@ def parse_spec(doc: object) -> ExperimentSpec:
     steps = _positive(_get(doc, "steps", int, ""), "steps")
     for i, arm in enumerate(arms):
         budget, where = (steps, "steps") if arm.steps is None else (arm.steps, f"arms[{i}].steps")
-        if budget // arm.k < 1:
+        if not arm.cpu_budget and budget // arm.k < 1:
             raise SpecError(where, f"{budget} env steps leave nothing for each of arms[{i}]'s {arm.k} members")
+        if arm.cpu_seconds_of is not None:
+            earlier = {a.name: a for a in arms[:i]}
+            reference = earlier.get(arm.cpu_seconds_of)
+            if reference is None or reference.cpu_budget:
+                raise SpecError(
+                    f"arms[{i}].cpu_seconds_of",
+                    f"expected the name of an earlier arm with a step budget (its trial at each seed measures the "
+                    f"CPU seconds); got {arm.cpu_seconds_of!r}, earlier arms: {', '.join(earlier) or 'none'}",
+                )
     norm = _get(doc, "norm", str, "", "linf")
     if norm not in NORMS:
         raise SpecError("norm", f"expected one of {', '.join(NORMS)}; got {norm!r}")

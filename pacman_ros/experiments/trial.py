@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import json
 import os
+import platform
+import threading
 import time
 import traceback
 from collections.abc import Iterable
@@ -35,6 +37,7 @@ from pacman_ros.rl.training_log import read_training_log
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
+LOAD_SAMPLE_S = 30.0  # how often a trial samples the machine's load average while it trains
 TRIALS_DIR = "trials"
 RESULT_NAME = "result.json"
 ATTEMPTS_NAME = "attempts.jsonl"
@@ -168,23 +171,99 @@ def run_trial(spec_doc: dict[str, Any], arm: str, seed: int, out: str, device: s
     return str(directory / RESULT_NAME)
 
 
+class TrialError(RuntimeError):
+    """A trial that cannot start: the arm whose CPU seconds it should match has not recorded them."""
+
+
+def cpu_budget(spec: ExperimentSpec, arm: ArmSpec, seed: int, out: Path) -> tuple[float, str] | None:
+    """An arm's CPU budget at ``seed`` and where it comes from (None: a step budget). ``cpu_seconds_of`` reads
+    the reference trial's recorded CPU seconds; a reference trained before they were recorded gives its training
+    wall seconds, if it trained in one start from step 0 on one torch thread (an upper bound of its CPU seconds:
+    a loaded machine's wall clock runs ahead of the CPU time), and the source says so."""
+    if arm.cpu_seconds is not None:
+        return arm.cpu_seconds, "the spec's cpu_seconds"
+    if arm.cpu_seconds_of is None:
+        return None
+    reference = Trial(arm.cpu_seconds_of, seed)
+    result = read_result(out, reference)
+    if result is None:
+        raise TrialError(f"{arm.name}-seed{seed} needs {reference.name}'s CPU seconds: run {reference.name} first")
+    if result.get("cpu_seconds") is not None:
+        return float(result["cpu_seconds"]), f"the CPU seconds {reference.name} trained for"
+    attempts = result.get("attempts") or []
+    if len(attempts) == 1 and attempts[0].get("start_step") == 0 and spec.cpus_per_trial == 1:
+        return float(result["train_seconds_this_attempt"]), (
+            f"the training wall seconds of {reference.name}, which predates CPU records (one torch thread: an "
+            "upper bound of its CPU seconds)"
+        )
+    raise TrialError(
+        f"{arm.name}-seed{seed}: {reference.name} recorded no CPU seconds and resumed part-way, so its training time "
+        f"is not known; run {reference.name} again in a new directory"
+    )
+
+
+def machine_record(threads: int) -> dict[str, Any]:
+    """What the trial ran on: the CPU model, torch's version and the torch threads."""
+    import torch
+
+    model = platform.processor() or platform.machine()
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+        model = next(line.split(":", 1)[1].strip() for line in lines if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cpu_model": model, "cpu_count": os.cpu_count(), "torch": torch.__version__, "threads": threads}
+
+
+class LoadSampler:
+    """The machine's 1-minute load average sampled every LOAD_SAMPLE_S while a trial trains: how busy the
+    machine was beside it (a CPU budget is not moved by load; wall time is)."""
+
+    def __init__(self) -> None:
+        self.samples: list[float] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="load-sampler", daemon=True)
+
+    def _run(self) -> None:
+        while True:
+            self.samples.append(round(os.getloadavg()[0], 2))
+            if self._stop.wait(LOAD_SAMPLE_S):
+                return
+
+    def __enter__(self) -> LoadSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.samples.append(round(os.getloadavg()[0], 2))
+
+    def summary(self) -> dict[str, Any]:
+        s = self.samples
+        return {"min": min(s), "mean": round(sum(s) / len(s), 2), "max": max(s), "samples": len(s)}
+
+
 def _arm_trial(spec: ExperimentSpec, arm: ArmSpec, seed: int, directory: Path, device: str) -> dict[str, Any]:
     family = get_family(spec.family)
     k, epsilon, method = cover_settings(spec, arm, family)
+    budget = cpu_budget(spec, arm, seed, directory.parent.parent)
     start = time.perf_counter()
-    report = train_committee(
-        spec.family,
-        k,
-        epsilon,
-        method,
-        spec.member_steps(arm),
-        directory,
-        seed=seed,
-        norm=spec.norm,
-        config=_sac_config(spec, seed, device),
-        save_every=spec.save_every,
-        progress=False,
-    )
+    with LoadSampler() as load:
+        report = train_committee(
+            spec.family,
+            k,
+            epsilon,
+            method,
+            spec.member_steps(arm),
+            directory,
+            seed=seed,
+            norm=spec.norm,
+            config=_sac_config(spec, seed, device),
+            save_every=spec.save_every,
+            progress=False,
+            cpu_seconds=None if budget is None else budget[0],
+        )
     train_s = time.perf_counter() - start
     ev = spec.evaluation
     zero_shot = {}
@@ -210,6 +289,11 @@ def _arm_trial(spec: ExperimentSpec, arm: ArmSpec, seed: int, directory: Path, d
         "method": method,
         "coverage": report.manifest.coverage,
         "steps_per_member": report.steps_per_member,
+        "env_steps": report.steps_per_member * k,
+        "cpu_seconds": report.cpu_seconds,
+        "cpu_budget": None if budget is None else {"seconds": budget[0], "source": budget[1]},
+        "machine": machine_record(report.threads) | {"matmul_dtype": report.matmul_dtype},
+        "load_1min": load.summary(),
         "train_seconds_this_attempt": train_s,
         "curve": [[int(r["member_step"]) * k, float(r["episode_return"])] for r in read_training_log(directory)],
         "zero_shot": zero_shot,

@@ -69,9 +69,10 @@ class SACConfig:
     project_params: bool = False  # feed the networks the task parameters' coordinates in the span of the
     # training tasks' (param_projection.py): a 3072-d text embedding then costs what n_tasks numbers do;
     # checkpoints keep the full input (ours)
-    matmul_dtype: str = "auto"  # "bfloat16": hidden layers multiply in bf16 (AMX on recent Xeons); parameters,
-    # optimiser, output layers and losses stay float32. "auto": bf16 where the
-    # CPU has native bf16, else "float32" (ours)
+    matmul_dtype: str = "float32"  # the same on every machine. "bfloat16" (opt-in): hidden layers multiply in
+    # bf16 (AMX on recent Xeons, AVX512-BF16 on AMD EPYC); parameters, optimiser, output layers and losses stay
+    # float32. "auto" (opt-in): bf16 where the CPU has native bf16, else float32, so two machines train
+    # differently; the trainer reports what it resolved to (ours)
     device: str = "cpu"  # "cpu", "cuda", or "auto" (cuda when available)
     threads: int = 0  # torch intra-op threads for CPU work; 0 leaves torch's choice
     flush_denormal: bool = True  # CPU: flush denormal floats to zero (process-wide, like threads): measured

@@ -29,10 +29,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+import torch
 from gymnasium.spaces import Box
 
 from pacman_ros.committee.directory import RESUME_NAME, checkpoint_path
 from pacman_ros.committee.manifest import Manifest
+from pacman_ros.rl.cpu_clock import CpuClock
 from pacman_ros.rl.curves import plot_learning_curves
 from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
@@ -59,6 +61,9 @@ class TrainReport:
     uncovered: list[str]  # training task ids no member covers
     final_returns: list[float | None]  # per member, mean return of its last 10 episodes (None if none finished)
     final_success: list[float | None]  # per member, success rate of its last 10 episodes (None: no success signal)
+    cpu_seconds: float  # CPU seconds of the training process over the whole training, at its last save
+    matmul_dtype: str  # what the hidden layers multiplied in (SACConfig.matmul_dtype resolved on this machine)
+    threads: int  # torch intra-op threads the training ran with
 
 
 def train_committee(
@@ -78,8 +83,12 @@ def train_committee(
     on_episode: Callable[[EpisodeRecord], None] | None = None,
     task_ids: Sequence[str] | None = None,
     ball_tasks: int = 0,
+    cpu_seconds: float | None = None,
 ) -> TrainReport:
     """Cover, train `steps` env steps per member (resuming if `out` holds this committee), write everything.
+
+    cpu_seconds: also stop once the training process has used this many CPU seconds over the whole training
+    (earlier runs of a resume included; cpu_clock.py), whichever comes first: a compute budget.
 
     force: start afresh even if `out` holds a committee trained with other settings.
     task_ids: train on these tasks of the family instead of its training split (small pipelines, tests).
@@ -87,6 +96,8 @@ def train_committee(
     """
     if steps < 1:
         raise TrainingError(f"steps must be >= 1; got {steps}")
+    if cpu_seconds is not None and not cpu_seconds > 0:
+        raise TrainingError(f"cpu_seconds must be > 0; got {cpu_seconds}")
     out = Path(out)
     family = get_family(family_name)
     plan = plan_training(
@@ -99,11 +110,23 @@ def train_committee(
     remaining = max(steps - (point.steps if point else plan.done), 0)
     save_every = save_every or max(steps // 10, 1000)
     recent = RecentEpisodes(k, family.has_success)
+    clock = CpuClock(out, plan.resumed)
+    taken, spent = 0, clock.carried
+
+    def save() -> Manifest:
+        nonlocal spent
+        saved = save_training(learner, runner, manifest, out, family.name, log)
+        spent = clock.save(int(learner.steps.min()))
+        return saved
+
     start = time.perf_counter()
     keep = point.log_bytes if point else None
     with EpisodeLog(out, tasks, plan.resumed, keep) as log, Progress(remaining * k, progress, recent) as bar:
         try:
             for step in range(1, remaining + 1):
+                if cpu_seconds is not None and clock.used() >= cpu_seconds:
+                    break
+                taken = step
                 for record in runner.step():
                     recent.add(record)
                     log.write(record)
@@ -111,12 +134,12 @@ def train_committee(
                         on_episode(record)
                 bar.advance(step, k)
                 if step % save_every == 0 and step < remaining:
-                    manifest = save_training(learner, runner, manifest, out, family.name, log)
+                    manifest = save()
         except KeyboardInterrupt:
-            save_training(learner, runner, manifest, out, family.name, log)  # Ctrl-C keeps the work: rerun
+            save()  # Ctrl-C keeps the work: rerun
             raise
         elapsed = time.perf_counter() - start
-        manifest = save_training(learner, runner, manifest, out, family.name, log)
+        manifest = save()
     plot_learning_curves(out, k)
     for env in members.envs:
         env.close()
@@ -124,11 +147,14 @@ def train_committee(
         out,
         manifest,
         int(learner.steps.min()),
-        remaining,
-        remaining * k / elapsed if remaining else 0.0,
+        taken,
+        taken * k / elapsed if taken else 0.0,
         list(manifest.uncovered),
         recent.mean_returns(),
         recent.success_rates(),
+        spent,
+        str(learner.actor.net.compute_dtype).removeprefix("torch."),
+        torch.get_num_threads(),
     )
 
 

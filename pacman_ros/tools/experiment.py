@@ -26,6 +26,7 @@ from pacman_ros.experiments.report import write_report
 from pacman_ros.experiments.runner import (
     ExperimentError,
     ExperimentInterrupted,
+    check_references,
     finished_trials,
     prepare_directory,
     run_trials,
@@ -86,7 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.report and not out.is_dir():
             raise ExperimentError(f"{out}: no such experiment directory")
         baseline = None if args.baseline is None else load_baseline(spec, Path(args.baseline))
-        select_trials(spec, args.trials)  # an unknown trial name: refused before Ray starts
+        check_references(spec, out, select_trials(spec, args.trials))  # refused before Ray starts: an unknown
+        # trial name, or a trial on the CPU seconds of one that has not finished and is not to run
         if not args.report:
             start_ray(args.address, args.num_cpus)
     except ExperimentError as err:

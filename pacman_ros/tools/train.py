@@ -75,8 +75,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--matmul-dtype",
         choices=("auto", "float32", "bfloat16"),
-        default="auto",
-        help="hidden-layer matmul precision (default auto: bfloat16 where the CPU has native bf16)",
+        default=SACConfig.matmul_dtype,
+        help="hidden-layer matmul precision (default float32 on every machine; bfloat16 and auto, which is "
+        "bfloat16 where the CPU has native bf16, are opt-in)",
     )
     p.add_argument(
         "--critic-layer-norm",

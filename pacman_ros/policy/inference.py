@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -19,7 +20,17 @@ from pacman_ros.tasks.family import TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 
-def batch_inputs(meta: CheckpointMeta, obs: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+class Sizes(Protocol):
+    """What a backend's inputs are checked against: a checkpoint's meta or an ONNX member's contract."""
+
+    @property
+    def obs_dim(self) -> int: ...
+
+    @property
+    def param_dim(self) -> int: ...
+
+
+def batch_inputs(meta: Sizes, obs: np.ndarray, params: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Check one or n (observation, task parameters) pairs against ``meta``: float64 arrays (n, obs_dim) and
     (n, param_dim), and whether a single pair was given. Every backend refuses the same inputs (ValueError)."""
     obs = np.asarray(obs, dtype=np.float64)

@@ -1,25 +1,27 @@
-"""ONNX members: a member checkpoint as one ONNX graph, and the checks before onnxruntime runs one.
+"""ONNX members: a member as one ONNX graph in the layout other tools export, and the checks before onnxruntime
+runs one.
 
-The graph is built with the onnx helper API straight from the checkpoint's float32 weights, computed in
-float64 as Policy.act does, so the two backends agree to rounding:
+The layout is the common one (Stable-Baselines3, Isaac Lab, ``torch.onnx.export`` of an actor): one input of
+shape (n, width) and one output of actions (n, act_dim), both float32 (float64 allowed), the batch dimension
+symbolic or a fixed 1. The input is either the observation alone (``takes: observation``, a specialist, as most
+exported policies are) or the observation followed by the task parameters (``takes: observation+task_parameters``,
+as the project's own members). A normaliser lives inside the graph. pacman-export builds such a graph from a
+member checkpoint (``build_onnx``); pacman-import adopts a foreign one (``adopt_onnx``).
 
-    observation (n, obs_dim), task_parameters (n, param_dim)    float64 inputs, in that order
-    x = Concat((observation - obs_mean) / obs_std, (task_parameters - param_mean) / param_std)
-    x = Relu(x @ W_i + b_i) for every hidden layer
-    action = Tanh(x @ W_mean + b_mean) * (high - low) / 2 + (high + low) / 2     the one output, float64
-
-The model's metadata holds one key, "pacman_onnx", a JSON object: format "pacman-onnx/1", the member's
-CheckpointMeta (family, dimensions, normalisation, action bounds), the input and output names in order,
-and source_sha256, the sha256 of the safetensors file the graph was built from. Loading refuses, with a
-reason, anything else: a truncated or foreign file, a contract that is missing or does not match the
-family or the checkpoint, ops outside ALLOWED_OPS, subgraphs, functions, external tensor data (which
-would read other files) and a file whose sha256 differs from the one the manifest lists.
+The model's metadata holds one key, "pacman_onnx", a JSON object (the contract): format "pacman-onnx/2", the
+family and its sizes, what the input takes, the input and output names, the element type, and where the graph
+came from (``source``: pacman-export or pacman-import, ``source_sha256``: the sha256 of the checkpoint or foreign
+file it was built from). Loading refuses, with a reason naming the file, anything else: a truncated or foreign
+file, a contract that is missing or does not match the family or the graph, ops outside ALLOWED_OPS, subgraphs,
+functions, external tensor data (which would read other files) and a file whose sha256 differs from the one the
+manifest lists. The first format, "pacman-onnx/1" (two float64 inputs), is refused with how to re-export.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Mapping
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -34,35 +36,102 @@ from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_m
 from pacman_ros.policy.inference import batch_inputs
 from pacman_ros.tasks.family import TaskFamily
 
-FORMAT = "pacman-onnx/1"
+FORMAT = "pacman-onnx/2"
+OLD_FORMAT = "pacman-onnx/1"
 METADATA_KEY = "pacman_onnx"
-INPUTS = ("observation", "task_parameters")
+INPUT = "observation"  # the names pacman-export gives; an adopted graph keeps its own
 OUTPUT = "action"
+OBSERVATION, CONDITIONED = "observation", "observation+task_parameters"
+TAKES = (OBSERVATION, CONDITIONED)
+DTYPES = {"float32": TensorProto.FLOAT, "float64": TensorProto.DOUBLE}
+SOURCES = ("pacman-export", "pacman-import")
 OPSET = 17
 IR_VERSION = 8  # what opset 17 needs; onnxruntime 1.31 reads it
-ALLOWED_OPS = frozenset({"MatMul", "Add", "Relu", "Tanh", "Mul", "Sub", "Div", "Concat"})
+# What a feed-forward actor needs (torch's nn.Linear exports as Gemm); nothing that reads files, loops or branches.
+ALLOWED_OPS = frozenset(
+    {
+        "MatMul",
+        "Gemm",
+        "Add",
+        "Sub",
+        "Mul",
+        "Div",
+        "Neg",
+        "Relu",
+        "LeakyRelu",
+        "Elu",
+        "Selu",
+        "Tanh",
+        "Sigmoid",
+        "Softplus",
+        "Clip",
+        "Concat",
+        "Identity",
+        "Constant",
+    }
+)
 MAX_ONNX_BYTES = 1 << 30  # as for checkpoints: far above any member
+_CONTRACT_KEYS = {
+    "format",
+    "family",
+    "obs_dim",
+    "act_dim",
+    "param_dim",
+    "takes",
+    "input",
+    "output",
+    "dtype",
+    "source",
+    "source_sha256",
+}
 
 
 class OnnxMemberError(CheckpointError):
     """An ONNX member that is missing, truncated, foreign, lies about its contract or uses ops it may not."""
 
 
-def build_onnx(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], source_sha256: str) -> bytes:
-    """The serialized ONNX model of a validated checkpoint (from read_checkpoint)."""
+@dataclass(frozen=True)
+class OnnxContract:
+    """What an ONNX member's graph takes and gives, as its metadata states it."""
+
+    family: str
+    obs_dim: int
+    act_dim: int
+    param_dim: int
+    takes: str  # OBSERVATION or CONDITIONED
+    input: str  # the graph's one input
+    output: str  # the graph's one output: the actions
+    dtype: str  # "float32" or "float64", of both
+    source: str  # "pacman-export" or "pacman-import"
+    source_sha256: str  # of the checkpoint or foreign file the graph was built from
+
+    @property
+    def width(self) -> int:
+        """Columns of the input: the observation, and the task parameters where the member takes them."""
+        return self.obs_dim + (self.param_dim if self.takes == CONDITIONED else 0)
+
+
+def build_onnx(
+    meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], source_sha256: str, dtype: str = "float32"
+) -> bytes:
+    """The serialized ONNX model of a validated checkpoint (from read_checkpoint), computing in ``dtype``:
+
+    x = (input - mean) / std            input: the observation followed by the task parameters
+    x = Relu(x @ W_i + b_i)             for every hidden layer
+    action = Tanh(x @ W_mean + b_mean) * (high - low) / 2 + (high + low) / 2
+    """
+    np_dtype = np.dtype(dtype)
     consts: list[TensorProto] = []
 
     def const(name: str, value: Any) -> str:
-        consts.append(numpy_helper.from_array(np.asarray(value, dtype=np.float64), name))
+        consts.append(numpy_helper.from_array(np.asarray(value, dtype=np_dtype), name))
         return name
 
     low, high = np.array(meta.action_low), np.array(meta.action_high)
+    mean, std = np.array(meta.obs_mean + meta.param_mean), np.array(meta.obs_std + meta.param_std)
     nodes = [
-        helper.make_node("Sub", [INPUTS[0], const("obs_mean", meta.obs_mean)], ["obs_centred"]),
-        helper.make_node("Div", ["obs_centred", const("obs_std", meta.obs_std)], ["obs_norm"]),
-        helper.make_node("Sub", [INPUTS[1], const("param_mean", meta.param_mean)], ["param_centred"]),
-        helper.make_node("Div", ["param_centred", const("param_std", meta.param_std)], ["param_norm"]),
-        helper.make_node("Concat", ["obs_norm", "param_norm"], ["h0"], axis=1),
+        helper.make_node("Sub", [INPUT, const("input_mean", mean)], ["input_centred"]),
+        helper.make_node("Div", ["input_centred", const("input_std", std)], ["h0"]),
     ]
     x = "h0"
     layers = [(f"actor.hidden.{i}", True) for i in range(len(meta.hidden))] + [("actor.mean", False)]
@@ -79,46 +148,153 @@ def build_onnx(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], source_s
         helper.make_node("Mul", ["squashed", const("action_scale", (high - low) / 2)], ["scaled"]),
         helper.make_node("Add", ["scaled", const("action_offset", (high + low) / 2)], [OUTPUT]),
     ]
+    element = DTYPES[dtype]
     graph = helper.make_graph(
         nodes,
         f"pacman_member_{meta.family}",
-        [
-            helper.make_tensor_value_info(INPUTS[0], TensorProto.DOUBLE, ["n", meta.obs_dim]),
-            helper.make_tensor_value_info(INPUTS[1], TensorProto.DOUBLE, ["n", meta.param_dim]),
-        ],
-        [helper.make_tensor_value_info(OUTPUT, TensorProto.DOUBLE, ["n", meta.act_dim])],
+        [helper.make_tensor_value_info(INPUT, element, ["n", meta.obs_dim + meta.param_dim])],
+        [helper.make_tensor_value_info(OUTPUT, element, ["n", meta.act_dim])],
         initializer=consts,
     )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)], producer_name="pacman-export")
     model.ir_version = IR_VERSION
-    contract = {
-        "format": FORMAT,
-        "meta": meta.to_dict(),
-        "inputs": list(INPUTS),
-        "output": OUTPUT,
-        "source_sha256": source_sha256,
-    }
-    helper.set_model_props(model, {METADATA_KEY: json.dumps(contract, sort_keys=True, allow_nan=False)})
+    contract = OnnxContract(
+        meta.family,
+        meta.obs_dim,
+        meta.act_dim,
+        meta.param_dim,
+        CONDITIONED,
+        INPUT,
+        OUTPUT,
+        dtype,
+        SOURCES[0],
+        source_sha256,
+    )
+    _set_contract(model, contract)
     onnx.checker.check_model(model, full_check=True)
     return model.SerializeToString(deterministic=True)
+
+
+def adopt_onnx(
+    data: bytes,
+    where: str,
+    family: TaskFamily,
+    takes: str,
+    *,
+    normaliser: tuple[np.ndarray, np.ndarray] | None = None,
+    input_name: str | None = None,
+    output_name: str | None = None,
+) -> bytes:
+    """A foreign ONNX actor (the bytes of file ``where``) as a member of ``family``: checked (one float input of
+    the family's width for ``takes``, one output of its actions, named as given where given, only allowed ops),
+    with a normaliser ((mean, std) over the input) put in front where given, and the contract in its metadata.
+    OnnxMemberError naming ``where`` for anything else."""
+    if takes not in TAKES:
+        raise OnnxMemberError(f"{where}: 'input' must be one of {', '.join(TAKES)}; got {takes!r}")
+    model = _parse(data, where)
+    _check_ops(model, where)
+    graph = model.graph
+    names = [i.name for i in graph.input if i.name not in {t.name for t in graph.initializer}]
+    outs = [o.name for o in graph.output]
+    if len(names) != 1 or len(outs) != 1:
+        raise OnnxMemberError(
+            f"{where}: expected one input (the observation{'' if takes == OBSERVATION else ' and task parameters'}) "
+            f"and one output (the actions); the graph has inputs {names} and outputs {outs}"
+        )
+    for role, want, got in (("input", input_name, names[0]), ("output", output_name, outs[0])):
+        if want is not None and want != got:
+            raise OnnxMemberError(f"{where}: expected the graph's {role} to be named {want!r}; it is named {got!r}")
+    dtypes = {kind: name for name, kind in DTYPES.items()}
+    element = graph.input[[i.name for i in graph.input].index(names[0])].type.tensor_type.elem_type
+    if element not in dtypes:
+        raise OnnxMemberError(
+            f"{where}: input {names[0]!r} is {TensorProto.DataType.Name(element)}: expected float32 or float64"
+        )
+    contract = OnnxContract(
+        family.name,
+        family.obs_dim,
+        family.action_dim,
+        family.param_dim,
+        takes,
+        names[0],
+        outs[0],
+        dtypes[element],
+        SOURCES[1],
+        sha256_bytes(data),
+    )
+    _check_io(graph, contract, where)
+    if normaliser is not None:
+        _prepend_normaliser(model, contract, *normaliser, where)
+    _set_contract(model, contract)
+    out = model.SerializeToString(deterministic=True)
+    load_onnx_bytes(out, where, family)  # the checks and the session a policy node will run
+    return out
+
+
+def _prepend_normaliser(model: onnx.ModelProto, contract: OnnxContract, mean: Any, std: Any, where: str) -> None:
+    """(input - mean) / std in front of the graph: its nodes read the normalised input under a new name."""
+    mean, std = np.asarray(mean, dtype=np.float64), np.asarray(std, dtype=np.float64)
+    width = contract.width
+    if mean.shape != (width,) or std.shape != (width,):
+        raise OnnxMemberError(
+            f"{where}: the normaliser's mean and std must each hold {width} numbers (the input's width); "
+            f"got shapes {mean.shape} and {std.shape}"
+        )
+    if not (np.isfinite(mean).all() and np.isfinite(std).all() and (std > 0).all()):
+        raise OnnxMemberError(f"{where}: the normaliser's mean and std must be finite, and std > 0")
+    graph, name = model.graph, contract.input
+    inner = f"{name}.normalised"
+    for node in graph.node:
+        node.input[:] = [inner if i == name else i for i in node.input]
+    dtype = np.dtype(contract.dtype)
+    graph.initializer.extend(
+        [
+            numpy_helper.from_array(mean.astype(dtype), f"{name}.normaliser_mean"),
+            numpy_helper.from_array(std.astype(dtype), f"{name}.normaliser_std"),
+        ]
+    )
+    head = [
+        helper.make_node("Sub", [name, f"{name}.normaliser_mean"], [f"{name}.centred"], name="normaliser_sub"),
+        helper.make_node("Div", [f"{name}.centred", f"{name}.normaliser_std"], [inner], name="normaliser_div"),
+    ]
+    nodes = head + list(graph.node)
+    graph.ClearField("node")
+    graph.node.extend(nodes)
+
+
+def _set_contract(model: onnx.ModelProto, contract: OnnxContract) -> None:
+    kept = {p.key: p.value for p in model.metadata_props if p.key != METADATA_KEY}
+    doc = {"format": FORMAT, **asdict(contract)}
+    helper.set_model_props(model, {**kept, METADATA_KEY: json.dumps(doc, sort_keys=True, allow_nan=False)})
 
 
 class OnnxPolicy:
     """A member run by onnxruntime on one CPU thread; the same act() interface as Policy."""
 
-    def __init__(self, meta: CheckpointMeta, data: bytes, sha256: str, source_sha256: str) -> None:
-        self.meta = meta
+    def __init__(self, contract: OnnxContract, session: onnxruntime.InferenceSession, sha256: str, batch: bool) -> None:
+        self.meta = contract
         self.sha256 = sha256  # of the ONNX file
-        self.source_sha256 = source_sha256
-        options = onnxruntime.SessionOptions()
-        options.intra_op_num_threads = options.inter_op_num_threads = 1  # a node must not spread over the cores
-        self._session = onnxruntime.InferenceSession(data, options, providers=["CPUExecutionProvider"])
+        self.source_sha256 = contract.source_sha256
+        self._session = session
+        self._batch = batch  # False: the graph takes one row at a time (a fixed batch dimension of 1)
+        self._dtype = np.dtype(contract.dtype)
 
     def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
-        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64."""
-        obs2, params2, single = batch_inputs(self.meta, obs, params)
-        feeds = {INPUTS[0]: np.ascontiguousarray(obs2), INPUTS[1]: np.ascontiguousarray(params2)}
-        action = self._session.run([OUTPUT], feeds)[0]
+        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64.
+        ValueError for inputs of the wrong shape, and for a graph that answers with non-finite actions."""
+        meta = self.meta
+        obs2, params2, single = batch_inputs(meta, obs, params)
+        x = obs2 if meta.takes == OBSERVATION else np.concatenate([obs2, params2], axis=1)
+        x = np.ascontiguousarray(x, dtype=self._dtype)
+        rows = [x] if self._batch else [x[i : i + 1] for i in range(x.shape[0])]
+        action = np.concatenate([self._session.run([meta.output], {meta.input: r})[0] for r in rows])
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (x.shape[0], meta.act_dim):
+            raise ValueError(
+                f"the ONNX member answered actions of shape {action.shape}, expected {(x.shape[0], meta.act_dim)}"
+            )
+        if not np.isfinite(action).all():
+            raise ValueError("the ONNX member answered non-finite actions")
         return action[0] if single else action
 
 
@@ -128,24 +304,28 @@ def load_onnx_member(
     """Read and check an ONNX member against ``family``, and against the manifest's hashes where given:
     ``sha256`` of the ONNX file, ``source_sha256`` of the checkpoint it must have been built from."""
     path = Path(path)
-    where = str(path)
     data = read_member_file(path, "member ONNX", MAX_ONNX_BYTES, OnnxMemberError)
+    return load_onnx_bytes(data, str(path), family, sha256=sha256, source_sha256=source_sha256)
+
+
+def load_onnx_bytes(
+    data: bytes, where: str, family: TaskFamily, *, sha256: str | None = None, source_sha256: str | None = None
+) -> OnnxPolicy:
+    """load_onnx_member on bytes already read from ``where``."""
     digest = sha256_bytes(data)
     if sha256 is not None and digest != sha256:
         raise OnnxMemberError(
             f"{where}: sha256 mismatch: the manifest holds {sha256}, the file has {digest} "
             "(it changed after export, or is corrupt)"
         )
-    try:
-        model = onnx.load_model_from_string(data)
-    except (DecodeError, ValueError, RuntimeError) as err:
-        raise OnnxMemberError(f"{where}: not an ONNX model (truncated or foreign: {err})") from None
-    meta, contract = _contract(model, where)
-    _check_graph(model, meta, where)
-    if source_sha256 is not None and contract["source_sha256"] != source_sha256:
+    model = _parse(data, where)
+    contract = _contract(model, where)
+    _check_ops(model, where)
+    batch = _check_io(model.graph, contract, where)
+    if source_sha256 is not None and contract.source_sha256 != source_sha256:
         raise OnnxMemberError(
             f"{where}: source sha256 mismatch: the manifest holds {source_sha256} for the member's checkpoint, "
-            f"the file was built from one with {contract['source_sha256']} (re-run pacman-export --onnx)"
+            f"the file was built from one with {contract.source_sha256} (re-run pacman-export --onnx)"
         )
     for name, want in (
         ("family", family.name),
@@ -153,81 +333,122 @@ def load_onnx_member(
         ("act_dim", family.action_dim),
         ("param_dim", family.param_dim),
     ):
-        if getattr(meta, name) != want:
-            raise OnnxMemberError(f"{where}: contract {name} is {getattr(meta, name)!r}, expected {want!r}")
+        if getattr(contract, name) != want:
+            raise OnnxMemberError(f"{where}: contract {name} is {getattr(contract, name)!r}, expected {want!r}")
     try:
-        return OnnxPolicy(meta, data, digest, contract["source_sha256"])
+        onnx.checker.check_model(model)
+    except onnx.checker.ValidationError as err:
+        raise OnnxMemberError(f"{where}: not a valid ONNX model: {str(err).splitlines()[0]}") from None
+    options = onnxruntime.SessionOptions()
+    options.intra_op_num_threads = options.inter_op_num_threads = 1  # a node must not spread over the cores
+    try:
+        session = onnxruntime.InferenceSession(data, options, providers=["CPUExecutionProvider"])
+        policy = OnnxPolicy(contract, session, digest, batch)
+        policy.act(np.zeros(contract.obs_dim), np.zeros(contract.param_dim))  # a graph that cannot answer says so now
     except Exception as err:  # onnxruntime raises its own types on a graph it cannot run
         raise OnnxMemberError(f"{where}: onnxruntime cannot run it: {err}") from None
+    return policy
 
 
-def _contract(model: onnx.ModelProto, where: str) -> tuple[CheckpointMeta, dict]:
+def _parse(data: bytes, where: str) -> onnx.ModelProto:
+    try:
+        return onnx.load_model_from_string(data)
+    except (DecodeError, ValueError, RuntimeError) as err:
+        raise OnnxMemberError(f"{where}: not an ONNX model (truncated or foreign: {err})") from None
+
+
+def _contract(model: onnx.ModelProto, where: str) -> OnnxContract:
     """The I/O contract in the model's metadata, validated field by field."""
     props = {p.key: p.value for p in model.metadata_props}
     if METADATA_KEY not in props:
-        raise OnnxMemberError(f"{where}: not a pacman ONNX member (no {METADATA_KEY!r} in the model metadata)")
+        raise OnnxMemberError(
+            f"{where}: not a pacman ONNX member (no {METADATA_KEY!r} in the model metadata; "
+            "pacman-import makes one of an exported policy)"
+        )
     try:
-        contract = json.loads(props[METADATA_KEY])
+        doc = json.loads(props[METADATA_KEY])
     except json.JSONDecodeError:
         raise OnnxMemberError(f"{where}: model metadata {METADATA_KEY!r} is not valid JSON") from None
-    if not isinstance(contract, dict) or contract.get("format") != FORMAT:
-        raise OnnxMemberError(f"{where}: contract 'format' must be {FORMAT!r}")
-    expected = {"format", "meta", "inputs", "output", "source_sha256"}
-    if set(contract) != expected:
-        raise OnnxMemberError(f"{where}: contract fields wrong: expected {sorted(expected)}, got {sorted(contract)}")
-    if contract["inputs"] != list(INPUTS) or contract["output"] != OUTPUT:
+    if isinstance(doc, dict) and doc.get("format") == OLD_FORMAT:
         raise OnnxMemberError(
-            f"{where}: contract inputs {contract['inputs']!r} -> {contract['output']!r}, expected "
-            f"{list(INPUTS)!r} -> {OUTPUT!r}"
+            f"{where}: format {OLD_FORMAT!r} (two float64 inputs) is no longer loaded: re-run "
+            f"pacman-export --onnx on its committee ({FORMAT!r}: one float32 input; --dtype float64 keeps float64)"
         )
-    digest = contract["source_sha256"]
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise OnnxMemberError(f"{where}: contract 'format' must be {FORMAT!r}")
+    if set(doc) != _CONTRACT_KEYS:
+        raise OnnxMemberError(f"{where}: contract fields wrong: expected {sorted(_CONTRACT_KEYS)}, got {sorted(doc)}")
+    for name, minimum in (("obs_dim", 1), ("act_dim", 1), ("param_dim", 0)):
+        v = doc[name]
+        if not isinstance(v, int) or isinstance(v, bool) or v < minimum:
+            raise OnnxMemberError(f"{where}: contract {name} must be an integer >= {minimum}, got {v!r}")
+    for name, allowed in (("takes", TAKES), ("dtype", tuple(DTYPES)), ("source", SOURCES)):
+        if doc[name] not in allowed:
+            raise OnnxMemberError(f"{where}: contract {name} must be one of {', '.join(allowed)}; got {doc[name]!r}")
+    for name in ("family", "input", "output"):
+        if not isinstance(doc[name], str) or not doc[name]:
+            raise OnnxMemberError(f"{where}: contract {name} must be a non-empty string, got {doc[name]!r}")
+    digest = doc["source_sha256"]
     if not isinstance(digest, str) or len(digest) != 64 or any(c not in "0123456789abcdef" for c in digest):
         raise OnnxMemberError(f"{where}: contract source_sha256 must be 64 lowercase hex digits")
-    try:
-        meta = CheckpointMeta.from_dict(contract["meta"], where)
-    except CheckpointError as err:
-        raise OnnxMemberError(f"{err} (in the ONNX contract)") from None
-    return meta, contract
+    return OnnxContract(**{k: v for k, v in doc.items() if k != "format"})
 
 
-def _check_graph(model: onnx.ModelProto, meta: CheckpointMeta, where: str) -> None:
-    """Only the ops a member needs, no functions or subgraphs, no external data, the contract's I/O."""
+def _check_ops(model: onnx.ModelProto, where: str) -> None:
+    """Only the ops an actor needs, no functions or subgraphs, no external data."""
     if model.functions:
         raise OnnxMemberError(f"{where}: model functions are not allowed")
-    opsets = {o.domain: o.version for o in model.opset_import}
-    if set(opsets) - {"", "ai.onnx"}:
-        raise OnnxMemberError(f"{where}: op domains outside the standard one: {sorted(set(opsets) - {'', 'ai.onnx'})}")
+    opsets = {o.domain for o in model.opset_import}
+    if opsets - {"", "ai.onnx"}:
+        raise OnnxMemberError(f"{where}: op domains outside the standard one: {sorted(opsets - {'', 'ai.onnx'})}")
     graph = model.graph
+    tensors = list(graph.initializer)
     for node in graph.node:
         if node.domain not in ("", "ai.onnx") or node.op_type not in ALLOWED_OPS:
             raise OnnxMemberError(
                 f"{where}: op {node.domain + '.' if node.domain else ''}{node.op_type} (node {node.name!r}) is "
                 f"outside the allow-list {sorted(ALLOWED_OPS)}"
             )
-        if any(a.type in (onnx.AttributeProto.GRAPH, onnx.AttributeProto.GRAPHS) for a in node.attribute):
-            raise OnnxMemberError(f"{where}: node {node.name!r} holds a subgraph")
-    for tensor in graph.initializer:
+        for a in node.attribute:
+            if a.type in (onnx.AttributeProto.GRAPH, onnx.AttributeProto.GRAPHS):
+                raise OnnxMemberError(f"{where}: node {node.name!r} holds a subgraph")
+            if a.type == onnx.AttributeProto.TENSOR:
+                tensors.append(a.t)
+    for tensor in tensors:
         if tensor.data_location == TensorProto.EXTERNAL:
             raise OnnxMemberError(
                 f"{where}: initializer {tensor.name!r} uses external data (it would read other files)"
             )
 
-    def signature(values: Any) -> list[tuple[str, int, list[int | str]]]:
-        return [
-            (v.name, v.type.tensor_type.elem_type, [d.dim_value or d.dim_param for d in v.type.tensor_type.shape.dim])
-            for v in values
-        ]
 
-    want_in = [(INPUTS[0], TensorProto.DOUBLE, [meta.obs_dim]), (INPUTS[1], TensorProto.DOUBLE, [meta.param_dim])]
-    got_in = [(name, kind, dims[1:]) for name, kind, dims in signature(graph.input)]
-    got_out = [(name, kind, dims[1:]) for name, kind, dims in signature(graph.output)]
-    if got_in != want_in or got_out != [(OUTPUT, TensorProto.DOUBLE, [meta.act_dim])]:
-        raise OnnxMemberError(
-            f"{where}: graph inputs/outputs {got_in} -> {got_out} do not match the contract "
-            f"({INPUTS[0]}: float64 (n, {meta.obs_dim}), {INPUTS[1]}: float64 (n, {meta.param_dim}) -> "
-            f"{OUTPUT}: float64 (n, {meta.act_dim}))"
-        )
-    try:
-        onnx.checker.check_model(model)
-    except onnx.checker.ValidationError as err:
-        raise OnnxMemberError(f"{where}: not a valid ONNX model: {str(err).splitlines()[0]}") from None
+def _check_io(graph: onnx.GraphProto, contract: OnnxContract, where: str) -> bool:
+    """The graph's one input and one output are the contract's, (batch, width) and (batch, act_dim) in its dtype;
+    whether the batch dimension takes any n (False: a fixed 1)."""
+    element = DTYPES[contract.dtype]
+    initialised = {t.name for t in graph.initializer}
+    inputs = [v for v in graph.input if v.name not in initialised]
+    want = (
+        f"{contract.input}: {contract.dtype} (n, {contract.width}) -> {contract.output}: {contract.dtype} "
+        f"(n, {contract.act_dim})"
+    )
+
+    def signature(v: onnx.ValueInfoProto) -> tuple[str, str, list[int | str]]:
+        t = v.type.tensor_type
+        kind = TensorProto.DataType.Name(t.elem_type) if t.elem_type else "not a tensor"
+        return v.name, kind, [d.dim_value or d.dim_param or "?" for d in t.shape.dim]
+
+    got = f"{[signature(v) for v in inputs]} -> {[signature(v) for v in graph.output]}"
+    if len(inputs) != 1 or len(graph.output) != 1:
+        raise OnnxMemberError(f"{where}: graph inputs/outputs {got} do not match the contract ({want})")
+    batches = []
+    for value, name, width in (
+        (inputs[0], contract.input, contract.width),
+        (graph.output[0], contract.output, contract.act_dim),
+    ):
+        t = value.type.tensor_type
+        dims = list(t.shape.dim)
+        ok = value.name == name and t.elem_type == element and len(dims) == 2 and dims[1].dim_value == width
+        if not ok or (dims[0].dim_value not in (0, 1)):
+            raise OnnxMemberError(f"{where}: graph inputs/outputs {got} do not match the contract ({want})")
+        batches.append(dims[0].dim_value == 0)
+    return batches[0]

@@ -1,19 +1,22 @@
 """ONNX members match Policy.act: pacman-export --onnx on the shipped HalfCheetahVel committee (trained
-normalisation statistics and the environment's bounds), then onnxruntime and numpy on 1,000 observations
-recorded from the committee's own rollouts in the simulator, over tasks of every member."""
+normalisation statistics and the environment's bounds), float32 by default, then onnxruntime and numpy on 1,000
+observations recorded from the committee's own rollouts in the simulator, over tasks of every member: within
+1e-5 of the action's half-range (the bounds are [-1, 1], so 1e-5 absolute); --dtype float64 within 1e-9."""
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
+import onnx
 import pytest
 
 from pacman_ros.committee.directory import checkpoint_path, member_onnx_name, onnx_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.inference import load_committee_members
-from pacman_ros.policy.onnx_member import INPUTS, OUTPUT, load_onnx_member
+from pacman_ros.policy.onnx_member import INPUT, OUTPUT, load_onnx_member
 from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tools import export
@@ -23,12 +26,19 @@ RECORDED = 1_000
 SHIPPED = REPO / "committees" / "halfcheetah_vel"
 
 
-@pytest.fixture(scope="module")
-def exported(tmp_path_factory: pytest.TempPathFactory) -> Path:
+@pytest.fixture(scope="module", params=["float32", "float64"])
+def exported(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
     directory = tmp_path_factory.mktemp("onnx") / "committee"
     shutil.copytree(SHIPPED, directory)
-    assert export.main(["--onnx", str(directory)]) == 0
+    dtype = [] if request.param == "float32" else ["--dtype", "float64"]  # float32 is the default
+    assert export.main(["--onnx", str(directory), *dtype]) == 0
     return directory
+
+
+def tolerance(directory: Path) -> float:
+    """What the exported graphs' element type allows: float32 rounding, or float64's order of additions."""
+    model = onnx.load(str(directory / member_onnx_name(0)))
+    return 1e-5 if model.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT else 1e-9
 
 
 def rollout_tasks(family: TaskFamily, directory: Path) -> list[Task]:
@@ -67,6 +77,7 @@ def test_export_lists_every_onnx_member_with_its_sha256(exported: Path) -> None:
 def test_onnxruntime_matches_policy_act_on_recorded_observations(exported: Path) -> None:
     manifest, family, policies = load_committee_members(exported)
     obs, params = recorded_observations(exported)
+    limit = tolerance(exported)
     assert obs.shape == (RECORDED, family.obs_dim)
     assert len({manifest.select(p).member for p in params}) == len(manifest.members)  # every member's tasks
     assert not np.allclose(policies[0].meta.obs_std, 1.0)  # trained statistics, not the identity
@@ -77,16 +88,16 @@ def test_onnxruntime_matches_policy_act_on_recorded_observations(exported: Path)
         expected = numpy_policy.act(obs, params)
         batch = np.max(np.abs(onnx_policy.act(obs, params) - expected))
         one_by_one = max(np.max(np.abs(onnx_policy.act(o, p) - e)) for o, p, e in zip(obs, params, expected))
-        assert batch <= 1e-5 and one_by_one <= 1e-5, (member.index, batch, one_by_one)
+        assert batch <= limit and one_by_one <= limit, (member.index, batch, one_by_one)
         assert np.array_equal(onnx_policy.act(obs, params), onnx_policy.act(obs, params))  # deterministic
 
 
-def test_the_graph_has_named_io_and_the_contract(exported: Path) -> None:
-    import onnx
-
+def test_the_graph_has_one_named_input_and_output_and_the_contract(exported: Path) -> None:
     model = onnx.load(str(exported / member_onnx_name(0)))
-    assert [i.name for i in model.graph.input] == list(INPUTS) and [o.name for o in model.graph.output] == [OUTPUT]
+    assert [i.name for i in model.graph.input] == [INPUT] and [o.name for o in model.graph.output] == [OUTPUT]
     assert {p.key for p in model.metadata_props} == {"pacman_onnx"}
+    contract = json.loads(model.metadata_props[0].value)
+    assert contract["takes"] == "observation+task_parameters" and contract["format"] == "pacman-onnx/2"
 
 
 def test_a_bad_member_checkpoint_stops_the_export_and_writes_nothing(committee: Path, tmp_path: Path) -> None:

@@ -1,6 +1,7 @@
 """Bad ONNX members through load_onnx_member: each is refused with a reason naming the file, as bad
 safetensors are (test_bad_checkpoints.py): truncated or foreign bytes, a contract that lies or does not
-match, a sha256 that differs from the manifest's, ops outside the allow-list, external data."""
+match, a file of the first format, a sha256 that differs from the manifest's, ops outside the allow-list,
+external data (foreign files at import: tests/policy/test_import_members.py)."""
 
 from __future__ import annotations
 
@@ -54,8 +55,7 @@ def contract_edit(**fields: object) -> Callable[[onnx.ModelProto], None]:
         prop = next(p for p in model.metadata_props if p.key == METADATA_KEY)
         doc = json.loads(prop.value)
         for key, value in fields.items():
-            target, _, name = key.rpartition(".")
-            (doc[target] if target else doc)[name] = value
+            doc[key] = value
         prop.value = json.dumps(doc)
 
     return change
@@ -97,11 +97,14 @@ def test_a_hash_mismatch_with_the_manifest_is_refused(good: tuple[Path, str]) ->
     [
         (lambda m: m.ClearField("metadata_props"), ("no 'pacman_onnx'",)),
         (contract_edit(format="pacman-onnx/0"), ("format",)),
-        (contract_edit(**{"meta.family": "humanoid_dir"}), ("family",)),
-        (contract_edit(**{"meta.obs_dim": 18}), ("obs_mean", "ONNX contract")),
-        (contract_edit(inputs=["task_parameters", "observation"]), ("inputs",)),
+        (contract_edit(format="pacman-onnx/1"), ("'pacman-onnx/1' (two float64 inputs) is no longer loaded", "re-run")),
+        (contract_edit(family="humanoid_dir"), ("contract family is 'humanoid_dir', expected 'halfcheetah_vel'",)),
+        (contract_edit(obs_dim=18), ("do not match the contract", "(n, 19)")),
+        (contract_edit(input="task_parameters"), ("do not match the contract",)),
+        (contract_edit(dtype="float64"), ("do not match the contract", "float64")),
+        (contract_edit(takes="everything"), ("takes",)),
         (contract_edit(source_sha256="xyz"), ("source_sha256",)),
-        (contract_edit(**{"meta.action_low": [2.0] * 6}), ("action_low",)),
+        (contract_edit(extra=1), ("contract fields wrong",)),
     ],
 )
 def test_a_wrong_contract_is_refused(good: tuple[Path, str], change: Callable, words: tuple[str, ...]) -> None:

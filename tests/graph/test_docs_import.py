@@ -1,0 +1,63 @@
+"""docs/import.md as a newcomer follows it: a torch MLP exported with torch.onnx.export (not our exporter) and
+one of the shipped checkpoints become a committee through pacman-import, and the launched graph acts with the
+exported policy. Every block of the page runs in order from a scratch directory: files are written where their
+first line says, commands run as shown; the pacman-launch line starts the graph, and the test waits for an
+action of the imported member."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import yaml
+
+from pacman_ros.committee.manifest import load_manifest
+from tests.graph.graph_support import REPO, Probe, serving_graph, wait_until
+
+DOC = REPO / "docs" / "import.md"
+BLOCK = re.compile(r"```(python|yaml|bash)\n(.*?)```", re.S)
+SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+LAUNCH = ".venv/bin/pacman-launch"
+
+
+def command(line: str) -> list[str]:
+    """A line of the page as argv: the venv's commands as this interpreter running their modules."""
+    argv = shlex.split(line)
+    head = argv[0].removeprefix(".venv/bin/")
+    if head == "python":
+        return [sys.executable, *argv[1:]]
+    assert head in SCRIPTS, f"docs/import.md runs {argv[0]}, which pyproject.toml does not declare"
+    return [sys.executable, "-m", SCRIPTS[head].split(":")[0], *argv[1:]]
+
+
+def test_the_page_runs_to_an_acting_imported_member(tmp_path: Path, probe: Probe) -> None:
+    (tmp_path / "committees").symlink_to(REPO / "committees")
+    launched: list[Path] = []
+    for kind, body in BLOCK.findall(DOC.read_text()):
+        if kind != "bash":
+            target = tmp_path / body.splitlines()[0].removeprefix("# ").strip()
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_text(body)
+            continue
+        for line in filter(None, (s.strip() for s in body.splitlines())):
+            if line.startswith(LAUNCH):
+                launched.append(tmp_path / shlex.split(line)[1])
+                continue
+            done = subprocess.run(command(line), cwd=tmp_path, capture_output=True, text=True, timeout=120)
+            assert done.returncode == 0, f"{line}\n{done.stdout}\n{done.stderr}"
+    committee = tmp_path / "out" / "import" / "committee"
+    manifest = load_manifest(committee)
+    assert manifest.k == 2 and manifest.coverage == 1.0 and manifest.members[1].checkpoint is None
+    assert all(member.onnx_sha256 for member in manifest.members)
+    assert len(launched) == 1
+    params = yaml.safe_load(launched[0].read_text())
+    params["/**"]["ros__parameters"]["committee"] = str(committee)  # pacman-launch runs from the repository here
+    launched[0].write_text(yaml.safe_dump(params))
+    mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
+    with serving_graph(launched[0], probe, member=1):
+        status = wait_until(lambda: probe.status("pacman_policy_1", after=mark), 30, "a status of pacman_policy_1")
+        assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status

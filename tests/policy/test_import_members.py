@@ -1,0 +1,197 @@
+"""pacman-import on policies exported by torch.onnx.export (not by our exporter) and on member checkpoints: the
+committee it writes (cover, epsilon, hashes, the members acting as their source models do), and the files it
+refuses: one line naming the file, exit code 2, nothing written."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import onnx
+import pytest
+import torch
+import yaml
+from onnx import TensorProto, helper
+
+from pacman_ros.committee.directory import checkpoint_path, onnx_path, sha256_file
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.policy.inference import load_member
+from pacman_ros.policy.onnx_member import load_onnx_member
+from pacman_ros.tasks.registry import get_family
+from pacman_ros.tools import import_members
+
+FAMILY = get_family("halfcheetah_vel")  # 17 observations, 6 actions, 1 task parameter
+
+
+def actor(width: int, act_dim: int = 6, seed: int = 0) -> torch.nn.Module:
+    torch.manual_seed(seed)
+    return torch.nn.Sequential(
+        torch.nn.Linear(width, 16), torch.nn.ReLU(), torch.nn.Linear(16, act_dim), torch.nn.Tanh()
+    )
+
+
+def export(model: torch.nn.Module, path: Path, *inputs: int, batch: bool = True) -> Path:
+    """``model`` through torch.onnx.export (the TorchScript exporter: the dynamo one needs onnxscript)."""
+    names = ["obs", "task"][: len(inputs)]
+    axes = {n: {0: "batch"} for n in [*names, "actions"]} if batch else None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the exporter's deprecation notice
+        torch.onnx.export(
+            model,
+            tuple(torch.zeros(1, w) for w in inputs),
+            str(path),
+            dynamo=False,
+            input_names=names,
+            output_names=["actions"],
+            dynamic_axes=axes,
+        )
+    return path
+
+
+def write_spec(path: Path, members: list[dict], **top: object) -> Path:
+    path.write_text(yaml.safe_dump({"family": FAMILY.name, **top, "members": members}))
+    return path
+
+
+def test_foreign_and_own_members_become_a_committee(tmp_path: Path, committee: Path) -> None:
+    specialist = actor(17, seed=1)
+    export(specialist, tmp_path / "runner.onnx", 17)
+    conditioned = actor(18, seed=2)
+    export(conditioned, tmp_path / "conditioned.onnx", 18, batch=False)  # a fixed batch of 1: row by row
+    mean, std = np.linspace(-1, 1, 17), np.linspace(0.5, 2, 17)
+    np.savez(tmp_path / "stats.npz", mean=mean, std=std)
+    own = checkpoint_path(committee, load_manifest(committee).members[0])
+    spec = write_spec(
+        tmp_path / "members.yaml",
+        [
+            {"checkpoint": str(own), "trained_for": [[0.25], [0.75]], "name": "ours"},
+            {"onnx": "runner.onnx", "input": "observation", "normaliser": "stats.npz", "trained_for": [[2.0], [3.0]]},
+            {"onnx": "conditioned.onnx", "input": "observation+task_parameters", "trained_for": ["vel_1.500"]},
+        ],
+    )
+    assert import_members.main([str(spec), str(tmp_path / "out")]) == 0
+    manifest = load_manifest(tmp_path / "out")  # every listed file checked against its sha256
+    assert [m.representative.tolist() for m in manifest.members] == [[0.5], [2.5], [1.5]]
+    assert manifest.epsilon == pytest.approx(0.5) and manifest.coverage == 1.0 and manifest.method == "manual"
+    assert [m.name for m in manifest.members] == ["ours", "member_1", "member_2"]
+    assert sha256_file(checkpoint_path(tmp_path / "out", manifest.members[0])) == sha256_file(own)
+    assert manifest.members[1].checkpoint is None and all(m.onnx_sha256 for m in manifest.members)
+
+    rng = np.random.default_rng(0)
+    obs, params = rng.normal(size=(32, 17)), rng.uniform(0, 3, size=(32, 1))
+    policies = [
+        load_onnx_member(onnx_path(tmp_path / "out", m), FAMILY, sha256=m.onnx_sha256, source_sha256=m.sha256)
+        for m in manifest.members
+    ]
+    with torch.no_grad():
+        runner = specialist(torch.tensor((obs - mean) / std, dtype=torch.float32)).numpy()
+        both = conditioned(torch.tensor(np.concatenate([obs, params], 1), dtype=torch.float32)).numpy()
+    assert np.max(np.abs(policies[1].act(obs, params) - runner)) <= 1e-5
+    assert np.max(np.abs(policies[2].act(obs, params) - both)) <= 1e-5
+    assert np.max(np.abs(policies[0].act(obs, params) - load_member(own, FAMILY).act(obs, params))) <= 1e-5
+
+
+def test_epsilon_from_single_tasks_must_be_given(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    export(actor(17), tmp_path / "a.onnx", 17)
+    members = [{"onnx": "a.onnx", "input": "observation", "trained_for": [1.0]}]
+    refused(write_spec(tmp_path / "m.yaml", members), tmp_path / "out", capsys, "epsilon", "single task")
+    assert import_members.main([str(write_spec(tmp_path / "m.yaml", members, epsilon=0.4)), str(tmp_path / "o")]) == 0
+    assert load_manifest(tmp_path / "o").epsilon == 0.4
+
+
+def run(spec: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    """pacman-import's exit code and what it said on stderr."""
+    capsys.readouterr()
+    code = import_members.main([str(spec), str(out)])
+    return code, capsys.readouterr().err.strip()
+
+
+def refused(spec: Path, out: Path, capsys: pytest.CaptureFixture[str], *words: object) -> str:
+    """pacman-import on ``spec`` exits 2 with one line holding ``words``, and ``out`` does not appear."""
+    code, line = run(spec, out, capsys)
+    assert code == 2 and line.startswith("pacman-import: ") and "\n" not in line, line
+    for word in words:
+        assert str(word) in line, f"{word!r} not in: {line}"
+    assert not out.exists()
+    return line
+
+
+class TwoInputs(torch.nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.net = actor(18)
+
+    def forward(self, obs: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([obs, task], 1))
+
+
+class Sine(torch.nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.net = actor(17)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.sin(self.net(obs))
+
+
+def integer_input(path: Path) -> Path:
+    graph = helper.make_graph(
+        [helper.make_node("Identity", ["obs"], ["actions"])],
+        "ints",
+        [helper.make_tensor_value_info("obs", TensorProto.INT64, ["n", 17])],
+        [helper.make_tensor_value_info("actions", TensorProto.INT64, ["n", 17])],
+    )
+    onnx.save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)]), str(path))
+    return path
+
+
+BAD: list[tuple[str, Callable[[Path], Path], dict, tuple[str, ...]]] = [
+    ("names", lambda p: export(actor(17), p, 17), {"input_name": "observation"}, ("named 'obs'",)),
+    ("output name", lambda p: export(actor(17), p, 17), {"output_name": "action"}, ("named 'actions'",)),
+    ("width", lambda p: export(actor(16), p, 16), {}, ("(n, 17)",)),
+    ("conditioned width", lambda p: export(actor(17), p, 17), {"input": "observation+task_parameters"}, ("(n, 18)",)),
+    ("actions", lambda p: export(actor(17, act_dim=5), p, 17), {}, ("(n, 6)",)),
+    ("two inputs", lambda p: export(TwoInputs(), p, 17, 1), {}, ("one input", "'obs', 'task'")),
+    ("integers", integer_input, {}, ("INT64", "float32 or float64")),
+    ("op", lambda p: export(Sine(), p, 17), {}, ("Sin", "allow-list")),
+]
+
+
+@pytest.mark.parametrize(("case", "make", "fields", "words"), BAD, ids=[b[0] for b in BAD])
+def test_a_bad_foreign_file_is_refused(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    case: str,
+    make: Callable[[Path], Path],
+    fields: dict,
+    words: tuple[str, ...],
+) -> None:
+    file = make(tmp_path / "policy.onnx")
+    member = {"onnx": file.name, "input": "observation", "trained_for": [[0.5], [1.0]], **fields}
+    refused(write_spec(tmp_path / "members.yaml", [member]), tmp_path / "out", capsys, file, *words)
+
+
+def test_bad_members_files_are_refused(tmp_path: Path, committee: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    export(actor(17), tmp_path / "a.onnx", 17)
+    own = checkpoint_path(committee, load_manifest(committee).members[0])
+    out = tmp_path / "out"
+    cases = [
+        ([{"onnx": "a.onnx", "trained_for": [[1.0], [2.0]]}], {}, ("'input'",)),
+        ([{"onnx": "a.onnx", "input": "observation", "trained_for": [1.0, 2.0]}], {}, ("expects 1 parameter",)),
+        ([{"onnx": "a.onnx", "input": "observation", "trained_for": [[9.0]]}], {}, ("trained_for", "[0.0, 3.0]")),
+        ([{"checkpoint": str(own), "input": "observation", "trained_for": [[1.0]]}], {}, ("a checkpoint takes",)),
+        ([{"onnx": "missing.onnx", "input": "observation", "trained_for": [1.0]}], {"epsilon": 1}, ("does not exist",)),
+        ([{"onnx": "a.onnx", "input": "observation", "normaliser": "a.onnx", "trained_for": [1.0]}], {}, ("'mean'",)),
+    ]
+    for members, top, words in cases:
+        refused(write_spec(tmp_path / "members.yaml", members, **top), out, capsys, *words)
+    out.mkdir()
+    (out / "committee.yaml").write_text("format: x\n")
+    members = [{"onnx": "a.onnx", "input": "observation", "trained_for": [[0.5], [1.0]]}]
+    code, line = run(write_spec(tmp_path / "members.yaml", members), out, capsys)
+    assert code == 2 and str(out) in line and "not an empty directory" in line, line
+    assert [f.name for f in out.iterdir()] == ["committee.yaml"] and (
+        out / "committee.yaml"
+    ).read_text() == "format: x\n"

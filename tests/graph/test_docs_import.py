@@ -1,11 +1,12 @@
 """docs/import.md as a newcomer follows it: a torch MLP exported with torch.onnx.export (not our exporter) and
 one of the shipped checkpoints become a committee through pacman-import, and the launched graph acts with the
 exported policy. Every block of the page runs in order from a scratch directory: files are written where their
-first line says, commands run as shown; the pacman-launch line starts the graph, and the test waits for an
-action of the imported member."""
+first line says, commands run as shown (the console commands through their main(), in this process); the
+pacman-launch line starts the graph, and the test waits for an action of the imported member."""
 
 from __future__ import annotations
 
+import importlib
 import re
 import shlex
 import subprocess
@@ -13,6 +14,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import pytest
 import yaml
 
 from pacman_ros.committee.manifest import load_manifest
@@ -24,17 +26,24 @@ SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scrip
 LAUNCH = ".venv/bin/pacman-launch"
 
 
-def command(line: str) -> list[str]:
-    """A line of the page as argv: the venv's commands as this interpreter running their modules."""
+def run(line: str) -> None:
+    """A line of the page, from the current directory: python scripts in an interpreter of their own, the venv's
+    console commands through their main() (pyproject.toml's [project.scripts]) in this process."""
     argv = shlex.split(line)
     head = argv[0].removeprefix(".venv/bin/")
     if head == "python":
-        return [sys.executable, *argv[1:]]
+        done = subprocess.run([sys.executable, *argv[1:]], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, f"{line}\n{done.stdout}\n{done.stderr}"
+        return
     assert head in SCRIPTS, f"docs/import.md runs {argv[0]}, which pyproject.toml does not declare"
-    return [sys.executable, "-m", SCRIPTS[head].split(":")[0], *argv[1:]]
+    module, function = SCRIPTS[head].split(":")
+    assert getattr(importlib.import_module(module), function)(argv[1:]) == 0, line
 
 
-def test_the_page_runs_to_an_acting_imported_member(tmp_path: Path, probe: Probe) -> None:
+def test_the_page_runs_to_an_acting_imported_member(
+    tmp_path: Path, probe: Probe, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "committees").symlink_to(REPO / "committees")
     launched: list[Path] = []
     for kind, body in BLOCK.findall(DOC.read_text()):
@@ -47,8 +56,7 @@ def test_the_page_runs_to_an_acting_imported_member(tmp_path: Path, probe: Probe
             if line.startswith(LAUNCH):
                 launched.append(tmp_path / shlex.split(line)[1])
                 continue
-            done = subprocess.run(command(line), cwd=tmp_path, capture_output=True, text=True, timeout=120)
-            assert done.returncode == 0, f"{line}\n{done.stdout}\n{done.stderr}"
+            run(line)
     committee = tmp_path / "out" / "import" / "committee"
     manifest = load_manifest(committee)
     assert manifest.k == 2 and manifest.coverage == 1.0 and manifest.members[1].checkpoint is None

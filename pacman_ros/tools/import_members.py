@@ -205,7 +205,8 @@ def _trained_for(value: Any, where: str, family: TaskFamily) -> list[Task]:
             else:
                 raise SpecError(f"{where}: expected {expected}; got {item!r}")
     except DescriptorError as err:
-        raise SpecError(f"{where}: {err}") from None
+        hint = " (a set of vectors is a list of lists: [[0.5], [0.8]])" if numbers and len(value) > 1 else ""
+        raise SpecError(f"{where}: {err}{hint}") from None
     return tasks
 
 

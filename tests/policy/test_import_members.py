@@ -179,7 +179,11 @@ def test_bad_members_files_are_refused(tmp_path: Path, committee: Path, capsys: 
     out = tmp_path / "out"
     cases = [
         ([{"onnx": "a.onnx", "trained_for": [[1.0], [2.0]]}], {}, ("'input'",)),
-        ([{"onnx": "a.onnx", "input": "observation", "trained_for": [1.0, 2.0]}], {}, ("expects 1 parameter",)),
+        (
+            [{"onnx": "a.onnx", "input": "observation", "trained_for": [1.0, 2.0]}],
+            {},
+            ("expects 1 parameter", "[[0.5], [0.8]]"),
+        ),
         ([{"onnx": "a.onnx", "input": "observation", "trained_for": [[9.0]]}], {}, ("trained_for", "[0.0, 3.0]")),
         ([{"checkpoint": str(own), "input": "observation", "trained_for": [[1.0]]}], {}, ("a checkpoint takes",)),
         ([{"onnx": "missing.onnx", "input": "observation", "trained_for": [1.0]}], {"epsilon": 1}, ("does not exist",)),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 
 import numpy as np
@@ -11,7 +12,7 @@ from pacman_ros.tasks.family import MAX_DESCRIPTION_CHARS, DescriptorError, Task
 from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
 from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
 from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
-from pacman_ros.tasks.registry import family_names, get_family
+from pacman_ros.tasks.registry import GROUP, family_names, get_family
 
 NAMES = ["halfcheetah_fwdback", "halfcheetah_vel", "humanoid_dir", "metaworld_mt50", "metaworld_mt50_phi3"]
 # The official embeddings live in shared/data beside the repository (as in CI), not in the package.
@@ -20,7 +21,9 @@ ALL = [pytest.param(n, marks=needs_phi3) if n.endswith("phi3") else n for n in N
 
 
 def test_registry_lists_every_family_and_refuses_unknown_names() -> None:
-    assert family_names() == sorted(NAMES)
+    built_in = importlib.metadata.distribution("pacman-ros").entry_points.select(group=GROUP)
+    assert sorted(ep.name for ep in built_in) == sorted(NAMES)  # pyproject.toml registers the built-ins
+    assert set(NAMES) <= set(family_names())  # beside them, any plugin installed in the venv (the example's)
     with pytest.raises(DescriptorError, match="halfcheetah_vel"):
         get_family("cheetah")
     assert get_family("halfcheetah_vel") is get_family("halfcheetah_vel")

@@ -13,12 +13,13 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-GROUND = ("tasks", "committee", "sim", "policy")
+GROUND = ("tasks", "committee", "sim", "policy", "robot")
 # Which folder may import which (docs/architecture.md): each layer only from itself and the ones below it.
 MAY_IMPORT = {
     "tasks": {"tasks"},
     "committee": {"tasks", "committee"},
     "sim": {"tasks", "sim"},
+    "robot": {"robot"},
     "policy": {"tasks", "committee", "policy"},
     "rl": {*GROUND, "rl"},
     "experiments": {*GROUND, "rl", "experiments"},

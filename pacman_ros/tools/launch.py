@@ -4,6 +4,7 @@ The file is an ordinary ROS 2 parameter file (``node_name: ros__parameters: ...`
 parameters shared by every node). Its node names say what runs:
 
     pacman_sim          sim_bridge.node           (pacman-sim)
+    pacman_robot_bridge sim_bridge.robot_bridge   (pacman-robot-bridge: a robot in the sim's place, managed)
     pacman_selector     pacman_ros.nodes.selector (pacman-selector)
     pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
 
@@ -55,8 +56,14 @@ if TYPE_CHECKING:
     from pacman_ros.tools.lifecycle_manager import LifecycleManager
 
 SIM, SELECTOR = "pacman_sim", "pacman_selector"
+BRIDGE = "pacman_robot_bridge"  # takes the sim's place: a graph has one of the two
 POLICY = re.compile(r"^pacman_policy_(\d+)$")
-MODULES = {SIM: "sim_bridge.node", SELECTOR: "pacman_ros.nodes.selector", "policy": "pacman_ros.nodes.policy"}
+MODULES = {
+    SIM: "sim_bridge.node",
+    BRIDGE: "sim_bridge.robot_bridge",
+    SELECTOR: "pacman_ros.nodes.selector",
+    "policy": "pacman_ros.nodes.policy",
+}
 WILDCARDS = ("/**", "**")
 MAX_BACKOFF_S = 30.0
 TERM_WAIT_S = 3.0
@@ -124,12 +131,14 @@ def plan(path: Path) -> list[NodeSpec]:
     specs: list[NodeSpec] = []
     members: dict[int, str] = {}
     for name, params in sections.items():
-        if name in (SIM, SELECTOR):
-            specs.append(NodeSpec(name, MODULES[name]))
+        if name in (SIM, SELECTOR, BRIDGE):
+            specs.append(NodeSpec(name, MODULES[name], managed=name == BRIDGE))
             continue
         match = POLICY.match(name)
         if match is None:
-            raise LaunchError(f"{path}: unknown node {name!r}: expected {SIM}, {SELECTOR} or pacman_policy_<k>")
+            raise LaunchError(
+                f"{path}: unknown node {name!r}: expected {SIM} or {BRIDGE}, {SELECTOR}, pacman_policy_<k>"
+            )
         k = int(match.group(1))
         member = params.get("member", shared.get("member"))
         if member is not None and member != k:
@@ -137,9 +146,10 @@ def plan(path: Path) -> list[NodeSpec]:
         members[k] = name
         extra = [] if member is not None else ["-p", f"member:={k}"]
         specs.append(NodeSpec(name, MODULES["policy"], extra, managed=True))
-    for required in (SIM, SELECTOR):
-        if required not in sections:
-            raise LaunchError(f"{path}: no {required} section: the graph needs one {required}")
+    if SELECTOR not in sections:
+        raise LaunchError(f"{path}: no {SELECTOR} section: the graph needs one {SELECTOR}")
+    if (SIM in sections) == (BRIDGE in sections):
+        raise LaunchError(f"{path}: expected one {SIM} section or one {BRIDGE} section (a robot), not both or none")
     if not members:
         raise LaunchError(f"{path}: no pacman_policy_<k> section: the graph needs one policy node per member")
 
@@ -153,8 +163,8 @@ def plan(path: Path) -> list[NodeSpec]:
         path,
         Path(committee),
         members,
-        value(SIM, "family", "halfcheetah_vel"),
-        {name: value(name, "committee") for name in members.values()},
+        value(SIM, "family", "halfcheetah_vel") if SIM in sections else None,
+        {name: value(name, "committee") for name in [*members.values(), *([BRIDGE] if BRIDGE in sections else [])]},
     )
     return specs
 
@@ -191,9 +201,10 @@ def select_nodes(specs: list[NodeSpec], only: str) -> list[NodeSpec]:
 
 
 def check_committee(
-    path: Path, committee: Path, members: dict[int, str], sim_family: str, policy_committees: dict[str, Any]
+    path: Path, committee: Path, members: dict[int, str], sim_family: str | None, policy_committees: dict[str, Any]
 ) -> None:
-    """One policy per member of the selector's committee, all on that committee, the sim on its family."""
+    """One policy per member of the selector's committee, all on that committee (a robot bridge too), the sim
+    (``sim_family``; None: a robot bridge) on its family."""
     from pacman_ros.committee.manifest import ManifestError, load_manifest  # keeps --help fast
 
     try:
@@ -214,7 +225,7 @@ def check_committee(
             raise LaunchError(
                 f"{path}: {name} parameter 'committee' is {directory!r}: expected the selector's {str(committee)!r}"
             )
-    if sim_family != manifest.family:
+    if sim_family is not None and sim_family != manifest.family:
         raise LaunchError(
             f"{path}: {SIM} parameter 'family' is {sim_family!r} but the committee serves {manifest.family!r}"
         )

@@ -282,6 +282,8 @@ def test_every_parameter_is_described_and_the_params_files_use_only_declared_one
     assert files, "params/ holds the deployments' parameter files"
     for path in files:
         for section, params in read_params_file(path).items():
+            if section == "pacman_robot_bridge":
+                continue  # not in this graph: tests/robot/test_robot_graph.py checks its parameters
             if section in WILDCARDS:
                 known = set().union(*declared.values())
             else:

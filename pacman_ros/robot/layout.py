@@ -1,0 +1,263 @@
+"""The observation a committee acts on, assembled from standard ROS messages by a layout from the params file.
+
+A layout is an ordered list of slices. Each slice reads one topic of one kind of message:
+
+- ``joint_state`` (sensor_msgs/JointState): named ``joints``, one ``field`` (position, velocity or effort),
+  looked up by name in every message (joint_state_broadcaster does not guarantee the order);
+- ``imu`` (sensor_msgs/Imu), ``odometry`` (nav_msgs/Odometry), ``twist`` (geometry_msgs/Twist): ``fields``
+  named by their message path (``twist.twist.linear.x``). An orientation quaternion also offers ``roll``,
+  ``pitch`` and ``yaw`` (fixed axes X, Y, Z, as tf2's getRPY) and ``angle_x``, ``angle_y``, ``angle_z``: the
+  angle of a rotation about that one axis, 2 atan2(q_axis, q_w), which a planar robot (HalfCheetah's rooty)
+  keeps through more than a quarter turn where pitch folds back at +-pi/2.
+
+Each value becomes ``raw * scale + offset`` (one number for the whole slice, or one per value). Messages are
+read by attribute, so this module needs neither rclpy nor the message packages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+JOINT_STATE, IMU, ODOMETRY, TWIST = "joint_state", "imu", "odometry", "twist"
+JOINT_FIELDS = ("position", "velocity", "effort")
+SLICE_KEYS = ("type", "topic", "joints", "field", "fields", "scale", "offset")  # observation.<slice>.<key>
+
+_XYZ = ("x", "y", "z")
+_QUATERNION = ("x", "y", "z", "w", "roll", "pitch", "yaw", "angle_x", "angle_y", "angle_z")
+
+
+def _vector(prefix: str) -> list[str]:
+    return [f"{prefix}.{axis}" for axis in _XYZ]
+
+
+def _quaternion(prefix: str) -> list[str]:
+    return [f"{prefix}.{part}" for part in _QUATERNION]
+
+
+MESSAGE_TYPES = {
+    JOINT_STATE: "sensor_msgs/msg/JointState",
+    IMU: "sensor_msgs/msg/Imu",
+    ODOMETRY: "nav_msgs/msg/Odometry",
+    TWIST: "geometry_msgs/msg/Twist",
+}
+"""The ROS type each kind of slice reads (as ``ros2 topic list -t`` spells it)."""
+
+FIELDS: dict[str, tuple[str, ...]] = {
+    IMU: (*_quaternion("orientation"), *_vector("angular_velocity"), *_vector("linear_acceleration")),
+    ODOMETRY: (
+        *_vector("pose.pose.position"),
+        *_quaternion("pose.pose.orientation"),
+        *_vector("twist.twist.linear"),
+        *_vector("twist.twist.angular"),
+    ),
+    TWIST: (*_vector("linear"), *_vector("angular")),
+}
+"""The scalar fields a slice of each kind (but joint_state) may name."""
+
+
+class LayoutError(ValueError):
+    """A layout the bridge cannot assemble an observation with; the message names the slice and the key."""
+
+
+class SampleError(ValueError):
+    """A message the layout cannot read (a joint missing, a field too short, not a number); names what."""
+
+
+class MissingValueError(SampleError):
+    """A message without a value the layout reads (a joint, a field's entries): the next one will lack it too."""
+
+
+def _euler(q: Any) -> tuple[float, float, float]:
+    """Roll, pitch, yaw of a quaternion (fixed axes X, Y, Z: tf2's Matrix3x3::getRPY)."""
+    x, y, z, w = q.x, q.y, q.z, q.w
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+_DERIVED: dict[str, Callable[[Any], float]] = {
+    "roll": lambda q: _euler(q)[0],
+    "pitch": lambda q: _euler(q)[1],
+    "yaw": lambda q: _euler(q)[2],
+    "angle_x": lambda q: 2.0 * math.atan2(q.x, q.w),
+    "angle_y": lambda q: 2.0 * math.atan2(q.y, q.w),
+    "angle_z": lambda q: 2.0 * math.atan2(q.z, q.w),
+}
+
+
+def _reader(path: str) -> Callable[[Any], float]:
+    """A function reading one scalar field (message path, or a quaternion's derived angle) from a message."""
+    *parents, last = path.split(".")
+    derived = _DERIVED.get(last)
+
+    def read(msg: Any) -> float:
+        for name in parents:
+            msg = getattr(msg, name)
+        return float(derived(msg) if derived is not None else getattr(msg, last))
+
+    return read
+
+
+def _numbers(value: Any, size: int, where: str, default: float) -> np.ndarray:
+    """A scale or offset: absent (the default), one number for every value, or one per value."""
+    if value is None:
+        return np.full(size, default)
+    values = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else value
+    if not isinstance(values, (list, tuple)) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
+    ):
+        raise LayoutError(f"{where}: expected a number or a list of numbers; got {value!r}")
+    out = np.array(values, dtype=np.float64)
+    if out.size == 1:
+        out = np.full(size, out[0])
+    if out.size != size or not np.all(np.isfinite(out)):
+        raise LayoutError(f"{where}: expected 1 or {size} finite numbers (one per value); got {list(values)}")
+    return out
+
+
+def _names(value: Any, where: str) -> tuple[str, ...]:
+    if not isinstance(value, (list, tuple)) or not value or not all(isinstance(v, str) and v for v in value):
+        raise LayoutError(f"{where}: expected a non-empty list of names; got {value!r}")
+    if len(set(value)) != len(value):
+        raise LayoutError(f"{where}: names a value twice: {list(value)}")
+    return tuple(value)
+
+
+@dataclass(frozen=True)
+class Slice:
+    """One part of the observation: values of one topic, scaled and offset."""
+
+    name: str
+    kind: str
+    topic: str
+    values: tuple[str, ...]  # joint names (joint_state) or field paths (the other kinds)
+    field: str  # joint_state: position, velocity or effort; "" for the other kinds
+    scale: np.ndarray
+    offset: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return len(self.values)
+
+    def read(self, msg: Any) -> np.ndarray:
+        """This slice's values from one message of its topic; SampleError naming what is missing or not finite."""
+        if self.kind == JOINT_STATE:
+            raw = self._joint_values(msg)
+        else:
+            raw = np.array([_reader(path)(msg) for path in self.values], dtype=np.float64)
+        if not np.all(np.isfinite(raw)):
+            bad = [v for v, x in zip(self.values, raw, strict=True) if not math.isfinite(x)]
+            raise SampleError(f"{self.topic}: {self.field + ' of ' if self.field else ''}{', '.join(bad)} not finite")
+        return raw * self.scale + self.offset
+
+    def _joint_values(self, msg: Any) -> np.ndarray:
+        index = {name: i for i, name in enumerate(msg.name)}
+        missing = [j for j in self.values if j not in index]
+        if missing:
+            raise MissingValueError(
+                f"{self.topic}: no joint {', '.join(missing)} in the JointState (it has {list(msg.name)})"
+            )
+        column = getattr(msg, self.field)
+        if len(column) < len(msg.name):
+            raise MissingValueError(
+                f"{self.topic}: the JointState has {len(msg.name)} names but {len(column)} {self.field} values"
+            )
+        return np.array([column[index[j]] for j in self.values], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """The slices in observation order."""
+
+    slices: tuple[Slice, ...]
+
+    @property
+    def size(self) -> int:
+        return sum(s.size for s in self.slices)
+
+    def sizes(self) -> str:
+        """Every slice's size, for a refusal: ``joint_pos 6, root 3``."""
+        return ", ".join(f"{s.name} {s.size}" for s in self.slices)
+
+    def check_size(self, expected: int, whose: str) -> None:
+        """LayoutError unless the layout gives exactly ``expected`` values (the committee's observation size)."""
+        if self.size != expected:
+            raise LayoutError(
+                f"the observation layout gives {self.size} values ({self.sizes()}), but {whose} observation has "
+                f"{expected}"
+            )
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Each topic the layout reads -> the kind of message on it."""
+        return {s.topic: s.kind for s in self.slices}
+
+    def read(self, topic: str, msg: Any) -> dict[str, np.ndarray]:
+        """The values of every slice of ``topic`` from one of its messages (SampleError if it cannot be read)."""
+        return {s.name: s.read(msg) for s in self.slices if s.topic == topic}
+
+    def assemble(self, values: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The observation from each slice's latest values (every slice must have some)."""
+        return np.concatenate([values[s.name] for s in self.slices])
+
+
+def parse_slice(name: str, spec: Mapping[str, Any]) -> Slice:
+    """One slice from its keys (``observation.<name>.<key>`` in the params file)."""
+    where = f"observation.{name}"
+    kind = spec.get("type")
+    if kind not in MESSAGE_TYPES:
+        raise LayoutError(f"{where}.type is {kind!r}: expected one of {', '.join(MESSAGE_TYPES)}")
+    topic = spec.get("topic")
+    if not isinstance(topic, str) or not topic.strip():
+        raise LayoutError(f"{where}.topic: the slice names no topic (expected e.g. joint_states or odom)")
+    if kind == JOINT_STATE:
+        values = _names(spec.get("joints"), f"{where}.joints")
+        field = spec.get("field")
+        if field not in JOINT_FIELDS:
+            raise LayoutError(f"{where}.field is {field!r}: expected one of {', '.join(JOINT_FIELDS)}")
+        if spec.get("fields") is not None:
+            raise LayoutError(f"{where}.fields: a joint_state slice names 'joints' and one 'field'")
+    else:
+        values = _names(spec.get("fields"), f"{where}.fields")
+        unknown = [v for v in values if v not in FIELDS[kind]]
+        if unknown:
+            raise LayoutError(
+                f"{where}.fields: {MESSAGE_TYPES[kind]} has no field {', '.join(unknown)} "
+                f"(expected some of {', '.join(FIELDS[kind])})"
+            )
+        if spec.get("joints") is not None or spec.get("field") is not None:
+            raise LayoutError(f"{where}: a {kind} slice names 'fields', not 'joints' or 'field'")
+        field = ""
+    return Slice(
+        name,
+        str(kind),
+        topic.strip(),
+        values,
+        str(field),
+        _numbers(spec.get("scale"), len(values), f"{where}.scale", 1.0),
+        _numbers(spec.get("offset"), len(values), f"{where}.offset", 0.0),
+    )
+
+
+def parse_layout(names: Sequence[str], specs: Mapping[str, Mapping[str, Any]]) -> ObservationLayout:
+    """The layout of ``observation.slices`` (``names``, in order), each slice's keys in ``specs``."""
+    if not names:
+        raise LayoutError("observation.slices is empty: expected the names of the observation's slices, in order")
+    if len(set(names)) != len(names):
+        raise LayoutError(f"observation.slices names a slice twice: {list(names)}")
+    slices = tuple(parse_slice(name, specs.get(name, {})) for name in names)
+    kinds: dict[str, Slice] = {}
+    for s in slices:
+        other = kinds.setdefault(s.topic, s)
+        if other.kind != s.kind:
+            raise LayoutError(
+                f"observation.{s.name}.topic {s.topic!r} is read as {s.kind} but observation.{other.name} reads it as "
+                f"{other.kind}: one topic carries one type"
+            )
+    return ObservationLayout(slices)

@@ -1,0 +1,215 @@
+"""The robot graph: pacman-launch with the robot bridge in the sim's place, against the stand-in robot.
+
+One launch for the module (the shipped HalfCheetahVel committee, params/halfcheetah_vel_robot.yaml), a
+stand-in HalfCheetah speaking only JointState and Odometry out and Float64MultiArray in. The tests run in
+order on it: nothing commanded before ~/enable; commands after it; a covered target tracked; a task switch
+and a checkpoint swap as on the sim; a NaN and a silent sensor stopping the command with a WARN on
+/diagnostics; a clean stop that leaves the safe command on the robot. Bad layouts are refused at configure.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import yaml
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool
+
+from pacman_ros.nodes.qos import EVENTS
+from pacman_ros.tools.launch import read_params_file
+from tests.graph.graph_support import REPO, Graph, Probe, wait_until
+
+BRIDGE = "pacman_robot_bridge"
+SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
+COMMITTEE = REPO / "committees" / "halfcheetah_vel"
+TARGET = 1.5  # covered by member 0 (representative 1.551, epsilon 0.5)
+
+
+def params_file(path: Path, bridge: dict | None = None, name: str = BRIDGE) -> Path:
+    """The shipped robot params file, the committee as an absolute path, the bridge's section changed."""
+    doc = yaml.safe_load(SHIPPED.read_text())
+    doc["/**"]["ros__parameters"]["committee"] = str(COMMITTEE)
+    section = doc.pop(BRIDGE)["ros__parameters"]
+    # A generous watchdog: on a loaded 2-core machine a policy or the robot can stall for 100 ms.
+    section.update({"stale_periods": 6.0, **(bridge or {})})
+    doc[name] = {"ros__parameters": section}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+class Robot:
+    """The stand-in robot's process, and what the test process hears of it."""
+
+    def __init__(self, probe: Probe) -> None:
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "tests.robot.standin_robot"],
+            cwd=REPO,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+        self.commands: list[Float64MultiArray] = []
+        self.odometry: list[Odometry] = []
+        probe.node.create_subscription(Float64MultiArray, "effort_controller/commands", self.commands.append, EVENTS)
+        probe.node.create_subscription(Odometry, "odom", self.odometry.append, EVENTS)
+
+    def velocity_error(self, n: int = 40) -> float:
+        """Mean |forward velocity - target| over the last ``n`` odometry messages (2 s at 20 Hz)."""
+        recent = self.odometry[-n:]
+        return (
+            sum(abs(o.twist.twist.linear.x - TARGET) for o in recent) / max(len(recent), 1) if len(recent) == n else 99
+        )
+
+    def stop(self) -> None:
+        self.process.terminate()
+        self.process.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def robot(probe: Probe) -> Iterator[Robot]:
+    r = Robot(probe)
+    yield r
+    r.stop()
+
+
+@pytest.fixture(scope="module")
+def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Graph]:
+    g = Graph(params_file(tmp_path_factory.mktemp("robot") / "robot.yaml"))
+    try:
+        g.wait_line(r"\[launch\] .* active; all 4 policy nodes active", 60)
+        yield g
+    finally:
+        g.kill()
+        probe.withdraw_task()
+
+
+def enable(probe: Probe, on: bool) -> SetBool.Response:
+    client = probe.node.create_client(SetBool, f"/{BRIDGE}/enable")
+    assert client.wait_for_service(timeout_sec=20), "the bridge's ~/enable service"
+    future = client.call_async(SetBool.Request(data=on))
+    wait_until(future.done, 20, "the enable answer")
+    probe.node.destroy_client(client)
+    return future.result()
+
+
+def set_fault(probe: Probe, fault: str) -> None:
+    future = probe.parameter_client("standin_robot").set_parameters([Parameter("fault", Parameter.Type.STRING, fault)])
+    wait_until(future.done, 20, "the stand-in's fault parameter set")
+    assert future.result().results[0].successful
+
+
+def test_the_shipped_params_file_sets_only_the_bridges_declared_parameters(graph: Graph, probe: Probe) -> None:
+    declared = probe.describe(BRIDGE)
+    assert all(d.description for name, d in declared.items() if not name.startswith(("use_sim_time", "qos_overrides")))
+
+    def flat(params: dict, prefix: str = "") -> set[str]:
+        out: set[str] = set()
+        for key, value in params.items():
+            out |= flat(value, f"{prefix}{key}.") if isinstance(value, dict) else {prefix + key}
+        return out
+
+    assert flat(read_params_file(SHIPPED)[BRIDGE]) <= set(declared)
+
+
+def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, probe: Probe, robot: Robot) -> None:
+    wait_until(
+        lambda: sum(a.member == 0 for a in probe.actions) > 20, 30, "member 0 acting on the bridge's observations"
+    )
+    status = probe.status(BRIDGE)
+    assert status is not None and status["lifecycle_state"] == "active" and status["enabled"] == "False"
+    assert not robot.commands, "a command reached the robot before ~/enable"
+    answer = enable(probe, True)
+    assert answer.success, answer.message
+    wait_until(lambda: len(robot.commands) > 20, 10, "commands on effort_controller/commands")
+    assert any(any(abs(x) > 1e-6 for x in c.data) for c in robot.commands[-20:])
+
+
+def test_a_covered_target_is_tracked(graph: Graph, robot: Robot) -> None:
+    # Generous: the committee's member holds 1.5 m/s within about 0.1 on the sim (docs/robot.md measures both).
+    wait_until(lambda: robot.velocity_error() < 0.5, 60, f"the robot near {TARGET} m/s")
+
+
+def test_a_task_switch_changes_the_member_that_commands(graph: Graph, probe: Probe, robot: Robot) -> None:
+    probe.publish_task(parameters=[0.5])
+    wait_until(lambda: probe.selections and probe.selections[-1].member == 1, 20, "member 1 selected")
+    mark = len(probe.statuses)
+    wait_until(lambda: (probe.status(BRIDGE, after=mark) or {}).get("selected_member") == "1", 10, "the bridge on 1")
+    mark, sent = len(probe.actions), len(robot.commands)
+    wait_until(lambda: sum(a.member == 1 for a in probe.actions[mark:]) > 10, 10, "actions of member 1")
+    wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands after the switch")
+
+
+def test_a_checkpoint_swap_keeps_commands_flowing(graph: Graph, probe: Probe, robot: Robot) -> None:
+    result = probe.set_checkpoint(1, str(COMMITTEE / "members" / "member_0.safetensors"))
+    assert result.successful, result.reason
+    graph.wait_line(r"\[pacman_policy_1\] .*checkpoint swapped", 10)
+    sent = len(robot.commands)
+    wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands after the swap")
+
+
+@pytest.mark.parametrize(("fault", "says"), [("nan", "not finite"), ("silent", "silent for")])
+def test_a_broken_sensor_stops_the_command_and_says_so(
+    graph: Graph, probe: Probe, robot: Robot, fault: str, says: str
+) -> None:
+    mark = len(probe.statuses)
+    set_fault(probe, fault)
+    warned = wait_until(
+        lambda: [s for s in probe.events(f"{BRIDGE}: watchdog", after=mark) if s.level == b"\x01"],
+        10,
+        "the watchdog's warning",
+    )
+    assert "joint_states" in warned[0].message and says in warned[0].message, warned[0].message
+    sent = len(robot.commands)
+    wait_until(lambda: len(robot.commands) > sent + 3, 10, "commands while the sensor is broken")
+    assert all(list(c.data) == [0.0] * 6 for c in robot.commands[sent:]), "the safe command (zeros) while stale"
+    set_fault(probe, "none")
+    wait_until(lambda: [s for s in probe.events(f"{BRIDGE}: watchdog", after=mark) if s.level == b"\x00"], 10, "back")
+    wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands back")
+
+
+@pytest.mark.parametrize(
+    ("change", "refusal"),
+    [
+        ({"observation": {"joint_positions": {"joints": ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "tail"]}}},
+         r"no joint tail"),
+        ({"observation": {"root_pose": {"type": "imu", "topic": "sim/observation", "fields": ["orientation.pitch",
+                                                                                           "angular_velocity.y"]}}},
+         r"topic /sim/observation carries pacman_msgs/msg/Observation, but the layout reads it as imu"),
+        ({"observation": {"root_velocity": {"topic": ""}}}, r"root_velocity.topic: the slice names no topic"),
+        ({"observation": {"joint_velocities": {"joints": ["bthigh"]}}},
+         r"gives 12 values \(root_pose 2, joint_positions 6, root_velocity 3, joint_velocities 1\).* has 17"),
+    ],
+    ids=["missing-joint", "wrong-type", "no-topic", "size"],
+)  # fmt: skip
+def test_a_bad_layout_is_refused_at_configure_with_its_name(
+    graph: Graph, tmp_path: Path, change: dict, refusal: str
+) -> None:
+    doc = yaml.safe_load(SHIPPED.read_text())["pacman_robot_bridge"]["ros__parameters"]
+    for key, value in change["observation"].items():
+        doc["observation"][key].update(value)
+    name = "pacman_robot_bridge_bad"
+    path = params_file(tmp_path / "bad.yaml", {**doc, "autostart": True, "input_timeout": 5.0}, name=name)
+    done = subprocess.run(
+        [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}", "--params-file", path],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2, done.stderr
+    assert re.search(refusal, done.stderr), done.stderr
+
+
+def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:
+    wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands flowing")
+    assert graph.stop() == 0, graph.output()[-3000:]
+    wait_until(lambda: robot.commands and list(robot.commands[-1].data) == [0.0] * 6, 5, "the safe command last")
+    assert not math.isnan(robot.odometry[-1].twist.twist.linear.x)

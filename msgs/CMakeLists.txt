@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Observation.msg"
   "msg/Action.msg"
   "msg/EpisodeResult.msg"
+  "srv/SelectTask.srv"
   DEPENDENCIES std_msgs
 )
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>pacman_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the pacman-ros policy-committee graph: task descriptors, committee selections, observations, actions and episode results.</description>
+  <description>Interfaces of the pacman-ros policy-committee graph: task descriptors, committee selections, observations, actions and episode results, and the selector's task service.</description>
   <maintainer email="dev@pacman-ros.invalid">pacman-ros developers</maintainer>
   <license>Apache-2.0</license>
 

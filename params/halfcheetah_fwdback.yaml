@@ -1,10 +1,11 @@
 # HalfCheetah forward/backward committee graph (targets in [-3, 3] m/s), lock-step clock.
 #   .venv/bin/pacman-launch params/halfcheetah_fwdback.yaml       (from the repository root)
 # One section per node (node_name: ros__parameters: ...); /** holds what every node shares.
-# Relative paths are relative to the directory pacman-launch runs in.
+# A relative committee path is relative to this file (pacman-launch resolves it; a node started by hand
+# with --params-file resolves it from its working directory: give it -p committee:=... there).
 /**:
   ros__parameters:
-    committee: committees/halfcheetah_fwdback # committee.yaml + one checkpoint per member
+    committee: ../committees/halfcheetah_fwdback # committee.yaml + one checkpoint per member
 
 pacman_sim:
   ros__parameters:

@@ -3,7 +3,7 @@
 #   .venv/bin/pacman-launch params/halfcheetah_vel_realtime.yaml
 /**:
   ros__parameters:
-    committee: committees/halfcheetah_vel
+    committee: ../committees/halfcheetah_vel
 
 pacman_sim:
   ros__parameters:

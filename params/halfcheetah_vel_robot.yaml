@@ -7,7 +7,7 @@
 #   .venv/bin/pacman-ctl enable                              # commands flow only from here on
 /**:
   ros__parameters:
-    committee: committees/halfcheetah_vel
+    committee: ../committees/halfcheetah_vel
 
 pacman_robot_bridge:
   ros__parameters:

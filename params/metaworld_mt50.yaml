@@ -3,7 +3,7 @@
 #   .venv/bin/pacman-ctl task --description "open the drawer"
 /**:
   ros__parameters:
-    committee: committees/metaworld_mt50
+    committee: ../committees/metaworld_mt50
 
 pacman_sim:
   ros__parameters:

@@ -1,12 +1,15 @@
 """pacman-sim: one MuJoCo environment of a task family, driven over ROS.
 
-Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions from
-/pacman/action and the task from /pacman/selection; offers ~/reset. Two clocks (parameter ``mode``):
+Publishes /sim/observation, /joint_states, /pacman/episode and, latched, /sim/task (the selection it
+follows, from which a restarted selector resumes: nodes/sim_status.py); takes actions from /pacman/action
+and the task from /pacman/selection; offers ~/reset. Two clocks (parameter ``mode``):
 
 - ``lockstep``: one env step per Action that answers the current (episode, step). If none comes within
   ``resend_after``, the observation is sent again, then after twice as long each time
   (``pacman_ros.sim.resend``: a lost packet costs milliseconds, not the timeout); after
-  ``action_timeout`` the wait is counted and logged (a policy that started late gets it too).
+  ``action_timeout`` the wait is counted and logged (a policy that started late gets it too). The sim
+  publishes /clock, its simulated time (env steps times the env's control step); with ``use_sim_time:
+  true`` its stamps, and every node's that sets it too, are that time (nodes/sim_time.py).
 - ``realtime``: a step every 1/``rate_hz`` seconds with the last action held (zero-order hold, also
   across a member switch until the new member's first action); when no action has come for
   ``watchdog_timeout`` the safe action (zeros, clipped to the action space) is applied and reported
@@ -14,7 +17,8 @@ Publishes /sim/observation, /sim/joint_states and /pacman/episode; takes actions
   comes late (the process was not scheduled in time, common on a loaded machine) is made up at once,
   up to ``MAX_CATCH_UP_S`` behind; a longer stall drops its ticks and counts them (``skipped_ticks``).
   An observation still unanswered ``resend_after`` into its tick is sent once more, so a lost packet
-  costs a resend, not the tick's fresh action.
+  costs a resend, not the tick's fresh action. Stamps are wall time; ``use_sim_time: true`` is refused
+  (there is no /clock: simulated time follows the wall clock).
 
 Why the task comes from /pacman/selection and not /pacman/task: the selection carries the task the
 selector resolved (its id and parameters) together with the member that serves it, so the sim
@@ -35,6 +39,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -52,11 +57,13 @@ from pacman_ros.nodes.qos import (
     NEWEST,
     OBSERVATION_TOPIC,
     SELECTION_TOPIC,
-    TOPIC_QOS,
+    SIM_TASK_TOPIC,
+    create_graph_publisher,
 )
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_reset import reset_answer
-from pacman_ros.nodes.sim_status import MEMBER_KEY, sim_status_values
+from pacman_ros.nodes.sim_status import sim_task_message
+from pacman_ros.nodes.sim_time import USE_SIM_TIME, SimClock, steady_timer, uses_sim_time
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.sim.env import make_env
 from pacman_ros.sim.episodes import EpisodeOutcome, SimEpisodes
@@ -134,13 +141,18 @@ class SimNode(Node):
             self,
             "joint_states_every",
             1,
-            "Publish /sim/joint_states every N env steps (0: never).",
+            "Publish joint_states (sensor_msgs/JointState) every N env steps (0: never).",
             int_range=(0, 1_000_000),
         )
         if self.mode not in MODES:
             raise ConfigurationError(f"parameter 'mode' is {self.mode!r}: expected one of {', '.join(MODES)}")
         if self.mode == "realtime" and self.watchdog_timeout < 1.0 / self.rate_hz:
             raise ConfigurationError(self._watchdog_problem(self.watchdog_timeout, self.rate_hz))
+        if self.mode == "realtime" and uses_sim_time(self):
+            raise ConfigurationError(
+                f"parameter '{USE_SIM_TIME}' is true in realtime mode: expected false (only the lockstep sim "
+                "publishes /clock; in real time the stamps are wall time)"
+            )
         try:
             self.family = get_family(family)
             self.env = make_env(self.family, seed=seed)
@@ -163,9 +175,13 @@ class SimNode(Node):
 
         self.hot = HotLoop(self)
         self.diagnostics = Diagnostics(self)
-        self.obs_pub = self.create_publisher(Observation, OBSERVATION_TOPIC, TOPIC_QOS[OBSERVATION_TOPIC])
-        self.joint_pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, TOPIC_QOS[JOINT_STATES_TOPIC])
-        self.episode_pub = self.create_publisher(EpisodeResult, EPISODE_TOPIC, TOPIC_QOS[EPISODE_TOPIC])
+        self.obs_pub = create_graph_publisher(self, Observation, OBSERVATION_TOPIC)
+        self.joint_pub = create_graph_publisher(self, JointState, JOINT_STATES_TOPIC)
+        self.episode_pub = create_graph_publisher(self, EpisodeResult, EPISODE_TOPIC)
+        self.task_pub = create_graph_publisher(self, CommitteeSelection, SIM_TASK_TOPIC)
+        # Lock step: the sim is the clock (/clock), and its stamps are simulated time under use_sim_time.
+        self.clock = SimClock(self, self.env.mujoco_env.dt) if self.mode == "lockstep" else None
+        self.sim_stamps = self.clock is not None and uses_sim_time(self)
         self.obs_msg = Observation()
         self.joint_msg = JointState()
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
@@ -173,7 +189,7 @@ class SimNode(Node):
         # (a reliable reader waits for the repair); the observation sent again brings a lost answer again.
         self.hot.subscribe(Action, ACTION_TOPIC, NEWEST)
         self.create_service(Trigger, "~/reset", self.on_reset)
-        self.create_timer(STATUS_PERIOD_S, self.report_status)
+        steady_timer(self, STATUS_PERIOD_S, self.report_status)
         self.get_logger().info(
             f"{self.mode} sim of {self.family.name}: obs {self.family.obs_dim}, "
             f"action {self.family.action_dim}, task {self.env.task.task_id}"
@@ -219,6 +235,7 @@ class SimNode(Node):
     # -- the control loop (main thread) --------------------------------------------------------
     def run(self) -> bool:
         self.hot.start()
+        self.task_pub.publish(sim_task_message(self.env.task, None, 0))  # following no selection yet
         self.episodes.start_episode()
         if self.mode == "lockstep":
             self.run_lockstep()
@@ -324,12 +341,20 @@ class SimNode(Node):
         self.episodes.take_selection(
             selection.member, selection.task_id, from_wire(selection.parameters), selection.sequence
         )
+        self.task_pub.publish(sim_task_message(self.env.task, self.episodes.gate, selection.sequence))
 
     def close(self) -> None:
         self.hot.close()
         self.env.close()
 
     # -- what the episodes report (main thread) --------------------------------------------------
+    def stamp(self, stamp: Time) -> None:
+        """Simulated time (lock step under use_sim_time), else the wall clock."""
+        if self.clock is not None and self.sim_stamps:
+            self.clock.stamp(stamp, self.episodes.steps)
+        else:
+            stamp_now(stamp)
+
     def publish_observation(
         self, obs: np.ndarray, reward: float, terminated: bool, truncated: bool, success: bool
     ) -> None:
@@ -337,7 +362,9 @@ class SimNode(Node):
         msg.episode, msg.step = self.episodes.episode, self.episodes.step
         msg.observation = to_wire(obs)
         msg.reward, msg.terminated, msg.truncated, msg.success = reward, terminated, truncated, success
-        stamp_now(msg.header.stamp)
+        if self.clock is not None:  # the time of this state goes out before the state itself
+            self.clock.publish(self.episodes.steps)
+        self.stamp(msg.header.stamp)
         self.obs_pub.publish(msg)
 
     def publish_joint_states(self) -> None:
@@ -348,26 +375,30 @@ class SimNode(Node):
         msg.name = self.env.joint_names()
         msg.position = to_wire(self.env.joint_positions())
         msg.velocity = to_wire(self.env.joint_velocities())
-        stamp_now(msg.header.stamp)
+        self.stamp(msg.header.stamp)
         self.joint_pub.publish(msg)
 
     def publish_result(self, outcome: EpisodeOutcome) -> None:
-        self.episode_pub.publish(
-            EpisodeResult(
-                episode=outcome.episode,
-                task_id=outcome.task_id,
-                member=outcome.member,
-                episode_return=outcome.episode_return,
-                success=outcome.success,
-                length=outcome.length,
-            )
+        result = EpisodeResult(
+            episode=outcome.episode,
+            task_id=outcome.task_id,
+            member=outcome.member,
+            episode_return=outcome.episode_return,
+            success=outcome.success,
+            length=outcome.length,
         )
+        self.stamp(result.header.stamp)
+        self.episode_pub.publish(result)
 
     def report_watchdog(self, change: WatchdogChange) -> None:
         """Before the tick's step: the episode and step it names are the ones the watchdog judged."""
         if change.tripped:
             self.get_logger().warning(change.message)
-            values = {"episode": self.episodes.episode, "step": self.episodes.step, MEMBER_KEY: self.episodes.gate}
+            values = {
+                "episode": self.episodes.episode,
+                "step": self.episodes.step,
+                "selected_member": self.episodes.gate,
+            }
             self.diagnostics.publish(WARN, change.message, values, part="watchdog")
         else:
             self.get_logger().info(change.message)
@@ -389,7 +420,8 @@ class SimNode(Node):
         values: dict[str, object] = {
             "mode": self.mode,
             "family": self.family.name,
-            **sim_status_values(self.family, self.env.task, episodes.gate),
+            "task_id": self.env.task.task_id,
+            "selected_member": episodes.gate,
             "episode": episodes.episode,
             "step": episodes.step,
             "steps": episodes.steps,

@@ -1,5 +1,9 @@
 # Summary of a finished episode, published on /pacman/episode.
 
+# When the episode ended: simulated time in lock step with use_sim_time (the sim's /clock), else the wall clock;
+# frame_id is unused.
+std_msgs/Header header
+
 # The episode's number, as its observations on /sim/observation and the actions answering them carry it.
 uint32 episode
 

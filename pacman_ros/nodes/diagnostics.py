@@ -1,8 +1,12 @@
-"""Status and faults of a node on /diagnostics (diagnostic_msgs/DiagnosticArray), the ROS way.
+"""Status and faults of a node on /diagnostics (diagnostic_msgs/DiagnosticArray), the ROS way: for monitoring.
 
 Every node reports once a second (what ``pacman-ctl status`` shows) and at once when something goes
 wrong (a refused descriptor, a watchdog that fired), so rqt_robot_monitor, a diagnostic aggregator or
-``pacman-ctl echo /diagnostics`` see faults as they happen.
+``pacman-ctl echo /diagnostics`` see faults as they happen. The topic is the absolute /diagnostics in
+every namespace, so one aggregator sees every robot; a node under a namespace names it in its status
+(``robot1/pacman_sim: watchdog``). No node reads /diagnostics to decide anything: what nodes learn from
+each other travels on topics and services of its own (the sim's latched sim/task, the lifecycle's
+transition_event and get_state, the selector's select_task).
 """
 
 from __future__ import annotations
@@ -13,23 +17,30 @@ from collections.abc import Mapping
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, create_graph_publisher
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
 
 
+def status_name(namespace: str, node: str, part: str = "") -> str:
+    """The name a node's status carries: ``pacman_sim``, ``pacman_sim: watchdog``, under a namespace
+    ``robot1/pacman_sim`` (the aggregator's path separator, so each robot is one branch)."""
+    prefix = namespace.strip("/")
+    return (f"{prefix}/" if prefix else "") + node + (f": {part}" if part else "")
+
+
 class Diagnostics:
-    """Publishes DiagnosticStatus entries named after the node (``<node>`` or ``<node>: <part>``)."""
+    """Publishes DiagnosticStatus entries named after the node (``[<ns>/]<node>`` or ``[<ns>/]<node>: <part>``)."""
 
     def __init__(self, node: Node) -> None:
         self._node = node
-        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+        self._publisher = create_graph_publisher(node, DiagnosticArray, DIAGNOSTICS_TOPIC)
 
     def publish(self, level: bytes, message: str, values: Mapping[str, object] | None = None, part: str = "") -> None:
         """One status: level (OK/WARN/ERROR), a one-line message and key/value details."""
-        name = self._node.get_name() + (f": {part}" if part else "")
+        name = status_name(self._node.get_namespace(), self._node.get_name(), part)
         status = DiagnosticStatus(
             level=level,
             name=name,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -41,9 +42,10 @@ from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.policy_status import ACTIVE, policy_status_values
-from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, create_graph_publisher
 from pacman_ros.nodes.runner import ConfigurationError, run_node
-from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
+from pacman_ros.nodes.sim_time import Stamper, steady_timer
+from pacman_ros.nodes.wire import from_wire, to_wire
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.policy.inference import Policy, load_member
 from pacman_ros.policy.onnx_member import OnnxPolicy, load_onnx_member
@@ -135,17 +137,18 @@ class PolicyNode(LifecycleNode):
         self.errors = 0
         self.errors_reported = 0
         self.last_error = ""
-        self.rate_mark = (0, self.get_clock().now().nanoseconds)
+        self.rate_mark = (0, time.monotonic_ns())
         self.rate = 0.0
 
         self.hot = HotLoop(self)
         self.diagnostics = Diagnostics(self)
         self.action = Action(member=self.member)
-        self.publisher = self.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
+        self.stamper = Stamper(self)  # simulated time under use_sim_time (the lock-step sim's /clock)
+        self.publisher = create_graph_publisher(self, Action, ACTION_TOPIC)
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
         # Only the newest state matters: best effort, so a lost one does not hold back those after it.
         self.hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
-        self.create_timer(STATUS_PERIOD_S, self.report_status)
+        steady_timer(self, STATUS_PERIOD_S, self.report_status)
         if autostart:
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise ConfigurationError(self.configure_error)
@@ -311,7 +314,7 @@ class PolicyNode(LifecycleNode):
         msg = self.action
         msg.episode, msg.step = observation.episode, observation.step
         msg.action = to_wire(action)
-        stamp_now(msg.header.stamp)
+        self.stamper.stamp(msg.header.stamp)
         self.publisher.publish(msg)
         self.actions += 1
 
@@ -343,7 +346,7 @@ class PolicyNode(LifecycleNode):
     # -- status (executor thread) --------------------------------------------------------------
     def report_status(self) -> None:
         count, then = self.rate_mark
-        now = self.get_clock().now().nanoseconds
+        now = time.monotonic_ns()
         self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
         self.rate_mark = (self.actions, now)
         policy = self.policy

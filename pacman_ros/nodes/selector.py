@@ -3,11 +3,14 @@
 A thin adapter: the task family resolves the descriptor (task id, parameters, or a description it
 embeds) and the committee manifest's cover picks the member (nearest representative in the
 manifest's norm; ``covered`` says whether it lies within epsilon). The node publishes the answer on
-/pacman/selection, latched, with a sequence that grows by one per selection. A descriptor that does
-not describe a task is refused: the reason is logged and published on /diagnostics, and the current
-selection stays. A selector restarted in a running graph resumes the task the sim reports. Its status names the
-members whose policy node is not active (lifecycle), and warns when the selected one is among them:
-the sim's watchdog covers that gap until the member is activated again.
+/pacman/selection, latched, with a sequence that grows by one per selection. Descriptors come on the
+latched /pacman/task topic, or through the pacman/select_task service (pacman_msgs/srv/SelectTask), which
+answers with the selection or the reason for a refusal. A descriptor that does not describe a task is
+refused: the reason is logged, answered to a service caller and published on /diagnostics (for
+monitoring), and the current selection stays. A selector restarted in a running graph resumes the task
+the sim runs (its latched sim/task, nodes/sim_status.py). Its status names the members whose policy node
+is not active (learnt from the lifecycle: nodes/member_states.py), and warns when the selected one is among
+them: the sim's watchdog covers that gap until the member is activated again.
 
 Every descriptor is handled, however fast they come (the latched depth-1 subscription hands over the
 newest when the node falls behind), but at most ``EVENTS_PER_S`` selections and refusals a second are
@@ -17,21 +20,31 @@ flooding /pacman/task does not flood the log and /diagnostics in turn.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
+from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
+from pacman_ros.nodes.member_states import MemberStates
 from pacman_ros.nodes.parameters import declare
-from pacman_ros.nodes.policy_status import ACTIVE, policy_state
-from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.policy_status import ACTIVE
+from pacman_ros.nodes.qos import (
+    SELECT_TASK_SERVICE,
+    SELECTION_TOPIC,
+    SIM_TASK_TOPIC,
+    TASK_TOPIC,
+    TOPIC_QOS,
+    create_graph_publisher,
+)
 from pacman_ros.nodes.runner import ConfigurationError, run_node
-from pacman_ros.nodes.sim_status import FollowedTask, following_task
-from pacman_ros.nodes.wire import stamp_now, to_wire
+from pacman_ros.nodes.sim_status import NO_MEMBER, FollowedTask, following_task
+from pacman_ros.nodes.sim_time import Stamper, steady_timer
+from pacman_ros.nodes.wire import to_wire
 from pacman_ros.tasks.family import DescriptorError, Task
 
 STATUS_PERIOD_S = 1.0
@@ -41,7 +54,7 @@ START_MAX_WAIT_S = 5.0  # with no sim reporting by then, select the start-up tas
 
 
 class SelectorNode(Node):
-    """Subscribes /pacman/task, publishes /pacman/selection (both latched) and /diagnostics."""
+    """Subscribes /pacman/task, serves pacman/select_task, publishes /pacman/selection (latched) and /diagnostics."""
 
     def __init__(self) -> None:
         super().__init__("pacman_selector")
@@ -60,49 +73,43 @@ class SelectorNode(Node):
             self.initial_task = self.family.resolve(task_id=initial) if initial else None
         except DescriptorError as err:
             raise ConfigurationError(f"parameter 'task_id': {err}") from None
-        self.sim_task: FollowedTask | None = None  # the task a sim reports following; None: no report yet
-        self.starting = True
-        self.member_states: dict[int, str] = {}  # lifecycle state of each member's policy node, from its status
+        self.sim_task: FollowedTask | None = None  # the task the sim follows, from sim/task; None: not heard yet
+        self.member_states = MemberStates(self, self.manifest.k)
         self.sequence = 0
         self.current: CommitteeSelection | None = None
         self.refused = 0
         self.last_refusal = ""
         self.diagnostics = Diagnostics(self)
         self.budget = EventBudget(EVENTS_PER_S)
-        self.publisher = self.create_publisher(CommitteeSelection, SELECTION_TOPIC, TOPIC_QOS[SELECTION_TOPIC])
+        self.stamper = Stamper(self)
+        self.publisher = create_graph_publisher(self, CommitteeSelection, SELECTION_TOPIC)
         self.create_subscription(TaskDescriptor, TASK_TOPIC, self.on_descriptor, TOPIC_QOS[TASK_TOPIC])
-        self.create_timer(STATUS_PERIOD_S, self.report_status)
+        self.create_service(SelectTask, SELECT_TASK_SERVICE, self.on_select_task)
+        steady_timer(self, STATUS_PERIOD_S, self.report_status)
         # The selection is latched by this process alone: after a restart it must be published again, and
-        # it must be the task the graph is running, not the start-up one. The sim's status tells which.
-        # The policies' statuses tell which members are active.
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self.on_status, TOPIC_QOS[DIAGNOSTICS_TOPIC])
-        self.start_deadline = self.get_clock().now().nanoseconds + int(START_MAX_WAIT_S * 1e9)
-        self.start_timer = self.create_timer(START_POLL_S, self.start)
+        # it must be the task the graph is running, not the start-up one. The sim's latched sim/task tells which.
+        self.sim_task_sub = self.create_subscription(
+            CommitteeSelection, SIM_TASK_TOPIC, self.on_sim_task, TOPIC_QOS[SIM_TASK_TOPIC]
+        )
+        self.start_deadline = time.monotonic() + START_MAX_WAIT_S
+        self.start_timer = steady_timer(self, START_POLL_S, self.start)
         self.get_logger().info(
             f"committee {self.committee_dir}: family {self.manifest.family}, K={self.manifest.k}, "
             f"epsilon={self.manifest.epsilon:g} ({self.manifest.norm})"
         )
 
-    def on_status(self, statuses: DiagnosticArray) -> None:
-        """Note what a sim reports at start-up (the task of the selection it follows, or none yet) and each
-        policy node's lifecycle state."""
-        for status in statuses.status:
-            values = {kv.key: kv.value for kv in status.values}
-            task = following_task(values) if self.starting else None
-            if task is not None:
-                self.sim_task = task
-            policy = policy_state(values)
-            if policy is not None:
-                self.member_states[policy[0]] = policy[1]
+    def on_sim_task(self, msg: CommitteeSelection) -> None:
+        """At start-up: the task of the selection the sim follows (member NO_MEMBER: none yet)."""
+        self.sim_task = following_task(self.family, msg)
 
     def start(self) -> None:
-        """Polled until decided: resume the task a sim follows (this selector restarted in a live graph), or
-        select the start-up task (the sim follows no selection yet, or no sim reported in time)."""
-        waited_out = self.get_clock().now().nanoseconds >= self.start_deadline
+        """Polled until decided: resume the task the sim follows (this selector restarted in a live graph), or
+        select the start-up task (the sim follows no selection yet, or no sim answered in time)."""
+        waited_out = time.monotonic() >= self.start_deadline
         if self.current is None and self.sim_task is None and not waited_out:
             return
         self.start_timer.cancel()
-        self.starting = False
+        self.destroy_subscription(self.sim_task_sub)  # only a start-up matters: later, this node is the source
         if self.current is not None:  # a descriptor came first
             return
         if self.sim_task is not None and self.sim_task.task_id:
@@ -117,7 +124,21 @@ class SelectorNode(Node):
             self.select(self.initial_task)
 
     def on_descriptor(self, descriptor: TaskDescriptor) -> None:
-        """Resolve and select, or refuse with the reason; a refusal leaves the current selection as it is."""
+        """A descriptor on /pacman/task: nobody waits for the answer but the log and /diagnostics."""
+        self.take(descriptor)
+
+    def on_select_task(self, request: SelectTask.Request, response: SelectTask.Response) -> SelectTask.Response:
+        """pacman/select_task: the same as /pacman/task, answered with the selection or the reason for a refusal."""
+        reason = self.take(request.descriptor)
+        response.accepted, response.reason = not reason, reason
+        if self.current is not None:
+            response.selection = self.current
+        else:
+            response.selection.member = NO_MEMBER
+        return response
+
+    def take(self, descriptor: TaskDescriptor) -> str:
+        """Resolve and select (""), or refuse with the reason (returned); a refusal leaves the current selection."""
         try:
             if descriptor.family and descriptor.family != self.manifest.family:
                 raise DescriptorError(
@@ -132,6 +153,8 @@ class SelectorNode(Node):
             self.select(task)
         except ValueError as err:  # DescriptorError, or the cover refusing a parameter vector
             self.refuse(descriptor, str(err))
+            return str(err)
+        return ""
 
     def select(self, task: Task) -> None:
         """Publish the member whose representative is nearest to the task's parameters."""
@@ -147,7 +170,7 @@ class SelectorNode(Node):
             sequence=self.sequence,
         )
         selection.parameters = to_wire(task.params)
-        stamp_now(selection.header.stamp)
+        self.stamper.stamp(selection.header.stamp)
         self.publisher.publish(selection)
         self.current = selection
         if not self.budget.allow():
@@ -195,6 +218,8 @@ class SelectorNode(Node):
         )
 
     def report_status(self) -> None:
+        self.member_states.refresh()
+        states = self.member_states.states
         current = self.current
         flood = self.budget.take_unreported()
         if flood:
@@ -213,7 +238,7 @@ class SelectorNode(Node):
             "refused": self.refused,
             "last_refusal": self.last_refusal,
             "unreported_events": self.budget.unreported_total,
-            "inactive_members": ",".join(str(m) for m, state in sorted(self.member_states.items()) if state != ACTIVE),
+            "inactive_members": ",".join(str(m) for m, state in sorted(states.items()) if state != ACTIVE),
         }
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
@@ -225,7 +250,7 @@ class SelectorNode(Node):
             distance=current.distance,
             covered=current.covered,
         )
-        state = self.member_states.get(current.member, ACTIVE)
+        state = states.get(current.member, ACTIVE)
         level = OK if current.covered and state == ACTIVE else WARN
         self.diagnostics.publish(
             level,

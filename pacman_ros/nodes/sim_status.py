@@ -1,49 +1,43 @@
-"""The sim's status on /diagnostics, as far as other nodes read it: the one owner of those keys.
+"""The task the sim runs, as other nodes learn it: the latched sim/task topic, the one owner of its meaning.
 
-A restarted selector learns the task the graph is running from the sim's periodic status (its own
-latched selection died with it). The sim writes these keys, the selector reads them through
-``following_task``; neither spells them out itself. A task under a user's label also carries its
-parameters: the label alone names no task of the family.
+The selection is latched by the selector alone, so a selector that restarts must publish it again, and it
+must be the task the graph is running, not its start-up one. The sim therefore republishes, latched, the
+selection it follows (pacman_msgs/CommitteeSelection on sim/task: the task it runs, under a user's label
+with its parameters, the member it takes actions from and the selection's sequence); before its first
+selection the member is ``NO_MEMBER``. A restarted selector gets it on joining (``following_task``) and
+resumes from it. Nothing here travels on /diagnostics, which is for monitoring only.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
+from pacman_msgs.msg import CommitteeSelection
+from pacman_ros.nodes.wire import from_wire, to_wire
 from pacman_ros.tasks.family import Task, TaskFamily
 
-TASK_KEY = "task_id"  # the task the sim runs
-PARAMS_KEY = "task_parameters"  # a labelled task's parameters, space-separated, each as repr() writes it (exact)
-MEMBER_KEY = "selected_member"  # the member it takes actions from; NO_MEMBER before the first selection
-NO_MEMBER = str(None)  # how Diagnostics writes "no member" (values are str()-ed)
+NO_MEMBER = -1  # the member on sim/task before the sim follows any selection
 
 
 @dataclass(frozen=True)
 class FollowedTask:
-    """What a sim's status says about the task it follows."""
+    """What the sim says about the task it follows."""
 
     task_id: str  # "" while it follows no selection yet
     params: list[float] | None  # a labelled task's parameters; None for a task its id names
 
 
-def sim_status_values(family: TaskFamily, task: Task, gate: int | None) -> dict[str, object]:
-    """The sim's part of the contract, to merge into its status values."""
-    values: dict[str, object] = {TASK_KEY: task.task_id, MEMBER_KEY: gate}
-    if family.is_label(task.task_id):
-        values[PARAMS_KEY] = " ".join(repr(float(x)) for x in task.params)
-    return values
+def sim_task_message(task: Task, gate: int | None, sequence: int) -> CommitteeSelection:
+    """The sim's side: what it publishes on sim/task after its start and after each selection it takes."""
+    msg = CommitteeSelection(task_id=task.task_id, member=NO_MEMBER if gate is None else gate, sequence=sequence)
+    msg.parameters = to_wire(task.params)
+    return msg
 
 
-def following_task(values: Mapping[str, str]) -> FollowedTask | None:
-    """From one status's key/values: the task of the selection a sim follows, or None if the status is not a
-    sim's. Parameters that do not parse are left out (resolving the label alone then says why it fails)."""
-    if MEMBER_KEY not in values or TASK_KEY not in values:
-        return None
-    if values[MEMBER_KEY] == NO_MEMBER:
+def following_task(family: TaskFamily, msg: CommitteeSelection) -> FollowedTask:
+    """The selector's side: the task a sim/task message names (a label keeps its parameters, which alone say
+    what the task is; a task id of the family is resolved from the id)."""
+    if msg.member == NO_MEMBER:
         return FollowedTask("", None)
-    try:
-        params = [float(x) for x in values[PARAMS_KEY].split()] if PARAMS_KEY in values else None
-    except ValueError:
-        params = None
-    return FollowedTask(values[TASK_KEY], params)
+    params = from_wire(msg.parameters).tolist() if family.is_label(msg.task_id) else None
+    return FollowedTask(msg.task_id, params)

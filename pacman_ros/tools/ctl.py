@@ -28,25 +28,31 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+from pacman_msgs.srv import SelectTask
+from pacman_ros.nodes.diagnostics import status_name
 from pacman_ros.nodes.names import checked_namespace
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
+    CLOCK_TOPIC,
     DIAGNOSTICS_TOPIC,
     EPISODE_TOPIC,
     EVENTS,
     JOINT_STATES_TOPIC,
     OBSERVATION_TOPIC,
+    SELECT_TASK_SERVICE,
     SELECTION_TOPIC,
+    SIM_TASK_TOPIC,
     TASK_TOPIC,
     TOPIC_QOS,
     graph_topic,
     qos_for,
 )
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
-from pacman_ros.nodes.wire import stamp_now, stamp_seconds
+from pacman_ros.nodes.wire import stamp_now
 from pacman_ros.tools.args import positive_seconds
 from pacman_ros.tools.lifecycle_client import TRANSITIONS, LifecycleClient, LifecycleError
 
@@ -57,7 +63,9 @@ KNOWN_TYPES: dict[str, type] = {
     ACTION_TOPIC: Action,
     JOINT_STATES_TOPIC: JointState,
     EPISODE_TOPIC: EpisodeResult,
+    SIM_TASK_TOPIC: CommitteeSelection,
     DIAGNOSTICS_TOPIC: DiagnosticArray,
+    CLOCK_TOPIC: Clock,
 }
 LEVELS = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
 
@@ -107,46 +115,31 @@ def values_of(status: DiagnosticStatus) -> dict[str, str]:
 
 # -- task --------------------------------------------------------------------------------------
 def cmd_task(session: Session, args: argparse.Namespace) -> int:
-    node = session.node
-    selections: list[CommitteeSelection] = []
-    refusals: list[DiagnosticStatus] = []
-    sent_at = float("inf")  # answers are told from the latched past by their stamps
-    node.create_subscription(CommitteeSelection, SELECTION_TOPIC, selections.append, TOPIC_QOS[SELECTION_TOPIC])
-
-    def on_diagnostics(array_msg: DiagnosticArray) -> None:
-        if stamp_seconds(array_msg.header.stamp) >= sent_at:
-            refusals.extend(
-                s for s in array_msg.status if s.name.endswith(": descriptor") and s.level == DiagnosticStatus.ERROR
-            )
-
-    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
-    publisher = node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
-    if not session.spin_until(lambda: publisher.get_subscription_count() > 0, args.timeout):
+    """Ask the selector's select_task service; print the selection, or the reason for a refusal (exit 1)."""
+    client = session.node.create_client(SelectTask, SELECT_TASK_SERVICE)
+    if not client.wait_for_service(timeout_sec=args.timeout):
         print(
-            f"pacman-ctl: nothing subscribes to {TASK_TOPIC} within {args.timeout:g} s (is pacman-selector running?)",
+            f"pacman-ctl: no {client.srv_name} service within {args.timeout:g} s (is pacman-selector running?)",
             file=sys.stderr,
         )
         return 1
-    descriptor = TaskDescriptor(
+    request = SelectTask.Request()
+    request.descriptor = TaskDescriptor(
         task_id=args.task_id or args.label or "",
         family=args.family,
         parameters=args.params or [],
         description=args.description or "",
     )
-    stamp_now(descriptor.header.stamp)
-    sent_at = stamp_seconds(descriptor.header.stamp)
-    publisher.publish(descriptor)
-
-    def answered() -> bool:
-        return bool(refusals) or any(stamp_seconds(s.header.stamp) >= sent_at for s in selections)
-
-    if not session.spin_until(answered, args.timeout):
-        print(f"pacman-ctl: no selection answered the descriptor within {args.timeout:g} s", file=sys.stderr)
+    stamp_now(request.descriptor.header.stamp)
+    future = client.call_async(request)
+    if not session.spin_until(future.done, args.timeout) or future.result() is None:
+        print(f"pacman-ctl: the selector did not answer the descriptor within {args.timeout:g} s", file=sys.stderr)
         return 1
-    if refusals:
-        print(f"pacman-ctl: refused: {refusals[0].message}", file=sys.stderr)
+    answer = future.result()
+    if not answer.accepted:
+        print(f"pacman-ctl: refused: {answer.reason}", file=sys.stderr)
         return 1
-    selection = next(s for s in selections if stamp_seconds(s.header.stamp) >= sent_at)
+    selection = answer.selection
     cover = "covered" if selection.covered else "NOT covered (outside every epsilon-ball: nearest member)"
     print(
         f"task {selection.task_id} -> member {selection.member} ({selection.member_name}), "
@@ -161,9 +154,10 @@ def cmd_lifecycle(session: Session, args: argparse.Namespace) -> int:
     for a failed configure, from its /diagnostics event)."""
     events: list[DiagnosticStatus] = []
     name = args.node.lstrip("/")
+    event_name = status_name(session.namespace, name, "lifecycle")
 
     def on_diagnostics(array_msg: DiagnosticArray) -> None:
-        events.extend(s for s in array_msg.status if s.name == f"{name}: lifecycle")
+        events.extend(s for s in array_msg.status if s.name == event_name)
 
     session.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
     client = LifecycleClient(session.node, name, lambda f, t: session.spin_until(f.done, t))
@@ -220,9 +214,11 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
     events: list[DiagnosticStatus] = []
     episodes: list[EpisodeResult] = []
 
+    ours = status_name(session.namespace, "pacman_")  # the graph's nodes, in its namespace (/diagnostics has all)
+
     def on_diagnostics(array_msg: DiagnosticArray) -> None:
         for status in array_msg.status:
-            if not status.name.startswith("pacman_"):
+            if not status.name.startswith(ours):
                 continue
             (events.append(status) if ": " in status.name else latest.__setitem__(status.name, status))
 
@@ -325,7 +321,7 @@ def parser() -> argparse.ArgumentParser:
         help="the graph's ROS namespace (as given to pacman-launch --namespace); default: the root namespace",
     )
     commands = p.add_subparsers(dest="command", required=True)
-    task = commands.add_parser("task", help="publish a task descriptor on /pacman/task and print the selection")
+    task = commands.add_parser("task", help="ask the selector for a task (pacman/select_task); print its answer")
     given = task.add_mutually_exclusive_group(required=True)
     given.add_argument("--id", dest="task_id", help="a task id of the committee's family, e.g. vel_1.250")
     given.add_argument("--params", type=float, nargs="+", help="the task parameter vector, e.g. 1.25")

@@ -8,6 +8,11 @@ parameters shared by every node). Its node names say what runs:
     pacman_selector     pacman_ros.nodes.selector (pacman-selector)
     pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
 
+The file may live with other nodes' sections (a robot's drivers: one line names them, and they are left
+alone) and address ours with wildcard keys (``/**/pacman_sim:``, or ``/NS/pacman_sim:`` for the graph under
+NS); a relative ``committee`` path is relative to the file, not to the working directory. The nodes get the
+file as pacman-launch resolved it (written to a scratch directory when that changes anything).
+
 Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml`` (and ``-r __ns:=/NS`` with
 ``--namespace NS``: a robot's whole graph under /NS/..., beside other robots' on one domain).
 ``--only NODE,NODE`` starts a subset, one command per machine of a graph spread over hosts
@@ -103,8 +108,27 @@ class NodeSpec:
         ]
 
 
-def read_params_file(path: Path) -> dict[str, dict[str, Any]]:
-    """Node name (or wildcard) -> its ros__parameters, checked for the ROS 2 parameter-file shape."""
+def section_node(key: str, namespace: str = "") -> str:
+    """The node a section key addresses in a graph under ``namespace``: ``/**`` as it is; ``name``, ``/name`` and
+    the wildcard keys ``/**/name``, ``/*/name`` name the node; ``/ns/name`` does when ``ns`` is the graph's, else
+    it is another node's section, kept under its key (absolute, so no graph node has that name)."""
+    if key in WILDCARDS:
+        return key
+    prefix, _, name = key.lstrip("/").rpartition("/")
+    return name if prefix in ("", "**", "*") or f"/{prefix}" == namespace else "/" + key.lstrip("/")
+
+
+def file_relative(path: Path, key: str, value: Any) -> Any:
+    """A parameter's value as the nodes get it: a relative ``committee`` is relative to the file, made absolute."""
+    if key == "committee" and isinstance(value, str) and value and not os.path.isabs(value):
+        return str((path.resolve().parent / value).resolve())
+    return value
+
+
+def read_params_file(path: Path, namespace: str = "") -> dict[str, dict[str, Any]]:
+    """Node name (or wildcard) -> its ros__parameters, checked for the ROS 2 parameter-file shape; sections that
+    address the same node (``pacman_sim`` and ``/**/pacman_sim``) merged in file order; ``committee`` paths
+    relative to the file made absolute."""
     try:
         doc = yaml.safe_load(path.read_text())
     except OSError as err:
@@ -115,19 +139,25 @@ def read_params_file(path: Path) -> dict[str, dict[str, Any]]:
         raise LaunchError(f"{path}: expected a mapping of node names to {{ros__parameters: ...}}")
     sections: dict[str, dict[str, Any]] = {}
     for key, body in doc.items():
-        name = str(key) if str(key) in WILDCARDS else str(key).lstrip("/")
+        name = section_node(str(key), namespace)
         if not isinstance(body, dict) or not isinstance(body.get("ros__parameters"), dict) or len(body) != 1:
             raise LaunchError(f"{path}: section {key!r}: expected exactly one key 'ros__parameters' holding a mapping")
-        sections[name] = body["ros__parameters"]
+        params = {str(k): file_relative(path, str(k), v) for k, v in body["ros__parameters"].items()}
+        sections.setdefault(name, {}).update(params)
     return sections
 
 
-def plan(path: Path) -> list[NodeSpec]:
-    """The processes a parameter file describes, after checking it is one consistent graph."""
-    sections = read_params_file(path)
+def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
+    """The processes a parameter file describes, after checking it is one consistent graph. Sections of nodes
+    that are not the graph's (a robot's drivers, another namespace's nodes) are left to them: one line names them."""
+    sections = read_params_file(path, namespace)
     shared: dict[str, Any] = {}
     for wildcard in WILDCARDS:
         shared.update(sections.pop(wildcard, {}))
+    others = [name for name in sections if not name.startswith("pacman_")]
+    if others:
+        print(f"[launch] {path}: ignoring the sections of other nodes: {', '.join(others)}", file=sys.stderr)
+    sections = {name: params for name, params in sections.items() if name not in others}
     specs: list[NodeSpec] = []
     members: dict[int, str] = {}
     for name, params in sections.items():
@@ -170,19 +200,26 @@ def plan(path: Path) -> list[NodeSpec]:
 
 
 def namespaced_params(path: Path, namespace: str, scratch: Path) -> Path:
-    """The parameter file with each node's section keyed by its name in ``namespace`` (/robot1/pacman_sim: ...).
+    """The parameter file the nodes get: each node's section keyed by its name in ``namespace`` (/robot1/pacman_sim:
+    ...; ``pacman_sim:`` in the root), sections of one node merged, committee paths absolute; ``path`` itself when
+    that changes nothing.
 
     ROS 2 matches a section to a node's fully qualified name, so ``pacman_sim:`` would no longer reach a
-    node remapped to /robot1; the shared ``/**`` section matches everywhere and stays as it is.
+    node remapped to /robot1; the shared ``/**`` section matches everywhere and stays as it is, and so do other
+    nodes' sections (absolute keys).
     """
-    sections = read_params_file(path)
+    sections = read_params_file(path, namespace)
     doc = {
-        (name if name in WILDCARDS else f"{namespace}/{name}"): {"ros__parameters": params}
+        (name if name in WILDCARDS or name.startswith("/") or not namespace else f"{namespace}/{name}"): {
+            "ros__parameters": params
+        }
         for name, params in sections.items()
     }
+    if doc == yaml.safe_load(path.read_text()):
+        return path.resolve()
     out = scratch / f"{path.stem}{namespace.replace('/', '.')}.yaml"
     out.write_text(
-        f"# {path.resolve()} for the nodes under {namespace} (written by pacman-launch)\n"
+        f"# {path.resolve()} for the nodes under {namespace or '/'} (written by pacman-launch)\n"
         + yaml.safe_dump(doc, sort_keys=False)
     )
     return out
@@ -435,22 +472,21 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--max-restarts and --backoff must be >= 0, --stable and --shutdown-timeout > 0")
     try:
         namespace = checked_namespace(args.namespace)
-        specs = select_nodes(plan(args.params), args.only)
+        specs = select_nodes(plan(args.params, namespace), args.only)
     except (LaunchError, ValueError) as err:
         parser.error(str(err))
     except KeyboardInterrupt:  # Ctrl-C before anything started
         return 130
-    if args.dry_run:  # the printed commands run after this process: a namespaced parameter file is kept
-        params_file = (
-            namespaced_params(args.params, namespace, Path(tempfile.mkdtemp(prefix="pacman-launch-")))
-            if namespace
-            else args.params.resolve()
-        )
+    if args.dry_run:  # the printed commands run after this process: a parameter file written for them is kept
+        kept = Path(tempfile.mkdtemp(prefix="pacman-launch-"))
+        params_file = namespaced_params(args.params, namespace, kept)
+        if params_file == args.params.resolve():
+            kept.rmdir()
         for spec in specs:
             print(" ".join(spec.command(params_file, namespace)))
         return 0
     with tempfile.TemporaryDirectory(prefix="pacman-launch-") as scratch:
-        params_file = namespaced_params(args.params, namespace, Path(scratch)) if namespace else args.params.resolve()
+        params_file = namespaced_params(args.params, namespace, Path(scratch))
         return Launcher(
             specs,
             params_file,

@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+from pacman_ros.nodes.diagnostics import status_name
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     DIAGNOSTICS_TOPIC,
@@ -190,7 +191,9 @@ class Probe:
     """A node in the test process (own rclpy context, executor in a thread) that watches the graph."""
 
     def __init__(self, control: bool = True, namespace: str = "") -> None:
-        """``namespace``: watch the graph launched under it (its topics and nodes resolve there)."""
+        """``namespace``: watch the graph launched under it (its topics and nodes resolve there; its statuses on
+        the absolute /diagnostics are told from other graphs' by the namespace in their names)."""
+        self.namespace = namespace
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(f"pacman_test_probe_{os.getpid()}", namespace=namespace, context=self.context)
@@ -228,7 +231,7 @@ class Probe:
 
         def report(after: int) -> tuple[int, float] | None:
             for i in range(len(self.statuses) - 1, after - 1, -1):
-                if self.statuses[i].name == "pacman_sim":
+                if self.statuses[i].name == status_name(self.namespace, "pacman_sim"):
                     values = {kv.key: kv.value for kv in self.statuses[i].values}
                     return int(values["steps"]), self.status_stamps[i]
             return None
@@ -304,12 +307,12 @@ class Probe:
     def status(self, name: str, after: int = 0) -> dict[str, str] | None:
         """The values of the latest periodic status of node ``name`` (from index ``after``)."""
         for status in reversed(self.statuses[after:]):
-            if status.name == name:
+            if status.name == status_name(self.namespace, name):
                 return {kv.key: kv.value for kv in status.values}
         return None
 
     def events(self, name: str, after: int = 0) -> list[DiagnosticStatus]:
-        return [s for s in self.statuses[after:] if s.name == name]
+        return [s for s in self.statuses[after:] if s.name == status_name(self.namespace, name)]
 
     def close(self) -> None:
         self.executor.shutdown()

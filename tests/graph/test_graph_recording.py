@@ -23,7 +23,14 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
 from pacman_msgs.msg import EpisodeResult, TaskDescriptor
-from pacman_ros.nodes.qos import DIAGNOSTICS_TOPIC, EPISODE_TOPIC, JOINT_STATES_TOPIC, TASK_TOPIC, TOPIC_QOS
+from pacman_ros.nodes.qos import (
+    DIAGNOSTICS_TOPIC,
+    EPISODE_TOPIC,
+    JOINT_STATES_TOPIC,
+    TASK_TOPIC,
+    TOPIC_QOS,
+    resolved_topic,
+)
 from tests.graph.graph_support import REPO, wait_until
 
 NAMESPACE = f"/rec{os.getpid()}"
@@ -99,11 +106,11 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
         header, summary = reader.get_header(), reader.get_summary()
         assert header.profile == "ros2" and summary is not None
         channels = {c.topic: c for c in summary.channels.values()}
-        assert set(channels) >= {f"{NAMESPACE}/{t}" for t in TOPIC_QOS}
+        assert set(channels) >= {resolved_topic(t, NAMESPACE) for t in TOPIC_QOS}
         assert all(c.message_encoding == "cdr" for c in channels.values())
         assert all(s.encoding == "ros2msg" for s in summary.schemas.values())
         for topic, profile in TOPIC_QOS.items():  # the publishers' QoS, as ros2 bag play offers it again
-            (offered,) = yaml.safe_load(channels[f"{NAMESPACE}/{topic}"].metadata["offered_qos_profiles"])
+            (offered,) = yaml.safe_load(channels[resolved_topic(topic, NAMESPACE)].metadata["offered_qos_profiles"])
             assert (offered["reliability"], offered["durability"], offered["depth"]) == (
                 profile.reliability.name.lower(),
                 profile.durability.name.lower(),

@@ -1,0 +1,64 @@
+"""The lifecycle state of each member's policy node, as the selector learns it: from the lifecycle itself.
+
+Each policy node (``pacman_policy_<k>``, a managed node) publishes every transition on its
+``~/transition_event`` (lifecycle_msgs/TransitionEvent) and answers ``~/get_state``. The selector listens
+to the events and asks get_state once a status period for every member it has no answer pending from,
+which covers what events cannot: a selector that starts after the policies, and a policy that restarted
+and configured itself before the selector's subscription matched. Nothing is read from /diagnostics.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+from lifecycle_msgs.msg import TransitionEvent
+from lifecycle_msgs.srv import GetState
+from rclpy.client import Client
+from rclpy.node import Node
+from rclpy.task import Future
+
+from pacman_ros.nodes.qos import EVENTS
+
+POLICY_NODE = "pacman_policy_{}"  # the node serving member k, as pacman-launch names it
+GIVE_UP_AFTER = 5  # refreshes a get_state request may stay unanswered (its node died?) before it is asked again
+
+
+class MemberStates:
+    """Member -> lifecycle state label (active, inactive, unconfigured, ...) of the members whose node answered."""
+
+    def __init__(self, node: Node, k: int) -> None:
+        self.states: dict[int, str] = {}
+        self._clients: dict[int, Client] = {}
+        self._pending: dict[int, tuple[Future, int]] = {}  # the unanswered request, and refreshes since it went
+        for member in range(k):
+            name = POLICY_NODE.format(member)  # relative: the policy nodes of this selector's namespace
+            node.create_subscription(
+                TransitionEvent,
+                f"{name}/transition_event",
+                partial(self._on_event, member),
+                EVENTS,
+            )
+            self._clients[member] = node.create_client(GetState, f"{name}/get_state")
+
+    def _on_event(self, member: int, event: TransitionEvent) -> None:
+        self.states[member] = event.goal_state.label
+
+    def refresh(self) -> None:
+        """Ask every reachable member's get_state (not one whose last request is still unanswered, for a while)."""
+        for member, client in self._clients.items():
+            future, waited = self._pending.get(member, (None, 0))
+            if future is not None and not future.done() and waited < GIVE_UP_AFTER:
+                self._pending[member] = (future, waited + 1)
+                continue
+            if future is not None and not future.done():
+                client.remove_pending_request(future)
+            if not client.service_is_ready():
+                continue
+            future = client.call_async(GetState.Request())
+            future.add_done_callback(partial(self._on_state, member))
+            self._pending[member] = (future, 0)
+
+    def _on_state(self, member: int, done: Future) -> None:
+        response = done.result()
+        if response is not None:
+            self.states[member] = response.current_state.label

@@ -10,8 +10,7 @@ import numpy as np
 
 from pacman_ros.committee import build_cover
 from pacman_ros.committee.budget import Budget
-from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, pairwise_distance
-from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_k, pairwise_distance
 
 ROUNDING_SLACK = 1e-9  # relative; a task exactly at distance epsilon must not fall out under rounding
 

@@ -28,6 +28,13 @@ def check_norm(norm: str) -> Norm:
     return norm  # type: ignore[return-value]
 
 
+def check_k(k: int, n: int) -> int:
+    """K must be an integer in [1, n]: a member with no task of its own has nothing to learn."""
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
+        raise ValueError(f"k must be an integer between 1 and the number of tasks ({n}); got {k!r}")
+    return int(k)
+
+
 def as_points(x: np.ndarray, name: str = "params", dim: int | None = None) -> np.ndarray:
     """Validate an (n, d) array of finite numbers and return it as float64.
 

@@ -1,10 +1,8 @@
 """GEA, greedy elimination: greedy max-coverage over a boolean coverage matrix (tasks x candidates).
 
 Picking the candidate that covers the most still-uncovered tasks, K times, reaches (1 - 1/e) of
-the best K-subset of the candidates (max coverage is submodular). The matrix comes from one of two
-sources: parameter distances with the training tasks themselves as candidates, or, for tasks with
-no parameters, evaluated returns (policy j covers task i when its return on i is within epsilon of
-the best return anyone got on i).
+the best K-subset of the candidates (max coverage is submodular). The matrix comes from parameter
+distances, with the training tasks themselves as candidates.
 """
 
 from __future__ import annotations
@@ -12,24 +10,25 @@ from __future__ import annotations
 import heapq
 import math
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from tqdm import tqdm
 
 from pacman_ros.committee.budget import Budget
-from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover, within, within_blocks
+from pacman_ros.committee.cover import (
+    Cover,
+    Norm,
+    as_points,
+    check_epsilon,
+    check_k,
+    evaluate_cover,
+    within,
+    within_blocks,
+)
 from pacman_ros.committee.recentre import recentre_members
 
 DEFAULT_CANDIDATES = 2048  # sampled candidates when the full tasks x tasks matrix does not fit the budget
 DELTA = 0.01  # stochastic greedy: (1 - 1/e - DELTA) of the best K candidates, in expectation
-
-
-def check_k(k: int, n: int) -> int:
-    """K must be an integer in [1, n]: a member with no task of its own has nothing to learn."""
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
-        raise ValueError(f"k must be an integer between 1 and the number of tasks ({n}); got {k!r}")
-    return int(k)
 
 
 def greedy_max_coverage(covers: np.ndarray, k: int) -> list[int]:
@@ -202,40 +201,3 @@ def candidate_pool(n: int, k: int, candidates: int | None, budget: Budget, rng: 
     if candidates >= n:
         return np.arange(n)
     return np.sort(rng.choice(n, size=int(candidates), replace=False))
-
-
-@dataclass
-class PolicyCover:
-    """A committee chosen among already-evaluated policies (no task parameters needed)."""
-
-    members: list[int]  # chosen policy indices (columns of the returns matrix), in pick order
-    epsilon: float  # a task is covered by a policy whose return is within epsilon of its best return
-    memberships: list[list[int]]  # per chosen policy, the tasks it covers
-    uncovered: list[int]  # tasks no chosen policy covers
-    coverage: float  # fraction of tasks covered
-
-
-def return_coverage(returns: np.ndarray, epsilon: float) -> np.ndarray:
-    """covers[i, j] = policy j is epsilon-optimal on task i, against the best evaluated return on task i."""
-    r = np.asarray(returns, dtype=np.float64)
-    if r.ndim != 2 or r.size == 0 or not np.all(np.isfinite(r)):
-        raise ValueError(
-            f"returns must be a non-empty 2-D array (tasks x policies) of finite numbers; got shape {r.shape}"
-        )
-    return r >= r.max(axis=1, keepdims=True) - check_epsilon(epsilon)
-
-
-def gea_from_returns(returns: np.ndarray, k: int, epsilon: float, refine: bool = True) -> PolicyCover:
-    """GEA on an evaluated-return matrix (tasks x policies): pick the K policies that cover most tasks."""
-    covers = return_coverage(returns, epsilon)
-    members = greedy_max_coverage(covers, k)
-    if refine:
-        members = refine_picks(covers, members)
-    covered = covers[:, members].any(axis=1)
-    return PolicyCover(
-        members=members,
-        epsilon=float(epsilon),
-        memberships=[np.flatnonzero(covers[:, j]).tolist() for j in members],
-        uncovered=np.flatnonzero(~covered).tolist(),
-        coverage=float(covered.mean()),
-    )

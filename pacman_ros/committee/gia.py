@@ -20,8 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from pacman_ros.committee.budget import Budget
-from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_norm, evaluate_cover
-from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_k, check_norm, evaluate_cover
 from pacman_ros.committee.gia_sweep import Box, Sweep2D
 
 MAX_CANDIDATES = 20_000_000  # grid points; at this size one d=2 pick is a ~4472^3 matrix product (seconds)

@@ -23,12 +23,12 @@ from pacman_ros.committee.cover import (
     Norm,
     as_points,
     check_epsilon,
+    check_k,
     check_norm,
     evaluate_cover,
     pairwise_distance,
     within,
 )
-from pacman_ros.committee.gea import check_k
 from pacman_ros.committee.recentre import recentre_members
 
 if TYPE_CHECKING:

@@ -13,8 +13,7 @@ from sklearn.cluster import KMeans
 from sklearn.exceptions import ConvergenceWarning
 
 from pacman_ros.committee.budget import Budget
-from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, evaluate_cover
-from pacman_ros.committee.gea import check_k
+from pacman_ros.committee.cover import Cover, Norm, as_points, check_epsilon, check_k, evaluate_cover
 
 
 def kmeans_cover(

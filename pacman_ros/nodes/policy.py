@@ -160,15 +160,12 @@ class PolicyNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Validate and load the checkpoint; on failure say why and stay unconfigured."""
         checkpoint = str(self.get_parameter("checkpoint").value)
-        loaded: tuple[Policy | OnnxPolicy, str] | str
         member = self.manifest.members[self.member]
         try:
             default = onnx_path if self.backend == "onnx" else checkpoint_path
             loaded = self.load(checkpoint or str(default(self.committee_dir, member)))
-        except ManifestError as err:
-            loaded = str(err)
-        if isinstance(loaded, str):
-            self.configure_error = f"parameter 'checkpoint': {loaded}"
+        except (ManifestError, CheckpointError) as err:
+            self.configure_error = f"parameter 'checkpoint': {err}"
             self.get_logger().error(f"configure failed: {self.configure_error}")
             self.diagnostics.publish(ERROR, f"configure failed: {self.configure_error}", part="lifecycle")
             return TransitionCallbackReturn.FAILURE
@@ -210,21 +207,18 @@ class PolicyNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     # -- checkpoints (parameter service thread) ------------------------------------------------
-    def load(self, value: str) -> tuple[Policy | OnnxPolicy, str] | str:
-        """The validated policy and its resolved path, or the reason it cannot be used."""
+    def load(self, value: str) -> tuple[Policy | OnnxPolicy, str]:
+        """The validated policy and its resolved path; CheckpointError says why it cannot be used."""
         if not value:
-            return "expected a checkpoint path; got an empty string"
+            raise CheckpointError("expected a checkpoint path; got an empty string")
         path = Path(value) if os.path.isabs(value) else self.committee_dir / value
         resolved = path.resolve()
         if not inside(resolved, self.allowed_dirs):
             allowed = ", ".join(str(d) for d in self.allowed_dirs)
-            return f"{resolved} is outside the allowed checkpoint directories ({allowed})"
-        try:
-            if self.backend == "onnx":
-                return self.load_onnx(resolved), str(resolved)
-            return load_member(resolved, self.family), str(resolved)
-        except CheckpointError as err:
-            return str(err)
+            raise CheckpointError(f"{resolved} is outside the allowed checkpoint directories ({allowed})")
+        if self.backend == "onnx":
+            return self.load_onnx(resolved), str(resolved)
+        return load_member(resolved, self.family), str(resolved)
 
     def load_onnx(self, resolved: Path) -> OnnxPolicy:
         """An ONNX member; the manifest's own file must match both sha256s the manifest lists for it."""
@@ -243,11 +237,12 @@ class PolicyNode(LifecycleNode):
         for parameter in parameters:
             if parameter.name != "checkpoint":
                 continue
-            loaded = self.load(str(parameter.value))
-            if isinstance(loaded, str):
+            try:
+                loaded = self.load(str(parameter.value))
+            except CheckpointError as err:
                 acting = f"{self.policy.sha256[:12]} keeps acting" if self.policy else "nothing loaded"
-                self.get_logger().error(f"checkpoint refused, {acting}: {loaded}")
-                return refuse(loaded)
+                self.get_logger().error(f"checkpoint refused, {acting}: {err}")
+                return refuse(str(err))
             with self.swap_lock:
                 self.validated = loaded
         return accept()

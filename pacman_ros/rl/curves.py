@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.directory import member_curve_path
-from pacman_ros.rl.training_callbacks import read_training_log
+from pacman_ros.rl.training_log import read_training_log
 
 
 def plot_learning_curves(directory: str | Path, k: int) -> list[Path]:

@@ -39,7 +39,8 @@ from pacman_ros.rl.curves import plot_learning_curves
 from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
-from pacman_ros.rl.training_callbacks import EpisodeLog, Progress, RecentEpisodes, save_training
+from pacman_ros.rl.training_callbacks import Progress, RecentEpisodes, save_training
+from pacman_ros.rl.training_log import EpisodeLog
 from pacman_ros.rl.training_plan import TrainingError, TrainingPlan, plan_training
 from pacman_ros.tasks.registry import get_family
 

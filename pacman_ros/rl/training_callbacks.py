@@ -1,13 +1,13 @@
-"""What a training run does around its loop: the episode log, the progress bar, saving the committee.
+"""What a training run does around its loop: the progress bar, the recent figures, saving the committee.
+
+The episode log is training_log.py (read without torch by the curves and the reports).
 
 The loop in trainer.py calls these and nothing else, so that each can be read (and changed) alone.
 """
 
 from __future__ import annotations
 
-import csv
 import sys
-import time
 from collections import deque
 from pathlib import Path
 from types import TracebackType
@@ -15,14 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from pacman_ros.committee.directory import LOG_NAME, RESUME_NAME, member_checkpoint_name, sha256_file
+from pacman_ros.committee.directory import RESUME_NAME, member_checkpoint_name, sha256_file
 from pacman_ros.committee.manifest import Manifest, write_manifest
 from pacman_ros.rl.resume import save_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC
-from pacman_ros.tasks.family import Task
+from pacman_ros.rl.training_log import EpisodeLog
 
-LOG_FIELDS = ("member", "task_id", "episode_return", "length", "member_step", "success", "wall_s")
 RECENT_EPISODES = 10  # the window of the progress bar's and the report's per-member figures
 POSTFIX_EVERY = 200  # steps between two updates of the progress bar's per-member figures
 
@@ -51,51 +50,6 @@ class RecentEpisodes:
         if self.has_success:
             text += " succ " + " ".join(f"{np.mean(q):.0%}" if q else "-" for q in self.successes)
         return text
-
-
-class EpisodeLog:
-    """training_log.csv: one row per finished episode; a resumed run appends to the log it continues.
-
-    keep_bytes: an exact resume cuts the log back to its length at the saved state first, so episodes
-    logged after that state (and lost with a killed process) are not logged twice.
-    """
-
-    def __init__(self, directory: Path, tasks: list[Task], resume: bool, keep_bytes: int | None = None) -> None:
-        path = directory / LOG_NAME
-        append = resume and path.exists()
-        if append and keep_bytes is not None:
-            with open(path, "r+b") as f:
-                f.truncate(keep_bytes)
-        self._tasks = tasks
-        self._file = open(path, "a" if append else "w", newline="")  # noqa: SIM115 (closed in close())
-        self._writer = csv.writer(self._file)
-        if not append:
-            self._writer.writerow(LOG_FIELDS)
-        self._start = time.perf_counter()
-
-    def write(self, r: EpisodeRecord) -> None:
-        self._writer.writerow(
-            (
-                r.member,
-                self._tasks[r.task].task_id,
-                f"{r.ret:.4f}",
-                r.length,
-                r.member_step,
-                int(r.success),
-                f"{time.perf_counter() - self._start:.2f}",
-            )
-        )
-
-    def flush(self) -> int:
-        """Push the rows to the file; returns its length in bytes."""
-        self._file.flush()
-        return self._file.tell()
-
-    def __enter__(self) -> EpisodeLog:
-        return self
-
-    def __exit__(self, kind: type[BaseException] | None, err: BaseException | None, tb: TracebackType | None) -> None:
-        self._file.close()
 
 
 class Progress:
@@ -144,9 +98,3 @@ def save_training(
     least as new as the checkpoints, and a resume continues from it."""
     save_resume(out / RESUME_NAME, learner, runner, log.flush())
     return save_committee(learner, manifest, out, family)
-
-
-def read_training_log(directory: str | Path) -> list[dict[str, str]]:
-    """The rows of a committee's training_log.csv."""
-    with open(Path(directory) / LOG_NAME, newline="") as f:
-        return list(csv.DictReader(f))

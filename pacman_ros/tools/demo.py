@@ -115,7 +115,7 @@ def oracle(committee: Path, runs: list[TaskRun]) -> None:
         run.oracle_member, run.oracle_return = result.oracle, result.oracle_score.mean_return
 
 
-class Child:
+class ToolProcess:
     """A child process group (pacman-launch, pacman-record), its output kept in a log file."""
 
     def __init__(self, args: list[str], log_path: Path) -> None:
@@ -343,13 +343,13 @@ def main(argv: list[str] | None = None) -> int:
 
     recording = out / "run.mcap"
     log(f"recording the run: pacman-record --out {recording} (log: {out / 'record.log'})")
-    recorder = Child(["pacman_ros.tools.record", "--out", str(recording)], out / "record.log")
+    recorder = ToolProcess(["pacman_ros.tools.record", "--out", str(recording)], out / "record.log")
     error = "" if recorder.wait_line(READY, GRAPH_TIMEOUT_S) else "pacman-record did not start (see record.log)"
     swap: dict = {"task": swap_task, "step": 0, "member": -1, "accepted": False, "reason": ""}
     code = -1
     if not error:
         log(f"starting the graph: pacman-launch {params} (log: {out / 'launch.log'})")
-        graph = Child(["pacman_ros.tools.launch", str(params)], out / "launch.log")
+        graph = ToolProcess(["pacman_ros.tools.launch", str(params)], out / "launch.log")
         try:
             swap = drive(runs, (swap_task, SWAP_STEP), swap_file, log)
         except (RuntimeError, KeyboardInterrupt) as err:

@@ -268,7 +268,7 @@ def check_committee(
         )
 
 
-class Child:
+class NodeProcess:
     """One running (or restarting) node process and the thread that prefixes its output."""
 
     def __init__(self, spec: NodeSpec) -> None:
@@ -298,7 +298,7 @@ class Launcher:
         namespace: str = "",
         out: IO[str] = sys.stdout,
     ) -> None:
-        self.children = [Child(s) for s in specs]
+        self.children = [NodeProcess(s) for s in specs]
         self.params_file = params_file
         self.max_restarts, self.backoff_s, self.stable_s = max_restarts, backoff_s, stable_s
         self.shutdown_timeout_s = shutdown_timeout_s
@@ -315,7 +315,7 @@ class Launcher:
             self.out.write(f"[{name}] {line.rstrip()}\n")
             self.out.flush()
 
-    def start(self, child: Child) -> None:
+    def start(self, child: NodeProcess) -> None:
         child.process = subprocess.Popen(
             child.spec.command(self.params_file, self.namespace, watched=True),
             env=self.env,
@@ -363,7 +363,7 @@ class Launcher:
                 signal.signal(signum, handler)
         return 0 if clean and not gave_up else 1
 
-    def watch(self, child: Child) -> bool:
+    def watch(self, child: NodeProcess) -> bool:
         """Restart a child that died, with backoff; False when it must not or cannot be restarted."""
         assert child.process is not None
         now = time.monotonic()
@@ -420,7 +420,7 @@ class Launcher:
         self.say("launch", "all nodes stopped" + ("" if clean else " (not all cleanly)"))
         return clean
 
-    def wait_all(self, children: list[Child], timeout_s: float, stop_on_signal: int | None) -> bool:
+    def wait_all(self, children: list[NodeProcess], timeout_s: float, stop_on_signal: int | None) -> bool:
         """Wait for the children to exit; a further Ctrl-C (when ``stop_on_signal`` is set) cuts the wait short."""
         deadline = time.monotonic() + timeout_s
         while any(c.running() for c in children) and time.monotonic() < deadline:
@@ -430,7 +430,7 @@ class Launcher:
         return not any(c.running() for c in children)
 
     @staticmethod
-    def signal_group(child: Child, sig: int) -> None:
+    def signal_group(child: NodeProcess, sig: int) -> None:
         assert child.process is not None
         try:
             os.killpg(child.process.pid, sig)

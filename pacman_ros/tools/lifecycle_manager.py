@@ -22,7 +22,7 @@ from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.tools.lifecycle_client import LifecycleClient, LifecycleError
 
 if TYPE_CHECKING:
-    from pacman_ros.tools.launch import Child
+    from pacman_ros.tools.launch import NodeProcess
 
 DISCOVERY_TIMEOUT_S = 60.0  # a node's start-up (imports, committee, DDS discovery) on a loaded machine
 CALL_TIMEOUT_S = 30.0  # configure loads and checks a checkpoint
@@ -52,14 +52,14 @@ class LifecycleManager:
         except ExternalShutdownException:
             pass
 
-    def bring_up(self, child: Child) -> None:
+    def bring_up(self, child: NodeProcess) -> None:
         """Configure and activate this start of ``child`` in a thread of its own."""
         with self.lock:
             self.managed.add(child.spec.name)
             self.active.discard(child.spec.name)
         threading.Thread(target=self._bring_up, args=(child, child.process), daemon=True).start()
 
-    def _bring_up(self, child: Child, process: object) -> None:
+    def _bring_up(self, child: NodeProcess, process: object) -> None:
         name = child.spec.name
         client = LifecycleClient(self.node, name)
         try:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from pacman_ros.committee.gea import gea_cover, gea_from_returns, greedy_max_coverage, refine_picks, return_coverage
+from pacman_ros.committee.gea import gea_cover, greedy_max_coverage, refine_picks
 
 
 def test_greedy_takes_the_largest_new_coverage_each_time() -> None:
@@ -60,23 +60,6 @@ def test_gea_reaches_one_minus_one_over_e_of_the_best_task_centred_cover(seed: i
     assert gea_cover(params, k, eps).covered >= refined.covered  # the recentre polish (free centres) never loses
 
 
-def test_gea_from_returns_picks_epsilon_optimal_policies() -> None:
-    returns = np.array(
-        [
-            [10.0, 9.5, 0.0],  # policies 0 and 1 are within 1 of the best (10)
-            [0.0, 9.0, 10.0],  # policies 1 and 2
-            [0.0, 0.0, 5.0],  # only policy 2
-            [8.0, 0.0, 0.0],  # only policy 0
-        ]
-    )
-    covers = return_coverage(returns, 1.0)
-    assert covers.tolist() == [[True, True, False], [False, True, True], [False, False, True], [True, False, False]]
-    result = gea_from_returns(returns, 2, 1.0)
-    assert sorted(result.members) == [0, 2] and result.coverage == 1.0 and result.uncovered == []
-    one = gea_from_returns(returns, 1, 1.0)
-    assert one.coverage == 0.5 and len(one.uncovered) == 2
-
-
 @pytest.mark.parametrize(
     ("covers", "k", "match"),
     [
@@ -89,10 +72,3 @@ def test_gea_from_returns_picks_epsilon_optimal_policies() -> None:
 def test_greedy_rejects_bad_input(covers: np.ndarray, k: int, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         greedy_max_coverage(covers, k)
-
-
-def test_returns_must_be_a_finite_matrix() -> None:
-    with pytest.raises(ValueError, match="returns"):
-        return_coverage(np.array([[1.0, np.nan]]), 0.5)
-    with pytest.raises(ValueError, match="epsilon"):
-        return_coverage(np.ones((2, 2)), 0.0)

@@ -161,13 +161,14 @@ class RobotBridgeNode(LifecycleNode):
         self.enabled = False
         self.sent_any = False
         self.last_sent: np.ndarray | None = None
-        # The held action (main thread): the selected member's newest, and the step it answered.
+        # The member the selection names (main thread), and the last action taken.
         self.gate: int | None = None
         self.task: Task | None = None
-        self.action: np.ndarray | None = None
-        self.action_step = -1
+        self.action_step, self.held = -1, -1  # the step and member of the last action taken
         self.step = -1  # the step of the observation sent last (one episode, 0, for as long as the node runs)
-        self.counts = dict(observations=0, commands=0, safe_commands=0, ignored_actions=0, skipped_ticks=0)
+        self.counts = dict(
+            observations=0, commands=0, safe_commands=0, held_commands=0, ignored_actions=0, skipped_ticks=0
+        )
 
         self.hot = HotLoop(self)
         self.diagnostics = Diagnostics(self)
@@ -414,39 +415,42 @@ class RobotBridgeNode(LifecycleNode):
         self.task_pub.publish(sim_task_message(self.task, self.gate, selection.sequence))
 
     def offer(self, action: Action) -> None:
-        """Hold the selected member's newest action; a NaN or wrong-size one makes the actions unhealthy."""
-        if action.member != self.gate or action.episode != 0 or not self.action_step <= action.step <= self.step:
+        """The selected member's answer to a recent observation: its command goes out at once (while enabled and
+        every input is healthy), so the robot acts on it at its next step, as the sim would; a NaN or
+        wrong-size action makes the actions unhealthy."""
+        newer = action.step > self.action_step or (action.step == self.action_step and action.member != self.held)
+        if action.member != self.gate or action.episode != 0 or not newer or action.step > self.step:
             self.counts["ignored_actions"] += 1
             return
-        values = from_wire(action.action).copy()
-        mapping, watchdog = self.mapping, self.watchdog
-        if mapping is None or watchdog is None:
-            return
-        ok = values.shape == (len(mapping.joints),) and bool(np.all(np.isfinite(values)))
+        values = from_wire(action.action)
         with self.lock:
-            if ok:
-                self.action, self.action_step = values, action.step
-                watchdog.seen(ACTIONS, time.monotonic())
-            else:
-                self.action = None
-                watchdog.seen(ACTIONS, time.monotonic(), f"member {action.member} sent {values.tolist()}")
+            mapping, watchdog = self.mapping, self.watchdog
+            if mapping is None or watchdog is None:
+                return
+            try:
+                command = mapping.command(values)
+            except ValueError as err:
+                watchdog.seen(ACTIONS, time.monotonic(), f"member {action.member}: {err}")
+                return
+            self.action_step, self.held = action.step, action.member
+            watchdog.seen(ACTIONS, time.monotonic())
+            if self.enabled and watchdog.healthy and self.state == ACTIVE:
+                self.publish_command(command)
+                self.counts["commands"] += 1
 
     def tick(self, now: float, period: float) -> None:
-        """One control step: judge the inputs, publish the observation, send the command."""
+        """One control step: judge the inputs, publish the observation; while an input is unhealthy, the safe
+        or the last command."""
         with self.lock:
             if self.state != ACTIVE or self.watchdog is None or self.layout is None or self.mapping is None:
                 return
             changes = self.watchdog.judge(now, self.stale_periods * period)
-            observing = not (set(self.watchdog.faults) - {ACTIONS})
-            if observing:
+            if not set(self.watchdog.faults) - {ACTIONS}:
                 self.publish_observation(self.layout.assemble(self.values))
-            command = self.mapping.command(self.action) if self.action is not None else None
-            out = tick_command(
-                self.enabled, self.watchdog.healthy, command, self.last_sent, self.on_stale, self.mapping.safe
-            )
+            out = tick_command(self.enabled, self.watchdog.healthy, self.last_sent, self.on_stale, self.mapping.safe)
             if out is not None:
                 self.publish_command(out)
-                self.counts["commands" if out is command else "safe_commands"] += 1
+                self.counts["safe_commands" if out is self.mapping.safe else "held_commands"] += 1
         for change in changes:
             self.report_input(change)
 

@@ -69,19 +69,13 @@ class InputWatchdog:
 
 
 def tick_command(
-    enabled: bool,
-    healthy: bool,
-    command: np.ndarray | None,
-    last_sent: np.ndarray | None,
-    on_stale: str,
-    safe: np.ndarray,
+    enabled: bool, healthy: bool, last_sent: np.ndarray | None, on_stale: str, safe: np.ndarray
 ) -> np.ndarray | None:
-    """What one control tick sends: nothing until enabled; the action's command while every input is healthy;
-    otherwise the safe command (stop) or the last one sent (hold; the safe one if none was sent yet)."""
-    if not enabled:
+    """What a control tick sends by itself: nothing while disabled, nor while every input is healthy (each
+    action's command goes out as it comes); otherwise the safe command (stop) or the last one sent (hold; the
+    safe one if none was sent yet)."""
+    if not enabled or healthy:
         return None
-    if healthy and command is not None:
-        return command
     if on_stale == HOLD and last_sent is not None:
         return last_sent
     return safe

@@ -182,10 +182,10 @@ def test_a_nan_is_caught_at_the_next_tick_and_a_good_message_clears_it() -> None
     assert [c.healthy for c in watchdog.judge(0.05, 2 * PERIOD)] == [True]
 
 
-def test_the_tick_command_sends_nothing_until_enabled_then_stops_or_holds() -> None:
-    command, last, safe = np.array([0.5]), np.array([0.3]), np.array([0.0])
-    assert tick_command(False, True, command, None, STOP, safe) is None
-    assert tick_command(True, True, command, None, STOP, safe) is command
-    assert tick_command(True, False, command, last, STOP, safe) is safe
-    assert tick_command(True, False, command, last, HOLD, safe) is last
-    assert tick_command(True, False, command, None, HOLD, safe) is safe
+def test_a_tick_sends_nothing_while_disabled_or_healthy_else_stops_or_holds() -> None:
+    last, safe = np.array([0.3]), np.array([0.0])
+    assert tick_command(False, False, last, STOP, safe) is None
+    assert tick_command(True, True, last, STOP, safe) is None  # healthy: each action's command went out already
+    assert tick_command(True, False, last, STOP, safe) is safe
+    assert tick_command(True, False, last, HOLD, safe) is last
+    assert tick_command(True, False, None, HOLD, safe) is safe

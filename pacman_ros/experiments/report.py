@@ -1,5 +1,6 @@
-"""An experiment's results: results.json (every number per task, trial and seed), results.md (per-arm
-means with 95 % confidence intervals over seeds) and the plots a person looks at first.
+"""An experiment's results: results.json (every number per task, trial and seed), results.md (the seed as the
+unit: per-arm means over seeds, arm-against-arm per-seed differences, IQM and probability of improvement;
+statistics.py) and the plots a person looks at first.
 
     learning_curves.png     return against env steps (all members together) per arm, CI band over seeds;
                             beside it the second half of the budget on the means' own scale
@@ -14,7 +15,6 @@ means with 95 % confidence intervals over seeds) and the plots a person looks at
 from __future__ import annotations
 
 import json
-import math
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,18 +25,9 @@ import numpy as np
 from pacman_ros.committee import KMEANS
 from pacman_ros.committee.directory import atomic_write
 from pacman_ros.experiments.spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec
+from pacman_ros.experiments.statistics import improvement_interval, iqm_interval, mean_ci, seed_difference
 
 CURVE_BINS = 20  # learning curves: episode returns averaged within this many slices of the budget
-
-
-def mean_ci(values: list[float]) -> dict[str, Any]:
-    """Mean and the half-width of its 95 % Student-t confidence interval (None with one value)."""
-    from scipy.stats import t
-
-    n = len(values)
-    mean = float(np.mean(values)) if n else None
-    ci = float(t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else None
-    return {"mean": mean, "ci95": ci, "n": n}
 
 
 def _by_arm(results: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
@@ -82,9 +73,17 @@ def write_report(
     """results.json, results.md and the plots of the finished trials; ``missing`` names the unfinished ones.
     Returns the files written."""
     summary = summarize_experiment(results)
-    doc = {"spec": spec.to_doc(), "summary": summary, "trials": results, "missing": list(missing)}
+    compared, iqms = comparisons(spec, results), iqm_table(results)
+    doc = {"spec": spec.to_doc(), "summary": summary, "comparisons": compared, "iqm": iqms, "trials": results,
+           "missing": list(missing)}  # fmt: skip
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
-    markdown = _markdown(spec, summary, missing) + _paired_markdown(spec, results) + _per_trial_markdown(results)
+    markdown = (
+        _markdown(spec, summary, missing)
+        + _comparison_markdown(compared)
+        + _iqm_markdown(iqms)
+        + _paired_markdown(spec, results)
+        + _per_trial_markdown(results)
+    )
     atomic_write(out / "results.md", markdown.encode())
     plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
     return [out / "results.json", out / "results.md", *plots]
@@ -109,7 +108,8 @@ def _markdown(spec: ExperimentSpec, summary: dict[str, dict[str, dict[str, Any]]
         "",
         f"{len(spec.seeds)} seed(s) {list(spec.seeds)}, {spec.steps} env steps per trial (all members together)"
         f"{_own_budgets(spec)}. "
-        "Each cell: mean over seeds ± the half-width of the 95 % confidence interval (Student t), n = seeds. "
+        "The unit is the seed: each trial's score is its mean over the tasks, and each cell the mean of those over "
+        "seeds ± the half-width of the 95 % confidence interval (Student t), n = seeds. "
         "Zero-shot: `selector` is the member the cover picks, `oracle` the best member per task. Few-shot: "
         "`before` is the best member after the trial episodes, `after_M` the same member fine-tuned M steps; "
         f"in the `{SCRATCH}` row, SAC trained from scratch for M steps on each task.",
@@ -142,9 +142,23 @@ def _training_time(result: dict[str, Any]) -> str:
     return f"{seconds:,.0f} s" + (f" (resumed at member step {start:,})" if start else "")
 
 
+def _compute(result: dict[str, Any]) -> str:
+    """What a trial trained with: env steps, CPU seconds (and the budget's source), matmul dtype and threads,
+    the CPU and the load beside it; '-' for what a trial from before these records does not have."""
+    machine, load = result.get("machine") or {}, result.get("load_1min")
+    cells = [
+        f"{result['env_steps']:,}" if result.get("env_steps") is not None else "-",
+        f"{result['cpu_seconds']:,.0f}" if result.get("cpu_seconds") is not None else "-",
+        f"{machine.get('matmul_dtype', '-')}, {machine.get('threads', '-')} thread(s)" if machine else "-",
+        machine.get("cpu_model", "-"),
+        f"{load['min']:.1f}-{load['max']:.1f} (mean {load['mean']:.1f})" if load else "-",
+    ]
+    return " | ".join(cells)
+
+
 def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
-    """Each trial's selector score per split with a 95 % CI over its tasks (the spread a single seed shows), and
-    its training time."""
+    """Each trial's selector score per split with a 95 % CI over its tasks (the spread a single seed shows), what
+    it trained with, and its training time."""
     rows = []
     for r in sorted(results, key=lambda r: (r["seed"], r["arm"])):
         cells = []
@@ -152,13 +166,108 @@ def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
             metric, scores = _task_scores(block)
             cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), metric_digits(metric))}")
         if cells:
-            rows.append(f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + f" | {_training_time(r)} |")
+            rows.append(
+                f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + f" | {_compute(r)} | {_training_time(r)} |"
+            )
     if not rows:
         return ""
-    head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks; and the training "
-            "time of the trial's last start (trials running side by side share the machine's cores).", "",
-            "| trial | zero-shot | training time |", "|---|---|---|"]  # fmt: skip
+    head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks (the spread within "
+            "one seed, not between seeds); env steps (all members), CPU seconds of the training process, the matmul "
+            "dtype it used and its torch threads, the CPU and the 1-minute load beside it ('-': a trial from before "
+            "these were recorded, when matmul_dtype auto picked bfloat16 on CPUs with native bf16); and the training "
+            "wall time of the trial's last start.", "",
+            "| trial | zero-shot | env steps | CPU s | matmul | CPU | load | training time |",
+            "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     return "\n".join(head + rows) + "\n"
+
+
+def _seed_scores(results: list[dict[str, Any]], arm: str, split: str) -> dict[int, dict[str, float]]:
+    """Per seed, the arm's selector score per task on ``split`` (success rate where the family has one)."""
+    return {r["seed"]: _task_scores(r["zero_shot"][split])[1] for r in results if r["arm"] == arm
+            and split in r.get("zero_shot", {})}  # fmt: skip
+
+
+def _matrix(per_seed: dict[int, dict[str, float]], tasks: list[str]) -> np.ndarray:
+    return np.array([[per_seed[s][t] for t in tasks] for s in sorted(per_seed)])
+
+
+def comparisons(spec: ExperimentSpec, results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each arm against its reference arms (_paired_arms), per split, the seed as the unit: the per-seed
+    differences of task means with a t interval, and the probability of improvement over the seed x task
+    scores (stratified bootstrap interval)."""
+    rows = []
+    splits = sorted({s for r in results for s in r.get("zero_shot", {})})
+    for arm, reference in _paired_arms(spec):
+        for split in splits:
+            mine, theirs = _seed_scores(results, arm, split), _seed_scores(results, reference, split)
+            if not (set(mine) & set(theirs)):
+                continue
+            metric = _task_scores(next(r for r in results if r["arm"] == arm)["zero_shot"][split])[0]
+            tasks = sorted(set.intersection(*(set(v) for v in [*mine.values(), *theirs.values()])))
+            means = [{s: float(np.mean([v[t] for t in tasks])) for s, v in d.items()} for d in (mine, theirs)]
+            row = {"arm": arm, "against": reference, "split": split, "metric": metric, "tasks": len(tasks)}
+            row |= seed_difference(*means)
+            row["probability_of_improvement"] = improvement_interval(_matrix(mine, tasks), _matrix(theirs, tasks))
+            rows.append(row)
+    return rows
+
+
+def iqm_table(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per arm and split: the IQM of the seed x task selector scores with its stratified bootstrap interval."""
+    rows = []
+    for arm in _by_arm(results):
+        for split in sorted({s for r in results if r["arm"] == arm for s in r.get("zero_shot", {})}):
+            per_seed = _seed_scores(results, arm, split)
+            tasks = sorted(set.intersection(*(set(v) for v in per_seed.values())))
+            metric = _task_scores(next(r for r in results if r["arm"] == arm)["zero_shot"][split])[0]
+            rows.append({"arm": arm, "split": split, "metric": metric} | iqm_interval(_matrix(per_seed, tasks)))
+    return rows
+
+
+def _comparison_markdown(rows: list[dict[str, Any]]) -> str:
+    if not rows:
+        return ""
+    lines = [
+        "",
+        "Arm against arm, the seed as the unit: at each seed both finished, the arm's mean over the tasks minus the "
+        "reference's; mean of those differences ± 95 % t interval over the seeds (n = seeds; above 0: the arm is "
+        "ahead). 'no difference detected at N seeds' where the interval holds 0. P(arm > reference): the "
+        "probability that a seed of the arm scores above a seed of the reference on a task, averaged over tasks, "
+        "with a 95 % stratified bootstrap interval (rliable's probability of improvement). Every arm is set against "
+        "the single policy, every cover arm against KMeans++ on the same K, epsilon and budget.",
+        "",
+        "| arm | against | metric | seeds | per-seed differences | difference | seed level | P(arm > reference) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        d = metric_digits(r["metric"])
+        diffs = ", ".join(f"{x:+.{d}f}" for x in r["differences"])
+        p = r["probability_of_improvement"]
+        lines.append(
+            f"| {r['arm']} | {r['against']} | {r['split']} {r['metric']} | {r['seeds']} | {diffs} | {_fmt(r, d)} | "
+            f"{r['verdict']} | {p['p']:.2f} [{p['low']:.2f}, {p['high']:.2f}] |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _iqm_markdown(rows: list[dict[str, Any]]) -> str:
+    if not rows:
+        return ""
+    lines = [
+        "",
+        "Interquartile mean (IQM) of each arm's selector scores over its seed x task matrix, with a 95 % "
+        "stratified bootstrap interval (seeds resampled within each task; rliable's aggregate).",
+        "",
+        "| arm | metric | seeds | IQM [95 % CI] |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        d = metric_digits(r["metric"])
+        lines.append(
+            f"| {r['arm']} | {r['split']} {r['metric']} | {r['seeds']} | "
+            f"{r['iqm']:.{d}f} [{r['low']:.{d}f}, {r['high']:.{d}f}] |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def _paired_arms(spec: ExperimentSpec) -> list[tuple[str, str]]:
@@ -198,10 +307,10 @@ def _paired_markdown(spec: ExperimentSpec, results: list[dict[str, Any]]) -> str
     if not rows:
         return ""
     caption = (
-        "Task by task: the arm's selector score minus the reference arm's on the same task and seed, pooled over "
-        "the seeds both finished; mean ± 95 % CI, n = task-seed pairs (above 0: the arm is ahead). Every arm is set "
-        "against the single policy, and every cover arm against KMeans++ at the same K, epsilon and budget. The "
-        "interval counts tasks, not seeds: it tells a gap from the spread between tasks, not from another seed."
+        "Task by task, pooled (a description, not a test): the arm's selector score minus the reference arm's on "
+        "the same task and seed, pooled over the seeds both finished; mean ± 95 % CI, n = task-seed pairs. The "
+        "tasks of one seed share one set of trained networks, so these pairs are not independent and the interval "
+        "is too narrow to judge an arm by: the seed-level table above does that."
     )
     head = [
         "",

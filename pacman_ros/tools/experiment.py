@@ -4,6 +4,7 @@
     pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --address 10.0.0.5:6379 --device cuda
     pacman-experiment experiments/halfcheetah_vel_layernorm.yaml --out out/ln --report --baseline out/cheetah
     pacman-experiment experiments/halfcheetah_vel.yaml --out out/cheetah --trials pacman-seed1 single-seed1
+    pacman-experiment out/cheetah/results.json --out out/cheetah --report     # the report again, from results.json
 
 Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
@@ -33,7 +34,7 @@ from pacman_ros.experiments.runner import (
     select_trials,
     start_ray,
 )
-from pacman_ros.experiments.spec import SpecError, load_spec
+from pacman_ros.experiments.spec import SpecError, load_spec, spec_from_doc
 from pacman_ros.tools.args import positive_int
 
 
@@ -44,7 +45,11 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=__doc__.split("\n\n", 1)[1],
     )
-    p.add_argument("spec", help="experiment spec (YAML; docs/experiments.md)")
+    p.add_argument(
+        "spec",
+        help="experiment spec (YAML; docs/experiments.md), or with --report a results.json, whose recorded spec and "
+        "trials the report is rebuilt from (a report written by an earlier version, the same numbers)",
+    )
     p.add_argument("--out", required=True, help="experiment directory (created, or resumed)")
     p.add_argument("--address", help="join this Ray cluster (default: $RAY_ADDRESS, else a local Ray)")
     p.add_argument("--num-cpus", type=positive_int, help="CPUs of the local Ray (default: all cores)")
@@ -77,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.device != "cpu" and not args.device.startswith("cuda"):
         p.exit(2, f"pacman-experiment: error: --device must be cpu or cuda[:n]; got {args.device!r}\n")
+    if args.spec.endswith(".json"):
+        return _from_results(p, args)
     try:
         spec = load_spec(args.spec)
     except SpecError as err:
@@ -113,6 +120,23 @@ def main(argv: list[str] | None = None) -> int:
         if baseline is not None:
             print((out / "baseline.md").read_text())
         print("written: " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _from_results(p: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """--report from a results.json: its spec and finished trials as recorded, no trial directory read."""
+    if not args.report:
+        p.exit(2, "pacman-experiment: error: a results.json is read only with --report\n")
+    try:
+        doc = json.loads(Path(args.spec).read_text())
+        spec = spec_from_doc(doc["spec"])
+        results, missing = doc["trials"], doc.get("missing", [])
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        p.exit(2, f"pacman-experiment: error: {args.spec}: not a readable results.json ({err})\n")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = write_report(spec, out, results, missing)
+    print("written: " + ", ".join(str(f) for f in files))
     return 0
 
 

@@ -3,9 +3,12 @@ results.md, and each split gets a per-task success plot. Trials are built from r
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
+
+import pytest
 
 from pacman_ros.experiments.report import write_report
 from pacman_ros.experiments.spec import load_spec
@@ -70,9 +73,40 @@ def test_each_trial_shows_its_training_time_and_where_it_resumed(tmp_path: Path)
     }
     write_report(spec, tmp_path, [straight, resumed])
     table = (tmp_path / "results.md").read_text()
-    assert "| trial | zero-shot | training time |" in table
-    assert "(n=1) | 3,136 s |" in table
-    assert "(n=1) | 1,200 s (resumed at member step 50,000) |" in table
+    assert "| trial | zero-shot | env steps | CPU s | matmul | CPU | load | training time |" in table
+    assert "(n=1) | - | - | - | - | - | 3,136 s |" in table  # a trial from before the compute records
+    assert "(n=1) | - | - | - | - | - | 1,200 s (resumed at member step 50,000) |" in table
+    recorded = straight | {"env_steps": 300_000, "cpu_seconds": 2875.4, "load_1min": {"min": 1.0, "mean": 1.5,
+                           "max": 2.25, "samples": 9}, "machine": {"matmul_dtype": "float32", "threads": 1,
+                           "cpu_model": "AMD EPYC"}}  # fmt: skip
+    write_report(spec, tmp_path, [recorded])
+    table = (tmp_path / "results.md").read_text()
+    assert "| 300,000 | 2,875 | float32, 1 thread(s) | AMD EPYC | 1.0-2.2 (mean 1.5) | 3,136 s |" in table
+
+
+def test_arms_are_compared_with_the_seed_as_the_unit(tmp_path: Path) -> None:
+    """Per seed the task means differ by +0.5 and +0.1 (pacman minus single): mean 0.3 ± t(0.975, 1) * 0.2828 /
+    sqrt(2) = 0.3 ± 2.541, which holds 0; the pooled task-seed pairs are only described."""
+    spec = load_spec(SPEC)
+    results = [
+        _trial("pacman", 0, [1.0, 0.5]),
+        _trial("single", 0, [0.5, 0.0]),
+        _trial("pacman", 1, [0.6, 0.6]),
+        _trial("single", 1, [0.5, 0.5]),
+    ]
+    write_report(spec, tmp_path, results)
+    text = (tmp_path / "results.md").read_text()
+    row = "| pacman | single | test success_rate | [0, 1] | +0.500, +0.100 | 0.300 ± 2.541 (n=2) |"
+    assert row + " no difference detected at 2 seeds | 0.94 " in text
+    doc = json.loads((tmp_path / "results.json").read_text())
+    (cmp,) = [c for c in doc["comparisons"] if (c["arm"], c["split"]) == ("pacman", "test")]
+    assert cmp["differences"] == pytest.approx([0.5, 0.1]) and cmp["seeds"] == [0, 1]
+    # task 0: pacman's 1.0 and 0.6 beat single's 0.5 and 0.5 in all 4 seed pairs; task 1: 0.5 and 0.6 against
+    # 0.0 and 0.5 in 3 pairs and a tie (half): (1 + 3.5 / 4) / 2
+    assert cmp["probability_of_improvement"]["p"] == pytest.approx(0.9375)
+    (iqm,) = [r for r in doc["iqm"] if (r["arm"], r["split"]) == ("single", "test")]
+    assert iqm["iqm"] == pytest.approx(0.5) and iqm["low"] <= 0.5 <= iqm["high"]  # middle half of 0, .5, .5, .5
+    assert "a description, not a test" in text
 
 
 def test_each_arm_is_set_against_the_single_policy_and_kmeans_task_by_task(tmp_path: Path) -> None:

@@ -108,7 +108,7 @@ def folder(installed: None, tmp_path_factory: pytest.TempPathFactory) -> Path:
     stays out of the checkout)."""
     assert REPO / command("cd")[1] == EXAMPLE
     copy = tmp_path_factory.mktemp("plugin") / EXAMPLE.name
-    shutil.copytree(EXAMPLE, copy, ignore=shutil.ignore_patterns("*.egg-info", "build", "__pycache__"))
+    shutil.copytree(EXAMPLE, copy, ignore=shutil.ignore_patterns("*.egg-info", "build", "__pycache__", "committee"))
     return copy
 
 

@@ -246,27 +246,28 @@ class EnsembleSAC:
         terminated: torch.Tensor,
         alpha: torch.Tensor,
         actor_w: Weights,
-    ) -> torch.Tensor:
-        """Soft TD loss of both critics of every member: per member the batch mean, summed over both
-        critics (CleanRL's qf1_loss + qf2_loss) and over members, so each member's gradient is exactly
-        what its own SAC run would compute."""
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Soft TD loss of both critics of every member, (K,): per member the batch mean, summed over both
+        critics (CleanRL's qf1_loss + qf2_loss); the update sums it over members, so each member's gradient is
+        exactly what its own SAC run would compute. Also each member's mean Q of the batch (for the log)."""
         with torch.no_grad():
             next_a, next_logp = self.actor.sample(nx, actor_w)
             q_next = self.target(torch.cat((nx, next_a), -1)).amin(0) - alpha * next_logp
             y = rewards + self.config.gamma * (1.0 - terminated) * q_next
         q = self.critic(torch.cat((x, actions), -1))
-        return (q - y).pow(2).mean(-1).sum()
+        return (q - y).pow(2).mean(-1).sum(0), q.detach().mean((0, 2))
 
     def _actor_loss(
         self, x: torch.Tensor, alpha: torch.Tensor, actor_w: Weights
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Policy loss through a frozen view of the critics (no critic weight gradients), the temperature
-        loss on the same log-probabilities (no extra policy pass), and the batch entropy estimate."""
+        """Policy loss per member, (K,), through a frozen view of the critics (no critic weight gradients), the
+        temperature loss on the same log-probabilities (no extra policy pass), and each member's batch entropy
+        estimate."""
         pi, logp = self.actor.sample(x, actor_w)
         q_pi = self.critic(torch.cat((x, pi), -1), self.critic.net.weights(frozen=True)).amin(0)
-        actor_loss = (alpha * logp - q_pi).mean(-1).sum()
+        actor_loss = (alpha * logp - q_pi).mean(-1)
         alpha_loss = -(self.log_alpha.exp() * (logp.detach() + self.target_entropy).mean(-1)).sum()
-        return actor_loss, alpha_loss, -logp.detach().mean()
+        return actor_loss, alpha_loss, -logp.detach().mean(-1)
 
     def update(self) -> None:
         """One gradient step for every member: critics, then actor and temperature, then targets."""
@@ -278,26 +279,30 @@ class EnsembleSAC:
         alpha = self.log_alpha.detach().exp().view(self.k, 1)
         actor_w = self.actor.net.weights()  # cast once, used by the target's and the loss's policy passes
 
-        q_loss = self._critic_loss(x, nx, b.actions, b.rewards, b.terminated, alpha, actor_w)
+        q_loss, q_mean = self._critic_loss(x, nx, b.actions, b.rewards, b.terminated, alpha, actor_w)
         self.critic_opt.zero_grad(set_to_none=True)
-        q_loss.backward()
+        q_loss.sum().backward()
         self.critic_opt.step()
 
         actor_loss, alpha_loss, entropy = self._actor_loss(x, alpha, actor_w)
         self.actor_opt.zero_grad(set_to_none=True)
-        (actor_loss + alpha_loss if cfg.autotune else actor_loss).backward()
+        (actor_loss.sum() + alpha_loss if cfg.autotune else actor_loss.sum()).backward()
         self.actor_opt.step()
 
         with torch.no_grad():
             torch._foreach_lerp_(self._target_params, self._critic_params, cfg.tau)
         self.updates += 1
         self.policy_ready = True
-        self.losses = {"q_loss": q_loss.detach(), "actor_loss": actor_loss.detach(), "entropy": entropy}
+        self.losses = {"critic_loss": q_loss.detach(), "actor_loss": actor_loss.detach(), "q_mean": q_mean,
+                       "entropy": entropy}  # fmt: skip
 
-    def metrics(self) -> dict[str, float]:
-        """Last update's losses (summed over members) and the mean temperature; syncs, so call rarely."""
-        out = {name: float(v) for name, v in self.losses.items()}
-        out["alpha"] = float(self.log_alpha.detach().exp().mean())
+    def member_metrics(self) -> dict[str, np.ndarray]:
+        """Per member, (K,) each: the last update's critic and actor loss, mean Q and entropy, and the temperature
+        (empty before the first update). Syncs with the device, so the loop calls it rarely."""
+        if not self.losses:
+            return {}
+        out = {name: v.cpu().numpy() for name, v in self.losses.items()}
+        out["alpha"] = self.log_alpha.detach().exp().cpu().numpy()
         return out
 
     # -- checkpoints -----------------------------------------------------------------------

@@ -3,7 +3,8 @@
 the committee directory's layout is committee/directory.py's. The run reads top to bottom: the plan
 (training_plan.py: cover, task table, resume point), the set-up (_setup_learner: environments, learner,
 resume state), the loop below, and around it the callbacks (training_callbacks.py: episode log, progress
-bar, saving) and the learning curves (curves.py).
+bar, saving), the TensorBoard event files per member (training_board.py), the CPU seconds a budget counts
+(cpu_clock.py) and the learning curves (curves.py).
 
 All K members train side by side as one batched ensemble (sac.py), each on its own cluster's tasks
 in turn, with its own environment and replay buffer. Checkpoints and the exact-resume state
@@ -39,6 +40,7 @@ from pacman_ros.rl.curves import plot_learning_curves
 from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
+from pacman_ros.rl.training_board import BOARD_EVERY, TrainingBoard
 from pacman_ros.rl.training_callbacks import Progress, RecentEpisodes, save_training
 from pacman_ros.rl.training_log import EpisodeLog
 from pacman_ros.rl.training_plan import TrainingError, TrainingPlan, plan_training
@@ -108,7 +110,8 @@ def train_committee(
 
     members = _setup_learner(plan, k, steps, out, seed, config or SACConfig(seed=seed))
     learner, runner, point = members.learner, members.runner, members.point
-    remaining = max(steps - (point.steps if point else plan.done), 0)
+    first = point.steps if point else plan.done  # member steps already trained
+    remaining = max(steps - first, 0)
     save_every = save_every or max(steps // 10, 1000)
     recent = RecentEpisodes(k, family.has_success)
     clock = CpuClock(out, plan.resumed)
@@ -118,11 +121,16 @@ def train_committee(
         nonlocal spent
         saved = save_training(learner, runner, manifest, out, family.name, log)
         spent = clock.save(int(learner.steps.min()))
+        board.flush()
         return saved
 
     start = time.perf_counter()
     keep = point.log_bytes if point else None
-    with EpisodeLog(out, tasks, plan.resumed, keep) as log, Progress(remaining * k, progress, recent) as bar:
+    with (
+        EpisodeLog(out, tasks, plan.resumed, keep) as log,
+        Progress(remaining * k, progress, recent) as bar,
+        TrainingBoard(out, k, first) as board,
+    ):
         try:
             for step in range(1, remaining + 1):
                 if cpu_seconds is not None and clock.used() >= cpu_seconds:
@@ -131,9 +139,12 @@ def train_committee(
                 for record in runner.step():
                     recent.add(record)
                     log.write(record)
+                    board.episode(record)
                     if on_episode is not None:
                         on_episode(record)
                 bar.advance(step, k)
+                if (first + step) % BOARD_EVERY == 0:
+                    board.losses(learner, first + step)
                 if step % save_every == 0 and step < remaining:
                     manifest = save()
         except KeyboardInterrupt:

@@ -5,6 +5,7 @@
     pacman-ctl status
     pacman-ctl lifecycle pacman_policy_1 [configure|activate|deactivate|cleanup]
     pacman-ctl echo /pacman/selection --count 1
+    pacman-ctl enable [--off]          (a robot bridge: no command reaches the robot until enabled)
 
 Exit codes: 0 done, 1 the graph refused or did not answer in time, 2 bad command line.
 """
@@ -30,6 +31,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 from pacman_msgs.srv import SelectTask
@@ -263,6 +265,22 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
     return 0
 
 
+# -- enable ------------------------------------------------------------------------------------
+def cmd_enable(session: Session, args: argparse.Namespace) -> int:
+    """A robot bridge's ~/enable (std_srvs/SetBool): commands reach the robot only while it is enabled."""
+    client = session.node.create_client(SetBool, f"{args.node}/enable")
+    if not client.wait_for_service(timeout_sec=args.timeout):
+        print(f"pacman-ctl: no {args.node}/enable service within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    future = client.call_async(SetBool.Request(data=not args.off))
+    if not session.spin_until(future.done, args.timeout):
+        print(f"pacman-ctl: {args.node} did not answer within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    answer = future.result()
+    print(f"{args.node}: {answer.message}", file=sys.stdout if answer.success else sys.stderr)
+    return 0 if answer.success else 1
+
+
 # -- echo --------------------------------------------------------------------------------------
 def topic_type(session: Session, topic: str, timeout_s: float) -> type | None:
     known = graph_topic(topic, session.namespace)
@@ -344,6 +362,10 @@ def parser() -> argparse.ArgumentParser:
     lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")
     lifecycle.add_argument("transition", nargs="?", choices=TRANSITIONS[:-1], help="default: print the state")
     lifecycle.add_argument("--timeout", type=positive_seconds, default=20.0, help="seconds to wait for each answer")
+    enable = commands.add_parser("enable", help="enable a robot bridge's commands (--off: disable, the safe command)")
+    enable.add_argument("--off", action="store_true", help="disable: the bridge sends the safe command and stops")
+    enable.add_argument("--node", default="pacman_robot_bridge", help="the bridge's node name")
+    enable.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the answer")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
     echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")
@@ -351,7 +373,14 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-COMMANDS = {"task": cmd_task, "swap": cmd_swap, "status": cmd_status, "echo": cmd_echo, "lifecycle": cmd_lifecycle}
+COMMANDS = {
+    "task": cmd_task,
+    "swap": cmd_swap,
+    "status": cmd_status,
+    "echo": cmd_echo,
+    "lifecycle": cmd_lifecycle,
+    "enable": cmd_enable,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

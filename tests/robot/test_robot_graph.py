@@ -18,10 +18,10 @@ from pathlib import Path
 
 import pytest
 import yaml
+from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import SetBool
 
 from pacman_ros.nodes.qos import EVENTS
 from pacman_ros.tools.launch import read_params_file
@@ -91,15 +91,6 @@ def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) 
         probe.withdraw_task()
 
 
-def enable(probe: Probe, on: bool) -> SetBool.Response:
-    client = probe.node.create_client(SetBool, f"/{BRIDGE}/enable")
-    assert client.wait_for_service(timeout_sec=20), "the bridge's ~/enable service"
-    future = client.call_async(SetBool.Request(data=on))
-    wait_until(future.done, 20, "the enable answer")
-    probe.node.destroy_client(client)
-    return future.result()
-
-
 def set_fault(probe: Probe, fault: str) -> None:
     future = probe.parameter_client("standin_robot").set_parameters([Parameter("fault", Parameter.Type.STRING, fault)])
     wait_until(future.done, 20, "the stand-in's fault parameter set")
@@ -126,8 +117,10 @@ def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, pro
     status = probe.status(BRIDGE)
     assert status is not None and status["lifecycle_state"] == "active" and status["enabled"] == "False"
     assert not robot.commands, "a command reached the robot before ~/enable"
-    answer = enable(probe, True)
-    assert answer.success, answer.message
+    done = subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.ctl", "enable"], cwd=REPO, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0 and "enabled: commands on /effort_controller/commands" in done.stdout, done
     wait_until(lambda: len(robot.commands) > 20, 10, "commands on effort_controller/commands")
     assert any(any(abs(x) > 1e-6 for x in c.data) for c in robot.commands[-20:])
 
@@ -175,37 +168,71 @@ def test_a_broken_sensor_stops_the_command_and_says_so(
     wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands back")
 
 
-@pytest.mark.parametrize(
-    ("change", "refusal"),
-    [
-        ({"observation": {"joint_positions": {"joints": ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "tail"]}}},
-         r"no joint tail"),
-        ({"observation": {"root_pose": {"type": "imu", "topic": "sim/observation", "fields": ["orientation.pitch",
-                                                                                           "angular_velocity.y"]}}},
-         r"topic /sim/observation carries pacman_msgs/msg/Observation, but the layout reads it as imu"),
-        ({"observation": {"root_velocity": {"topic": ""}}}, r"root_velocity.topic: the slice names no topic"),
-        ({"observation": {"joint_velocities": {"joints": ["bthigh"]}}},
-         r"gives 12 values \(root_pose 2, joint_positions 6, root_velocity 3, joint_velocities 1\).* has 17"),
-    ],
-    ids=["missing-joint", "wrong-type", "no-topic", "size"],
-)  # fmt: skip
-def test_a_bad_layout_is_refused_at_configure_with_its_name(
-    graph: Graph, tmp_path: Path, change: dict, refusal: str
-) -> None:
-    doc = yaml.safe_load(SHIPPED.read_text())["pacman_robot_bridge"]["ros__parameters"]
-    for key, value in change["observation"].items():
-        doc["observation"][key].update(value)
-    name = "pacman_robot_bridge_bad"
-    path = params_file(tmp_path / "bad.yaml", {**doc, "autostart": True, "input_timeout": 5.0}, name=name)
-    done = subprocess.run(
-        [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}", "--params-file", path],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=60,
+JOINTS = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
+BAD_LAYOUTS = {  # slice -> keys changed, and the refusal
+    "missing-joint": ({"joint_positions": {"joints": [*JOINTS[:5], "tail"]}}, r"no joint tail in the JointState"),
+    "wrong-type": (
+        {
+            "root_pose": {
+                "type": "imu",
+                "topic": "sim/observation",
+                "fields": ["orientation.pitch", "angular_velocity.y"],
+            }
+        },
+        r"topic /sim/observation carries pacman_msgs/msg/Observation, but the layout reads it as imu",
+    ),
+    "no-topic": ({"root_velocity": {"topic": ""}}, r"observation.root_velocity.topic: the slice names no topic"),
+    "size": (
+        {"joint_velocities": {"joints": JOINTS[:1]}},
+        r"gives 12 values \(root_pose 2, joint_positions 6, root_velocity 3, joint_velocities 1\).* has 17",
+    ),
+}
+
+
+def run_side_by_side(commands: dict[str, list[str]]) -> dict[str, subprocess.CompletedProcess[str]]:
+    """Each command in a process of its own, all at once; their outcomes when all have exited."""
+    running = {
+        name: subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for name, cmd in commands.items()
+    }
+    done = {}
+    for name, process in running.items():
+        out, err = process.communicate(timeout=60)
+        done[name] = subprocess.CompletedProcess(commands[name], process.returncode, out, err)
+    return done
+
+
+def test_a_bad_layout_is_refused_at_configure_with_its_name(graph: Graph, tmp_path: Path) -> None:
+    commands = {}
+    for case, (changes, _) in BAD_LAYOUTS.items():
+        doc = yaml.safe_load(SHIPPED.read_text())[BRIDGE]["ros__parameters"]
+        for key, value in changes.items():
+            doc["observation"][key].update(value)
+        name = f"{BRIDGE}_{case.replace('-', '_')}"
+        path = params_file(tmp_path / f"{case}.yaml", {**doc, "autostart": True, "input_timeout": 5.0}, name=name)
+        commands[case] = [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}",
+                          "--params-file", str(path)]  # fmt: skip
+    for case, done in run_side_by_side(commands).items():
+        assert done.returncode == 2, (case, done.stderr)
+        assert re.search(BAD_LAYOUTS[case][1], done.stderr), (case, done.stderr)
+
+
+def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Graph, tmp_path: Path) -> None:
+    out = tmp_path / "run.mcap"
+    ctl = [sys.executable, "-m", "pacman_ros.tools.ctl"]
+    done = run_side_by_side(
+        {
+            "status": [*ctl, "status"],
+            "lifecycle": [*ctl, "lifecycle", BRIDGE],
+            "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "3"],
+        }
     )
-    assert done.returncode == 2, done.stderr
-    assert re.search(refusal, done.stderr), done.stderr
+    assert done["status"].returncode == 0 and f"{BRIDGE} [OK]: active, enabled" in done["status"].stdout, done
+    assert done["lifecycle"].returncode == 0 and f"{BRIDGE}: active" in done["lifecycle"].stdout, done
+    assert done["record"].returncode == 0, done["record"].stderr
+    with out.open("rb") as f:
+        topics = [channel.topic for _, channel, _ in make_reader(f).iter_messages()]
+    assert topics.count("/sim/observation") > 10 and topics.count("/pacman/action") > 10, set(topics)
 
 
 def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:

@@ -23,7 +23,7 @@ def test_script_has_training_held_out_and_uncovered_targets(gappy_committee: Pat
 def test_demo_runs_the_graph_swaps_and_shuts_down_cleanly(gappy_committee: Path, tmp_path: Path) -> None:
     params = tmp_path / "demo.yaml"
     source = Path(__file__).parents[2] / "params" / "halfcheetah_vel.yaml"
-    params.write_text(source.read_text().replace("committees/halfcheetah_vel", str(gappy_committee)))
+    params.write_text(source.read_text().replace("../committees/halfcheetah_vel", str(gappy_committee)))
     assert demo.main(["--params", str(params), "--out", str(tmp_path / "out")]) == 0
     result = json.loads((tmp_path / "out" / "demo.json").read_text())
     assert result["launch_exit_code"] == 0 and result["swap"]["accepted"]

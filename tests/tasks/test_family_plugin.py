@@ -133,6 +133,35 @@ def test_the_page_walks_from_install_to_a_running_graph() -> None:
     assert command("source") == ["source", ".venv/bin/activate"]  # the test runs the venv's commands directly
 
 
+def test_the_registry_resolves_the_plugins_descriptors(installed: None, tmp_path: Path) -> None:
+    """As the selector and the sim do: by name from the registry, ids and labels, refusals with the reason."""
+    code = """
+import json
+from pacman_ros.tasks.family import DescriptorError
+from pacman_ros.tasks.registry import get_family
+family = get_family("reacher_target")
+first = family.tasks("train")[0]
+out = {"known": family.resolve(task_id="target_00").task_id, "label": family.resolve("mine", [0.1, -0.1]).task_id,
+       "new": family.resolve(params=[0.1, -0.1]).task_id, "again": family.resolve("target_00", first.params).task_id}
+for key, kw in {"wrong": {"task_id": "target_00", "params": [0.1, 0.1]}, "far": {"params": [0.3, 0.0]}}.items():
+    try:
+        family.resolve(**kw)
+    except DescriptorError as err:
+        out[key] = str(err)
+print(json.dumps(out))
+"""
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert (out["known"], out["label"], out["new"], out["again"]) == (
+        "target_00",
+        "mine",
+        "target_+0.100_-0.100",
+        "target_00",
+    )
+    assert "expected an id and params that agree" in out["wrong"] and "must lie in [-0.2, 0.2]" in out["far"]
+
+
 def test_cluster_covers_the_plugins_tasks(folder: Path) -> None:
     summary = json.loads(run(command("pacman-cluster"), folder).stdout)
     assert summary["family"] == "reacher_target" and summary["k"] == 2 and summary["coverage"] == 1.0

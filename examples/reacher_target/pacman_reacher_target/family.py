@@ -1,8 +1,9 @@
 """ReacherTarget: reach a target position in the plane; the task's two parameters are the target (x, y) in metres.
 
 The smallest family the contract allows (docs/tasks.md): class attributes that describe the parameter
-space and the simulator, the two splits built in ``__init__``, and ``task_from_params``. Everything else
-(ids, labels, splits, descriptor resolution and its refusals) is ``TaskFamily``'s default.
+space and the simulator, the two splits built in ``__init__``, and ``task_from_params``; ``check_task`` adds
+one rule, that a known id comes with its own target. Everything else (ids, labels, splits, descriptor
+resolution and its refusals) is ``TaskFamily``'s default.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 
 import numpy as np
 
-from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily, quoted
 
 REACH_M = (0.05, 0.2)  # targets lie in this ring around the arm's base (its two links reach 0.21 m)
 
@@ -48,6 +49,22 @@ class ReacherTargetFamily(TaskFamily):
                 return task
         return Task(f"target_{params[0]:+.3f}_{params[1]:+.3f}", params, description or _describe(params))
 
+    def check_task(self, task: Task) -> Task:
+        """Valid params, and a known id only with its own target (an id the family does not know is a label)."""
+        super().check_task(task)
+        if self.names_task(task.task_id):
+            known = self.get_task(task.task_id).params
+            if not np.array_equal(known, task.params):
+                raise DescriptorError(
+                    f"task id {quoted(task.task_id)} of {self.name!r} is the target {_xy(known)} but its params say "
+                    f"{_xy(task.params)}: expected an id and params that agree (as resolve() builds them)"
+                )
+        return task
+
+
+def _xy(xy: np.ndarray) -> str:
+    return f"({xy[0]:+.3f}, {xy[1]:+.3f}) m"
+
 
 def _describe(xy: np.ndarray) -> str:
-    return f"reach the target at ({xy[0]:+.3f}, {xy[1]:+.3f}) m"
+    return f"reach the target at {_xy(xy)}"

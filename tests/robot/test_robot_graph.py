@@ -31,6 +31,26 @@ BRIDGE = "pacman_robot_bridge"
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
 COMMITTEE = REPO / "committees" / "halfcheetah_vel"
 TARGET = 1.5  # covered by member 0 (representative 1.551, epsilon 0.5)
+DOC = REPO / "docs" / "robot.md"
+
+
+def quick_start() -> list[str]:
+    """docs/robot.md's quick start: its command lines, without comments and the trailing '&'."""
+    block = re.search(r"## 1\. Quick start.*?```bash\n(.*?)```", DOC.read_text(), re.S)
+    assert block, "docs/robot.md has a quick start block"
+    return [line.split("#")[0].strip().removesuffix("&").strip() for line in block.group(1).splitlines()]
+
+
+QUICK_START = quick_start()
+
+
+def doc_line(start: str) -> subprocess.CompletedProcess[str]:
+    """Run the quick start's pacman-ctl line that starts with ``start`` (the venv's console command as a module)."""
+    line = next(line for line in QUICK_START if line.startswith(start))
+    argv = line.split()[1:]
+    return subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.ctl", *argv], cwd=REPO, capture_output=True, text=True, timeout=60
+    )
 
 
 def params_file(path: Path, bridge: dict | None = None, name: str = BRIDGE) -> Path:
@@ -97,6 +117,16 @@ def set_fault(probe: Probe, fault: str) -> None:
     assert future.result().results[0].successful
 
 
+def test_the_quick_start_starts_this_graph() -> None:
+    """The fixtures start what the quick start's first two lines start (the watchdog more generous: a loaded
+    2-core machine can stall a process for 100 ms); the tests below run its pacman-ctl lines."""
+    assert QUICK_START[:2] == [
+        ".venv/bin/python -m tests.robot.standin_robot",
+        ".venv/bin/pacman-launch params/halfcheetah_vel_robot.yaml",
+    ]
+    assert all(line.startswith(".venv/bin/pacman-ctl ") for line in QUICK_START[2:])
+
+
 def test_the_shipped_params_file_sets_only_the_bridges_declared_parameters(graph: Graph, probe: Probe) -> None:
     declared = probe.describe(BRIDGE)
     assert all(d.description for name, d in declared.items() if not name.startswith(("use_sim_time", "qos_overrides")))
@@ -117,9 +147,7 @@ def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, pro
     status = probe.status(BRIDGE)
     assert status is not None and status["lifecycle_state"] == "active" and status["enabled"] == "False"
     assert not robot.commands, "a command reached the robot before ~/enable"
-    done = subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "enable"], cwd=REPO, capture_output=True, text=True, timeout=60
-    )
+    done = doc_line(".venv/bin/pacman-ctl enable")
     assert done.returncode == 0 and "enabled: commands on /effort_controller/commands" in done.stdout, done
     wait_until(lambda: len(robot.commands) > 20, 10, "commands on effort_controller/commands")
     assert any(any(abs(x) > 1e-6 for x in c.data) for c in robot.commands[-20:])
@@ -131,7 +159,8 @@ def test_a_covered_target_is_tracked(graph: Graph, robot: Robot) -> None:
 
 
 def test_a_task_switch_changes_the_member_that_commands(graph: Graph, probe: Probe, robot: Robot) -> None:
-    probe.publish_task(parameters=[0.5])
+    done = doc_line(".venv/bin/pacman-ctl task --params 0.5")
+    assert done.returncode == 0, done
     wait_until(lambda: probe.selections and probe.selections[-1].member == 1, 20, "member 1 selected")
     mark = len(probe.statuses)
     wait_until(lambda: (probe.status(BRIDGE, after=mark) or {}).get("selected_member") == "1", 10, "the bridge on 1")
@@ -222,7 +251,7 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
     ctl = [sys.executable, "-m", "pacman_ros.tools.ctl"]
     done = run_side_by_side(
         {
-            "status": [*ctl, "status"],
+            "status": [*ctl, *next(line for line in QUICK_START if line.endswith("ctl status")).split()[1:]],
             "lifecycle": [*ctl, "lifecycle", BRIDGE],
             "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "3"],
         }
@@ -233,6 +262,16 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
     with out.open("rb") as f:
         topics = [channel.topic for _, channel, _ in make_reader(f).iter_messages()]
     assert topics.count("/sim/observation") > 10 and topics.count("/pacman/action") > 10, set(topics)
+
+
+def test_disable_sends_the_safe_command_then_nothing(graph: Graph, robot: Robot) -> None:
+    done = doc_line(".venv/bin/pacman-ctl enable --off")
+    assert done.returncode == 0 and "disabled: the safe command was sent" in done.stdout, done
+    wait_until(lambda: list(robot.commands[-1].data) == [0.0] * 6, 5, "the safe command")
+    sent = len(robot.commands)
+    done = doc_line(".venv/bin/pacman-ctl enable")  # and back, for the next test
+    assert done.returncode == 0, done
+    wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
 
 
 def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:

@@ -14,21 +14,21 @@ members:
   tasks: [vel_0.822, vel_0.640, vel_0.262, vel_0.249, vel_-0.464, vel_1.024, vel_0.883, vel_0.692, vel_-0.698,
     vel_0.903]
   checkpoint: members/member_0.safetensors
-  sha256: 90b33c47ed8099276d82c0ab8446beb55aa775b0a9d9988f1adceeae0fae40ca
+  sha256: 557b8bc124a7d3c81d42011c2e9522f75909f3e569f7451df7807f6e6d8a5be7
 - index: 1
   name: member_1
   representative: [-2.093]
   tasks: [vel_-1.381, vel_-2.754, vel_-2.901, vel_-2.984, vel_-2.798, vel_-1.946, vel_-1.202, vel_-2.830,
     vel_-2.254]
   checkpoint: members/member_1.safetensors
-  sha256: 9c68ae7179c30a44f030ce1c97a4c23afc58392a018c8ed0548d874833bee87c
+  sha256: dc57003e108520b62812a279827ec62ff05a70a51c7560ffae8ed3c9d86ae885
 - index: 2
   name: member_2
   representative: [2.0035]
   tasks: [vel_1.880, vel_2.477, vel_1.377, vel_2.610, vel_1.895, vel_2.144, vel_1.378, vel_2.179, vel_1.024,
     vel_2.983, vel_2.885, vel_1.113]
   checkpoint: members/member_2.safetensors
-  sha256: ea38d72453f114c0a9e83ef9b1d35436aea00b9a2f361974c86a1a91ee8bfe64
+  sha256: ca2fcd390cc8cfe8504decf2dc103f8eaf5109dfa790a4bd1a658851fd11aa92
 tasks:
 - task_id: vel_0.822
   split: train

@@ -14,20 +14,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: a3c8d979285c3d1df7469d60504673c191703898f87babd21e7e4d8c87f6db2b
+  sha256: 088170dbe21439ad6cfc5d41da370447c12821f9175499b649cb6f144f2c8932
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: bd12c30eb9a2bacead30385cbd36fc9e31e6614af1b04df7fa5c2b2230a9c297
+  sha256: ce60dd286708bb676929c861554fae3bf675d1dc8575e3a30af0c472322f1ff6
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: 08469502b76b66782711d517c33bd3e5adc9f4e509374f39e933c7f0ad6bf99f
+  sha256: c115ada82782a92a8e3df3c9656bff76cc2630d81bd57d078b695affe45ab304
 tasks:
 - task_id: vel_1.911
   split: train

@@ -14,20 +14,20 @@ members:
   tasks: [hammer-v3, hand-insert-v3, handle-pull-v3, peg-insert-side-v3, peg-unplug-side-v3, pick-out-of-hole-v3,
     shelf-place-v3, sweep-into-v3]
   checkpoint: members/member_0.safetensors
-  sha256: bf8bd132b311f2dcd02c131abec60736d690cf1f9d690eb414607ac55e762447
+  sha256: afe33c8ddcca56b7823b584156fb1700c538cbbeeb7ed8ed657e0a4fe64de013
 - index: 1
   name: member_1
   tasks: [faucet-open-v3, handle-press-side-v3, handle-press-v3, handle-pull-side-v3, handle-pull-v3,
     lever-pull-v3, plate-slide-back-side-v3, plate-slide-back-v3, plate-slide-side-v3, plate-slide-v3,
     window-close-v3, window-open-v3]
   checkpoint: members/member_1.safetensors
-  sha256: 0a8c89d773c0080c0d16cd0a175dec46ba580d1ff40be4f45956db8e8d4ade53
+  sha256: d30c7eb7ed017b1fb425ba32a13903012e070366693533c123b5c53b35221dfa
 - index: 2
   name: member_2
   tasks: [pick-place-v3, pick-place-wall-v3, push-back-v3, push-v3, push-wall-v3, reach-v3, reach-wall-v3,
     shelf-place-v3, soccer-v3, stick-pull-v3, stick-push-v3, sweep-v3]
   checkpoint: members/member_2.safetensors
-  sha256: 15fa663653a122035e34a837667f9f6c50acd1235d5ed1cd37af75f8a9ec996f
+  sha256: 9b1d2e5869ab790be031b3ca10f36d3592d4c2c5d2d97ca0ccb5910bc1ba60eb
 tasks:
 - {task_id: faucet-open-v3, split: train}
 - {task_id: hammer-v3, split: train}

@@ -3,12 +3,18 @@ and hashes. The one owner of that layout; training, evaluation, the nodes and th
 
     <committee>/committee.yaml                   the manifest (manifest.py reads and writes it)
     <committee>/params.npz                       parameter vectors too long for the yaml (sidecar)
-    <committee>/members/member_<k>.safetensors   one checkpoint per member
+    <committee>/members/member_<k>.safetensors   one checkpoint per member: the actor and its normaliser, all a
+                                                 node reads
+    <committee>/members/member_<k>.training.safetensors
+                                                 its training state (critics, targets, temperature) for
+                                                 fine-tuning and resuming; no node reads it (optional)
     <committee>/members/member_<k>.onnx          the same member as ONNX (pacman-export --onnx; optional)
     <committee>/training_log.csv                 one row per finished training episode
     <committee>/curves/member_<k>.png            learning curve per member
     <committee>/training.resume.safetensors      the whole training state for an exact resume (not for git:
-                                                 it holds the replay buffers; .gitignore covers *.resume.*)
+                                                 it holds the replay buffers; .gitignore covers
+                                                 *.resume.safetensors, and every member file of
+                                                 experiments/runs/)
 """
 
 from __future__ import annotations
@@ -30,11 +36,19 @@ MEMBERS_DIR = "members"
 LOG_NAME = "training_log.csv"
 CURVES_DIR = "curves"
 RESUME_NAME = "training.resume.safetensors"
+CHECKPOINT_SUFFIX = ".safetensors"
+TRAINING_STATE_SUFFIX = ".training.safetensors"
 
 
 def member_checkpoint_name(index: int) -> str:
     """Where member ``index``'s checkpoint goes, relative to the committee directory (what the manifest stores)."""
-    return f"{MEMBERS_DIR}/member_{index}.safetensors"
+    return f"{MEMBERS_DIR}/member_{index}{CHECKPOINT_SUFFIX}"
+
+
+def training_state_path(checkpoint: str | Path) -> Path:
+    """The training-state file beside a member checkpoint: member_0.safetensors -> member_0.training.safetensors."""
+    checkpoint = Path(checkpoint)
+    return checkpoint.with_name(f"{checkpoint.name.removesuffix(CHECKPOINT_SUFFIX)}{TRAINING_STATE_SUFFIX}")
 
 
 def member_onnx_name(index: int) -> str:

@@ -10,8 +10,13 @@ One file per committee member. The safetensors header's "__metadata__" has one k
           that still parses is refused. "pacman-policy/1" hashed the tensors only and is refused.
 Tensors (float32, weights laid out (in, out) so a layer is x @ W + b):
   actor.hidden.{i}.weight/bias, actor.mean.weight/bias, actor.log_std.weight/bias
-  train.*  optional training state for resuming: critic.{q}.{i}, target.{q}.{i}, log_alpha, and for
-          layer-normalised critics the gain and shift of each hidden layer, critic.{q}.{i}.norm
+That is all a node runs. What fine-tuning and resuming need besides (train.critic.{q}.{i}, train.target.{q}.{i},
+train.log_alpha, and for layer-normalised critics the gain and shift of each hidden layer, train.critic.{q}.{i}.norm)
+goes in a training-state file beside the member (committee/directory.py names it), format
+"pacman-training-state/1": the same safetensors layout, its header key "pacman_training_state" holding
+member_sha256 (the sha256 of the member file it belongs to) and sha256 (content_sha256 of that binding and of
+its tensors). No node reads it, so a robot copies only the member files. Member files written before the split
+hold the train.* tensors themselves; they still load everywhere (read_training_tensors takes them from there).
 Loading reads the bytes once (so the sha256 is of exactly what was parsed), checks every field
 against every tensor shape and never unpickles anything.
 """
@@ -30,11 +35,14 @@ import numpy as np
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from pacman_ros.committee.directory import atomic_write, sha256_bytes
+from pacman_ros.committee.directory import atomic_write, sha256_bytes, training_state_path
 
 FORMAT = "pacman-policy/2"
 OLD_FORMAT = "pacman-policy/1"  # its hash did not cover the metadata: refused with a message saying so
 METADATA_KEY = "pacman_checkpoint"
+TRAINING_FORMAT = "pacman-training-state/1"
+TRAINING_KEY = "pacman_training_state"
+TRAINING_PREFIX = "train."  # the names of the training-state tensors
 ACTIVATION = "relu"
 MAX_CHECKPOINT_BYTES = 1 << 30  # 1 GiB: far above any member (a 256x256 member with critics is 1.5 MB)
 MAX_HEADER_BYTES = 100_000_000  # safetensors' own limit on the JSON header
@@ -173,9 +181,15 @@ def content_sha256(meta: Mapping, tensors: Mapping[str, np.ndarray]) -> str:
 
 def _check_tensors(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], where: str) -> None:
     expected = actor_shapes(meta)
-    train_names = [n for n in tensors if n.startswith("train.")]
-    if train_names:
+    if any(n.startswith(TRAINING_PREFIX) for n in tensors):  # a member file from before the split
         expected |= training_shapes(meta, critic_layer_norm(tensors))
+    _check_shapes(meta, expected, tensors, where)
+
+
+def _check_shapes(
+    meta: CheckpointMeta, expected: Mapping[str, tuple[int, ...]], tensors: Mapping[str, np.ndarray], where: str
+) -> None:
+    """Exactly the ``expected`` tensors, each float32, finite and of its shape."""
     missing = sorted(set(expected) - set(tensors))
     extra = sorted(set(tensors) - set(expected))
     if missing or extra:
@@ -197,10 +211,14 @@ def _check_tensors(meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], wher
 
 
 def save_policy(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray]) -> Path:
-    """Validate, then write atomically (a reader never sees half a file). Returns the path."""
+    """Validate, then write atomically (a reader never sees half a file). Returns the path.
+
+    The actor only: train.* tensors go in the training-state file (save_member_files writes both)."""
     path = Path(path)
     tensors = {n: np.ascontiguousarray(t, dtype=np.float32) for n, t in tensors.items()}
     meta.check(str(path))
+    if train := sorted(n for n in tensors if n.startswith(TRAINING_PREFIX)):
+        raise CheckpointError(f"{path}: {train[:3]}...: training state goes in the training-state file, not here")
     _check_tensors(meta, tensors, str(path))
     meta_doc = meta.to_dict()
     header = {"format": FORMAT, "meta": meta_doc, "sha256": content_sha256(meta_doc, tensors)}
@@ -244,26 +262,7 @@ def read_checkpoint(
     path = Path(path)
     where = str(path)
     data = read_member_file(path, "checkpoint", MAX_CHECKPOINT_BYTES)
-    if len(data) < 8:
-        raise CheckpointError(
-            f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)"
-        )
-    n = int.from_bytes(data[:8], "little")
-    if n > MAX_HEADER_BYTES:
-        raise CheckpointError(f"{where}: not a safetensors file (header size {n} is implausible)")
-    if 8 + n > len(data):
-        raise CheckpointError(f"{where}: truncated (header claims {n} bytes, file has {len(data) - 8} after the size)")
-    try:
-        header = json.loads(data[8 : 8 + n].decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise CheckpointError(f"{where}: not a safetensors file (header is not JSON)") from None
-    st_meta = header.get("__metadata__") if isinstance(header, dict) else None
-    if not isinstance(st_meta, dict) or METADATA_KEY not in st_meta:
-        raise CheckpointError(f"{where}: not a pacman policy checkpoint (no {METADATA_KEY!r} in the header metadata)")
-    try:
-        metadata = json.loads(st_meta[METADATA_KEY])
-    except (json.JSONDecodeError, TypeError):
-        raise CheckpointError(f"{where}: header metadata {METADATA_KEY!r} is not valid JSON") from None
+    metadata = _header_metadata(data, where, METADATA_KEY, "pacman policy checkpoint")
     if isinstance(metadata, dict) and metadata.get("format") == OLD_FORMAT:
         raise CheckpointError(
             f"{where}: format {OLD_FORMAT!r} is no longer loaded: its hash covered the tensors "
@@ -291,3 +290,95 @@ def read_checkpoint(
         if want is not None and getattr(meta, name) != want:
             raise CheckpointError(f"{where}: {name} is {getattr(meta, name)!r}, expected {want!r}")
     return meta, tensors, sha256_bytes(data)
+
+
+def _header_metadata(data: bytes, where: str, key: str, what: str) -> object:
+    """The JSON object under ``key`` in a safetensors file's header metadata (CheckpointError naming ``what``)."""
+    if len(data) < 8:
+        raise CheckpointError(
+            f"{where}: truncated ({len(data)} bytes; a safetensors file starts with an 8-byte header size)"
+        )
+    n = int.from_bytes(data[:8], "little")
+    if n > MAX_HEADER_BYTES:
+        raise CheckpointError(f"{where}: not a safetensors file (header size {n} is implausible)")
+    if 8 + n > len(data):
+        raise CheckpointError(f"{where}: truncated (header claims {n} bytes, file has {len(data) - 8} after the size)")
+    try:
+        header = json.loads(data[8 : 8 + n].decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise CheckpointError(f"{where}: not a safetensors file (header is not JSON)") from None
+    st_meta = header.get("__metadata__") if isinstance(header, dict) else None
+    if not isinstance(st_meta, dict) or key not in st_meta:
+        raise CheckpointError(f"{where}: not a {what} (no {key!r} in the header metadata)")
+    try:
+        return json.loads(st_meta[key])
+    except (json.JSONDecodeError, TypeError):
+        raise CheckpointError(f"{where}: header metadata {key!r} is not valid JSON") from None
+
+
+def split_training(tensors: Mapping[str, np.ndarray]) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(actor tensors, train.* tensors) of one member's tensors."""
+    train = {n: t for n, t in tensors.items() if n.startswith(TRAINING_PREFIX)}
+    return {n: t for n, t in tensors.items() if n not in train}, train
+
+
+def save_member_files(path: str | Path, meta: CheckpointMeta, tensors: Mapping[str, np.ndarray]) -> Path:
+    """The member file (actor and normaliser) at ``path`` and, when ``tensors`` hold train.* ones, the
+    training-state file beside it, bound to the member file by its sha256. Returns the member file's path.
+
+    The member is written first: a process killed in between leaves a training state bound to the old member,
+    which read_training_tensors refuses rather than pairs with the wrong actor."""
+    actor, train = split_training(tensors)
+    path = save_policy(path, meta, actor)
+    state = training_state_path(path)
+    if not train:
+        state.unlink(missing_ok=True)  # an older state would describe other weights
+        return path
+    train = {n: np.ascontiguousarray(t, dtype=np.float32) for n, t in train.items()}
+    _check_training(meta, train, str(state))
+    binding = {"member_sha256": sha256_bytes(path.read_bytes())}
+    header = {"format": TRAINING_FORMAT, **binding, "sha256": content_sha256(binding, train)}
+    atomic_write(state, st_save(train, metadata={TRAINING_KEY: json.dumps(header, sort_keys=True)}))
+    return path
+
+
+def read_training_tensors(
+    path: str | Path,
+    *,
+    family: str | None = None,
+    obs_dim: int | None = None,
+    act_dim: int | None = None,
+    param_dim: int | None = None,
+) -> tuple[CheckpointMeta, dict[str, np.ndarray], str]:
+    """read_checkpoint, plus the member's training state where it has one: from the training-state file beside
+    it, or from the member file itself when it predates the split. Only training and fine-tuning call this."""
+    meta, tensors, sha = read_checkpoint(path, family=family, obs_dim=obs_dim, act_dim=act_dim, param_dim=param_dim)
+    state = training_state_path(Path(path))
+    if split_training(tensors)[1] or not state.exists():
+        return meta, tensors, sha
+    where = str(state)
+    data = read_member_file(state, "training state", MAX_CHECKPOINT_BYTES)
+    header = _header_metadata(data, where, TRAINING_KEY, "pacman training-state file")
+    if not isinstance(header, dict) or header.get("format") != TRAINING_FORMAT:
+        raise CheckpointError(f"{where}: not a pacman training-state file ('format' must be {TRAINING_FORMAT!r})")
+    if set(header) != {"format", "member_sha256", "sha256"} or not all(isinstance(v, str) for v in header.values()):
+        raise CheckpointError(f"{where}: header must hold exactly the strings 'format', 'member_sha256', 'sha256'")
+    if header["member_sha256"] != sha:
+        raise CheckpointError(
+            f"{where}: belongs to another version of {path} (member sha256 {header['member_sha256']}, the file has "
+            f"{sha}): the two were not written together; retrain, or delete it to fine-tune with fresh critics"
+        )
+    try:
+        train = st_load(data)
+    except Exception as exc:  # safetensors raises its own error type (and others on odd input)
+        raise CheckpointError(f"{where}: corrupt or truncated tensor data ({exc})") from None
+    computed = content_sha256({"member_sha256": header["member_sha256"]}, train)
+    if computed != header["sha256"]:
+        raise CheckpointError(f"{where}: corrupt: the tensors do not match the stored sha256 (computed {computed})")
+    _check_training(meta, train, where)
+    return meta, tensors | train, sha
+
+
+def _check_training(meta: CheckpointMeta, train: Mapping[str, np.ndarray], where: str) -> None:
+    """A training state's tensors are exactly the train.* ones of ``meta``'s architecture."""
+    _check_shapes(meta, training_shapes(meta, critic_layer_norm(train)), train, where)

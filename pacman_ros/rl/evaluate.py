@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.directory import checkpoint_path
-from pacman_ros.policy.checkpoint import critic_layer_norm, read_checkpoint
+from pacman_ros.policy.checkpoint import critic_layer_norm, read_training_tensors
 from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
@@ -200,7 +200,7 @@ def finetune(
     from pacman_ros.sim.env import make_env
 
     meta = policy.meta
-    _, tensors, _ = read_checkpoint(path)
+    _, tensors, _ = read_training_tensors(path)
     cfg = replace(  # the member's own architecture: its hidden widths and whether its critics are normalised
         config or SACConfig(seed=seed, learning_starts=max(min(1000, steps // 2), 1)),
         hidden=meta.hidden,

@@ -16,6 +16,8 @@ from pacman_ros.policy.checkpoint import (
     actor_shapes,
     content_sha256,
     read_checkpoint,
+    read_training_tensors,
+    save_member_files,
     save_policy,
 )
 from pacman_ros.policy.inference import load_policy
@@ -83,7 +85,9 @@ def test_numpy_policy_matches_torch_actor(tmp_path: Path) -> None:
     with torch.no_grad():
         want = actor.deterministic(x.expand(k, -1, -1)).numpy()
     for m in range(k):
-        path = save_policy(tmp_path / f"m{m}.safetensors", meta, member_tensors(actor, m, critic, target, log_alpha))
+        path = save_member_files(
+            tmp_path / f"m{m}.safetensors", meta, member_tensors(actor, m, critic, target, log_alpha)
+        )
         got = load_policy(path).act(obs, params)
         np.testing.assert_allclose(got, want[m], atol=1e-5)
     # training state survives a round trip into a fresh ensemble slot
@@ -93,7 +97,7 @@ def test_numpy_policy_matches_torch_actor(tmp_path: Path) -> None:
         EnsembleTwinCritic(k, 8, hidden),
     )
     log_alpha2 = torch.ones(k)
-    _, tensors, _ = read_checkpoint(tmp_path / "m1.safetensors")
+    _, tensors, _ = read_training_tensors(tmp_path / "m1.safetensors")  # the actor, and the state beside it
     load_member_into(tensors, 2, actor2, critic2, target2, log_alpha2)
     back = member_tensors(actor2, 2, critic2, target2, log_alpha2)
     for name, value in member_tensors(actor, 1, critic, target, log_alpha).items():

@@ -14,7 +14,7 @@ from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.experiments.spec import SpecError, parse_spec
 from pacman_ros.experiments.trial import _sac_config
-from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_checkpoint
+from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_training_tensors
 from pacman_ros.rl.evaluate import few_shot
 from pacman_ros.rl.networks import EnsembleMLP, EnsembleTwinCritic
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
@@ -73,7 +73,7 @@ def test_half_resume_half_is_bit_identical_with_normalised_critics(straight: Pat
 
 def test_a_member_says_its_critics_are_normalised_and_a_plain_learner_refuses_it(straight: Path) -> None:
     path = checkpoint_path(straight, load_manifest(straight).members[0])
-    meta, tensors, _ = read_checkpoint(path)
+    meta, tensors, _ = read_training_tensors(path)  # the member file and the training state beside it
     assert critic_layer_norm(tensors)
     assert tensors["train.target.1.1.norm.bias"].shape == (32,)
     table = np.zeros((1, meta.param_dim))

@@ -14,7 +14,7 @@ import yaml
 
 from pacman_ros.experiments.spec import SpecError, parse_spec
 from pacman_ros.experiments.trial import _sac_config
-from pacman_ros.policy.checkpoint import read_checkpoint
+from pacman_ros.policy.checkpoint import read_training_tensors
 from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.param_projection import fold, principal_basis, unfold
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
@@ -78,7 +78,7 @@ def test_a_checkpoint_keeps_the_full_input_and_acts_as_the_learner_did(tmp_path:
     assert learner.input_param_dim == TASKS - 1
     assert learner.actor.net.layers[0].weight.shape[1] == OBS + TASKS - 1  # the networks see 5 numbers, not 400
     path = learner.save_member(1, tmp_path / "member.safetensors", "test_family")
-    meta, tensors, _ = read_checkpoint(path)
+    meta, tensors, _ = read_training_tensors(path)
     assert meta.param_dim == PARAMS and tensors["actor.hidden.0.weight"].shape == (OBS + PARAMS, 16)
     assert tensors["train.target.0.0.weight"].shape == (OBS + PARAMS + ACT, 16)
 

@@ -20,12 +20,13 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 import yaml
 
 from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS
+from pacman_ros.rl.sac_config import ConfigError, SACConfig, experiment_fields
 from pacman_ros.tasks.family import TASK_SPLITS
 from pacman_ros.tasks.registry import get_family
 
@@ -62,17 +63,9 @@ class ArmSpec:
         return self.cpu_seconds is not None or self.cpu_seconds_of is not None
 
 
-@dataclass(frozen=True)
-class SACSpec:
-    """The SAC settings every trial trains with (CleanRL's defaults unless set)."""
-
-    hidden: tuple[int, ...] = (256, 256)  # hidden widths of actor and critics
-    batch_size: int = 256  # transitions per member per gradient step
-    learning_starts: int = 5000  # random-action env steps per member before updates
-    matmul_dtype: str = "float32"  # hidden-layer matmul precision (SACConfig.matmul_dtype): float32 on every
-    # machine unless a spec opts into bfloat16 or auto (what a trial used is in its result.json)
-    critic_layer_norm: bool = False  # layer-normalised critics (SACConfig.critic_layer_norm)
-    project_params: bool = False  # networks see the task parameters projected on the training tasks' span
+def default_sac() -> dict[str, Any]:
+    """The spec's sac section when it sets nothing: SACConfig's defaults of the fields a spec may set."""
+    return {f.name: f.default for f in experiment_fields()}
 
 
 @dataclass(frozen=True)
@@ -106,7 +99,7 @@ class ExperimentSpec:
     seeds: tuple[int, ...]  # one trial per arm and seed
     steps: int  # env steps per trial, all members together (a K-member committee: steps // K per member)
     norm: str = "linf"  # cover distance
-    sac: SACSpec = field(default_factory=SACSpec)
+    sac: dict[str, Any] = field(default_factory=default_sac)  # SACConfig fields an experiment may set (sac_config.py)
     evaluation: EvalSpec = field(default_factory=EvalSpec)
     few_shot: FewShotSpec | None = None  # None: no few-shot stage
     save_every: int = 0  # checkpoint + resume state interval in steps per member (0: pacman-train's default)
@@ -263,24 +256,36 @@ def parse_spec(doc: object) -> ExperimentSpec:
     )
 
 
-def _sac(doc: dict) -> SACSpec:
-    _no_unknown(doc, SACSpec, "sac.")
-    hidden = _int_list(doc, "hidden", "sac.", list(SACSpec.hidden))
-    if min(hidden) < 1:
-        raise SpecError("sac.hidden", f"expected positive widths; got {list(hidden)}")
-    dtype = _get(doc, "matmul_dtype", str, "sac.", SACSpec.matmul_dtype)
-    if dtype not in ("auto", "float32", "bfloat16"):
-        raise SpecError("sac.matmul_dtype", f"expected auto, float32 or bfloat16; got {dtype!r}")
-    return SACSpec(
-        hidden=hidden,
-        batch_size=_positive(_get(doc, "batch_size", int, "sac.", SACSpec.batch_size), "sac.batch_size"),
-        learning_starts=_positive(
-            _get(doc, "learning_starts", int, "sac.", SACSpec.learning_starts), "sac.learning_starts"
-        ),
-        matmul_dtype=dtype,
-        critic_layer_norm=_get(doc, "critic_layer_norm", bool, "sac.", SACSpec.critic_layer_norm),
-        project_params=_get(doc, "project_params", bool, "sac.", SACSpec.project_params),
-    )
+def _sac(doc: dict) -> dict[str, Any]:
+    """The sac section: the SACConfig fields an experiment may set (rl/sac_config.py), each typed by its
+    annotation and checked by the field's own check; the rest at their defaults."""
+    known = {f.name for f in experiment_fields()}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise SpecError(f"sac.{unknown[0]}", f"unknown field (known: {', '.join(sorted(known))})")
+    hints = get_type_hints(SACConfig)
+    values = {
+        name: _typed(doc.get(name, default), hints[name], f"sac.{name}") for name, default in default_sac().items()
+    }
+    try:
+        SACConfig(**values)
+    except ConfigError as err:
+        raise SpecError(f"sac.{err.field}", err.reason) from None
+    return values
+
+
+def _typed(value: Any, kind: Any, where: str) -> Any:
+    """``value`` as the annotation ``kind`` of a SACConfig field (a list for a tuple), or SpecError naming it."""
+    if kind == tuple[int, ...]:
+        if isinstance(value, (list, tuple)) and value and all(isinstance(v, int) and not isinstance(v, bool)
+                                                              for v in value):  # fmt: skip
+            return tuple(value)
+        raise SpecError(where, f"expected a non-empty list of integers; got {value!r}")
+    accepted = {bool: (bool,), int: (int,), float: (int, float), str: (str,)}[kind]
+    fits = isinstance(value, accepted) and (kind is bool or not isinstance(value, bool))  # True is no number here
+    if not fits:
+        raise SpecError(where, f"expected {_kind_name(kind)}; got {value!r}")
+    return float(value) if kind is float else value
 
 
 def _evaluation(doc: dict) -> EvalSpec:
@@ -344,7 +349,7 @@ def spec_from_doc(doc: dict[str, Any]) -> ExperimentSpec:
         seeds=tuple(doc["seeds"]),
         steps=doc["steps"],
         norm=doc["norm"],
-        sac=SACSpec(**(doc["sac"] | {"hidden": tuple(doc["sac"]["hidden"])})),
+        sac=_sac(doc["sac"]),
         evaluation=EvalSpec(**(doc["evaluation"] | {"splits": tuple(doc["evaluation"]["splits"])})),
         few_shot=None
         if few is None

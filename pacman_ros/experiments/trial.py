@@ -31,7 +31,7 @@ from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.experiments.spec import SCRATCH, SINGLE, ArmSpec, ExperimentSpec, spec_from_doc
 from pacman_ros.rl.evaluate import evaluate_committee, few_shot, summarize
 from pacman_ros.rl.resume import ResumeError, read_resume_doc
-from pacman_ros.rl.sac import SACConfig
+from pacman_ros.rl.sac_config import SACConfig, finetune_learning_starts
 from pacman_ros.rl.trainer import train_committee
 from pacman_ros.rl.training_log import read_training_log
 from pacman_ros.tasks.family import Task, TaskFamily
@@ -115,17 +115,9 @@ def running_progress(spec: ExperimentSpec, out: Path, trials: Iterable[Trial], s
 
 
 def _sac_config(spec: ExperimentSpec, seed: int, device: str, learning_starts: int | None = None) -> SACConfig:
-    return SACConfig(
-        hidden=spec.sac.hidden,
-        batch_size=spec.sac.batch_size,
-        learning_starts=learning_starts or spec.sac.learning_starts,
-        matmul_dtype=spec.sac.matmul_dtype,
-        critic_layer_norm=spec.sac.critic_layer_norm,
-        project_params=spec.sac.project_params,
-        device=device,
-        threads=spec.cpus_per_trial,
-        seed=seed,
-    )
+    """The spec's SAC settings, with the trial's device, threads (its CPUs) and seed."""
+    settings = spec.sac | ({} if learning_starts is None else {"learning_starts": learning_starts})
+    return SACConfig(**settings, device=device, threads=spec.cpus_per_trial, seed=seed)
 
 
 def cover_settings(spec: ExperimentSpec, arm: ArmSpec, family: TaskFamily) -> tuple[int, float, str]:
@@ -145,9 +137,8 @@ def few_shot_tasks(spec: ExperimentSpec, family: TaskFamily) -> list[Task]:
 
 
 def _finetune_starts(spec: ExperimentSpec, steps: int) -> int:
-    """Fine-tuning and scratch runs of M steps warm up on at most half of them."""
     assert spec.few_shot is not None
-    return max(min(spec.few_shot.learning_starts, steps // 2), 1)
+    return finetune_learning_starts(steps, spec.few_shot.learning_starts)
 
 
 def run_trial(spec_doc: dict[str, Any], arm: str, seed: int, out: str, device: str = "cpu") -> str:

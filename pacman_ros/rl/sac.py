@@ -19,7 +19,6 @@ one gradient step, exactly as K separate SAC runs would; what changes is the cos
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +35,7 @@ from pacman_ros.rl.ensemble_checkpoint import load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
 from pacman_ros.rl.param_projection import fold, principal_basis, unfold
 from pacman_ros.rl.replay import EnsembleReplay
+from pacman_ros.rl.sac_config import SACConfig
 
 MATMUL_DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 
@@ -46,48 +46,6 @@ def resolve_matmul_dtype(name: str, device: torch.device) -> torch.dtype:
         native = device.type == "cpu" and torch.ops.mkldnn._is_mkldnn_bf16_supported()
         return torch.bfloat16 if native else torch.float32
     return MATMUL_DTYPES[name]
-
-
-@dataclass
-class SACConfig:
-    """SAC hyper-parameters: CleanRL's defaults unless a comment says otherwise."""
-
-    hidden: tuple[int, ...] = (256, 256)  # hidden widths of the actor and of each critic
-    batch_size: int = 256  # transitions per member per gradient step
-    buffer_size: int = 1_000_000  # replay capacity per member (capped at the steps actually trained)
-    gamma: float = 0.99  # discount factor
-    tau: float = 0.005  # Polyak rate of the target critics
-    policy_lr: float = 3e-4  # actor Adam learning rate
-    q_lr: float = 1e-3  # critic and temperature Adam learning rate
-    learning_starts: int = 5000  # env steps per member with uniform random actions before any update
-    alpha: float = 0.2  # entropy temperature: the start value when autotune, else fixed
-    autotune: bool = True  # learn the temperature so the policy entropy tracks target_entropy
-    target_entropy: float | None = None  # None means -act_dim (CleanRL)
-    normalize_obs: bool = True  # observation mean/std taken from the warm-up data, then frozen (ours)
-    critic_layer_norm: bool = False  # layer-normalise the critics' hidden layers (RLPD, Ball et al. 2023);
-    # the actor, and so what a deployed member computes, is unchanged
-    project_params: bool = False  # feed the networks the task parameters' coordinates in the span of the
-    # training tasks' (param_projection.py): a 3072-d text embedding then costs what n_tasks numbers do;
-    # checkpoints keep the full input (ours)
-    matmul_dtype: str = "float32"  # the same on every machine. "bfloat16" (opt-in): hidden layers multiply in
-    # bf16 (AMX on recent Xeons, AVX512-BF16 on AMD EPYC); parameters, optimiser, output layers and losses stay
-    # float32. "auto" (opt-in): bf16 where the CPU has native bf16, else float32, so two machines train
-    # differently; the trainer reports what it resolved to (ours)
-    device: str = "cpu"  # "cpu", "cuda", or "auto" (cuda when available)
-    threads: int = 0  # torch intra-op threads for CPU work; 0 leaves torch's choice
-    flush_denormal: bool = True  # CPU: flush denormal floats to zero (process-wide, like threads): measured
-    # 11.2-11.9 -> 9.8-9.9 ms per K=3 update here; values below 1e-38 (ours)
-    seed: int = 0  # seeds torch (networks, sampling) and the warm-up actions
-
-    def __post_init__(self) -> None:
-        if self.matmul_dtype not in (*MATMUL_DTYPES, "auto"):
-            raise ValueError(
-                f"matmul_dtype must be 'auto' or one of {sorted(MATMUL_DTYPES)}; got {self.matmul_dtype!r}"
-            )
-        if self.device not in ("cpu", "cuda", "auto") and not self.device.startswith("cuda:"):
-            raise ValueError(f"device must be 'cpu', 'cuda[:n]' or 'auto'; got {self.device!r}")
-        if self.batch_size < 1 or self.learning_starts < 1 or not self.hidden:
-            raise ValueError("batch_size and learning_starts must be >= 1 and hidden non-empty")
 
 
 def resolve_device(name: str) -> torch.device:

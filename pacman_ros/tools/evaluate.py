@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.rl.evaluate import FewShotResult, TaskEvaluation, as_json, evaluate_committee, few_shot, summarize
-from pacman_ros.rl.sac import SACConfig
+from pacman_ros.rl.sac_config import finetune_learning_starts
 from pacman_ros.tasks.family import SPLITS, DescriptorError
 from pacman_ros.tools.args import positive_int
+from pacman_ros.tools.sac_flags import add_sac_flags, default_threads, sac_config
+
+SAC_FLAGS = ("threads", "device")  # of the learner that fine-tunes (--finetune-steps)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -53,9 +55,7 @@ def parser() -> argparse.ArgumentParser:
         help="with --few-shot: fine-tune the kept member M env steps on the task",
     )
     p.add_argument("--seed", type=int, default=0, help="episode reset seeds start here (default 0)")
-    p.add_argument(
-        "--threads", type=positive_int, default=min(2, os.cpu_count() or 1), help="torch threads for fine-tuning"
-    )
+    add_sac_flags(p, SAC_FLAGS, defaults={"threads": default_threads()})  # the fine-tuning learner's
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -86,9 +86,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.few_shot:
             config = None
             if args.finetune_steps:
-                config = SACConfig(
-                    seed=args.seed, threads=args.threads, learning_starts=max(min(1000, args.finetune_steps // 2), 1)
-                )
+                starts = finetune_learning_starts(args.finetune_steps)
+                config = sac_config(p, args, SAC_FLAGS, seed=args.seed, learning_starts=starts)
             adapted = few_shot(
                 args.committee,
                 args.split,

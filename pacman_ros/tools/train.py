@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from typing import Any
 
@@ -18,20 +17,13 @@ from pacman_ros.committee import METHODS
 from pacman_ros.committee.cover import NORMS
 from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.policy.checkpoint import CheckpointError
-from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import TrainingError, train_committee
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tools.args import positive_float, positive_int
+from pacman_ros.tools.sac_flags import add_sac_flags, default_threads, sac_config
 
-
-def _hidden(text: str) -> tuple[int, ...]:
-    try:
-        widths = tuple(int(w) for w in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated layer widths like 256,256; got {text!r}") from None
-    if not widths or min(widths) < 1:
-        raise argparse.ArgumentTypeError(f"expected positive layer widths like 256,256; got {text!r}")
-    return widths
+SAC_FLAGS = ("hidden", "batch_size", "learning_starts", "matmul_dtype", "critic_layer_norm", "project_params",
+             "device", "threads")  # fmt: skip
 
 
 def parser() -> argparse.ArgumentParser:
@@ -64,40 +56,7 @@ def parser() -> argparse.ArgumentParser:
         "default 0: its cluster's tasks only)",
     )
     p.add_argument("--force", action="store_true", help="start afresh even if --out holds another committee")
-    p.add_argument(
-        "--learning-starts",
-        type=positive_int,
-        default=SACConfig.learning_starts,
-        help=f"random-action steps per member before updates (default {SACConfig.learning_starts})",
-    )
-    p.add_argument("--batch-size", type=positive_int, default=SACConfig.batch_size, help="default 256")
-    p.add_argument("--hidden", type=_hidden, default=SACConfig.hidden, help="hidden widths (default 256,256)")
-    p.add_argument(
-        "--matmul-dtype",
-        choices=("auto", "float32", "bfloat16"),
-        default=SACConfig.matmul_dtype,
-        help="hidden-layer matmul precision (default float32 on every machine; bfloat16 and auto, which is "
-        "bfloat16 where the CPU has native bf16, are opt-in)",
-    )
-    p.add_argument(
-        "--critic-layer-norm",
-        action="store_true",
-        help="layer-normalise the critics' hidden layers (RLPD); the deployed actor is unchanged",
-    )
-    p.add_argument(
-        "--project-params",
-        action="store_true",
-        help="networks see the task parameters projected on the span of the training tasks' (a text embedding "
-        "of thousands of numbers then costs what a few dozen do); checkpoints keep the full input",
-    )
-    p.add_argument("--device", default="cpu", help="cpu, cuda or auto (default cpu)")
-    p.add_argument(
-        "--threads",
-        type=positive_int,
-        default=min(2, os.cpu_count() or 1),
-        help="torch threads (default min(2, cores): fastest on an idle 2-core machine; "
-        "1 when other work shares the cores)",
-    )
+    add_sac_flags(p, SAC_FLAGS, defaults={"threads": default_threads()})
     p.add_argument("--save-every", type=positive_int, default=None, help="checkpoint interval in steps per member")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -107,18 +66,8 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    config = sac_config(p, args, SAC_FLAGS, seed=args.seed)
     try:
-        config = SACConfig(
-            hidden=args.hidden,
-            batch_size=args.batch_size,
-            learning_starts=args.learning_starts,
-            matmul_dtype=args.matmul_dtype,
-            critic_layer_norm=args.critic_layer_norm,
-            project_params=args.project_params,
-            device=args.device,
-            threads=args.threads,
-            seed=args.seed,
-        )
         report = train_committee(
             args.family,
             args.k,

@@ -10,7 +10,9 @@ and a checkpoint swap as on the sim; a NaN and a silent sensor stopping the comm
 from __future__ import annotations
 
 import math
+import os
 import re
+import signal
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -22,9 +24,11 @@ from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool
 
 from pacman_ros.nodes.qos import EVENTS
 from pacman_ros.tools.launch import read_params_file
+from pacman_ros.tools.lifecycle_client import LifecycleClient
 from tests.graph.graph_support import REPO, Graph, Probe, wait_until
 
 BRIDGE = "pacman_robot_bridge"
@@ -109,6 +113,16 @@ def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) 
     finally:
         g.kill()
         probe.withdraw_task()
+
+
+def enable(probe: Probe) -> SetBool.Response:
+    """~/enable from the test process (the quick start's pacman-ctl line does the same in a process of its own)."""
+    client = probe.node.create_client(SetBool, f"/{BRIDGE}/enable")
+    assert client.wait_for_service(timeout_sec=20), "the bridge's ~/enable service"
+    future = client.call_async(SetBool.Request(data=True))
+    wait_until(future.done, 20, "the enable answer")
+    probe.node.destroy_client(client)
+    return future.result()
 
 
 def set_fault(probe: Probe, fault: str) -> None:
@@ -264,14 +278,39 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
     assert topics.count("/sim/observation") > 10 and topics.count("/pacman/action") > 10, set(topics)
 
 
-def test_disable_sends_the_safe_command_then_nothing(graph: Graph, robot: Robot) -> None:
+def test_disable_sends_the_safe_command_then_nothing(graph: Graph, probe: Probe, robot: Robot) -> None:
     done = doc_line(".venv/bin/pacman-ctl enable --off")
     assert done.returncode == 0 and "disabled: the safe command was sent" in done.stdout, done
     wait_until(lambda: list(robot.commands[-1].data) == [0.0] * 6, 5, "the safe command")
     sent = len(robot.commands)
-    done = doc_line(".venv/bin/pacman-ctl enable")  # and back, for the next test
-    assert done.returncode == 0, done
+    assert enable(probe).success  # and back, for the next test
     wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
+
+
+def test_a_killed_selector_resumes_the_task_the_bridge_follows(graph: Graph, probe: Probe, robot: Robot) -> None:
+    probe.withdraw_task()  # no latched descriptor: the restarted selector must learn the task from the bridge
+    selections, lines = len(probe.selections), len(graph.lines)
+    os.kill(graph.pids()["pacman_selector"], signal.SIGKILL)
+    graph.wait_line(r"\[launch\] started pacman_selector", 10, after=lines)
+    resumed = wait_until(lambda: probe.selections[selections:], 30, "the resumed selection")[0]
+    assert (resumed.task_id, resumed.member) == ("vel_0.500", 1)
+    sent = len(robot.commands)
+    wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands after the selector's restart")
+
+
+def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
+    graph: Graph, probe: Probe, robot: Robot
+) -> None:
+    lifecycle = LifecycleClient(probe.node, BRIDGE)
+    assert lifecycle.ready(20) and lifecycle.transition("deactivate", 20)
+    assert list(robot.commands[-1].data) == [0.0] * 6, "the safe command on deactivate"
+    assert lifecycle.transition("activate", 20) and lifecycle.state(20) == "active"
+    assert list(robot.commands[-1].data) == [0.0] * 6, "no command until enabled again"
+    sent = len(robot.commands)
+    assert enable(probe).success
+    wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
+    probe.node.destroy_client(lifecycle.get)
+    probe.node.destroy_client(lifecycle.change)
 
 
 def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:

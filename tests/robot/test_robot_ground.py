@@ -12,7 +12,7 @@ from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from sensor_msgs.msg import Imu, JointState
 
 from pacman_ros.robot.command import parse_command
-from pacman_ros.robot.layout import LayoutError, MissingValueError, SampleError, parse_layout
+from pacman_ros.robot.layout import LayoutError, MissingValueError, ObservationLayout, SampleError, parse_layout
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
 from tests.graph.graph_support import REPO
@@ -25,7 +25,7 @@ def shipped() -> dict:
     return yaml.safe_load(SHIPPED.read_text())["pacman_robot_bridge"]["ros__parameters"]
 
 
-def shipped_layout():  # type: ignore[no-untyped-def]
+def shipped_layout() -> ObservationLayout:
     observation = shipped()["observation"]
     return parse_layout(observation["slices"], observation)
 

@@ -107,9 +107,13 @@ class RobotBridgeNode(LifecycleNode):
         refuse_unavailable_transition_ids(self)
         _, self.manifest, self.family = declare_committee(self)
         self.rate_hz = declare(
-            self, "rate_hz", 20.0, "Control rate: observations and commands per second.", read_only=True,
+            self,
+            "rate_hz",
+            20.0,
+            "Control rate: observations per second (the selected member's answer to each is one command).",
+            read_only=True,
             float_range=(0.1, 10_000.0),
-        )  # fmt: skip
+        )
         self.stale_periods = declare(
             self,
             "stale_periods",

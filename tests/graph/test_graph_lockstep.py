@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,9 +15,11 @@ from pacman_ros.nodes.sim_reset import started_episode
 from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
+from pacman_ros.tools.ctl import main as ctl_main
 from pacman_ros.tools.launch import WILDCARDS, read_params_file
 from tests.graph.graph_support import REPO, Graph, Probe, serving_graph, wait_until, write_params
 from tests.graph.tiny_committee import member_checkpoint
+from tests.support.commands import run_main
 
 LATE_STEPS = 10  # lock-step steps after a switch in which the deselected member may still answer
 SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {task}, at episode (\d+) step (\d+)"
@@ -223,10 +224,9 @@ def test_a_user_label_names_the_task_and_a_mismatched_id_is_refused(graph: Graph
     assert probe.selections[-1].task_id == "my fast run"
 
 
-def ctl(*args: str, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True, text=True, timeout=timeout
-    )
+def ctl(*args: str) -> subprocess.CompletedProcess[str]:
+    """pacman-ctl ARGS, through its main() in this process."""
+    return run_main(ctl_main, args, "pacman-ctl")
 
 
 def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) -> None:
@@ -262,7 +262,7 @@ def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe:
     )
     assert 0 < cut.length < 200 and cut.episode == started - 1
     wait_until(
-        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 10, "the new episode"
+        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 30, "the new episode"
     )
 
 

@@ -5,6 +5,11 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.pacman-installed
 MSGS_STAMP := $(VENV)/.pacman-msgs-built
+# Every layer: the robot's base install plus the extras (pyproject.toml says what each holds).
+EXTRAS := build,test,sim,train,experiments,metaworld
+# Wheels of the base install (and of the project's build backend), kept so that a fresh venv with the base
+# install alone builds without the network (tests/test_base_install.py); the project venv installs from them too.
+WHEELS := build/wheels
 
 .PHONY: setup system-tools lint test demo bench clean
 
@@ -22,7 +27,8 @@ system-tools:
 # Reinstall only when the dependency list changes: a second `make setup` is a no-op.
 $(STAMP): pyproject.toml tools/00_pacman_ros_localhost.pth
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --disable-pip-version-check -e '.[build,test]'
+	$(PY) -m pip wheel -q --disable-pip-version-check --find-links $(WHEELS) -w $(WHEELS) . 'setuptools>=68'
+	$(PY) -m pip install -q --disable-pip-version-check --find-links $(WHEELS) -e '.[$(EXTRAS)]'
 	cp tools/00_pacman_ros_localhost.pth "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/"
 	touch $@
 

@@ -73,15 +73,16 @@ def write_report(
     """results.json, results.md and the plots of the finished trials; ``missing`` names the unfinished ones.
     Returns the files written."""
     summary = summarize_experiment(results)
-    compared, iqms = comparisons(spec, results), iqm_table(results)
-    doc = {"spec": spec.to_doc(), "summary": summary, "comparisons": compared, "iqm": iqms, "trials": results,
-           "missing": list(missing)}  # fmt: skip
+    compared, iqms, pick = comparisons(spec, results), iqm_table(results), training_pick(results)
+    doc = {"spec": spec.to_doc(), "summary": summary, "comparisons": compared, "iqm": iqms, "training_pick": pick,
+           "trials": results, "missing": list(missing)}  # fmt: skip
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
     markdown = (
         _markdown(spec, summary, missing)
         + _comparison_markdown(compared)
         + _iqm_markdown(iqms)
         + _paired_markdown(spec, results)
+        + _pick_markdown(pick)
         + _per_trial_markdown(results)
     )
     atomic_write(out / "results.md", markdown.encode())
@@ -222,6 +223,33 @@ def iqm_table(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
             metric = _task_scores(next(r for r in results if r["arm"] == arm)["zero_shot"][split])[0]
             rows.append({"arm": arm, "split": split, "metric": metric} | iqm_interval(_matrix(per_seed, tasks)))
     return rows
+
+
+def training_pick(results: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The trial a committee is shipped from: the best selector score on the training targets (success rate
+    where the family has one), never the held-out one, so the held-out score stays an honest estimate."""
+    scored = []
+    for r in results:
+        if "train" in r.get("zero_shot", {}):
+            metric, scores = _task_scores(r["zero_shot"]["train"])
+            scored.append((float(np.mean(list(scores.values()))), metric, r))
+    if not scored:
+        return None
+    score, metric, best = max(scored, key=lambda x: x[0])
+    held_out = best["zero_shot"].get("test")
+    return {"trial": f"{best['arm']}-seed{best['seed']}", "metric": metric, "train": score,
+            "test": None if held_out is None else float(np.mean(list(_task_scores(held_out)[1].values())))}  # fmt: skip
+
+
+def _pick_markdown(pick: dict[str, Any] | None) -> str:
+    if pick is None:
+        return ""
+    d = metric_digits(pick["metric"])
+    test = "" if pick["test"] is None else f"; its held-out {pick['metric']} {pick['test']:.{d}f}, not used to pick it"
+    return (
+        f"\nThe trial to ship a committee from, picked on the training targets alone: {pick['trial']} "
+        f"(training-target {pick['metric']} {pick['train']:.{d}f}{test}).\n"
+    )
 
 
 def _comparison_markdown(rows: list[dict[str, Any]]) -> str:

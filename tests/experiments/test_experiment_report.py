@@ -107,6 +107,8 @@ def test_arms_are_compared_with_the_seed_as_the_unit(tmp_path: Path) -> None:
     (iqm,) = [r for r in doc["iqm"] if (r["arm"], r["split"]) == ("single", "test")]
     assert iqm["iqm"] == pytest.approx(0.5) and iqm["low"] <= 0.5 <= iqm["high"]  # middle half of 0, .5, .5, .5
     assert "a description, not a test" in text
+    assert doc["training_pick"] == {"trial": "pacman-seed0", "metric": "success_rate", "train": 0.75, "test": 0.75}
+    assert "picked on the training targets alone: pacman-seed0" in text
 
 
 def test_each_arm_is_set_against_the_single_policy_and_kmeans_task_by_task(tmp_path: Path) -> None:

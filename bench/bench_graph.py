@@ -15,6 +15,11 @@ member) and measures, in this order:
      with the longest control-step interval around the swap.
 Without --committee it builds a three-member committee of random-init members (256x256, the real
 architecture: inference costs the same as a trained member's).
+
+    .venv/bin/python bench/bench_graph.py --realtime [--rate-hz 50] [--seconds 10]
+
+measures instead the real-time graph: the sim's step rate against its clock, and the share of ticks the
+watchdog filled with the safe action (figures the real-time graph tests no longer assert).
 """
 
 from __future__ import annotations
@@ -136,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--switches", type=int, default=20, help="task switches to time")
     parser.add_argument("--swaps", type=int, default=10, help="checkpoint swaps to time")
     parser.add_argument("--joint-states-every", type=int, default=1, help="sim parameter joint_states_every")
+    parser.add_argument("--realtime", action="store_true", help="measure the real-time graph's rate instead")
+    parser.add_argument("--rate-hz", type=float, default=50.0, help="--realtime: the sim's rate_hz")
     args = parser.parse_args(argv)
     if args.seconds <= 0 or args.switches < 1 or args.swaps < 1:
         parser.error("--seconds must be > 0, --switches and --swaps >= 1")
@@ -143,9 +150,36 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(tempfile.mkdtemp(prefix="bench_graph_"))
     try:
         committee = args.committee or build_committee(work / "committee")
-        return run(args, committee, work)
+        return (run_realtime if args.realtime else run)(args, committee, work)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+
+
+def run_realtime(args: argparse.Namespace, committee: Path, work: Path) -> int:
+    """The real-time graph's step rate over ``args.seconds`` and the share of safe-action ticks in that window."""
+    sim = {"mode": "realtime", "rate_hz": args.rate_hz, "watchdog_timeout": 0.5}
+    params = write_params(work / "realtime.yaml", committee, task_id="vel_1.500", sim=sim)
+    probe = Probe(control=False)
+    graph = Graph(params)
+    try:
+        wait_until(
+            lambda: (probe.status("pacman_policy_1") or {}).get("actions", "0") != "0" and probe.status("pacman_sim"),
+            60,
+            "the graph to run",
+        )
+        before = probe.status("pacman_sim")
+        rate = probe.sim_rate(args.seconds)
+        after = probe.status("pacman_sim")
+        rc = graph.stop()
+    finally:
+        graph.kill()
+        probe.close()
+    assert before is not None and after is not None
+    ticks = int(after["steps"]) - int(before["steps"])
+    safe = int(after["safe_action_steps"]) - int(before["safe_action_steps"])
+    print(f"real-time graph, rate_hz {args.rate_hz:g}: {rate:.2f} steps/s ({rate / args.rate_hz:.3f} of the clock)")
+    print(f"safe-action ticks: {safe} of {ticks} ({safe / max(ticks, 1):.1%}); launcher exit code {rc}")
+    return 0 if rc == 0 else 1
 
 
 def run(args: argparse.Namespace, committee: Path, work: Path) -> int:

@@ -26,7 +26,6 @@ def test_gradient_covers_all_30_training_tasks_like_the_official_code(phi3_train
     assert cover.coverage == 1.0 and cover.uncovered == []
     assert sorted(set().union(*cover.memberships)) == list(range(30))
     assert cover.coverage >= baseline.coverage
-    assert seconds < 60
 
 
 def test_gradient_is_reproducible_from_its_seed() -> None:

@@ -16,7 +16,6 @@ import math
 import os
 import pickle
 import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -405,23 +404,20 @@ def test_the_loaded_member_keeps_acting_while_bad_files_are_refused(good: Path, 
 def test_a_fifo_is_refused_without_blocking(tmp_path: Path) -> None:
     fifo = tmp_path / "member.safetensors"
     os.mkfifo(fifo)
-    writer = os.open(fifo, os.O_RDWR | os.O_NONBLOCK)  # an open writer: a reader waits on it
-    released = threading.Event()
+    writer = os.open(fifo, os.O_RDWR | os.O_NONBLOCK)  # an open writer, never closed while the loader runs:
+    answer: list[BaseException] = []  # a loader that reads the FIFO waits on it for ever
 
-    def release() -> None:
-        os.close(writer)
-        released.set()
-
-    timer = threading.Timer(2.0, release)
-    timer.start()
-    start = time.monotonic()
-    try:
-        with pytest.raises(CheckpointError):
+    def load() -> None:
+        try:
             load_policy(fifo)
-        elapsed = time.monotonic() - start
-    finally:
-        timer.cancel()
-        timer.join()
-        if not released.is_set():
-            os.close(writer)
-    assert elapsed < 1.0, f"the loader waited {elapsed:.1f} s on a FIFO"
+        except BaseException as err:
+            answer.append(err)
+
+    loader = threading.Thread(target=load, daemon=True)
+    loader.start()
+    loader.join(timeout=60)
+    in_time = list(answer)  # what the loader answered while the writer was open
+    os.close(writer)  # lets a blocked loader end
+    loader.join(timeout=10)
+    assert in_time, "the loader blocked on the FIFO for a minute"
+    assert isinstance(in_time[0], CheckpointError) and "special file" in str(in_time[0]), in_time

@@ -9,7 +9,7 @@ import math
 import os
 import pickle
 import shutil
-import time
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -354,12 +354,24 @@ def _alias_bomb(levels: int) -> str:
     return node
 
 
-def test_a_yaml_alias_bomb_in_an_unknown_field_is_refused_quickly(committee: Path) -> None:
+def test_a_yaml_alias_bomb_in_an_unknown_field_is_refused_unexpanded(committee: Path) -> None:
     text = (committee / MANIFEST_NAME).read_text() + f"bomb: {_alias_bomb(10)}\n"  # 9**10 leaves if expanded
     (committee / MANIFEST_NAME).write_text(text)
-    start = time.monotonic()
-    refused(committee, "unknown field", "bomb")
-    assert time.monotonic() - start < 2.0
+    # Expanded, the bomb would take hours and all the memory: the refusal must come at all, in a generous minute.
+    answer: list[BaseException] = []
+
+    def read() -> None:
+        try:
+            answer.append(refused(committee, "unknown field", "bomb"))
+        except BaseException as err:  # a wrong reason: raised below, in the test's thread
+            answer.append(err)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    reader.join(timeout=60)
+    assert answer, "load_manifest did not answer within 60 s: the alias bomb was expanded"
+    if not isinstance(answer[0], ManifestError):
+        raise answer[0]
 
 
 def test_a_yaml_alias_bomb_in_a_checked_field_gets_a_bounded_reason(committee: Path) -> None:

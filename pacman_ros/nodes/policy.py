@@ -17,8 +17,9 @@ service's thread, off the control path; a bad file is refused through SetParamet
 reason and the old weights keep acting; a good one is swapped in between two control steps.
 
 The read-only ``backend`` parameter picks the runtime: ``numpy`` (Policy.act on the safetensors
-checkpoint) or ``onnx`` (onnxruntime on the member's ONNX export from pacman-export --onnx; then
-``checkpoint`` names an .onnx file, and the manifest's one is checked against both sha256s it lists).
+checkpoint) or ``onnx`` (onnxruntime on the member's ONNX export; then ``checkpoint`` names an .onnx
+file, and the manifest's one is checked against both sha256s it lists). ``auto``, the default, takes
+numpy where the manifest lists a checkpoint and onnx for an imported member that has only an ONNX file.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.policy.inference import Policy, load_member
 from pacman_ros.policy.onnx_member import OnnxPolicy, load_onnx_member
 
-BACKENDS = ("numpy", "onnx")
+BACKENDS = ("auto", "numpy", "onnx")
 STATUS_PERIOD_S = 1.0
 IDLE_WAIT_S = 0.5
 
@@ -102,13 +103,17 @@ class PolicyNode(LifecycleNode):
         self.backend = declare(
             self,
             "backend",
-            "numpy",
-            "Runtime of the member: numpy (Policy.act on the safetensors checkpoint) or onnx (onnxruntime on "
-            "the member's ONNX export; 'checkpoint' then names an .onnx file).",
+            "auto",
+            "Runtime of the member: numpy (Policy.act on the safetensors checkpoint), onnx (onnxruntime on "
+            "the member's ONNX export; 'checkpoint' then names an .onnx file), or auto: numpy where the manifest "
+            "lists a checkpoint for the member, onnx where it lists only an ONNX file (an imported member).",
             read_only=True,
         )
         if self.backend not in BACKENDS:
             raise ConfigurationError(f"parameter 'backend' is {self.backend!r}: expected one of {', '.join(BACKENDS)}")
+        if self.backend == "auto":
+            listed = self.manifest.members[self.member]
+            self.backend = "onnx" if listed.checkpoint is None and listed.onnx is not None else "numpy"
         autostart = declare(
             self,
             "autostart",

@@ -15,7 +15,6 @@ import tomllib
 from pathlib import Path
 
 import pytest
-import yaml
 
 from pacman_ros.committee.manifest import load_manifest
 from tests.graph.graph_support import REPO, Probe, serving_graph, wait_until
@@ -62,9 +61,6 @@ def test_the_page_runs_to_an_acting_imported_member(
     assert manifest.k == 2 and manifest.coverage == 1.0 and manifest.members[1].checkpoint is None
     assert all(member.onnx_sha256 for member in manifest.members)
     assert len(launched) == 1
-    params = yaml.safe_load(launched[0].read_text())
-    params["/**"]["ros__parameters"]["committee"] = str(committee)  # pacman-launch runs from the repository here
-    launched[0].write_text(yaml.safe_dump(params))
     mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
     with serving_graph(launched[0], probe, member=1):
         status = wait_until(lambda: probe.status("pacman_policy_1", after=mark), 30, "a status of pacman_policy_1")

@@ -28,7 +28,7 @@ import numpy as np
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.spaces import Box
 
-from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 TASK_VELOCITY = "task_velocity"  # info key: the measured velocity a task commands (m/s), where it commands one
@@ -231,6 +231,12 @@ def make_env(family: str | TaskFamily, task: Task | None = None, seed: int | Non
     fam = get_family(family) if isinstance(family, str) else family
     task = fam.tasks("train")[0] if task is None else fam.check_task(task)
     # The family names its environment class; imported on first use (Meta-World takes a while to import).
-    module_name, class_name = fam.env_class.split(":")
-    env_cls = getattr(importlib.import_module(module_name), class_name)
+    # A plugin's class that cannot be imported is a refusal naming it, not a traceback from deep inside.
+    module_name, _, class_name = fam.env_class.partition(":")
+    try:
+        env_cls = getattr(importlib.import_module(module_name), class_name)
+    except (ImportError, AttributeError) as err:
+        raise DescriptorError(
+            f"task family {fam.name!r}: its environment class {fam.env_class!r} cannot be loaded: {err}"
+        ) from None
     return env_cls(fam, task, seed=seed)

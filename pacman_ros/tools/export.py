@@ -24,7 +24,7 @@ from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_c
 from pacman_ros.policy.inference import Policy
 from pacman_ros.policy.onnx_member import DTYPES, OnnxPolicy, build_onnx, load_onnx_bytes
 from pacman_ros.sim.env import make_env
-from pacman_ros.tasks.family import Task, TaskFamily
+from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 RECORDED_STEPS = 256  # observations recorded per member for the parity check
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         paths = export_onnx(args.committee, args.dtype)
-    except (ManifestError, CheckpointError) as err:
+    except (ManifestError, CheckpointError, DescriptorError) as err:
         print(f"pacman-export: {err}", file=sys.stderr)
         return 2
     for path in paths:

@@ -90,7 +90,7 @@ class LifecycleManager:
         with self.lock:
             self.active.add(name)
             everyone = self.active == self.managed
-        self.say("launch", f"{name} active" + (f"; all {len(self.managed)} policy nodes active" if everyone else ""))
+        self.say("launch", f"{name} active" + (f"; all {len(self.managed)} managed nodes active" if everyone else ""))
 
     def close(self) -> None:
         """Stop the spinner before the node goes: a thread left inside rcl at exit aborts the process."""

@@ -44,7 +44,7 @@ def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_the_launcher_brings_every_policy_to_active(graph: Graph) -> None:
-    graph.wait_line(r"\[launch\] pacman_policy_\d active; all 3 policy nodes active", 30)
+    graph.wait_line(r"\[launch\] pacman_policy_\d active; all 3 managed nodes active", 30)
     for k in range(3):
         state = lifecycle(f"pacman_policy_{k}")
         assert state.returncode == 0 and state.stdout.strip() == f"pacman_policy_{k}: active", state

@@ -108,7 +108,7 @@ def robot(probe: Probe) -> Iterator[Robot]:
 def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Graph]:
     g = Graph(params_file(tmp_path_factory.mktemp("robot") / "robot.yaml"))
     try:
-        g.wait_line(r"\[launch\] .* active; all 4 policy nodes active", 60)
+        g.wait_line(r"\[launch\] .* active; all 4 managed nodes active", 60)
         yield g
     finally:
         g.kill()

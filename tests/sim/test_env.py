@@ -154,6 +154,16 @@ def test_make_env_defaults_to_the_first_training_task_and_refuses_unknown_famili
         make_env("ant_goal")
 
 
+def test_a_family_whose_environment_class_cannot_load_is_refused_by_name() -> None:
+    from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
+
+    class Unbuildable(HalfCheetahVelFamily):
+        env_class = "pacman_ros.sim.no_such_module:Env"
+
+    with pytest.raises(DescriptorError, match=r"'halfcheetah_vel': its environment class 'pacman_ros.sim.no_such"):
+        make_env(Unbuildable())
+
+
 @pytest.mark.parametrize("name", ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50"])
 def test_simulator_faults_end_the_episode_with_a_reason_every_time(name: str, tmp_path, monkeypatch) -> None:
     """MuJoCo's auto-reset clears its warning counter and counts again (1 -> 1): a repeat fault is still seen."""

@@ -32,6 +32,7 @@ NOT_IN_BASE = ("torch", "mujoco", "gymnasium", "ray", "matplotlib", "sklearn", "
 
 def _source_copy(target: Path) -> Path:
     """What the project's wheel is built from, outside the checkout (a build there would write into it)."""
+    target.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(REPO / name, target / name)
     for name in ("pacman_ros", "sim_bridge"):
@@ -47,10 +48,20 @@ def base_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("base")
     venv = root / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
-    source = _source_copy(root)
-    pip = [sys.executable, "-m", "pip", "--python", str(venv / "bin" / "python"), "install", "-q", "--no-compile"]
-    offline = ["--no-index", "--find-links", str(WHEELS)]
-    done = subprocess.run([*pip, *offline, str(source)], capture_output=True, text=True, timeout=600)
+    # The project's wheel is built with this venv's setuptools (no isolated build environment to set up), then
+    # installed with its base dependencies alone into the new venv.
+    dist = root / "dist"
+    pip = [sys.executable, "-m", "pip", "-q"]
+    built = subprocess.run(
+        [*pip, "wheel", "--no-deps", "--no-build-isolation", "-w", str(dist), str(_source_copy(root / "src"))],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert built.returncode == 0, built.stderr[-3000:]
+    offline = ["--no-index", "--find-links", str(WHEELS), "--no-compile"]
+    install = [*pip, "--python", str(venv / "bin" / "python"), "install", *offline, *map(str, dist.glob("*.whl"))]
+    done = subprocess.run(install, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, f"base install failed (wheels older than pyproject.toml?):\n{done.stderr[-3000:]}"
     prefix = Path(sys.prefix)
     for line in MSGS_MANIFEST.read_text().split():

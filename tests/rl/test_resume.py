@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -20,9 +21,24 @@ def _train(out: Path, steps: int) -> None:
     train_committee("halfcheetah_vel", 2, 0.8, "gia", steps, out, config=CONFIG, progress=False, save_every=50)
 
 
-def test_half_resume_half_is_bit_identical_to_straight(tmp_path: Path) -> None:
-    straight, halves = tmp_path / "straight", tmp_path / "halves"
-    _train(straight, STEPS)
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A committee trained STEPS straight through: what every resumed run must equal (read only)."""
+    out = tmp_path_factory.mktemp("straight") / "committee"
+    _train(out, STEPS)
+    return out
+
+
+@pytest.fixture(scope="module")
+def half_trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A committee trained to STEPS // 2, with its resume state (tests copy it before changing it)."""
+    out = tmp_path_factory.mktemp("half") / "committee"
+    _train(out, STEPS // 2)
+    return out
+
+
+def test_half_resume_half_is_bit_identical_to_straight(straight: Path, tmp_path: Path) -> None:
+    halves = tmp_path / "halves"
     _, tensors = assert_halves_match(_train, straight, halves, STEPS)
     assert any(name.startswith("opt.critic") for name in tensors)
     assert (straight / "training_log.csv").read_text().count("\n") == (halves / "training_log.csv").read_text().count(
@@ -30,12 +46,12 @@ def test_half_resume_half_is_bit_identical_to_straight(tmp_path: Path) -> None:
     )
 
 
-def test_a_run_killed_between_rewriting_two_members_resumes_bit_identical(tmp_path: Path) -> None:
+def test_a_run_killed_between_rewriting_two_members_resumes_bit_identical(
+    straight: Path, half_trained: Path, tmp_path: Path
+) -> None:
     """A kill while member files are rewritten leaves one file newer than the manifest's sha256; the resume
     state holds every member, so the run resumes from it and rewrites them all."""
-    straight, halves = tmp_path / "straight", tmp_path / "halves"
-    _train(straight, STEPS)
-    _train(halves, STEPS // 2)
+    halves = shutil.copytree(half_trained, tmp_path / "halves")
     first, second = (checkpoint_path(halves, m) for m in load_manifest(halves).members)
     first.write_bytes(second.read_bytes())  # a valid checkpoint the manifest's sha256 does not name
     with pytest.raises(ManifestError, match="sha256"):
@@ -45,9 +61,8 @@ def test_a_run_killed_between_rewriting_two_members_resumes_bit_identical(tmp_pa
         assert checkpoint_path(straight, m).read_bytes() == checkpoint_path(halves, m).read_bytes()
 
 
-def test_without_a_resume_state_a_changed_member_file_is_refused(tmp_path: Path) -> None:
-    out = tmp_path / "committee"
-    _train(out, STEPS // 2)
+def test_without_a_resume_state_a_changed_member_file_is_refused(half_trained: Path, tmp_path: Path) -> None:
+    out = shutil.copytree(half_trained, tmp_path / "committee")
     (out / RESUME_NAME).unlink()
     first, second = (checkpoint_path(out, m) for m in load_manifest(out).members)
     first.write_bytes(second.read_bytes())

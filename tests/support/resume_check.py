@@ -29,5 +29,7 @@ def assert_halves_match(
     assert a.keys() == b.keys()
     for name in a:
         assert torch.equal(a[name], b[name]), name
-    assert doc_a == doc_b
+    # log_bytes is where the training log ends, and the log's wall_s column is wall-clock time: its width
+    # (9.87 against 10.12 s) is the one thing two runs may differ in.
+    assert {k: v for k, v in doc_a.items() if k != "log_bytes"} == {k: v for k, v in doc_b.items() if k != "log_bytes"}
     return doc_a, a

@@ -17,13 +17,14 @@ from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
 
 STEPS = 6000  # per member; CleanRL-style SAC typically solves Pendulum (about -150) by 5-10k steps
+HIDDEN = (64, 64)  # Pendulum needs no more: both members reach about -143 here, at a fraction of 256x256's cost
 
 
 def test_pendulum_learns(tmp_path: Path) -> None:
     k = 2
     envs = [gym.make("Pendulum-v1") for _ in range(k)]
     space = envs[0].action_space
-    cfg = SACConfig(learning_starts=1000, threads=1, seed=1)
+    cfg = SACConfig(hidden=HIDDEN, learning_starts=1000, threads=1, seed=1)
     learner = EnsembleSAC(k, 3, 1, np.zeros((1, 0)), space.low, space.high, cfg, capacity=STEPS)
     history = LockstepRunner(learner, envs, [[0]] * k, lambda env, i: None, seed=0).run(STEPS)
     assert len(history) == k * STEPS // 200

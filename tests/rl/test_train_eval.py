@@ -25,6 +25,8 @@ TINY = [
     "100",
     "--hidden",
     "32,32",
+    "--batch-size",
+    "32",  # nothing here is judged on what the members learn: the smallest batch that trains them
     "--threads",
     "1",
     "--no-progress",

@@ -36,7 +36,6 @@ from pacman_ros.nodes.qos import (
     SELECTION_TOPIC,
     TASK_TOPIC,
     TOPIC_QOS,
-    resolved_topic,
 )
 from pacman_ros.nodes.sim_reset import RESET_SERVICE
 from pacman_ros.nodes.wire import stamp_now, stamp_seconds
@@ -64,21 +63,6 @@ def wait_until(condition: Callable[[], Any], timeout_s: float, what: str, poll_s
     raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
 
 
-# The tests judge lock-step steps from what the probe records of the control stream, so it must get every sample.
-# Its reader is reliable, but a writer keeps 20 samples (qos.CONTROL: 20 ms at 1,000 steps/s), and what a starved
-# reader lost in transport is repaired at the writer's next heartbeat (about 3 s) only while the writer still
-# holds it. On a busy machine the probe lost seven episodes of member 2's actions that way, and the lock-step
-# switch test found none at the switch's step. The graphs the tests start give the sim's observation writer and
-# each policy's action writer 5,000 samples (a QoS override, as a deployment with a slow recorder would set):
-# 5 s at 1,000 steps/s, enough for a repair, and what a starved probe may lag behind at most.
-RECORDED_DEPTH = 5_000
-
-
-def recorded_writer(topic: str) -> dict[str, Any]:
-    """Node parameters that give its publisher of graph topic ``topic`` RECORDED_DEPTH samples of history."""
-    return {"qos_overrides": {resolved_topic(topic): {"publisher": {"depth": RECORDED_DEPTH}}}}
-
-
 def write_params(
     path: Path,
     committee: Path,
@@ -91,20 +75,11 @@ def write_params(
     """A ROS 2 parameter file for the whole graph (shared committee under /**)."""
     doc: dict[str, Any] = {
         "/**": {"ros__parameters": {"committee": str(committee)}},
-        "pacman_sim": {
-            "ros__parameters": {
-                "family": "halfcheetah_vel",
-                "mode": "lockstep",
-                **recorded_writer(OBSERVATION_TOPIC),
-                **(sim or {}),
-            }
-        },
+        "pacman_sim": {"ros__parameters": {"family": "halfcheetah_vel", "mode": "lockstep", **(sim or {})}},
         "pacman_selector": {"ros__parameters": {"task_id": task_id}},
     }
     for member in range(k):
-        doc[f"pacman_policy_{member}"] = {
-            "ros__parameters": {"member": member, **recorded_writer(ACTION_TOPIC), **(policies or {}).get(member, {})}
-        }
+        doc[f"pacman_policy_{member}"] = {"ros__parameters": {"member": member, **(policies or {}).get(member, {})}}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 

@@ -40,6 +40,16 @@ def policy_of(committee: Path, member: int, name: str | None = None):
     return load_policy(path)
 
 
+def answered(probe: Probe, actions: list, timeout_s: float = 30):
+    """One of ``actions`` and the recorded observation it answers: the first whose observation the probe holds
+    (the probe may lose a sample now and then: see recorded_whole)."""
+    return wait_until(
+        lambda: next(((a, o) for a in actions if (o := observation_at(probe, a.episode, a.step))), None),
+        timeout_s,
+        "an action whose observation the probe recorded",
+    )
+
+
 def observation_at(probe: Probe, episode: int, step: int):
     """The recorded observation (episode, step) that a policy answers, or None (not recorded yet)."""
     return next(
@@ -61,17 +71,42 @@ def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe:
         assert np.isfinite(result.episode_return)
 
 
+SWITCH_TRIES = 3  # switches the test may make to get one the probe recorded whole
+
+
+def recorded_whole(actions: list, episode: int, step: int) -> bool:
+    """Whether the probe holds an action for every lock-step step from just before a switch at (episode, step)
+    to LATE_STEPS after it. The sim takes one action per step, so a missing step is one the probe lost: its
+    reader is reliable, but the policies' writers keep 20 samples (qos.CONTROL) and repair a sample lost in
+    transport only at their next heartbeat (about 3 s), by which time a starved probe's has been overwritten."""
+    last = get_family("halfcheetah_vel").max_episode_steps - 1
+    seen = {a.step for a in actions if a.episode == episode}
+    return all(s in seen for s in range(max(step - 2, 0), min(step + LATE_STEPS, last) + 1))
+
+
 def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
-    lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
-    probe.publish_task(parameters=[2.5])
-    selection = wait_until(
-        lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20, "selection of member 2"
-    )
-    assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
-    switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
-    episode, step = int(switch.group(3)), int(switch.group(4))
-    wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
-    window = probe.actions[actions:]
+    # On a busy machine the probe once lost seven episodes of samples around the switch (the switch at episode 2
+    # step 13, member 2's first recorded action at episode 9 step 98): such a switch says nothing about the graph,
+    # so the test goes back to member 1 and switches again, up to SWITCH_TRIES times.
+    for attempt in range(SWITCH_TRIES):
+        if attempt:
+            back = len(graph.lines)
+            probe.publish_task(parameters=[1.5])
+            graph.wait_line(SWITCH.format(member=1, task="vel_1.500"), 20, after=back)
+        lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
+        probe.publish_task(parameters=[2.5])
+        selection = wait_until(
+            lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20, "selection of member 2"
+        )
+        assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
+        switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
+        episode, step = int(switch.group(3)), int(switch.group(4))
+        wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
+        window = probe.actions[actions:]
+        if recorded_whole(window, episode, step):
+            break
+    else:
+        pytest.fail(f"the probe lost control samples around each of {SWITCH_TRIES} switches")
     new = [(a.episode, a.step) for a in window if a.member == 2]
     old = [(a.episode, a.step) for a in window if a.member == 1]
     # The new member answers the step at which the sim switched (at most one step later) ...
@@ -81,8 +116,9 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
     # lock-step steps (milliseconds) after the switch (three, seen beside a training run); the sim takes none.
     assert all(s <= (episode, step + LATE_STEPS) for s in old), (episode, step, old[-5:])
     # The new member acts on the new task's parameters.
-    later = next(a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1))
-    observation = wait_until(lambda: observation_at(probe, later.episode, later.step), 5, "the answered observation")
+    later, observation = answered(
+        probe, [a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1)]
+    )
     expected = policy_of(committee, 2).act(np.array(observation.observation), np.array([2.5]))
     np.testing.assert_allclose(np.array(later.action), expected, rtol=0, atol=1e-12)
 
@@ -174,8 +210,7 @@ def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(
         assert not result.successful and reason in result.reason and result.reason, (path, result.reason)
     start = len(probe.actions)
     wait_until(lambda: len(probe.actions) - start > 20, 10, "more actions")
-    action = probe.actions[start + 10]
-    observation = wait_until(lambda: observation_at(probe, action.episode, action.step), 5, "its observation")
+    action, observation = answered(probe, probe.actions[start + 10 :])
     np.testing.assert_allclose(
         np.array(action.action), current.act(np.array(observation.observation), np.array([2.5])), atol=1e-12
     )
@@ -250,19 +285,22 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
 
 
 def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe: Probe) -> None:
-    wait_until(lambda: probe.observations and 20 < probe.observations[-1].step < 150, 10, "mid-episode")
-    episodes = len(probe.episodes)
+    wait_until(lambda: probe.observations and 20 < probe.observations[-1].step < 150, 30, "mid-episode")
+    episodes, observations = len(probe.episodes), len(probe.observations)
     response = probe.reset_sim()
     assert response.success, response.message
     started = started_episode(response.message)
     with pytest.raises(ValueError, match="not the answer of a successful reset"):
         started_episode("the control loop did not reset within 5 s")
     cut = wait_until(
-        lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode"
+        lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 30, "the cut episode"
     )
     assert 0 < cut.length < 200 and cut.episode == started - 1
+    # Every observation since the reset: a busy probe records the control stream late, but completely.
     wait_until(
-        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[-50:]), 30, "the new episode"
+        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[observations:]),
+        60,
+        "the new episode",
     )
 
 

@@ -158,8 +158,13 @@ def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, pro
     wait_until(
         lambda: sum(a.member == 0 for a in probe.actions) > 20, 30, "member 0 acting on the bridge's observations"
     )
-    status = probe.status(BRIDGE)
-    assert status is not None and status["lifecycle_state"] == "active" and status["enabled"] == "False"
+    # The bridge's status goes out once a second: wait for one sent since it became active.
+    status = wait_until(
+        lambda: (s := probe.status(BRIDGE)) is not None and s["lifecycle_state"] == "active" and s,
+        30,
+        "an active status of the bridge",
+    )
+    assert status["enabled"] == "False"
     assert not robot.commands, "a command reached the robot before ~/enable"
     done = doc_line(".venv/bin/pacman-ctl enable")
     assert done.returncode == 0 and "enabled: commands on /effort_controller/commands" in done.stdout, done
@@ -252,7 +257,7 @@ def test_a_bad_layout_is_refused_at_configure_with_its_name(graph: Graph, tmp_pa
         for key, value in changes.items():
             doc["observation"][key].update(value)
         name = f"{BRIDGE}_{case.replace('-', '_')}"
-        path = params_file(tmp_path / f"{case}.yaml", {**doc, "autostart": True, "input_timeout": 5.0}, name=name)
+        path = params_file(tmp_path / f"{case}.yaml", {**doc, "autostart": True, "input_timeout": 30.0}, name=name)
         commands[case] = [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}",
                           "--params-file", str(path)]  # fmt: skip
     for case, done in run_side_by_side(commands).items():

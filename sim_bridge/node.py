@@ -160,7 +160,7 @@ class SimNode(Node):
             raise ConfigurationError(f"parameter 'family': {err}") from None
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
-        self.episodes = SimEpisodes(self.env, _Messages(self))
+        self.episodes = SimEpisodes(self.env, _RosEpisodeSink(self))
         self.hold = ActionHold(self.episodes, self.report_watchdog)  # realtime
         # Counters of the clocks (main thread writes, status timer reads); the episodes and the hold keep theirs.
         self.timeouts = 0
@@ -454,7 +454,7 @@ class SimNode(Node):
         self.diagnostics.publish(level, summary, values)
 
 
-class _Messages:
+class _RosEpisodeSink:
     """The sim node as the episodes' EpisodeSink: every event becomes a message or a log line."""
 
     def __init__(self, node: SimNode) -> None:

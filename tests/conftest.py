@@ -5,6 +5,7 @@ fixture that keeps MuJoCo's log out of the repository, for every test that makes
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,10 @@ def mujoco_log_here(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    # A suite started from a background job inherits SIGINT ignored, and so would every node and tool it
+    # starts: their Ctrl-C tests would test nothing. A handler here is reset to the default in each child.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     apply_ros_defaults()
     domain, lock = claim_domain_id()
     os.environ["ROS_DOMAIN_ID"] = str(domain)

@@ -19,7 +19,7 @@ import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, ShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -214,6 +214,7 @@ class Probe:
         self.action_pub = n.create_publisher(Action, ACTION_TOPIC, TOPIC_QOS[ACTION_TOPIC])
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
+        self.closing = False
         self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
@@ -244,10 +245,17 @@ class Probe:
         return (steps1 - steps0) / (t1 - t0)
 
     def _spin(self) -> None:
-        try:
-            self.executor.spin()
-        except (ExternalShutdownException, Exception):
-            pass
+        """Spin until close(). A callback that raises is reported and the probe keeps listening: before, the
+        first such error ended this thread in silence, and every later test of the session timed out."""
+        while not self.closing and self.context.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except (ExternalShutdownException, ShutdownException):
+                return
+            except Exception as err:
+                if self.closing:
+                    return
+                print(f"test probe: a callback raised {err!r}; still listening", file=sys.stderr)
 
     def publish_task(
         self, task_id: str = "", parameters: list[float] | None = None, description: str = "", family: str = ""
@@ -315,6 +323,7 @@ class Probe:
         return [s for s in self.statuses[after:] if s.name == status_name(self.namespace, name)]
 
     def close(self) -> None:
+        self.closing = True
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)

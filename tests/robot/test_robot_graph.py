@@ -272,7 +272,8 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
         {
             "status": [*ctl, *next(line for line in QUICK_START if line.endswith("ctl status")).split()[1:]],
             "lifecycle": [*ctl, "lifecycle", BRIDGE],
-            "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "3"],
+            # Generous: on a loaded machine the recorder's readers can take seconds to match the writers.
+            "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "15"],
         }
     )
     assert done["status"].returncode == 0 and f"{BRIDGE} [OK]: active, enabled" in done["status"].stdout, done

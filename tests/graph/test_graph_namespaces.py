@@ -60,7 +60,12 @@ def test_pacman_ctl_in_a_namespace_drives_that_robot(robots: dict[str, Probe]) -
         timeout=60,
     )
     assert done.returncode == 0 and "member 0" in done.stdout, done
-    assert robots["robot2"].selections[-1].task_id == "vel_0.450"
+    # The service answers before the latched selection reaches this process: wait for it.
+    wait_until(
+        lambda: robots["robot2"].selections and robots["robot2"].selections[-1].task_id == "vel_0.450",
+        20,
+        "robot2's selection of vel_0.450",
+    )
     assert robots["robot1"].selections[-1].task_id != "vel_0.450"
 
 

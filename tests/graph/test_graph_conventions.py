@@ -102,7 +102,11 @@ def test_select_task_answers_with_the_selection_or_the_reason(robot: tuple[Graph
         bad = ask(task_id="vel_9.000")
         assert not bad.accepted and "must lie in [0.0, 3.0]" in bad.reason, bad
         assert bad.selection.sequence == good.selection.sequence, "the selection stays"
-        assert probe.selections[-1].sequence == good.selection.sequence
+        wait_until(  # the latched topic may reach this process after the service's answer
+            lambda: probe.selections and probe.selections[-1].sequence == good.selection.sequence,
+            20,
+            "the good selection on the topic",
+        )
     finally:
         probe.node.destroy_client(client)
 

@@ -14,29 +14,13 @@ from typing import Any
 
 import numpy as np
 
-from pacman_ros.robot.layout import LayoutError
+from pacman_ros.robot.layout import LayoutError, numbers
 
 FORWARD_COMMAND, JOINT_TRAJECTORY = "forward_command", "joint_trajectory"
 COMMAND_TOPICS = {FORWARD_COMMAND: "commands", JOINT_TRAJECTORY: "joint_trajectory"}
 """The command topic under the controller's name, per controller kind (ros2_control's conventions)."""
 TRAJECTORY_FIELDS = ("positions", "velocities", "effort")
 COMMAND_KEYS = ("type", "controller", "joints", "scale", "offset", "lower", "upper", "safe", "trajectory_field")
-
-
-def _per_joint(value: Any, n: int, where: str, default: float) -> np.ndarray:
-    if value is None:
-        return np.full(n, default)
-    values = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else value
-    if not isinstance(values, (list, tuple)) or not all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
-    ):
-        raise LayoutError(f"{where}: expected a number or one number per joint; got {value!r}")
-    out = np.array(values, dtype=np.float64)
-    if out.size == 1:
-        out = np.full(n, out[0])
-    if out.size != n or np.any(np.isnan(out)):
-        raise LayoutError(f"{where}: expected 1 or {n} numbers (one per joint); got {list(values)}")
-    return out
 
 
 @dataclass(frozen=True)
@@ -87,16 +71,16 @@ def parse_command(spec: Mapping[str, Any]) -> ActionMapping:
     if len(set(joints)) != len(joints):
         raise LayoutError(f"command.joints names a joint twice: {list(joints)}")
     n = len(joints)
-    scale = _per_joint(spec.get("scale"), n, "command.scale", 1.0)
-    offset = _per_joint(spec.get("offset"), n, "command.offset", 0.0)
-    lower = _per_joint(spec.get("lower"), n, "command.lower", -np.inf)
-    upper = _per_joint(spec.get("upper"), n, "command.upper", np.inf)
+    scale = numbers(spec.get("scale"), n, "command.scale", 1.0, finite=False)
+    offset = numbers(spec.get("offset"), n, "command.offset", 0.0, finite=False)
+    lower = numbers(spec.get("lower"), n, "command.lower", -np.inf, finite=False)
+    upper = numbers(spec.get("upper"), n, "command.upper", np.inf, finite=False)
     if not np.all(np.isfinite(scale)) or not np.all(np.isfinite(offset)):
         raise LayoutError("command.scale and command.offset must be finite")
     if np.any(lower > upper):
         bad = [j for j, lo, hi in zip(joints, lower, upper, strict=True) if lo > hi]
         raise LayoutError(f"command.lower is above command.upper for {', '.join(bad)}")
-    safe = _per_joint(spec.get("safe"), n, "command.safe", 0.0)
+    safe = numbers(spec.get("safe"), n, "command.safe", 0.0, finite=False)
     outside = [j for j, s, lo, hi in zip(joints, safe, lower, upper, strict=True) if not lo <= s <= hi]
     if outside or not np.all(np.isfinite(safe)):
         raise LayoutError(f"command.safe must be finite and within command.lower..upper; not for {', '.join(outside)}")

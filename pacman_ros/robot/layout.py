@@ -104,8 +104,9 @@ def _reader(path: str) -> Callable[[Any], float]:
     return read
 
 
-def _numbers(value: Any, size: int, where: str, default: float) -> np.ndarray:
-    """A scale or offset: absent (the default), one number for every value, or one per value."""
+def numbers(value: Any, size: int, where: str, default: float, finite: bool = True) -> np.ndarray:
+    """A per-value setting (a scale, an offset, a limit): absent (the default), one number for every value, or
+    one per value. NaN is always refused; infinities only where ``finite`` (a limit may be unbounded)."""
     if value is None:
         return np.full(size, default)
     values = [value] if isinstance(value, (int, float)) and not isinstance(value, bool) else value
@@ -116,8 +117,10 @@ def _numbers(value: Any, size: int, where: str, default: float) -> np.ndarray:
     out = np.array(values, dtype=np.float64)
     if out.size == 1:
         out = np.full(size, out[0])
-    if out.size != size or not np.all(np.isfinite(out)):
-        raise LayoutError(f"{where}: expected 1 or {size} finite numbers (one per value); got {list(values)}")
+    bad = ~np.isfinite(out) if finite else np.isnan(out)
+    if out.size != size or np.any(bad):
+        kind = "finite numbers" if finite else "numbers"
+        raise LayoutError(f"{where}: expected 1 or {size} {kind} (one per value); got {list(values)}")
     return out
 
 
@@ -240,8 +243,8 @@ def parse_slice(name: str, spec: Mapping[str, Any]) -> Slice:
         topic.strip(),
         values,
         str(field),
-        _numbers(spec.get("scale"), len(values), f"{where}.scale", 1.0),
-        _numbers(spec.get("offset"), len(values), f"{where}.offset", 0.0),
+        numbers(spec.get("scale"), len(values), f"{where}.scale", 1.0),
+        numbers(spec.get("offset"), len(values), f"{where}.offset", 0.0),
     )
 
 

@@ -209,6 +209,25 @@ def cmd_swap(session: Session, args: argparse.Namespace) -> int:
 
 
 # -- status ------------------------------------------------------------------------------------
+def listen_for_reports(session: Session, matched: Callable[[], int], duration_s: float, timeout_s: float) -> None:
+    """Listen ``duration_s`` past the last new publisher match, ``timeout_s`` at most.
+
+    Discovery on a loaded machine can take seconds, and each node's publisher matches on its own: a fixed
+    window from start-up would print only the nodes that matched early.
+    """
+    start = time.monotonic()
+    seen, last_change = 0, start
+
+    def quiet() -> bool:
+        nonlocal seen, last_change
+        now = time.monotonic()
+        if (count := matched()) != seen:
+            seen, last_change = count, now
+        return seen > 0 and now - last_change >= duration_s
+
+    session.spin_until(quiet, max(timeout_s, duration_s))
+
+
 def cmd_status(session: Session, args: argparse.Namespace) -> int:
     node = session.node
     selections: list[CommitteeSelection] = []
@@ -225,11 +244,13 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
             (events.append(status) if ": " in status.name else latest.__setitem__(status.name, status))
 
     node.create_subscription(CommitteeSelection, SELECTION_TOPIC, selections.append, TOPIC_QOS[SELECTION_TOPIC])
-    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC])
+    diagnostics = node.create_subscription(
+        DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC]
+    )
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, episodes.append, TOPIC_QOS[EPISODE_TOPIC])
-    session.spin_until(lambda: False, args.duration)
+    listen_for_reports(session, diagnostics.get_publisher_count, args.duration, args.timeout)
     if not latest and not selections:
-        print(f"pacman-ctl: no pacman node reported within {args.duration:g} s", file=sys.stderr)
+        print(f"pacman-ctl: no pacman node reported within {args.timeout:g} s", file=sys.stderr)
         return 1
     if selections:
         s = selections[-1]
@@ -356,7 +377,13 @@ def parser() -> argparse.ArgumentParser:
     swap.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the node")
     status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
     status.add_argument(
-        "--duration", type=positive_seconds, default=2.5, help="seconds to listen (nodes report every second)"
+        "--duration",
+        type=positive_seconds,
+        default=2.5,
+        help="seconds to listen after the last node is discovered (nodes report every second)",
+    )
+    status.add_argument(
+        "--timeout", type=positive_seconds, default=15.0, help="seconds to listen at most (discovery included)"
     )
     lifecycle = commands.add_parser("lifecycle", help="a managed node's lifecycle state, or one transition")
     lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")

@@ -28,6 +28,7 @@ import os
 import threading
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -49,7 +50,9 @@ from pacman_ros.nodes.sim_time import Stamper, steady_timer
 from pacman_ros.nodes.wire import from_wire, to_wire
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.policy.inference import Policy, load_member
-from pacman_ros.policy.onnx_member import OnnxPolicy, load_onnx_member
+
+if TYPE_CHECKING:
+    from pacman_ros.policy.onnx_member import OnnxPolicy
 
 BACKENDS = ("auto", "numpy", "onnx")
 STATUS_PERIOD_S = 1.0
@@ -227,6 +230,9 @@ class PolicyNode(LifecycleNode):
 
     def load_onnx(self, resolved: Path) -> OnnxPolicy:
         """An ONNX member; the manifest's own file must match both sha256s the manifest lists for it."""
+        # Imported here: onnx and its dtype tables take half a second of CPU, which a numpy member never needs.
+        from pacman_ros.policy.onnx_member import load_onnx_member
+
         member = self.manifest.members[self.member]
         listed = member.onnx is not None and onnx_path(self.committee_dir, member).resolve() == resolved
         return load_onnx_member(

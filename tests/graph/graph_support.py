@@ -323,8 +323,10 @@ class Probe:
         return [s for s in self.statuses[after:] if s.name == status_name(self.namespace, name)]
 
     def close(self) -> None:
+        """Stop the spin thread before the node goes: destroying a node whose entities the thread's wait set
+        still holds hung a worker of the suite for good (the thread stuck in rclpy's EventHandler.__exit__)."""
         self.closing = True
         self.executor.shutdown()
+        self.thread.join(timeout=10)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        self.thread.join(timeout=5)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import re
 import shutil
 import subprocess
@@ -158,7 +159,7 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
         )
 
     # The recorder may lag the graph: find the swap in the recorded stream, then let its episode finish.
-    cursor = [mark]
+    cursor, seen = [mark], collections.Counter[str]()
 
     def first_new():
         while cursor[0] < len(probe.actions):
@@ -167,11 +168,19 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
             if state is None:
                 return None  # not recorded yet: look again later
             cursor[0] += 1
-            if action.member == 2 and weights(action, state) == "new":
+            used = weights(action, state)
+            seen[f"member {action.member}: {used}"] += 1
+            if action.member == 2 and used == "new":
                 return action
         return None
 
-    swapped = wait_until(first_new, 30, "an action from the new weights")
+    try:
+        swapped = wait_until(first_new, 30, "an action from the new weights")
+    except AssertionError as err:  # say what the actions after the swap were, and where the recording stands
+        last = probe.actions[cursor[0]] if cursor[0] < len(probe.actions) else None
+        waiting = f"waiting for the observation of {last.episode}/{last.step}" if last else "no action to classify"
+        recorded = f"{len(probe.observations)} observations recorded"
+        raise AssertionError(f"{err}: classified {dict(seen)}, {waiting}, {recorded}") from None
     episode = swapped.episode
     wait_until(lambda: probe.observations[-1].episode > episode, 20, "the swap episode to end")
     statuses = len(probe.statuses)

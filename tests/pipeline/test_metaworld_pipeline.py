@@ -163,7 +163,11 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
             "a finished drawer-open-v3 episode",
         )
         assert result.member == sel.member and result.length == 500 and result.success in (True, False)
-        assert "goal_slidey" in joints[-1].name and all("goal_slidey" not in j.name for j in joints[:mark_joints])
+        # Each topic has its own reader queue: the episode result may arrive before the last joint states.
+        wait_until(
+            lambda: any("goal_slidey" in j.name for j in joints[mark_joints:]), 30, "joint states of the drawer model"
+        )
+        assert all("goal_slidey" not in j.name for j in joints[:mark_joints])
         after = probe.observations[mark_obs:]
         new_episode = max(o.episode for o in after)
         assert new_episode > probe.observations[mark_obs - 1].episode

@@ -43,6 +43,7 @@ SWAP_STEP = 50
 CONTROL_DT = 0.05  # HalfCheetah's control step, in simulated seconds
 GRAPH_TIMEOUT_S = 60.0
 EPISODE_TIMEOUT_S = 60.0
+SWAP_ATTEMPTS = 5
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,35 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, on_result, TOPIC_QOS[EPISODE_TOPIC])
     reset = node.create_client(Trigger, RESET_SERVICE)
     swap: dict = {"task": swap_at[0], "step": swap_at[1], "member": -1, "accepted": False, "reason": ""}
+
+    def start_episode(run: TaskRun) -> None:
+        future = reset.call_async(Trigger.Request())
+        if not session.spin_until(future.done, GRAPH_TIMEOUT_S) or not future.result().success:
+            raise RuntimeError(f"the sim did not reset for {run.task.task_id}")
+        run.episode, run.steps = started_episode(future.result().message), 0
+        state["result"], state["run"] = None, run
+
+    def swap_inside_the_episode(run: TaskRun, client: AsyncParameterClient) -> None:
+        """Set the checkpoint once the episode reaches the swap step. At 1,000 steps/s an episode lasts 0.2 s:
+        on a busy machine it can end before the demo sees that step or before the answer comes, and then the
+        swap did not fall inside it: the episode is played again and the same file set again."""
+        for attempt in range(1, SWAP_ATTEMPTS + 1):
+            session.spin_until(lambda: run.steps >= swap_at[1] or state["result"] is not None, EPISODE_TIMEOUT_S)
+            swap["member"] = run.member
+            answer = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, str(swap_file))])
+            session.spin_until(answer.done, GRAPH_TIMEOUT_S)
+            outcome = answer.result().results[0] if answer.done() else None
+            swap["accepted"] = bool(outcome and outcome.successful)
+            swap["reason"] = outcome.reason if outcome else "no answer"
+            swap["step"] = run.steps
+            if not swap["accepted"] or (run.steps >= swap_at[1] and state["result"] is None):
+                verdict = "accepted" if swap["accepted"] else "refused: " + swap["reason"]
+                log(f"  checkpoint swap on member {run.member} at step {swap['step']}: {verdict}")
+                return
+            log(f"  the episode ended before the swap was answered (try {attempt}): playing it again")
+            start_episode(run)
+        raise RuntimeError(f"no checkpoint swap fell inside an episode in {SWAP_ATTEMPTS} tries")
+
     try:
         if not session.spin_until(lambda: reset.service_is_ready() and state["selection"] is not None, GRAPH_TIMEOUT_S):
             raise RuntimeError(f"the graph did not come up within {GRAPH_TIMEOUT_S:g} s (see the launch log)")
@@ -221,24 +251,9 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
             if index == swap_at[0]:  # discover the parameter services first: at 1,000+ steps/s that takes an episode
                 client = AsyncParameterClient(node, f"pacman_policy_{run.member}")
                 client.wait_for_services(timeout_sec=GRAPH_TIMEOUT_S)
-            future = reset.call_async(Trigger.Request())
-            if not session.spin_until(future.done, GRAPH_TIMEOUT_S) or not future.result().success:
-                raise RuntimeError(f"the sim did not reset for {run.task.task_id}")
-            run.episode = started_episode(future.result().message)
-            state["result"], state["run"] = None, run
+            start_episode(run)
             if index == swap_at[0]:
-                session.spin_until(lambda: run.steps >= swap_at[1], EPISODE_TIMEOUT_S)
-                swap["member"] = run.member
-                answer = client.set_parameters([Parameter("checkpoint", Parameter.Type.STRING, str(swap_file))])
-                session.spin_until(answer.done, GRAPH_TIMEOUT_S)
-                outcome = answer.result().results[0] if answer.done() else None
-                swap["accepted"] = bool(outcome and outcome.successful)
-                swap["reason"] = outcome.reason if outcome else "no answer"
-                swap["step"] = run.steps
-                log(
-                    f"  checkpoint swap on member {run.member} at step {swap['step']}: "
-                    f"{'accepted' if swap['accepted'] else 'refused: ' + swap['reason']}"
-                )
+                swap_inside_the_episode(run, client)
             if not session.spin_until(lambda: state["result"] is not None, EPISODE_TIMEOUT_S):
                 raise RuntimeError(f"episode of {run.task.task_id} did not finish within {EPISODE_TIMEOUT_S:g} s")
             state["run"] = None

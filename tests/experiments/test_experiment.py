@@ -183,26 +183,17 @@ def test_a_bad_spec_exits_2_naming_the_field(
     assert not out.exists()
 
 
-def test_trials_runs_only_the_named_ones_and_refuses_unknown_names(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_trials_refuses_unknown_names_before_it_starts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "some"
     with pytest.raises(SystemExit) as exc:
         experiment_cli.main([str(SMOKE), "--out", str(out), "--trials", "single-seed1", "pacman-seed7"])
     assert exc.value.code == 2 and "pacman-seed7" in capsys.readouterr().err and not out.exists()
 
-    done = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
-                          timeout=180)  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    assert [d.name for d in (out / TRIALS_DIR).iterdir()] == ["single-seed1"]
-    doc = json.loads((out / "results.json").read_text())
-    assert [f"{t['arm']}-seed{t['seed']}" for t in doc["trials"]] == ["single-seed1"]
-    assert "pacman-seed0" in doc["missing"]
-
 
 def test_a_failed_trial_is_named_with_its_error_and_its_traceback_is_kept(tmp_path: Path) -> None:
     """A trial that raises gives one line (the exception, not the last line of Ray's wrapper: a YAML error's
-    last line is a caret) and leaves its traceback in error.log, which the next start clears."""
+    last line is a caret) and leaves its traceback in error.log, which the next start clears. The rerun, with
+    --trials, runs that trial only."""
     out = tmp_path / "failing"
     trial = out / TRIALS_DIR / "single-seed1"
     trial.mkdir(parents=True)
@@ -219,6 +210,10 @@ def test_a_failed_trial_is_named_with_its_error_and_its_traceback_is_kept(tmp_pa
                            timeout=180)  # fmt: skip
     assert again.returncode == 0, again.stderr
     assert not (trial / ERROR_NAME).exists()
+    assert [d.name for d in (out / TRIALS_DIR).iterdir()] == ["single-seed1"]
+    doc = json.loads((out / "results.json").read_text())
+    assert [f"{t['arm']}-seed{t['seed']}" for t in doc["trials"]] == ["single-seed1"]
+    assert "pacman-seed0" in doc["missing"]
 
 
 def test_an_address_nobody_answers_on_fails_clearly(tmp_path: Path) -> None:

@@ -16,45 +16,21 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pacman_ros.committee.directory import RESUME_NAME
-from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.experiments.spec import load_spec
-from pacman_ros.experiments.trial import ATTEMPTS_NAME, ERROR_NAME, TRIALS_DIR, read_attempts
-from pacman_ros.rl.resume import read_resume
+from pacman_ros.experiments.trial import ATTEMPTS_NAME, TRIALS_DIR, read_attempts
 from pacman_ros.tools import experiment as experiment_cli
-from tests.support.processes import descendants
-
-REPO = Path(__file__).resolve().parents[2]
-SMOKE = REPO / "experiments" / "smoke.yaml"
-VICTIM = "pacman-seed0"  # the trial whose worker the test kills
-
-
-def _command(out: Path) -> list[str]:
-    return [sys.executable, "-m", "pacman_ros.tools.experiment", str(SMOKE), "--out", str(out), "--num-cpus", "2",
-            "--json"]  # fmt: skip
-
-
-def _env() -> dict[str, str]:
-    return os.environ | {"PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-
-
-def _saved_mid_run(trial: Path, final: int) -> bool:
-    """The trial has completed a save (resume state, checkpoints, manifest) before the end of its training."""
-    try:
-        steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
-        manifest = load_manifest(trial)
-    except Exception:  # not written yet, or being written
-        return False
-    return 0 < steps < final and all(m.checkpoint for m in manifest.members)
+from tests.experiments.smoke_run import REPO, SMOKE, VICTIM, experiment_command, experiment_env, saved_mid_run
 
 
 def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "smoke"
-    run = subprocess.Popen(_command(out), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = subprocess.Popen(
+        experiment_command(out), env=experiment_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     victim = out / TRIALS_DIR / VICTIM
     killed = None
     while run.poll() is None and killed is None:
-        if (victim / ATTEMPTS_NAME).exists() and _saved_mid_run(victim, final=200):
+        if (victim / ATTEMPTS_NAME).exists() and saved_mid_run(victim, final=200):
             killed = read_attempts(victim)[0]["pid"]
             os.kill(killed, signal.SIGKILL)
         time.sleep(0.02)
@@ -87,7 +63,7 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
         assert (out / name).stat().st_size > 0
     assert "± " in (out / "results.md").read_text()
 
-    again = subprocess.run(_command(out), env=_env(), capture_output=True, text=True, timeout=120)
+    again = subprocess.run(experiment_command(out), env=experiment_env(), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
     for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
         assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)
@@ -118,35 +94,6 @@ def _compare_with_a_baseline(baseline: Path, tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as exc:
         experiment_cli.main([str(other), "--out", str(elsewhere), "--report", "--baseline", str(baseline)])
     assert exc.value.code == 2 and not (elsewhere / "baseline.md").exists()
-
-
-def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
-    """SIGINT to pacman-experiment: it cancels the running trials, each saves before it ends, and it exits 130
-    saying a rerun resumes them, with no Ray process left behind."""
-    long = tmp_path / "long.yaml"  # trials far longer than the test: Ctrl-C must not wait for one to end
-    long.write_text(yaml.safe_dump(yaml.safe_load(SMOKE.read_text()) | {"steps": 40_000}))
-    out = tmp_path / "smoke"
-    command = [*_command(out)]
-    command[command.index(str(SMOKE))] = str(long)
-    run = subprocess.Popen(command, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    trial = out / TRIALS_DIR / VICTIM
-    try:
-        while run.poll() is None and not _saved_mid_run(trial, final=20_000):
-            time.sleep(0.02)
-        assert run.poll() is None, "the experiment ended before the first trial saved"
-        ray_processes = descendants(run.pid)
-        assert ray_processes, "the local Ray runs as children of pacman-experiment"
-        run.send_signal(signal.SIGINT)
-        _, stderr = run.communicate(timeout=120)  # a trial that ran to its end would take many minutes more
-    finally:
-        run.kill()
-    assert run.returncode == 130, stderr[-3000:]
-    assert "the same command resumes them" in stderr
-    steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
-    assert 0 < steps < 20_000 and all(m.checkpoint for m in load_manifest(trial).members)
-    assert not (trial / "result.json").exists()
-    time.sleep(1.0)
-    assert not [p for p in ray_processes if Path(f"/proc/{p}").exists()], "Ray processes outlived the experiment"
 
 
 def _bad_spec(tmp_path: Path, **change: object) -> Path:
@@ -190,32 +137,6 @@ def test_trials_refuses_unknown_names_before_it_starts(tmp_path: Path, capsys: p
     assert exc.value.code == 2 and "pacman-seed7" in capsys.readouterr().err and not out.exists()
 
 
-def test_a_failed_trial_is_named_with_its_error_and_its_traceback_is_kept(tmp_path: Path) -> None:
-    """A trial that raises gives one line (the exception, not the last line of Ray's wrapper: a YAML error's
-    last line is a caret) and leaves its traceback in error.log, which the next start clears. The rerun, with
-    --trials, runs that trial only."""
-    out = tmp_path / "failing"
-    trial = out / TRIALS_DIR / "single-seed1"
-    trial.mkdir(parents=True)
-    (trial / "committee.yaml").write_text("members: [\n")  # a committee file cut off mid-write
-    done = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
-                          timeout=180)  # fmt: skip
-    assert done.returncode == 1
-    summary = next(line for line in done.stderr.splitlines() if line.strip().startswith("single-seed1:"))
-    assert "Error" in summary.split(":")[1] and f"(traceback: {trial / ERROR_NAME})" in summary
-    assert "Traceback (most recent call last)" in (trial / ERROR_NAME).read_text()
-
-    (trial / "committee.yaml").unlink()
-    again = subprocess.run([*_command(out), "--trials", "single-seed1"], env=_env(), capture_output=True, text=True,
-                           timeout=180)  # fmt: skip
-    assert again.returncode == 0, again.stderr
-    assert not (trial / ERROR_NAME).exists()
-    assert [d.name for d in (out / TRIALS_DIR).iterdir()] == ["single-seed1"]
-    doc = json.loads((out / "results.json").read_text())
-    assert [f"{t['arm']}-seed{t['seed']}" for t in doc["trials"]] == ["single-seed1"]
-    assert "pacman-seed0" in doc["missing"]
-
-
 def test_an_address_nobody_answers_on_fails_clearly(tmp_path: Path) -> None:
     out = tmp_path / "out"
     done = subprocess.run(
@@ -230,7 +151,7 @@ def test_an_address_nobody_answers_on_fails_clearly(tmp_path: Path) -> None:
             "127.0.0.1:1",
             "--no-progress",
         ],  # fmt: skip
-        env=_env(),
+        env=experiment_env(),
         capture_output=True,
         text=True,
         timeout=60,

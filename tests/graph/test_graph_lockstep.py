@@ -283,7 +283,7 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
     assert swapped.returncode == 0, swapped
     bad = ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
     assert bad.returncode == 1 and "outside the allowed checkpoint directories" in bad.stderr, bad
-    status = ctl("status", "--duration", "5")
+    status = ctl("status")
     assert status.returncode == 0, status
     assert re.search(r"selection \d+: task vel_0.400 -> member 0", status.stdout), status.stdout
     assert "member_0_copy.safetensors" in status.stdout and "lockstep" in status.stdout

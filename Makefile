@@ -11,7 +11,7 @@ EXTRAS := build,test,sim,train,experiments,metaworld
 # install alone builds without the network (tests/test_base_install.py); the project venv installs from them too.
 WHEELS := build/wheels
 
-.PHONY: setup system-tools lint test demo bench clean
+.PHONY: setup system-tools lint test suite demo bench clean
 
 setup: $(STAMP) $(MSGS_STAMP) system-tools
 
@@ -43,8 +43,14 @@ lint: setup
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
-test: lint
-	$(PY) -m pytest
+# Lint and the suite side by side: mypy's cold run (~40 s) fits in the CPU the suite leaves idle while its
+# tests wait on DDS. The suite runs on two workers, a file to each at a time (a launched graph is shared
+# within a file), each worker on a ROS domain of its own (tests/conftest.py).
+test: setup
+	@$(MAKE) --no-print-directory -j2 lint suite
+
+suite: setup
+	$(PY) -m pytest -n 2 --dist loadfile
 
 demo: setup
 	$(PY) -m pacman_ros.tools.demo --params params/halfcheetah_vel.yaml --out out/demo

@@ -1,5 +1,5 @@
-"""Suite-wide set-up: DDS on loopback, a ROS domain of this run's own, and a check that no DDS
-packet left loopback while the tests ran. Subprocesses inherit the environment set here. Also the
+"""Suite-wide set-up: DDS on loopback, a ROS domain of each pytest process's own (each worker of -n), and
+a check that no DDS packet left loopback while the tests ran. Subprocesses inherit the environment set here. Also the
 fixture that keeps MuJoCo's log out of the repository, for every test that makes MuJoCo warn."""
 
 from __future__ import annotations
@@ -35,6 +35,9 @@ def pytest_configure(config: pytest.Config) -> None:
     domain, lock = claim_domain_id()
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     _state["lock"] = lock
+    if "PYTEST_XDIST_WORKER" in os.environ:  # a worker of pytest -n: the controller's guard watches for all of them
+        _state["guard_skipped"] = "the controller watches"
+        return
     guard = LoopbackGuard()
     try:
         guard.start()

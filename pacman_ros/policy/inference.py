@@ -1,23 +1,27 @@
 """The inference side of a member: deterministic actions from a validated checkpoint, in numpy.
 
 A policy node loads one member through ``load_member``; evaluation loads a whole committee through
-``load_committee_members``. Both check the checkpoint against the family's declared sizes, so nothing
-builds a simulator to learn them, and neither needs torch.
+``load_committee_members`` (an imported member that has only an ONNX file through onnx_member.py). Both
+check the checkpoint against the family's declared sizes, so nothing builds a simulator to learn them, and
+neither needs torch.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.directory import checkpoint_path, onnx_path
 from pacman_ros.committee.manifest import Manifest, load_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint
 from pacman_ros.tasks.family import TaskFamily
 from pacman_ros.tasks.registry import get_family
+
+if TYPE_CHECKING:
+    from pacman_ros.policy.onnx_member import OnnxPolicy
 
 
 class Sizes(Protocol):
@@ -101,13 +105,20 @@ def load_member(path: str | Path, family: TaskFamily) -> Policy:
     )
 
 
-def load_committee_members(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy]]:
-    """The manifest, its family and every member's policy, each validated against the family."""
+def load_committee_members(directory: str | Path) -> tuple[Manifest, TaskFamily, list[Policy | OnnxPolicy]]:
+    """The manifest, its family and every member's policy, each validated against the family: the checkpoint
+    where the manifest names one, else the member's ONNX file (an imported member, pacman-import)."""
     manifest = load_manifest(directory)
     family = get_family(manifest.family)
-    policies = []
+    policies: list[Policy | OnnxPolicy] = []
     for m in manifest.members:
-        if m.checkpoint is None:
+        if m.checkpoint is not None:
+            policies.append(load_member(checkpoint_path(directory, m), family))
+        elif m.onnx is not None:
+            from pacman_ros.policy.onnx_member import load_onnx_member  # onnx costs 0.5 s to import: only here
+
+            path = onnx_path(directory, m)
+            policies.append(load_onnx_member(path, family, sha256=m.onnx_sha256, source_sha256=m.sha256))
+        else:
             raise CheckpointError(f"{directory}: member {m.index} has no checkpoint (is the committee trained?)")
-        policies.append(load_member(checkpoint_path(directory, m), family))
     return manifest, family, policies

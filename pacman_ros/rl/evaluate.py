@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.directory import checkpoint_path
-from pacman_ros.policy.checkpoint import critic_layer_norm, read_training_tensors
+from pacman_ros.committee.manifest import load_manifest
+from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_training_tensors
 from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
@@ -159,6 +160,11 @@ def few_shot(
 ) -> list[FewShotResult]:
     """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after
     (``on_start``: as for evaluate_committee)."""
+    if finetune_steps and (imported := [m.index for m in load_manifest(directory).members if m.checkpoint is None]):
+        raise CheckpointError(
+            f"{directory}: member(s) {', '.join(map(str, imported))} have only an ONNX file: fine-tuning needs a "
+            "checkpoint with its training state (use --few-shot without --finetune-steps)"
+        )
     manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed, on_start)
     results = []
     for task in tasks:

@@ -4,6 +4,9 @@ refuses: one line naming the file, exit code 2, nothing written."""
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -91,6 +94,26 @@ def test_foreign_and_own_members_become_a_committee(tmp_path: Path, committee: P
     assert np.max(np.abs(policies[1].act(obs, params) - runner)) <= 1e-5
     assert np.max(np.abs(policies[2].act(obs, params) - both)) <= 1e-5
     assert np.max(np.abs(policies[0].act(obs, params) - load_member(own, FAMILY).act(obs, params))) <= 1e-5
+    _evaluate_the_imported_committee(tmp_path / "out")
+
+
+def _evaluate_the_imported_committee(committee: Path) -> None:
+    """pacman-eval scores an imported committee (its ONNX members through onnxruntime) and refuses, by member, to
+    fine-tune one that has no training state."""
+    out = subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.evaluate", "--committee", str(committee), "--tasks", "vel_2.500",
+         "--episodes", "1", "--json", "--no-progress"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    (task,) = json.loads(out.stdout)["tasks"]
+    assert task["selected"] == 1 and len(task["member_returns"]) == 3 and task["covered"]
+    refused = subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.evaluate", "--committee", str(committee), "--tasks", "vel_2.500",
+         "--few-shot", "1", "--finetune-steps", "10", "--no-progress"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert refused.returncode == 2 and "member(s) 1, 2 have only an ONNX file" in refused.stderr, refused.stderr
 
 
 def test_epsilon_from_single_tasks_must_be_given(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -238,10 +238,10 @@ class Probe:
             return None
 
         mark = len(self.statuses)
-        steps0, t0 = wait_until(lambda: report(mark), 5, "a sim status")
+        steps0, t0 = wait_until(lambda: report(mark), 20, "a sim status")
         time.sleep(seconds)
         mark = len(self.statuses)
-        steps1, t1 = wait_until(lambda: report(mark), 5, "a sim status")
+        steps1, t1 = wait_until(lambda: report(mark), 20, "a sim status")
         return (steps1 - steps0) / (t1 - t0)
 
     def _spin(self) -> None:

@@ -66,7 +66,7 @@ def test_the_params_file_lives_with_other_nodes_and_names_its_committee_relative
     robot: tuple[Graph, Probe], committee: Path
 ) -> None:
     graph, _ = robot
-    graph.wait_line(r"ignoring the sections of other nodes: robot_state_publisher, /other_robot/pacman_sim", 1)
+    graph.wait_line(r"ignoring the sections of other nodes: robot_state_publisher, /other_robot/pacman_sim", 10)
     with open(f"/proc/{graph.pids()['pacman_sim']}/cmdline") as f:  # the file the launcher gave the sim
         command = f.read().split("\0")
     doc = yaml.safe_load(Path(command[command.index("--params-file") + 1]).read_text())

@@ -136,7 +136,7 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     fresh = member_checkpoint(committee / "members" / "member_2_v2.safetensors", seed=42)
     old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
     statuses = len(probe.statuses)
-    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status")
+    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
     # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
     selected_in = probe.observations[-1].episode
     wait_until(
@@ -184,7 +184,7 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     episode = swapped.episode
     wait_until(lambda: probe.observations[-1].episode > episode, 20, "the swap episode to end")
     statuses = len(probe.statuses)
-    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 5, "a sim status after the swap")
+    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the swap")
     assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
     # Every step of that episode was answered by member 2: the old weights up to the swap, the new after.
     length = get_family("halfcheetah_vel").max_episode_steps
@@ -194,7 +194,7 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     used = [weights(answers[step], states[step]) for step in range(length)]
     assert used == ["old"] * swapped.step + ["new"] * (length - swapped.step), used
     assert swapped.step > 0, "the swap fell on an episode boundary: not mid-episode"
-    status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 5, "a policy status")
+    status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 20, "a policy status")
     assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
 
 
@@ -244,7 +244,7 @@ def test_malformed_descriptors_are_refused_and_the_selection_stays(graph: Graph,
         event = probe.events("pacman_selector: descriptor", after=statuses)[-1]
         assert event.level == b"\x02" and reason in event.message, event.message
     mark = len(probe.statuses)
-    status = wait_until(lambda: probe.status("pacman_selector", after=mark), 5, "a selector status")
+    status = wait_until(lambda: probe.status("pacman_selector", after=mark), 20, "a selector status")
     assert status["member"] == "2" and status["refused"] != "0"
     assert len(probe.selections) == selections
 

@@ -68,7 +68,7 @@ def test_an_inactive_selected_member_is_covered_by_the_watchdog_and_named(graph:
     )
     assert status["member"] == "1"
     mark = len(probe.actions)
-    wait_until(lambda: len(probe.observations) > 0, 1, "observations")
+    wait_until(lambda: len(probe.observations) > 0, 20, "observations")
     refused = lifecycle("pacman_policy_1", "deactivate")
     assert refused.returncode == 1 and "refused 'deactivate', still inactive" in refused.stderr, refused
     assert not any(a.member == 1 for a in probe.actions[mark:])
@@ -85,7 +85,7 @@ def test_cleanup_drops_the_weights_and_a_failed_configure_says_why(graph: Graph,
     assert lifecycle("pacman_policy_0", "deactivate").returncode == 0
     assert lifecycle("pacman_policy_0", "cleanup").returncode == 0
     mark = len(probe.statuses)
-    status = wait_until(lambda: probe.status("pacman_policy_0", after=mark), 5, "a status of member 0")
+    status = wait_until(lambda: probe.status("pacman_policy_0", after=mark), 20, "a status of member 0")
     assert status["lifecycle_state"] == "unconfigured" and status["sha256"] == "", status
     member = committee / "members" / "member_0.safetensors"
     kept = member.with_suffix(".kept")

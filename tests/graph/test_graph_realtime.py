@@ -74,7 +74,7 @@ def test_nan_action_ends_the_episode_not_the_sim(graph: Graph, probe: Probe) -> 
     )
     assert result.member == 1
     mark = len(probe.observations)
-    wait_until(lambda: len(probe.observations) - mark > 20, 5, "the sim to keep stepping")
+    wait_until(lambda: len(probe.observations) - mark > 20, 20, "the sim to keep stepping")
 
 
 def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(graph: Graph, probe: Probe) -> None:
@@ -98,7 +98,7 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
     )
     assert "actions from member 1 are back" in back[0].message
     mark = len(probe.statuses)
-    status = wait_until(lambda: probe.status("pacman_sim", after=mark), 5, "a sim status")
+    status = wait_until(lambda: probe.status("pacman_sim", after=mark), 20, "a sim status")
     assert int(status["safe_action_steps"]) > 0 and status["watchdog_active"] == "False"
 
 

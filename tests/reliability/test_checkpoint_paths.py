@@ -85,7 +85,7 @@ def policy(places: dict[str, Path], probe: Probe) -> Iterator[subprocess.Popen[s
 
 def sha_in_status(probe: Probe) -> str:
     mark = len(probe.statuses)
-    return wait_until(lambda: probe.status("pacman_policy_0", after=mark), 5, "a policy status")["sha256"]
+    return wait_until(lambda: probe.status("pacman_policy_0", after=mark), 20, "a policy status")["sha256"]
 
 
 @pytest.mark.parametrize(

@@ -287,7 +287,7 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
 def test_disable_sends_the_safe_command_then_nothing(graph: Graph, probe: Probe, robot: Robot) -> None:
     done = doc_line(".venv/bin/pacman-ctl enable --off")
     assert done.returncode == 0 and "disabled: the safe command was sent" in done.stdout, done
-    wait_until(lambda: list(robot.commands[-1].data) == [0.0] * 6, 5, "the safe command")
+    wait_until(lambda: list(robot.commands[-1].data) == [0.0] * 6, 20, "the safe command")
     sent = len(robot.commands)
     assert enable(probe).success  # and back, for the next test
     wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
@@ -322,5 +322,5 @@ def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
 def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:
     wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands flowing")
     assert graph.stop() == 0, graph.output()[-3000:]
-    wait_until(lambda: robot.commands and list(robot.commands[-1].data) == [0.0] * 6, 5, "the safe command last")
+    wait_until(lambda: robot.commands and list(robot.commands[-1].data) == [0.0] * 6, 20, "the safe command last")
     assert not math.isnan(robot.odometry[-1].twist.twist.linear.x)

@@ -63,5 +63,10 @@ def test_the_page_runs_to_an_acting_imported_member(
     assert len(launched) == 1
     mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
     with serving_graph(launched[0], probe, member=1):
-        status = wait_until(lambda: probe.status("pacman_policy_1", after=mark), 30, "a status of pacman_policy_1")
+        # The node reports every second from start-up: a status sent before it loaded its member has no sha256.
+        status = wait_until(
+            lambda: (s := probe.status("pacman_policy_1", after=mark)) and s["lifecycle_state"] == "active" and s,
+            30,
+            "a status of pacman_policy_1, active",
+        )
         assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status

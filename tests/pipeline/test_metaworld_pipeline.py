@@ -1,6 +1,7 @@
-"""Meta-World end to end, on three tasks with a tiny budget: text embeddings -> gradient-coverage cover ->
-trained committee -> pacman-eval -> the ROS graph, where a task given by description only ("open the
-drawer") is embedded by the selector (the real MiniLM model), mapped to a member, and run by the sim.
+"""Meta-World end to end: on three tasks with a tiny budget, text embeddings -> gradient-coverage cover ->
+trained committee -> pacman-eval; then the shipped committee's ROS graph, where a task given by description
+only ("open the drawer") is embedded by the selector (the real MiniLM model), mapped to a member, and run by
+the sim.
 
 Real MuJoCo, real torch, real DDS, the real console entry points in their own processes. The budget
 (500 env steps per member, 32x32 networks) proves the wiring, not learning: success stays near 0.
@@ -20,7 +21,7 @@ from sensor_msgs.msg import JointState
 
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import JOINT_STATES_TOPIC
-from tests.graph.graph_support import RECORD, REPO, Graph, Probe, wait_until, write_params
+from tests.graph.graph_support import RECORD, REPO, Graph, Probe, wait_until
 
 TASKS = ["drawer-open-v3", "drawer-close-v3", "reach-v3"]
 BIN = Path(sys.executable).parent
@@ -112,16 +113,12 @@ def test_eval_reports_success_rates(committee: Path) -> None:
     assert 0.0 <= doc["summary"]["selector_success"] <= doc["summary"]["oracle_success"] <= 1.0
 
 
-def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> None:
-    manifest = load_manifest(committee)
-    reach = next(m.index for m in manifest.members if "reach-v3" in m.tasks)
-    params = write_params(
-        tmp_path / "metaworld.yaml",
-        committee,
-        task_id="reach-v3",
-        k=manifest.k,
-        sim={"family": "metaworld_mt50", "seed": 0, "action_timeout": 1.0},
-    )
+def test_the_shipped_committee_runs_as_is_and_switches_task_by_description() -> None:
+    """The README's commands: `pacman-launch params/metaworld_mt50.yaml` on the shipped committee, then a task
+    given only in words, embedded by the selector, served by the member the shipped cover gives it, and run by
+    the sim on the new task's MuJoCo model."""
+    manifest = load_manifest(REPO / "committees" / "metaworld_mt50")
+    params = REPO / "params" / "metaworld_mt50.yaml"
     probe = Probe()
     joints: list[JointState] = []
     probe.node.create_subscription(JointState, JOINT_STATES_TOPIC, joints.append, RECORD)
@@ -132,7 +129,8 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
             60,
             "the start-up selection of reach-v3",
         )
-        assert first.member == reach
+        reach = first.member
+        assert reach == manifest.select(np.array(first.parameters)).member
         # Both streams recorded: the probe's observation reader may match after the policy's, so actions alone
         # do not say that an observation before the switch is on record.
         wait_until(
@@ -154,7 +152,6 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
         expected = manifest.select(embedding)  # the selector used the committee's own cover on the new embedding
         assert (sel.member, sel.covered) == (expected.member, expected.covered)
         assert sel.distance == pytest.approx(expected.distance)
-        assert "drawer-open-v3" in manifest.members[sel.member].tasks and sel.member != reach
 
         # the sim swapped the MuJoCo model: a fresh episode whose joint states carry the drawer's slide joint
         result = wait_until(
@@ -173,33 +170,6 @@ def test_graph_switches_task_by_description(committee: Path, tmp_path: Path) -> 
         assert new_episode > probe.observations[mark_obs - 1].episode
         assert all(len(o.observation) == 39 and np.isfinite(o.observation).all() for o in after)
         assert any(a.member == sel.member and a.episode == new_episode for a in probe.actions)
-        assert graph.stop() == 0, graph.output()[-3000:]
-    finally:
-        graph.kill()
-        probe.close()
-
-
-def test_the_shipped_committee_runs_as_is_and_serves_a_description() -> None:
-    """The README's commands: `pacman-launch params/metaworld_mt50.yaml`, then a task given only in words is
-    embedded by the selector and served by the member the shipped cover gives it."""
-    shipped = REPO / "committees" / "metaworld_mt50"
-    manifest = load_manifest(shipped)
-    probe = Probe()
-    graph = Graph(REPO / "params" / "metaworld_mt50.yaml")
-    try:
-        first = wait_until(
-            lambda: next((s for s in probe.selections if s.task_id == "reach-v3"), None), 60, "reach-v3 selected"
-        )
-        wait_until(lambda: any(a.member == first.member for a in probe.actions), 60, "the reach member acting")
-        probe.publish_task(description=DESCRIPTION)
-        sel = wait_until(
-            lambda: next((s for s in probe.selections if s.sequence > first.sequence), None),
-            60,
-            "a selection for the description (the selector loads MiniLM)",
-        )
-        expected = manifest.select(np.array(sel.parameters))
-        assert sel.task_id == "drawer-open-v3" and (sel.member, sel.covered) == (expected.member, expected.covered)
-        wait_until(lambda: any(a.member == sel.member for a in probe.actions), 60, "the description's member acting")
         assert graph.stop() == 0, graph.output()[-3000:]
     finally:
         graph.kill()

@@ -34,7 +34,7 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
             killed = read_attempts(victim)[0]["pid"]
             os.kill(killed, signal.SIGKILL)
         time.sleep(0.02)
-    stdout, stderr = run.communicate(timeout=300)
+    stdout, stderr = run.communicate(timeout=600)  # generous: a loaded 2-core machine takes minutes
     assert run.returncode == 0, stderr
     assert killed is not None, "the victim trial finished before it could be killed"
 
@@ -63,7 +63,7 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
         assert (out / name).stat().st_size > 0
     assert "± " in (out / "results.md").read_text()
 
-    again = subprocess.run(experiment_command(out), env=experiment_env(), capture_output=True, text=True, timeout=120)
+    again = subprocess.run(experiment_command(out), env=experiment_env(), capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
     for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
         assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)

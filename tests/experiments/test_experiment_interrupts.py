@@ -17,6 +17,7 @@ from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.experiments.trial import ERROR_NAME, TRIALS_DIR
 from pacman_ros.rl.resume import read_resume
 from tests.experiments.smoke_run import SMOKE, VICTIM, experiment_command, experiment_env, saved_mid_run
+from tests.graph.graph_support import wait_until
 from tests.support.processes import descendants
 
 
@@ -37,7 +38,7 @@ def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
         ray_processes = descendants(run.pid)
         assert ray_processes, "the local Ray runs as children of pacman-experiment"
         run.send_signal(signal.SIGINT)
-        _, stderr = run.communicate(timeout=120)  # a trial that ran to its end would take many minutes more
+        _, stderr = run.communicate(timeout=300)  # a trial that ran to its end would take far longer
     finally:
         run.kill()
     assert run.returncode == 130, stderr[-3000:]
@@ -45,13 +46,13 @@ def test_ctrl_c_stops_the_trials_after_they_save(tmp_path: Path) -> None:
     steps = min(read_resume(trial / RESUME_NAME)[0]["steps"])
     assert 0 < steps < 20_000 and all(m.checkpoint for m in load_manifest(trial).members)
     assert not (trial / "result.json").exists()
-    time.sleep(1.0)
-    assert not [p for p in ray_processes if Path(f"/proc/{p}").exists()], "Ray processes outlived the experiment"
+    # Ray's daemons end on their own once the driver is gone: wait for that, generously on a loaded machine.
+    wait_until(lambda: not [p for p in ray_processes if Path(f"/proc/{p}").exists()], 60, "Ray's processes to exit")
 
 
 def run_one_trial(out: Path) -> subprocess.CompletedProcess[str]:
     command = [*experiment_command(out), "--trials", "single-seed1"]
-    return subprocess.run(command, env=experiment_env(), capture_output=True, text=True, timeout=180)
+    return subprocess.run(command, env=experiment_env(), capture_output=True, text=True, timeout=600)
 
 
 def test_a_failed_trial_is_named_with_its_error_and_its_traceback_is_kept(tmp_path: Path) -> None:

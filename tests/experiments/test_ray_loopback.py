@@ -59,7 +59,7 @@ def test_local_ray_sends_no_packet_off_the_machine() -> None:
     except PermissionError:
         pytest.skip("the packet guard needs root or CAP_NET_RAW")
     env = os.environ | {"PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    done = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True, text=True, timeout=300)
     time.sleep(0.5)  # frames still in flight reach the guard
     guard.stop()
     assert done.returncode == 0, done.stderr

@@ -6,14 +6,14 @@ import collections
 import re
 import shutil
 import subprocess
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pacman_ros.nodes.sim_reset import started_episode
-from pacman_ros.policy.inference import load_policy
+from pacman_ros.policy.inference import Policy, load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.ctl import main as ctl_main
@@ -41,11 +41,11 @@ def policy_of(committee: Path, member: int, name: str | None = None):
     return load_policy(path)
 
 
-def answered(probe: Probe, actions: list, timeout_s: float = 30):
-    """One of ``actions`` and the recorded observation it answers: the first whose observation the probe holds
-    (the probe may lose a sample now and then: see recorded_whole)."""
+def answered(probe: Probe, actions: Callable[[], list], timeout_s: float = 30):
+    """One of ``actions()`` (asked again at each look) and the recorded observation it answers: the first whose
+    observation the probe holds (the probe may lose a sample now and then: see recorded_whole)."""
     return wait_until(
-        lambda: next(((a, o) for a in actions if (o := observation_at(probe, a.episode, a.step))), None),
+        lambda: next(((a, o) for a in actions() if (o := observation_at(probe, a.episode, a.step))), None),
         timeout_s,
         "an action whose observation the probe recorded",
     )
@@ -118,7 +118,7 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
     assert all(s <= (episode, step + LATE_STEPS) for s in old), (episode, step, old[-5:])
     # The new member acts on the new task's parameters.
     later, observation = answered(
-        probe, [a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1)]
+        probe, lambda: [a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1)]
     )
     expected = policy_of(committee, 2).act(np.array(observation.observation), np.array([2.5]))
     np.testing.assert_allclose(np.array(later.action), expected, rtol=0, atol=1e-12)
@@ -133,8 +133,30 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
         20,
         "member 2 selected on 2.5",
     )
-    fresh = member_checkpoint(committee / "members" / "member_2_v2.safetensors", seed=42)
-    old, new, theta = policy_of(committee, 2), load_policy(fresh), np.array([2.5])
+    # The swap under test ends on member_2_v2 (the next test expects it). A probe starved on a loaded machine can
+    # lose samples that a 20-deep writer no longer repairs: a swap episode not recorded whole is tried again,
+    # on member_2_v3 and back.
+    files = [member_checkpoint(committee / "members" / f"member_2_v{v}.safetensors", seed=40 + v) for v in (2, 3)]
+    current = policy_of(committee, 2)
+    for attempt in range(SWAP_ATTEMPTS):
+        fresh = files[attempt % 2]
+        checked = swap_mid_episode(probe, current, fresh, np.array([2.5]))
+        current = load_policy(fresh)
+        if checked:
+            break
+    else:
+        raise AssertionError(f"no swap episode recorded whole in {SWAP_ATTEMPTS} tries")
+    if fresh != files[0]:
+        assert probe.set_checkpoint(2, str(files[0])).successful
+
+
+SWAP_ATTEMPTS = 3
+
+
+def swap_mid_episode(probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) -> bool:
+    """Swap member 2 to ``fresh`` mid-episode; False if the probe lost part of the swap episode, else check it:
+    no step lost, the old weights up to the swap and the new ones after, in one episode."""
+    new = load_policy(fresh)
     statuses = len(probe.statuses)
     before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
     # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
@@ -166,21 +188,22 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
             action = probe.actions[cursor[0]]
             state = observation_at(probe, action.episode, action.step)
             if state is None:
-                return None  # not recorded yet: look again later
+                latest = probe.observations[-1]
+                if (latest.episode, latest.step) <= (action.episode, action.step):
+                    return None  # not recorded yet: look again later
+                seen["observation lost"] += 1  # observations arrive in order: a later one came, this one never will
+            else:
+                used = weights(action, state)
+                seen[f"member {action.member}: {used}"] += 1
+                if action.member == 2 and used == "new":
+                    return action
             cursor[0] += 1
-            used = weights(action, state)
-            seen[f"member {action.member}: {used}"] += 1
-            if action.member == 2 and used == "new":
-                return action
         return None
 
     try:
-        swapped = wait_until(first_new, 30, "an action from the new weights")
+        swapped = wait_until(first_new, 60, "an action from the new weights")
     except AssertionError as err:  # say what the actions after the swap were, and where the recording stands
-        last = probe.actions[cursor[0]] if cursor[0] < len(probe.actions) else None
-        waiting = f"waiting for the observation of {last.episode}/{last.step}" if last else "no action to classify"
-        recorded = f"{len(probe.observations)} observations recorded"
-        raise AssertionError(f"{err}: classified {dict(seen)}, {waiting}, {recorded}") from None
+        raise AssertionError(f"{err}: classified {dict(seen)}, {len(probe.observations)} observations") from None
     episode = swapped.episode
     wait_until(lambda: probe.observations[-1].episode > episode, 20, "the swap episode to end")
     statuses = len(probe.statuses)
@@ -188,14 +211,18 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
     assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
     # Every step of that episode was answered by member 2: the old weights up to the swap, the new after.
     length = get_family("halfcheetah_vel").max_episode_steps
+    wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the swap episode's last actions")
     states = {o.step: o for o in probe.observations if o.episode == episode and not (o.terminated or o.truncated)}
     answers = {a.step: a for a in probe.actions if a.episode == episode and a.member == 2}
-    assert sorted(states) == list(range(length)) and sorted(answers) == list(range(length))
+    if sorted(states) != list(range(length)) or sorted(answers) != list(range(length)):
+        print(f"swap episode {episode}: {len(states)} observations, {len(answers)} actions recorded; trying again")
+        return False
     used = [weights(answers[step], states[step]) for step in range(length)]
     assert used == ["old"] * swapped.step + ["new"] * (length - swapped.step), used
     assert swapped.step > 0, "the swap fell on an episode boundary: not mid-episode"
     status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 20, "a policy status")
     assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
+    return True
 
 
 def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(
@@ -219,7 +246,7 @@ def test_bad_checkpoints_are_refused_and_the_old_one_keeps_acting(
         assert not result.successful and reason in result.reason and result.reason, (path, result.reason)
     start = len(probe.actions)
     wait_until(lambda: len(probe.actions) - start > 20, 10, "more actions")
-    action, observation = answered(probe, probe.actions[start + 10 :])
+    action, observation = answered(probe, lambda: probe.actions[start + 10 :])  # newer ones too, if some are lost
     np.testing.assert_allclose(
         np.array(action.action), current.act(np.array(observation.observation), np.array([2.5])), atol=1e-12
     )

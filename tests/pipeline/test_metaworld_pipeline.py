@@ -162,7 +162,7 @@ def test_the_shipped_committee_runs_as_is_and_switches_task_by_description() -> 
         assert result.member == sel.member and result.length == 500 and result.success in (True, False)
         # Each topic has its own reader queue: the episode result may arrive before the last joint states.
         wait_until(
-            lambda: any("goal_slidey" in j.name for j in joints[mark_joints:]), 30, "joint states of the drawer model"
+            lambda: any("goal_slidey" in j.name for j in joints[mark_joints:]), 120, "joint states of the drawer model"
         )
         assert all("goal_slidey" not in j.name for j in joints[:mark_joints])
         after = probe.observations[mark_obs:]

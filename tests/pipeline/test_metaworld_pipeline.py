@@ -169,8 +169,8 @@ def test_the_shipped_committee_runs_as_is_and_switches_task_by_description() -> 
         new_episode = max(o.episode for o in after)
         assert new_episode > probe.observations[mark_obs - 1].episode
         assert all(len(o.observation) == 39 and np.isfinite(o.observation).all() for o in after)
-        wait_until(  # the action stream has its own reader queue, which may lag the observations'
-            lambda: any(a.member == sel.member and a.episode == new_episode for a in probe.actions),
+        wait_until(  # the action stream has its own reader queue: it may lag, or have lost that episode
+            lambda: any(a.member == sel.member and a.episode >= new_episode for a in probe.actions),
             30,
             "actions of the new episode from the description's member",
         )

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.directory import checkpoint_path
-from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, read_training_tensors
 from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
@@ -99,12 +98,19 @@ def _setup(
     task_ids: Sequence[str] | None,
     seed: int,
     on_start: Callable[[int], None] | None,
+    training_state: bool = False,
 ):
     """The committee, its family, the member policies, the tasks to score and one env to score them in; then
-    ``on_start`` with the number of tasks (a progress bar shown before a refusal would print on its line)."""
+    ``on_start`` with the number of tasks (a progress bar shown before a refusal would print on its line).
+    ``training_state``: refuse a committee with a member that has none to fine-tune (only an ONNX file)."""
     from pacman_ros.sim.env import make_env
 
     manifest, family, policies = load_committee_members(directory)
+    if training_state and (imported := [m.index for m in manifest.members if m.checkpoint is None]):
+        raise CheckpointError(
+            f"{directory}: member(s) {', '.join(map(str, imported))} have only an ONNX file: fine-tuning needs a "
+            "checkpoint with its training state (use --few-shot without --finetune-steps)"
+        )
     tasks = select_tasks(family, split, task_ids)
     if on_start is not None:
         on_start(len(tasks))
@@ -160,12 +166,9 @@ def few_shot(
 ) -> list[FewShotResult]:
     """Per task: try every member for `shots` episodes, keep the best, optionally fine-tune it, score before/after
     (``on_start``: as for evaluate_committee)."""
-    if finetune_steps and (imported := [m.index for m in load_manifest(directory).members if m.checkpoint is None]):
-        raise CheckpointError(
-            f"{directory}: member(s) {', '.join(map(str, imported))} have only an ONNX file: fine-tuning needs a "
-            "checkpoint with its training state (use --few-shot without --finetune-steps)"
-        )
-    manifest, family, policies, tasks, env = _setup(directory, split, task_ids, seed, on_start)
+    manifest, family, policies, tasks, env = _setup(
+        directory, split, task_ids, seed, on_start, training_state=finetune_steps > 0
+    )
     results = []
     for task in tasks:
         trials = [run_episodes(p, env, task, shots, seed + FEW_SHOT_SEED_OFFSET) for p in policies]

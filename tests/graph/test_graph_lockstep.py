@@ -133,31 +133,37 @@ def test_checkpoint_swap_mid_episode_loses_no_step(graph: Graph, probe: Probe, c
         20,
         "member 2 selected on 2.5",
     )
-    # The swap under test ends on member_2_v2 (the next test expects it). A probe starved on a loaded machine can
-    # lose samples that a 20-deep writer no longer repairs: a swap episode not recorded whole is tried again,
-    # on member_2_v3 and back.
+    # The swap under test ends on member_2_v2 (the next test expects it). A swap that fell on an episode boundary,
+    # or whose episode the probe recorded too little of, is tried again, on member_2_v3 and back.
     files = [member_checkpoint(committee / "members" / f"member_2_v{v}.safetensors", seed=40 + v) for v in (2, 3)]
     current = policy_of(committee, 2)
     for attempt in range(SWAP_ATTEMPTS):
         fresh = files[attempt % 2]
-        checked = swap_mid_episode(probe, current, fresh, np.array([2.5]))
+        checked = swap_mid_episode(graph, probe, current, fresh, np.array([2.5]))
         current = load_policy(fresh)
         if checked:
             break
     else:
-        raise AssertionError(f"no swap episode recorded whole in {SWAP_ATTEMPTS} tries")
+        raise AssertionError(f"no swap in {SWAP_ATTEMPTS} tries fell mid-episode with both sides recorded")
     if fresh != files[0]:
         assert probe.set_checkpoint(2, str(files[0])).successful
 
 
 SWAP_ATTEMPTS = 3
+SWAPPED = r"\[pacman_policy_2\] .*checkpoint swapped at episode (\d+) step (\d+): \S+ -> {sha}"
 
 
-def swap_mid_episode(probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) -> bool:
-    """Swap member 2 to ``fresh`` mid-episode; False if the probe lost part of the swap episode, else check it:
-    no step lost, the old weights up to the swap and the new ones after, in one episode."""
+def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) -> bool:
+    """Swap member 2 to ``fresh`` mid-episode and check that episode: every step taken without a wait, by member 2,
+    with the old weights up to the step the policy node logs as the swap's and the new ones after.
+
+    The sim's own account (its episode result and timeout count) says no step was lost; the recorded actions say
+    which weights answered. A probe starved on a loaded machine loses part of the 1,000 steps/s stream (the
+    writers keep 20 samples, qos.CONTROL), so the weights are checked on the steps it recorded, which must
+    include some on each side of the swap. False: try again (the swap fell on a boundary, or a side is missing)."""
     new = load_policy(fresh)
-    statuses = len(probe.statuses)
+    length = get_family("halfcheetah_vel").max_episode_steps
+    statuses, actions, episodes = len(probe.statuses), len(probe.actions), len(probe.episodes)
     before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
     # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
     selected_in = probe.observations[-1].episode
@@ -166,9 +172,25 @@ def swap_mid_episode(probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) 
         20,
         "mid-episode of an episode member 2 played from its start",
     )
-    mark = len(probe.actions)
+    lines = len(graph.lines)
     result = probe.set_checkpoint(2, str(fresh))
     assert result.successful, result.reason
+    swap = graph.wait_line(SWAPPED.format(sha=new.sha256[:12]), 20, after=lines)
+    episode, step = int(swap.group(1)), int(swap.group(2))  # the last step the old weights answered
+    if not 0 <= step < length - 1:
+        print(f"the swap fell on the boundary of episode {episode} (step {step}); trying again")
+        return False
+    ended = wait_until(
+        lambda: next((r for r in probe.episodes[episodes:] if r.episode >= episode), None), 60, "the swap episode's end"
+    )
+    if ended.episode != episode:
+        print(f"the probe lost episode {episode}'s result; trying again")
+        return False
+    assert ended.length == length and ended.member == 2, ended
+    statuses = len(probe.statuses)
+    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the swap")
+    assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
+    wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the recording past the swap episode")
 
     def weights(action, state) -> str:
         obs, act = np.array(state.observation), np.array(action.action)
@@ -180,46 +202,21 @@ def swap_mid_episode(probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) 
             else "?"
         )
 
-    # The recorder may lag the graph: find the swap in the recorded stream, then let its episode finish.
-    cursor, seen = [mark], collections.Counter[str]()
-
-    def first_new():
-        while cursor[0] < len(probe.actions):
-            action = probe.actions[cursor[0]]
-            state = observation_at(probe, action.episode, action.step)
-            if state is None:
-                latest = probe.observations[-1]
-                if (latest.episode, latest.step) <= (action.episode, action.step):
-                    return None  # not recorded yet: look again later
-                seen["observation lost"] += 1  # observations arrive in order: a later one came, this one never will
-            else:
-                used = weights(action, state)
-                seen[f"member {action.member}: {used}"] += 1
-                if action.member == 2 and used == "new":
-                    return action
-            cursor[0] += 1
-        return None
-
-    try:
-        swapped = wait_until(first_new, 60, "an action from the new weights")
-    except AssertionError as err:  # say what the actions after the swap were, and where the recording stands
-        raise AssertionError(f"{err}: classified {dict(seen)}, {len(probe.observations)} observations") from None
-    episode = swapped.episode
-    wait_until(lambda: probe.observations[-1].episode > episode, 20, "the swap episode to end")
-    statuses = len(probe.statuses)
-    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the swap")
-    assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
-    # Every step of that episode was answered by member 2: the old weights up to the swap, the new after.
-    length = get_family("halfcheetah_vel").max_episode_steps
-    wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the swap episode's last actions")
-    states = {o.step: o for o in probe.observations if o.episode == episode and not (o.terminated or o.truncated)}
-    answers = {a.step: a for a in probe.actions if a.episode == episode and a.member == 2}
-    if sorted(states) != list(range(length)) or sorted(answers) != list(range(length)):
-        print(f"swap episode {episode}: {len(states)} observations, {len(answers)} actions recorded; trying again")
+    answers = [a for a in probe.actions[actions:] if a.episode == episode]
+    assert all(a.member == 2 for a in answers), sorted({a.member for a in answers})
+    used: dict[int, list[str]] = collections.defaultdict(list)  # step -> the weights of each answer, in order
+    for action in answers:
+        if (state := observation_at(probe, episode, action.step)) is not None:
+            used[action.step].append(weights(action, state))
+    # Up to the swap, the old weights; after it, the new. At the swap's step the sim may have sent its observation
+    # again and had it answered again by the new weights: it takes the first answer, the old one.
+    for at, kinds in used.items():
+        later = {"old"} if at < step else {"new"} if at > step else {"old", "new"}
+        assert kinds[0] == ("old" if at <= step else "new") and set(kinds[1:]) <= later, (at, step, kinds)
+    sides = (sum(len(u) for s, u in used.items() if s <= step), sum(len(u) for s, u in used.items() if s > step))
+    print(f"swap at episode {episode} step {step}: {sides[0]} old and {sides[1]} new answers of {length} recorded")
+    if not all(sides):
         return False
-    used = [weights(answers[step], states[step]) for step in range(length)]
-    assert used == ["old"] * swapped.step + ["new"] * (length - swapped.step), used
-    assert swapped.step > 0, "the swap fell on an episode boundary: not mid-episode"
     status = wait_until(lambda: probe.status("pacman_policy_2", after=statuses), 20, "a policy status")
     assert status["sha256"] == new.sha256 and status["checkpoint"] == str(fresh)
     return True

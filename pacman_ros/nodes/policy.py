@@ -231,16 +231,12 @@ class PolicyNode(LifecycleNode):
     def load_onnx(self, resolved: Path) -> OnnxPolicy:
         """An ONNX member; the manifest's own file must match both sha256s the manifest lists for it."""
         # Imported here: onnx and its dtype tables take half a second of CPU, which a numpy member never needs.
-        from pacman_ros.policy.onnx_member import load_onnx_member
+        from pacman_ros.policy.onnx_member import load_listed_onnx, load_onnx_member
 
         member = self.manifest.members[self.member]
-        listed = member.onnx is not None and onnx_path(self.committee_dir, member).resolve() == resolved
-        return load_onnx_member(
-            resolved,
-            self.family,
-            sha256=member.onnx_sha256 if listed else None,
-            source_sha256=member.sha256 if listed else None,
-        )
+        if member.onnx is not None and onnx_path(self.committee_dir, member).resolve() == resolved:
+            return load_listed_onnx(self.committee_dir, member, self.family)
+        return load_onnx_member(resolved, self.family)
 
     def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Validate: load and check a new checkpoint here, off the control path. Nothing acts on it until

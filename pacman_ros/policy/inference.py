@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from pacman_ros.committee.directory import checkpoint_path, onnx_path
+from pacman_ros.committee.directory import checkpoint_path
 from pacman_ros.committee.manifest import Manifest, load_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint
 from pacman_ros.tasks.family import TaskFamily
@@ -115,10 +115,9 @@ def load_committee_members(directory: str | Path) -> tuple[Manifest, TaskFamily,
         if m.checkpoint is not None:
             policies.append(load_member(checkpoint_path(directory, m), family))
         elif m.onnx is not None:
-            from pacman_ros.policy.onnx_member import load_onnx_member  # onnx costs 0.5 s to import: only here
+            from pacman_ros.policy.onnx_member import load_listed_onnx  # onnx costs 0.5 s to import: only here
 
-            path = onnx_path(directory, m)
-            policies.append(load_onnx_member(path, family, sha256=m.onnx_sha256, source_sha256=m.sha256))
+            policies.append(load_listed_onnx(directory, m, family))
         else:
             raise CheckpointError(f"{directory}: member {m.index} has no checkpoint (is the committee trained?)")
     return manifest, family, policies

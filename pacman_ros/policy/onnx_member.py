@@ -31,7 +31,8 @@ import onnxruntime
 from google.protobuf.message import DecodeError
 from onnx import TensorProto, helper, numpy_helper
 
-from pacman_ros.committee.directory import sha256_bytes
+from pacman_ros.committee.directory import onnx_path, sha256_bytes
+from pacman_ros.committee.manifest import MemberEntry
 from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_member_file
 from pacman_ros.policy.inference import batch_inputs
 from pacman_ros.tasks.family import TaskFamily
@@ -306,6 +307,13 @@ def load_onnx_member(
     path = Path(path)
     data = read_member_file(path, "member ONNX", MAX_ONNX_BYTES, OnnxMemberError)
     return load_onnx_bytes(data, str(path), family, sha256=sha256, source_sha256=source_sha256)
+
+
+def load_listed_onnx(directory: str | Path, member: MemberEntry, family: TaskFamily) -> OnnxPolicy:
+    """A committee member's own ONNX file, checked against both sha256s its manifest entry lists."""
+    return load_onnx_member(
+        onnx_path(directory, member), family, sha256=member.onnx_sha256, source_sha256=member.sha256
+    )
 
 
 def load_onnx_bytes(

@@ -18,10 +18,10 @@ import torch
 import yaml
 from onnx import TensorProto, helper
 
-from pacman_ros.committee.directory import checkpoint_path, onnx_path, sha256_file
+from pacman_ros.committee.directory import checkpoint_path, sha256_file
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.inference import load_member
-from pacman_ros.policy.onnx_member import load_onnx_member
+from pacman_ros.policy.onnx_member import load_listed_onnx
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools import import_members
 
@@ -84,10 +84,7 @@ def test_foreign_and_own_members_become_a_committee(tmp_path: Path, committee: P
 
     rng = np.random.default_rng(0)
     obs, params = rng.normal(size=(32, 17)), rng.uniform(0, 3, size=(32, 1))
-    policies = [
-        load_onnx_member(onnx_path(tmp_path / "out", m), FAMILY, sha256=m.onnx_sha256, source_sha256=m.sha256)
-        for m in manifest.members
-    ]
+    policies = [load_listed_onnx(tmp_path / "out", m, FAMILY) for m in manifest.members]
     with torch.no_grad():
         runner = specialist(torch.tensor((obs - mean) / std, dtype=torch.float32)).numpy()
         both = conditioned(torch.tensor(np.concatenate([obs, params], 1), dtype=torch.float32)).numpy()

@@ -16,7 +16,7 @@ import pytest
 from pacman_ros.committee.directory import checkpoint_path, member_onnx_name, onnx_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.inference import load_committee_members
-from pacman_ros.policy.onnx_member import INPUT, OUTPUT, load_onnx_member
+from pacman_ros.policy.onnx_member import INPUT, OUTPUT, load_listed_onnx
 from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tools import export
@@ -82,9 +82,7 @@ def test_onnxruntime_matches_policy_act_on_recorded_observations(exported: Path)
     assert len({manifest.select(p).member for p in params}) == len(manifest.members)  # every member's tasks
     assert not np.allclose(policies[0].meta.obs_std, 1.0)  # trained statistics, not the identity
     for member, numpy_policy in zip(manifest.members, policies):
-        onnx_policy = load_onnx_member(
-            onnx_path(exported, member), family, sha256=member.onnx_sha256, source_sha256=member.sha256
-        )
+        onnx_policy = load_listed_onnx(exported, member, family)
         expected = numpy_policy.act(obs, params)
         batch = np.max(np.abs(onnx_policy.act(obs, params) - expected))
         one_by_one = max(np.max(np.abs(onnx_policy.act(o, p) - e)) for o, p, e in zip(obs, params, expected))

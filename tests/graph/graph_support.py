@@ -319,6 +319,15 @@ class Probe:
                 return {kv.key: kv.value for kv in status.values}
         return None
 
+    def active_status(self, name: str, after: int = 0, timeout_s: float = 30.0) -> dict[str, str]:
+        """The first status of node ``name`` (from index ``after``) sent once it is active: one sent before it
+        configured has no member loaded (no sha256), and a node reports every second from start-up."""
+        return wait_until(
+            lambda: (s := self.status(name, after=after)) is not None and s["lifecycle_state"] == "active" and s,
+            timeout_s,
+            f"a status of {name}, active",
+        )
+
     def events(self, name: str, after: int = 0) -> list[DiagnosticStatus]:
         return [s for s in self.statuses[after:] if s.name == status_name(self.namespace, name)]
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from pacman_ros.committee.manifest import load_manifest
-from tests.graph.graph_support import REPO, Probe, serving_graph, wait_until
+from tests.graph.graph_support import REPO, Probe, serving_graph
 
 DOC = REPO / "docs" / "import.md"
 BLOCK = re.compile(r"```(python|yaml|bash)\n(.*?)```", re.S)
@@ -63,10 +63,5 @@ def test_the_page_runs_to_an_acting_imported_member(
     assert len(launched) == 1
     mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
     with serving_graph(launched[0], probe, member=1):
-        # The node reports every second from start-up: a status sent before it loaded its member has no sha256.
-        status = wait_until(
-            lambda: (s := probe.status("pacman_policy_1", after=mark)) and s["lifecycle_state"] == "active" and s,
-            30,
-            "a status of pacman_policy_1, active",
-        )
+        status = probe.active_status("pacman_policy_1", after=mark)
         assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status

@@ -19,11 +19,7 @@ def test_policy_nodes_with_the_onnx_backend_act(committee: Path, tmp_path: Path,
     params = write_params(tmp_path / "graph.yaml", directory, policies={k: {"backend": "onnx"} for k in range(3)})
     mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
     with serving_graph(params, probe):
-        status = wait_until(  # one sent before the node loaded its member has no sha256
-            lambda: (s := probe.status("pacman_policy_1", after=mark)) and s["lifecycle_state"] == "active" and s,
-            30,
-            "a status of pacman_policy_1, active",
-        )
+        status = probe.active_status("pacman_policy_1", after=mark)
         assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status
         bad = directory / "members" / "broken.onnx"
         bad.write_bytes((directory / "members" / "member_1.onnx").read_bytes()[:500])

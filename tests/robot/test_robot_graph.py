@@ -158,12 +158,7 @@ def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, pro
     wait_until(
         lambda: sum(a.member == 0 for a in probe.actions) > 20, 30, "member 0 acting on the bridge's observations"
     )
-    # The bridge's status goes out once a second: wait for one sent since it became active.
-    status = wait_until(
-        lambda: (s := probe.status(BRIDGE)) is not None and s["lifecycle_state"] == "active" and s,
-        30,
-        "an active status of the bridge",
-    )
+    status = probe.active_status(BRIDGE)
     assert status["enabled"] == "False"
     assert not robot.commands, "a command reached the robot before ~/enable"
     done = doc_line(".venv/bin/pacman-ctl enable")

@@ -1,5 +1,5 @@
 """The base install is what a robot needs: a fresh venv with `pip install pacman-ros` and no extra runs the
-selector and a policy node over DDS, and a training command there names the extra it needs (exit 2).
+selector and a policy node over DDS, and a training or simulator command there names the extra it needs (exit 2).
 
 The venv installs from the wheels `make setup` keeps in build/wheels, with no index: no network, and no torch
 or MuJoCo lent by a shared site-packages. pacman_msgs is the project's own build output (tools/build_msgs.sh):
@@ -129,9 +129,15 @@ def test_selector_and_policy_serve_a_task_from_the_base_install(nodes: int, prob
         probe.node.destroy_publisher(observations)
 
 
-def test_a_training_command_names_the_extra_it_needs(base_venv: Path) -> None:
-    for command, extra in (("pacman-train", "train"), ("pacman-experiment", "experiments")):
-        done = subprocess.run([base_venv / "bin" / command, "--help"], capture_output=True, text=True, timeout=60)
+def test_a_training_or_sim_command_names_the_extra_it_needs(base_venv: Path) -> None:
+    sim_graph = ["--dry-run", str(REPO / "params" / "halfcheetah_vel.yaml")]  # the sim node is in its plan
+    for command, extra, args in (
+        ("pacman-train", "train", ["--help"]),
+        ("pacman-experiment", "experiments", ["--help"]),
+        ("pacman-sim", "sim", ["--help"]),
+        ("pacman-launch", "sim", sim_graph),
+    ):
+        done = subprocess.run([base_venv / "bin" / command, *args], capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, done.stderr
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and f"pacman-ros[{extra}]" in lines[0] and "Error" not in lines[0], done.stderr

@@ -25,6 +25,7 @@ COMMANDS = {
     "pacman_ros.tools.demo": ("pacman-demo", "train"),
     "pacman_ros.tools.experiment": ("pacman-experiment", "experiments"),
     "pacman_ros.tools.cover_draws": ("pacman-cover-draws", "experiments"),
+    "pacman_ros.tools.sim": ("pacman-sim", "sim"),
     "pacman_ros.tools.export": ("pacman-export", "sim"),
     "pacman_ros.tools.import_members": ("pacman-import", "sim"),
 }

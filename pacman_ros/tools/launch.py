@@ -56,6 +56,7 @@ from pacman_ros.nodes import parent_watch
 from pacman_ros.nodes.names import checked_namespace
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
+from pacman_ros.tools.extras import require
 
 if TYPE_CHECKING:
     from pacman_ros.tools.lifecycle_manager import LifecycleManager
@@ -477,6 +478,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(err))
     except KeyboardInterrupt:  # Ctrl-C before anything started
         return 130
+    if any(spec.module == MODULES[SIM] for spec in specs):  # a robot's base install: name the extra, start nothing
+        require("pacman-launch", "sim")
     if args.dry_run:  # the printed commands run after this process: a parameter file written for them is kept
         kept = Path(tempfile.mkdtemp(prefix="pacman-launch-"))
         params_file = namespaced_params(args.params, namespace, kept)

@@ -177,8 +177,8 @@ def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> It
         )
         yield graph
     finally:
+        probe.withdraw_task()  # a writer deleted before the graph stops, not while it goes (Probe.close)
         graph.kill()
-        probe.withdraw_task()
 
 
 def rss_mb(pid: int) -> float:
@@ -276,7 +276,10 @@ class Probe:
         return self.clients[node]
 
     def withdraw_task(self) -> None:
-        """Drop the latched descriptor this probe holds (a node starting later must not get it)."""
+        """Drop the latched descriptor this probe holds (a node starting later must not get it); a closed
+        probe holds none."""
+        if self.closing:
+            return
         self.node.destroy_publisher(self.task_pub)
         self.task_pub = self.node.create_publisher(TaskDescriptor, TASK_TOPIC, TOPIC_QOS[TASK_TOPIC])
 
@@ -333,7 +336,16 @@ class Probe:
 
     def close(self) -> None:
         """Stop the spin thread before the node goes: destroying a node whose entities the thread's wait set
-        still holds hung a worker of the suite for good (the thread stuck in rclpy's EventHandler.__exit__)."""
+        still holds hung a worker of the suite for good (the thread stuck in rclpy's EventHandler.__exit__).
+
+        Close a probe of one graph before stopping the graph. Fast DDS 2.14 can deadlock a participant that
+        takes remote writers away while a remote participant's lease check runs (eProsima/Fast-DDS#6502:
+        the receive thread holds the discovery lock and waits for the event thread, which waits for the
+        lock). Its next writer deletion then waits for ever, holding the GIL: beside two busy loops this hung
+        a worker of the suite, closing the Meta-World test's probe just after its graph stopped. A probe that
+        is gone before the graph stops never takes its writers away. Closing twice does nothing."""
+        if self.closing:
+            return
         self.closing = True
         self.executor.shutdown()
         self.thread.join(timeout=10)

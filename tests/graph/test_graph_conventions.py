@@ -58,8 +58,8 @@ def robot(tmp_path_factory: pytest.TempPathFactory, committee: Path) -> Iterator
         wait_until(lambda: any(a.member == 1 for a in probe.actions[-20:]), 60, f"member 1 acting\n{graph.output()}")
         yield graph, probe
     finally:
+        probe.close()  # before the graph stops (Probe.close)
         graph.kill()
-        probe.close()
 
 
 def test_the_params_file_lives_with_other_nodes_and_names_its_committee_relative_to_itself(

@@ -27,10 +27,10 @@ def robots(tmp_path_factory: pytest.TempPathFactory, committee: Path) -> Iterato
             wait_until(lambda: any(a.member == member for a in probe.actions[-20:]), 60, f"{ns}'s member {member}")
         yield probes
     finally:
+        for probe in probes.values():  # before the graphs stop (Probe.close)
+            probe.close()
         for graph in graphs:
             graph.kill()
-        for probe in probes.values():
-            probe.close()
 
 
 def test_each_robot_serves_its_own_start_task(robots: dict[str, Probe]) -> None:

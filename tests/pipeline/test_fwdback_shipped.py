@@ -54,6 +54,7 @@ def test_the_shipped_committee_runs_each_target_the_way_it_points() -> None:
             )
             assert forward.member == manifest.select(np.array([2.0])).member != backward
             assert _episode_velocity(probe, _run_by(probe, forward.member)) > 1.0
+            probe.close()  # before the graph stops (Probe.close)
             assert graph.stop() == 0, graph.output()[-3000:]
     finally:
         probe.close()

@@ -174,7 +174,8 @@ def test_the_shipped_committee_runs_as_is_and_switches_task_by_description() -> 
             30,
             "actions of the new episode from the description's member",
         )
+        probe.close()  # before the graph stops (Probe.close)
         assert graph.stop() == 0, graph.output()[-3000:]
     finally:
-        graph.kill()
         probe.close()
+        graph.kill()

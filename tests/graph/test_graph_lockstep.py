@@ -43,7 +43,7 @@ def policy_of(committee: Path, member: int, name: str | None = None):
 
 def answered(probe: Probe, actions: Callable[[], list], timeout_s: float = 30):
     """One of ``actions()`` (asked again at each look) and the recorded observation it answers: the first whose
-    observation the probe holds (the probe may lose a sample now and then: see recorded_whole)."""
+    observation the probe holds (a probe starved on a loaded machine loses samples: qos.CONTROL keeps 20)."""
     return wait_until(
         lambda: next(((a, o) for a in actions() if (o := observation_at(probe, a.episode, a.step))), None),
         timeout_s,
@@ -72,53 +72,41 @@ def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe:
         assert np.isfinite(result.episode_return)
 
 
-SWITCH_TRIES = 3  # switches the test may make to get one the probe recorded whole
-
-
-def recorded_whole(actions: list, episode: int, step: int) -> bool:
-    """Whether the probe holds an action for every lock-step step from just before a switch at (episode, step)
-    to LATE_STEPS after it. The sim takes one action per step, so a missing step is one the probe lost: its
-    reader is reliable, but the policies' writers keep 20 samples (qos.CONTROL) and repair a sample lost in
-    transport only at their next heartbeat (about 3 s), by which time a starved probe's has been overwritten."""
-    last = get_family("halfcheetah_vel").max_episode_steps - 1
-    seen = {a.step for a in actions if a.episode == episode}
-    return all(s in seen for s in range(max(step - 2, 0), min(step + LATE_STEPS, last) + 1))
-
-
 def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
-    # On a busy machine the probe once lost seven episodes of samples around the switch (the switch at episode 2
-    # step 13, member 2's first recorded action at episode 9 step 98): such a switch says nothing about the graph,
-    # so the test goes back to member 1 and switches again, up to SWITCH_TRIES times.
-    for attempt in range(SWITCH_TRIES):
-        if attempt:
-            back = len(graph.lines)
-            probe.publish_task(parameters=[1.5])
-            graph.wait_line(SWITCH.format(member=1, task="vel_1.500"), 20, after=back)
-        lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
-        probe.publish_task(parameters=[2.5])
-        selection = wait_until(
-            lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20, "selection of member 2"
-        )
-        assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
-        switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
-        episode, step = int(switch.group(3)), int(switch.group(4))
-        wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
-        window = probe.actions[actions:]
-        if recorded_whole(window, episode, step):
-            break
-    else:
-        pytest.fail(f"the probe lost control samples around each of {SWITCH_TRIES} switches")
-    new = [(a.episode, a.step) for a in window if a.member == 2]
-    old = [(a.episode, a.step) for a in window if a.member == 1]
-    # The new member answers the step at which the sim switched (at most one step later) ...
-    assert (episode, step) in new or (episode, step + 1) in new, (episode, step, new[:5])
-    # ... and the old member stops answering right after it. Its deselection comes from the selector, its
+    # Lock step: after a switch the sim takes its next step only on the new member's answer to the current one.
+    # So every observation past the switch says member 2 answered, and the sim's timeout count says it did not
+    # have to wait for that answer. Neither needs the probe to record every sample: beside two busy loops it
+    # loses most of the 1,000 steps/s stream (the writers keep 20 samples, qos.CONTROL), so the recorded
+    # actions are checked only for what a lost sample cannot fake (the old member's late answers, the new
+    # member's parameters).
+    statuses = len(probe.statuses)
+    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
+    lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
+    probe.publish_task(parameters=[2.5])
+    selection = wait_until(
+        lambda: next((s for s in probe.selections[selections:] if s.member == 2), None), 20, "selection of member 2"
+    )
+    assert selection.task_id == "vel_2.500" and selection.covered and list(selection.parameters) == [2.5]
+    switch = graph.wait_line(SWITCH.format(member=2, task="vel_2.500"), 20, after=lines)
+    episode, step = int(switch.group(3)), int(switch.group(4))
+    wait_until(
+        lambda: (probe.observations[-1].episode, probe.observations[-1].step) > (episode, step + LATE_STEPS),
+        20,
+        "the sim's steps past the switch",
+    )
+    wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
+    statuses = len(probe.statuses)
+    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the switch")
+    assert after["selected_member"] == "2" and after["timeouts"] == before["timeouts"], (before, after)
+    window = probe.actions[actions:]
+    # The old member stops answering right after the switch. Its deselection comes from the selector, its
     # observations from the sim: nothing orders the two, so on a loaded machine it may still answer a few
     # lock-step steps (milliseconds) after the switch (three, seen beside a training run); the sim takes none.
+    old = [(a.episode, a.step) for a in window if a.member == 1]
     assert all(s <= (episode, step + LATE_STEPS) for s in old), (episode, step, old[-5:])
     # The new member acts on the new task's parameters.
     later, observation = answered(
-        probe, lambda: [a for a in window if a.member == 2 and (a.episode, a.step) > (episode, step + 1)]
+        probe, lambda: [a for a in probe.actions[actions:] if a.member == 2 and (a.episode, a.step) > (episode, step)]
     )
     expected = policy_of(committee, 2).act(np.array(observation.observation), np.array([2.5]))
     np.testing.assert_allclose(np.array(later.action), expected, rtol=0, atol=1e-12)

@@ -317,7 +317,7 @@ def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe:
         lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 30, "the cut episode"
     )
     assert 0 < cut.length < 200 and cut.episode == started - 1
-    # Every observation since the reset: a busy probe records the control stream late, but completely.
+    # An observation of the new episode past its start: a busy probe records the control stream late, and in part.
     wait_until(
         lambda: any(o.episode == started and o.step > 5 for o in probe.observations[observations:]),
         60,

@@ -33,7 +33,7 @@ from pacman_ros.committee.manifest import Manifest, load_manifest
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.launch import read_params_file
-from pacman_ros.tools.record import READY
+from pacman_ros.tools.record import FIRST, READY
 
 DEFAULT_PARAMS = "params/halfcheetah_vel.yaml"
 VELOCITY_INDEX = 8  # HalfCheetah-v5 observation: qpos[1:] (8 values), then qvel; qvel[0] is forward velocity
@@ -366,6 +366,11 @@ def main(argv: list[str] | None = None) -> int:
         log(f"starting the graph: pacman-launch {params} (log: {out / 'launch.log'})")
         graph = ToolProcess(["pacman_ros.tools.launch", str(params)], out / "launch.log")
         try:
+            # The table and plot read each episode's velocities from the recording, and an episode lasts 0.2 s:
+            # before the first one the recorder must hold the sim's observations, which flow from its start
+            # (an idle clean clone's recording once missed the whole first episode).
+            if not recorder.wait_line(f"{FIRST} /{OBSERVATION_TOPIC}", GRAPH_TIMEOUT_S):
+                raise RuntimeError(f"pacman-record got no observation within {GRAPH_TIMEOUT_S:g} s (see record.log)")
             swap = drive(runs, (swap_task, SWAP_STEP), swap_file, log)
         except (RuntimeError, KeyboardInterrupt) as err:
             error = str(err) or type(err).__name__

@@ -34,6 +34,7 @@ from pacman_ros.tools.msg_definition import full_definition
 
 PROFILE = "ros2"
 READY = "recording"  # the line printed once every subscription exists (pacman-demo waits for it)
+FIRST = "first message on"  # printed with the topic at its first message: the recorder has matched its writer
 
 
 RECORD_DEPTH = 10_000  # samples a subscription holds for the recorder when it falls behind (a burst, a busy CPU)
@@ -108,6 +109,8 @@ def record(
             def on_message(data: bytes, channel: int = channel, name: str = name) -> None:
                 now = time.time_ns()
                 writer.add_message(channel, log_time=now, data=data, publish_time=now, sequence=counts[name])
+                if not counts[name]:
+                    log(f"{FIRST} {name}")
                 counts[name] += 1
 
             session.node.create_subscription(msg_type, topic, on_message, recording_qos(TOPIC_QOS[topic]), raw=True)

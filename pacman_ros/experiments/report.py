@@ -68,14 +68,27 @@ def summarize_experiment(results: list[dict[str, Any]]) -> dict[str, dict[str, d
 
 
 def write_report(
-    spec: ExperimentSpec, out: Path, results: list[dict[str, Any]], missing: Sequence[str] = ()
+    spec: ExperimentSpec,
+    out: Path,
+    results: list[dict[str, Any]],
+    missing: Sequence[str] = (),
+    retired: Sequence[dict[str, Any]] = (),
 ) -> list[Path]:
-    """results.json, results.md and the plots of the finished trials; ``missing`` names the unfinished ones.
-    Returns the files written."""
+    """results.json, results.md and the plots of the finished trials; ``missing`` names the unfinished ones,
+    ``retired`` holds finished trials of arms the spec no longer has (runner.retired_trials): listed per trial
+    and weighed by the pick of the trial to ship, compared with nothing. Returns the files written."""
     summary = summarize_experiment(results)
-    compared, iqms, pick = comparisons(spec, results), iqm_table(results), training_pick(results)
-    doc = {"spec": spec.to_doc(), "summary": summary, "comparisons": compared, "iqm": iqms, "training_pick": pick,
-           "trials": results, "missing": list(missing)}  # fmt: skip
+    compared, iqms, pick = comparisons(spec, results), iqm_table(results), training_pick([*results, *retired])
+    doc = {
+        "spec": spec.to_doc(),
+        "summary": summary,
+        "comparisons": compared,
+        "iqm": iqms,
+        "training_pick": pick,
+        "trials": results,
+        "missing": list(missing),
+        "retired": [f"{r['arm']}-seed{r['seed']}" for r in retired],
+    }  # fmt: skip; each is in its own result.json
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
     markdown = (
         _markdown(spec, summary, missing)
@@ -83,7 +96,7 @@ def write_report(
         + _iqm_markdown(iqms)
         + _paired_markdown(spec, results)
         + _pick_markdown(pick)
-        + _per_trial_markdown(results)
+        + _per_trial_markdown(results, retired)
     )
     atomic_write(out / "results.md", markdown.encode())
     plots = _plots(spec, out, results) if results else []  # nothing finished: nothing to draw
@@ -157,18 +170,21 @@ def _compute(result: dict[str, Any]) -> str:
     return " | ".join(cells)
 
 
-def _per_trial_markdown(results: list[dict[str, Any]]) -> str:
+def _per_trial_markdown(results: list[dict[str, Any]], retired: Sequence[dict[str, Any]] = ()) -> str:
     """Each trial's selector score per split with a 95 % CI over its tasks (the spread a single seed shows), what
-    it trained with, and its training time."""
+    it trained with, and its training time; a trial of a retired arm is marked so."""
     rows = []
-    for r in sorted(results, key=lambda r: (r["seed"], r["arm"])):
+    marked = [(r, "") for r in results] + [(r, " (retired arm)") for r in retired]
+    for r, mark in sorted(marked, key=lambda x: (x[0]["seed"], x[0]["arm"])):
         cells = []
         for split, block in r.get("zero_shot", {}).items():
             metric, scores = _task_scores(block)
             cells.append(f"{split} {metric} {_fmt(mean_ci(list(scores.values())), metric_digits(metric))}")
         if cells:
             rows.append(
-                f"| {r['arm']}-seed{r['seed']} | " + "; ".join(cells) + f" | {_compute(r)} | {_training_time(r)} |"
+                f"| {r['arm']}-seed{r['seed']}{mark} | "
+                + "; ".join(cells)
+                + f" | {_compute(r)} | {_training_time(r)} |"
             )
     if not rows:
         return ""

@@ -25,6 +25,8 @@ from typing import Any
 from pacman_ros.experiments.spec import ExperimentSpec, spec_from_doc
 from pacman_ros.experiments.trial import (
     ERROR_NAME,
+    RESULT_NAME,
+    TRIALS_DIR,
     Trial,
     read_result,
     run_trial,
@@ -258,6 +260,18 @@ def _failure(trial: Trial, err: Exception, out: Path) -> str:
     line = f"{type(cause).__name__}: {text.splitlines()[0]}" if text else type(cause).__name__
     log = trial_dir(out, trial) / ERROR_NAME
     return f"{trial.name}: {line}" + (f" (traceback: {log})" if log.exists() else "")
+
+
+def retired_trials(spec: ExperimentSpec, out: Path) -> list[dict[str, Any]]:
+    """Finished trials in ``out`` of arms the spec no longer has (an arm withdrawn from a comparison, its
+    directory kept): no comparison uses them, but the pick of the trial to ship weighs them, and a committee
+    shipped from one stays traceable in the report."""
+    current = {t.name for t in trials_of(spec)}
+    return [
+        json.loads(path.read_text())
+        for path in sorted((out / TRIALS_DIR).glob(f"*/{RESULT_NAME}"))
+        if path.parent.name not in current
+    ]
 
 
 def finished_trials(spec: ExperimentSpec, out: Path) -> tuple[list[dict[str, Any]], list[str]]:

@@ -30,6 +30,7 @@ from pacman_ros.experiments.runner import (
     check_references,
     finished_trials,
     prepare_directory,
+    retired_trials,
     run_trials,
     select_trials,
     start_ray,
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         except ExperimentError as err:
             p.exit(1, f"pacman-experiment: error: {err}\n")
     results, missing = finished_trials(spec, out)
-    files = write_report(spec, out, results, missing)
+    files = write_report(spec, out, results, missing, retired_trials(spec, out))
     if baseline is not None:
         files += write_baseline_report(spec, out, results, baseline, Path(args.baseline))
     if args.json:
@@ -135,7 +136,7 @@ def _from_results(p: argparse.ArgumentParser, args: argparse.Namespace) -> int:
         p.exit(2, f"pacman-experiment: error: {args.spec}: not a readable results.json ({err})\n")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    files = write_report(spec, out, results, missing)
+    files = write_report(spec, out, results, missing)  # retired trials are named there, not held: not weighed
     print("written: " + ", ".join(str(f) for f in files))
     return 0
 

@@ -129,3 +129,28 @@ def test_each_arm_is_set_against_the_single_policy_and_kmeans_task_by_task(tmp_p
     # against kmeans at seed 1: +1, +1, 0 -> mean 0.667, ahead on 2 of 3
     assert "| pacman | kmeans | train success_rate | [1] | 0.667 ± 1.434 (n=3) | 2 of 3 |" in table
     assert "| kmeans | single |" not in table  # no seed both finished
+
+
+def test_a_retired_arms_trial_is_listed_and_weighed_by_the_pick_but_compared_with_nothing(tmp_path: Path) -> None:
+    """A trial directory of an arm the spec no longer has (runner.retired_trials) stays in the report: a
+    committee shipped from it must stay traceable. It is the best on the training targets here, so it is the
+    pick; no comparison or summary row holds its arm."""
+    from pacman_ros.experiments.runner import retired_trials
+    from pacman_ros.experiments.trial import RESULT_NAME, TRIALS_DIR
+
+    spec = load_spec(SPEC)
+    retired = _trial("pacman_wall", 0, [1.0, 1.0])
+    (tmp_path / TRIALS_DIR / "pacman_wall-seed0").mkdir(parents=True)
+    (tmp_path / TRIALS_DIR / "pacman_wall-seed0" / RESULT_NAME).write_text(json.dumps(retired))
+    (tmp_path / TRIALS_DIR / "pacman-seed0").mkdir()
+    (tmp_path / TRIALS_DIR / "pacman-seed0" / RESULT_NAME).write_text(json.dumps(_trial("pacman", 0, [0.5, 0.5])))
+    assert [r["arm"] for r in retired_trials(spec, tmp_path)] == ["pacman_wall"]  # pacman is the spec's own
+    results = [_trial("pacman", 0, [0.5, 0.5]), _trial("single", 0, [0.5, 0.0])]
+    write_report(spec, tmp_path, results, retired=retired_trials(spec, tmp_path))
+    text = (tmp_path / "results.md").read_text()
+    doc = json.loads((tmp_path / "results.json").read_text())
+    assert doc["training_pick"]["trial"] == "pacman_wall-seed0" and doc["retired"] == ["pacman_wall-seed0"]
+    assert "| pacman_wall-seed0 (retired arm) |" in text
+    assert "pacman_wall" not in doc["summary"] and all(
+        "pacman_wall" not in (c["arm"], c["against"]) for c in doc["comparisons"]
+    )

@@ -15,6 +15,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+from tests.graph.graph_support import wait_until
+
 
 def missing_tools() -> str:
     """Why two hosts cannot be made here ("" if they can): root, ip and iptables are needed."""
@@ -86,6 +88,17 @@ def two_hosts(tag: str) -> Iterator[tuple[Host, Host]]:
         for host in hosts:
             run("ip", "netns", "exec", host.netns, "ip", "addr", "add", f"{host.address}/30", "dev", host.link)
             run("ip", "netns", "exec", host.netns, "ip", "link", "set", host.link, "up")
+        # A veth end is operationally up (carrier) a moment after both are set up. Fast DDS sends from the
+        # interfaces up when a participant starts: one that started before had no sender on the veth and was
+        # never discovered by the other host (seen once in several runs: its member never got the selection).
+        wait_until(
+            lambda: all(
+                " state UP " in run("ip", "netns", "exec", h.netns, "ip", "-o", "link", "show", "dev", h.link)
+                for h in hosts
+            ),
+            10,
+            "both ends of the veth pair up",
+        )
         yield hosts[0], hosts[1]
     finally:
         for host in hosts:

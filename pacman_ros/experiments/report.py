@@ -87,8 +87,8 @@ def write_report(
         "training_pick": pick,
         "trials": results,
         "missing": list(missing),
-        "retired": [f"{r['arm']}-seed{r['seed']}" for r in retired],
-    }  # fmt: skip; each is in its own result.json
+        "retired": [f"{r['arm']}-seed{r['seed']}" for r in retired],  # names only: each has its own result.json
+    }
     atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
     markdown = (
         _markdown(spec, summary, missing)

@@ -10,12 +10,13 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 from collections.abc import Callable
 from typing import Protocol
 
 import rclpy
 import rclpy.logging
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
@@ -35,6 +36,33 @@ class RunnableNode(Protocol):
         """Release threads and ROS entities."""
 
     def destroy_node(self) -> None: ...
+
+
+def spin_until_shutdown(executor: Executor, poll_s: float = 0.1) -> None:
+    """``executor.spin()`` that surely returns once its context is shut down (SIGINT, SIGTERM).
+
+    rclpy's signal handler wakes the executors' waits before it shuts the context down. An executor that wakes
+    in between sees the context still ok and waits again, with no timeout, for good: the node ignores the
+    signal until the launcher's SIGKILL (seen about once in 30 runs of tests/test_msgs_dds.py; a second signal
+    ended it). A watcher thread wakes the executor once more after the shutdown; the spin loop adds nothing.
+    """
+    spun_out = threading.Event()
+
+    def watch() -> None:
+        while not spun_out.wait(poll_s):
+            if not executor.context.ok():
+                executor.wake()
+                return
+
+    watcher = threading.Thread(target=watch, name="shutdown-watch", daemon=True)
+    watcher.start()
+    try:
+        executor.spin()
+    except ExternalShutdownException:
+        pass
+    finally:
+        spun_out.set()
+        watcher.join()
 
 
 def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: str, description: str) -> int:

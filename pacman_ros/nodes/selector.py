@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
@@ -41,7 +41,7 @@ from pacman_ros.nodes.qos import (
     TOPIC_QOS,
     create_graph_publisher,
 )
-from pacman_ros.nodes.runner import ConfigurationError, run_node
+from pacman_ros.nodes.runner import ConfigurationError, run_node, spin_until_shutdown
 from pacman_ros.nodes.sim_status import NO_MEMBER, FollowedTask, following_task
 from pacman_ros.nodes.sim_time import Stamper, steady_timer
 from pacman_ros.nodes.wire import to_wire
@@ -264,9 +264,7 @@ class SelectorNode(Node):
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
         try:
-            executor.spin()
-        except ExternalShutdownException:
-            pass
+            spin_until_shutdown(executor)
         finally:
             executor.shutdown()
         return True

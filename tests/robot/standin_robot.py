@@ -21,14 +21,14 @@ import mujoco
 import numpy as np
 from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.qos import EVENTS
-from pacman_ros.nodes.runner import run_node
+from pacman_ros.nodes.runner import run_node, spin_until_shutdown
 from pacman_ros.nodes.wire import stamp_now
 
 FAULTS = ("none", "silent", "nan")
@@ -94,10 +94,7 @@ class StandinRobot(Node):
         self.odom_pub.publish(odom)
 
     def run(self) -> bool:
-        try:
-            self.spinner.spin()
-        except ExternalShutdownException:
-            pass
+        spin_until_shutdown(self.spinner)
         return True
 
     def close(self) -> None:

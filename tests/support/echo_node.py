@@ -1,16 +1,15 @@
 """A separate-process echo for every pacman_msgs message: what arrives on /pacman_test/<Type>/in
-is published back unchanged on /pacman_test/<Type>/out. Exits on SIGTERM or SIGINT."""
+is published back unchanged on /pacman_test/<Type>/out. Exits 0 on SIGTERM or SIGINT."""
 
 from __future__ import annotations
 
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pacman_msgs import msg
-from pacman_ros.nodes.ros_defaults import apply_ros_defaults
+from pacman_ros.nodes.runner import run_node, spin_until_shutdown
 
 MESSAGE_TYPES = ("TaskDescriptor", "CommitteeSelection", "Observation", "Action", "EpisodeResult")
 
@@ -23,27 +22,17 @@ class Echo(Node):
             kind = getattr(msg, name)
             publisher = self.create_publisher(kind, f"/pacman_test/{name}/out", 10)
             self._keep.append(self.create_subscription(kind, f"/pacman_test/{name}/in", publisher.publish, 10))
+        print("ready", flush=True)
 
+    def run(self) -> bool:
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        spin_until_shutdown(executor)
+        return True
 
-def main() -> int:
-    apply_ros_defaults()
-    rclpy.init()
-    node = Echo()
-    print("ready", flush=True)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # SIGTERM between two waits of the executor: rclpy raises RCLError ("the given context is not valid")
-        # instead of ExternalShutdownException (seen under load as a teardown error of the round-trip test)
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    def close(self) -> None:
+        return None
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_node(Echo, None, "pacman-test-echo", __doc__ or ""))

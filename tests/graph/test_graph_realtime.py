@@ -124,16 +124,17 @@ def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph,
     assert done.returncode == 0 and "member 2" in done.stdout, done
     mark = len(probe.actions)
     wait_until(lambda: sum(a.member == 2 for a in probe.actions[mark:]) > 5, 10, "actions of member 2")
-    selections, statuses, lines = len(probe.selections), len(probe.statuses), len(graph.lines)
+    selections, actions, lines = len(probe.selections), len(probe.actions), len(graph.lines)
     os.kill(graph.pids()["pacman_selector"], signal.SIGKILL)
     graph.wait_line(r"\[launch\] started pacman_selector", 10, after=lines)
     graph.wait_line(rf"\[pacman_selector\] .*resuming the task the sim is running, {task_id}", 30, after=lines)
+    # Control went on while the selector was down: member 2 kept acting, and no other member took over. (Whether
+    # the sim's watchdog fired is no check: on a loaded machine a live policy can miss its timeout.)
+    while_down = probe.actions[actions:]
+    assert while_down and {a.member for a in while_down} == {2}, "control stopped while the selector was down"
     resumed = wait_until(lambda: probe.selections[selections:], 10, "the resumed selection")[0]
     assert (resumed.task_id, resumed.member, resumed.sequence) == (task_id, 2, 1)
     assert list(resumed.parameters) == [2.6]
-    assert not [s for s in probe.events("pacman_sim: watchdog", after=statuses) if s.level == b"\x01"], (
-        "control stopped while the selector was down"
-    )
 
 
 def test_restarted_sim_is_served_again_without_restarting_the_policies(graph: Graph, probe: Probe) -> None:

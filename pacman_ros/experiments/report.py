@@ -89,7 +89,9 @@ def write_report(
         "missing": list(missing),
         "retired": [f"{r['arm']}-seed{r['seed']}" for r in retired],  # names only: each has its own result.json
     }
-    atomic_write(out / "results.json", json.dumps(doc, indent=1, allow_nan=False).encode())
+    # Compact: the trials' per-task records make up most of it. Indented, forward/backward's would pass the 2 MB
+    # a tracked file may have at about 28 trials (73 KB each). Each trial's own result.json stays indented.
+    atomic_write(out / "results.json", json.dumps(doc, separators=(",", ":"), allow_nan=False).encode())
     markdown = (
         _markdown(spec, summary, missing)
         + _comparison_markdown(compared)

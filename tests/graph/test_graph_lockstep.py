@@ -23,6 +23,7 @@ from tests.graph.tiny_committee import member_checkpoint
 from tests.support.commands import run_main
 
 LATE_STEPS = 10  # lock-step steps after a switch in which the deselected member may still answer
+WAITED = re.compile(r"\[pacman_sim\] .*no action from member (\d+) for episode \d+ step \d+ within")
 SWITCH = r"\[pacman_sim\] .*selection (\d+): member (\S+) -> {member}, task {task}, at episode (\d+) step (\d+)"
 
 
@@ -74,13 +75,11 @@ def test_lockstep_graph_runs_episodes_and_publishes_results(graph: Graph, probe:
 
 def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: Probe, committee: Path) -> None:
     # Lock step: after a switch the sim takes its next step only on the new member's answer to the current one.
-    # So every observation past the switch says member 2 answered, and the sim's timeout count says it did not
-    # have to wait for that answer. Neither needs the probe to record every sample: beside two busy loops it
+    # So every observation past the switch says member 2 answered, and every wait the sim gave up on past the
+    # switch was a wait on member 2. Neither needs the probe to record every sample: beside two busy loops it
     # loses most of the 1,000 steps/s stream (the writers keep 20 samples, qos.CONTROL), so the recorded
     # actions are checked only for what a lost sample cannot fake (the old member's late answers, the new
     # member's parameters).
-    statuses = len(probe.statuses)
-    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
     lines, actions, selections = len(graph.lines), len(probe.actions), len(probe.selections)
     probe.publish_task(parameters=[2.5])
     selection = wait_until(
@@ -97,7 +96,12 @@ def test_new_task_switches_member_within_one_control_step(graph: Graph, probe: P
     wait_until(lambda: sum(a.member == 2 for a in probe.actions[actions:]) > 20, 20, "actions of member 2")
     statuses = len(probe.statuses)
     after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the switch")
-    assert after["selected_member"] == "2" and after["timeouts"] == before["timeouts"], (before, after)
+    assert after["selected_member"] == "2", after
+    # Beside busy loops a live policy can take longer than the 2 s action_timeout, so the sim's timeout count may
+    # grow (seen once). A timeout past the switch that names member 1 would mean the switch did not take at once.
+    switched_at = next(i for i in range(lines, len(graph.lines)) if switch.re.search(graph.lines[i]))
+    waited = [int(m.group(1)) for line in list(graph.lines)[switched_at:] if (m := WAITED.search(line))]
+    assert set(waited) <= {2}, waited
     window = probe.actions[actions:]
     # The old member stops answering right after the switch. Its deselection comes from the selector, its
     # observations from the sim: nothing orders the two, so on a loaded machine it may still answer a few

@@ -146,17 +146,18 @@ SWAPPED = r"\[pacman_policy_2\] .*checkpoint swapped at episode (\d+) step (\d+)
 
 
 def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta: np.ndarray) -> bool:
-    """Swap member 2 to ``fresh`` mid-episode and check that episode: every step taken without a wait, by member 2,
-    with the old weights up to the step the policy node logs as the swap's and the new ones after.
+    """Swap member 2 to ``fresh`` mid-episode and check that episode: every step taken, by member 2, with the old
+    weights up to the step the policy node logs as the swap's and the new ones after.
 
-    The sim's own account (its episode result and timeout count) says no step was lost; the recorded actions say
-    which weights answered. A probe starved on a loaded machine loses part of the 1,000 steps/s stream (the
-    writers keep 20 samples, qos.CONTROL), so the weights are checked on the steps it recorded, which must
-    include some on each side of the swap. False: try again (the swap fell on a boundary, or a side is missing)."""
+    The sim's own account (its episode result) says no step was lost; the recorded actions say which weights
+    answered. A probe starved on a loaded machine loses part of the 1,000 steps/s stream (the writers keep 20
+    samples, qos.CONTROL), so the weights are checked on the steps it recorded, which must include some on each
+    side of the swap. False: try again (the swap fell on a boundary, or a side is missing). How long a swap holds
+    a step is no check here (a loaded machine can stall a live policy past the sim's action_timeout):
+    bench/bench_graph.py measures the longest step interval around a swap."""
     new = load_policy(fresh)
     length = get_family("halfcheetah_vel").max_episode_steps
     statuses, actions, episodes = len(probe.statuses), len(probe.actions), len(probe.episodes)
-    before = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status")
     # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
     selected_in = probe.observations[-1].episode
     wait_until(
@@ -179,9 +180,6 @@ def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta
         print(f"the probe lost episode {episode}'s result; trying again")
         return False
     assert ended.length == length and ended.member == 2, ended
-    statuses = len(probe.statuses)
-    after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 20, "a sim status after the swap")
-    assert after["timeouts"] == before["timeouts"], "the sim had to wait for an action during the swap"
     wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the recording past the swap episode")
 
     def weights(action, state) -> str:

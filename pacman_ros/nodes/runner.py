@@ -43,7 +43,7 @@ def spin_until_shutdown(executor: Executor, poll_s: float = 0.1) -> None:
 
     rclpy's signal handler wakes the executors' waits before it shuts the context down. An executor that wakes
     in between sees the context still ok and waits again, with no timeout, for good: the node ignores the
-    signal until the launcher's SIGKILL (seen about once in 30 runs of tests/test_msgs_dds.py; a second signal
+    signal until the launcher's SIGKILL (seen in 2 of 41 runs of tests/test_msgs_dds.py; a second signal
     ended it). A watcher thread wakes the executor once more after the shutdown; the spin loop adds nothing.
     """
     spun_out = threading.Event()

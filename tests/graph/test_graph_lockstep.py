@@ -157,7 +157,7 @@ def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta
     bench/bench_graph.py measures the longest step interval around a swap."""
     new = load_policy(fresh)
     length = get_family("halfcheetah_vel").max_episode_steps
-    statuses, actions, episodes = len(probe.statuses), len(probe.actions), len(probe.episodes)
+    actions, episodes = len(probe.actions), len(probe.episodes)
     # A new target switches live, within the running episode: swap in the next one, which member 2 plays whole.
     selected_in = probe.observations[-1].episode
     wait_until(
@@ -180,6 +180,7 @@ def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta
         print(f"the probe lost episode {episode}'s result; trying again")
         return False
     assert ended.length == length and ended.member == 2, ended
+    statuses = len(probe.statuses)  # a status from now on is one from after the swap
     wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the recording past the swap episode")
 
     def weights(action, state) -> str:

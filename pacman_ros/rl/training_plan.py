@@ -141,6 +141,13 @@ def _existing_or_new(
                 f"epsilon={existing.epsilon}, method={existing.method}, norm={existing.norm}, seed={existing.seed}); "
                 "use another --out or --force to start afresh"
             )
+        missing = [m.checkpoint for m in existing.members if m.checkpoint and not (out / m.checkpoint).is_file()]
+        if missing and not (out / RESUME_NAME).exists():
+            # Trial weights stay out of git: a clone or copy of a run directory has the manifest, not them.
+            raise TrainingError(
+                f"{out}: the committee names trained members whose files are not there ({', '.join(missing)}); "
+                "restore them to resume, or start afresh (--force, or for an experiment trial delete its directory)"
+            )
         if all(m.checkpoint for m in existing.members) or not any(m.checkpoint for m in existing.members):
             return existing
         raise TrainingError(f"{out}: only some members have checkpoints; use --force to start afresh")

@@ -137,6 +137,27 @@ def test_bad_arguments_and_inputs_exit_2(tmp_path: Path, committee: Path, capsys
     assert exc.value.code == 2
 
 
+def test_a_committee_whose_member_files_are_gone_is_refused_unchanged(
+    committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run directory copied without its ignored weights (a fresh clone) is refused with the way out, not
+    half-resumed: its CPU-seconds count and logs would belong to networks that are gone."""
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(committee, copy)
+    shutil.rmtree(copy / "members")
+    for state in copy.glob("*.resume.safetensors"):
+        state.unlink()
+    before = {p: p.read_bytes() for p in copy.rglob("*") if p.is_file()}
+    with pytest.raises(SystemExit) as exc:
+        train_cli.main([*TINY, "--k", "2", "--epsilon", "0.8", "--out", str(copy)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "members/member_0.safetensors" in err and "--force" in err
+    assert {p: p.read_bytes() for p in copy.rglob("*") if p.is_file()} == before
+
+
 def test_eval_refuses_a_corrupted_member(committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import shutil
 

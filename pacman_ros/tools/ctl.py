@@ -209,11 +209,14 @@ def cmd_swap(session: Session, args: argparse.Namespace) -> int:
 
 
 # -- status ------------------------------------------------------------------------------------
-def listen_for_reports(session: Session, matched: Callable[[], int], duration_s: float, timeout_s: float) -> None:
-    """Listen ``duration_s`` past the last new publisher match, ``timeout_s`` at most.
+def listen_for_reports(
+    session: Session, matched: Callable[[], int], heard_all: Callable[[], bool], duration_s: float, timeout_s: float
+) -> None:
+    """Listen ``duration_s`` past the last new publisher match and until ``heard_all()``, ``timeout_s`` at most.
 
     Discovery on a loaded machine can take seconds, and each node's publisher matches on its own: a fixed
-    window from start-up would print only the nodes that matched early.
+    window from start-up would print only the nodes that matched early. A matched node may report a second
+    later, and a latched selection may arrive after the reports: ``heard_all`` says when nothing is missing.
     """
     start = time.monotonic()
     seen, last_change = 0, start
@@ -223,9 +226,20 @@ def listen_for_reports(session: Session, matched: Callable[[], int], duration_s:
         now = time.monotonic()
         if (count := matched()) != seen:
             seen, last_change = count, now
-        return seen > 0 and now - last_change >= duration_s
+        return seen > 0 and now - last_change >= duration_s and heard_all()
 
     session.spin_until(quiet, max(timeout_s, duration_s))
+
+
+def graph_reporters(session: Session, prefix: str) -> set[str]:
+    """Fully qualified names of the nodes in the session's namespace named ``prefix*`` that publish
+    /diagnostics (a status's hardware_id names its node)."""
+    namespace = "/" + session.namespace.strip("/")
+    return {
+        f"{namespace.rstrip('/')}/{info.node_name}"
+        for info in session.node.get_publishers_info_by_topic(DIAGNOSTICS_TOPIC)
+        if info.node_namespace == namespace and info.node_name.startswith(prefix)
+    }
 
 
 def cmd_status(session: Session, args: argparse.Namespace) -> int:
@@ -248,7 +262,15 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
         DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC]
     )
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, episodes.append, TOPIC_QOS[EPISODE_TOPIC])
-    listen_for_reports(session, diagnostics.get_publisher_count, args.duration, args.timeout)
+    heard: set[str] = set()
+
+    def heard_all() -> bool:
+        """Every pacman node discovered has reported, and a selection the selector holds has arrived."""
+        heard.update(status.hardware_id for status in (*latest.values(), *events))
+        holds = any(values_of(status).get("sequence", "0") != "0" for status in latest.values())
+        return graph_reporters(session, "pacman_") <= heard and (bool(selections) or not holds)
+
+    listen_for_reports(session, diagnostics.get_publisher_count, heard_all, args.duration, args.timeout)
     if not latest and not selections:
         print(f"pacman-ctl: no pacman node reported within {args.timeout:g} s", file=sys.stderr)
         return 1

@@ -25,6 +25,7 @@ def robots(tmp_path_factory: pytest.TempPathFactory, committee: Path) -> Iterato
     try:
         for (ns, probe), member in zip(probes.items(), (0, 2)):
             wait_until(lambda: any(a.member == member for a in probe.actions[-20:]), 60, f"{ns}'s member {member}")
+            wait_until(lambda: probe.selections, 20, f"{ns}'s latched selection")  # may follow the actions
         yield probes
     finally:
         for probe in probes.values():  # before the graphs stop (Probe.close)

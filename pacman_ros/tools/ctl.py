@@ -234,7 +234,7 @@ def listen_for_reports(
 def graph_reporters(session: Session, prefix: str) -> set[str]:
     """Fully qualified names of the nodes in the session's namespace named ``prefix*`` that publish
     /diagnostics (a status's hardware_id names its node)."""
-    namespace = "/" + session.namespace.strip("/")
+    namespace = session.node.get_namespace()  # "/" or "/robot1"
     return {
         f"{namespace.rstrip('/')}/{info.node_name}"
         for info in session.node.get_publishers_info_by_topic(DIAGNOSTICS_TOPIC)
@@ -262,11 +262,10 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
         DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, TOPIC_QOS[DIAGNOSTICS_TOPIC]
     )
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, episodes.append, TOPIC_QOS[EPISODE_TOPIC])
-    heard: set[str] = set()
 
     def heard_all() -> bool:
         """Every pacman node discovered has reported, and a selection the selector holds has arrived."""
-        heard.update(status.hardware_id for status in (*latest.values(), *events))
+        heard = {status.hardware_id for status in (*latest.values(), *events)}
         holds = any(values_of(status).get("sequence", "0") != "0" for status in latest.values())
         return graph_reporters(session, "pacman_") <= heard and (bool(selections) or not holds)
 

@@ -48,6 +48,7 @@ from std_srvs.srv import Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation
 from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
+from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.qos import (
@@ -418,6 +419,7 @@ class SimNode(Node):
         rate = (episodes.steps - steps) / max(now - then, 1e-9)
         self.rate_mark = (episodes.steps, now)
         values: dict[str, object] = {
+            ROLE_KEY: WORLD,
             "mode": self.mode,
             "family": self.family.name,
             "task_id": self.env.task.task_id,

@@ -51,6 +51,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics
+from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
 from pacman_ros.nodes.parameters import accept, declare, refuse
@@ -497,6 +498,7 @@ class RobotBridgeNode(LifecycleNode):
         task = self.task
         faults = dict(self.watchdog.faults) if self.watchdog else {}
         values: dict[str, object] = {
+            ROLE_KEY: WORLD,
             "mode": "robot",
             "task_id": task.task_id if task else "",
             "selected_member": self.gate,

@@ -40,6 +40,7 @@ from pacman_ros.committee.directory import checkpoint_path, onnx_path
 from pacman_ros.committee.manifest import ManifestError
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
+from pacman_ros.nodes.graph_parts import MEMBER, ROLE_KEY
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
 from pacman_ros.nodes.parameters import accept, declare, refuse
@@ -353,6 +354,7 @@ class PolicyNode(LifecycleNode):
         self.rate_mark = (self.actions, now)
         policy = self.policy
         values = {
+            ROLE_KEY: MEMBER,
             **policy_status_values(self.member, self.state),
             "member_name": self.manifest.members[self.member].name,
             "selected": self.selected,

@@ -30,6 +30,7 @@ from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
+from pacman_ros.nodes.graph_parts import COMMITTEE_SIZE_KEY, ROLE_KEY, SELECTOR
 from pacman_ros.nodes.member_states import MemberStates
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.policy_status import ACTIVE
@@ -229,9 +230,10 @@ class SelectorNode(Node):
                 f"counted here: sequence {self.sequence}, refused {self.refused}"
             )
         values: dict[str, object] = {
+            ROLE_KEY: SELECTOR,
             "committee": self.committee_dir,
             "family": self.manifest.family,
-            "k": self.manifest.k,
+            COMMITTEE_SIZE_KEY: self.manifest.k,
             "epsilon": self.manifest.epsilon,
             "norm": self.manifest.norm,
             "sequence": self.sequence,

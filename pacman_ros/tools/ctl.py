@@ -36,6 +36,7 @@ from std_srvs.srv import SetBool
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.diagnostics import status_name
+from pacman_ros.nodes.graph_parts import missing_parts
 from pacman_ros.nodes.names import checked_namespace
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
@@ -264,15 +265,22 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
     node.create_subscription(EpisodeResult, EPISODE_TOPIC, episodes.append, TOPIC_QOS[EPISODE_TOPIC])
 
     def heard_all() -> bool:
-        """Every pacman node discovered has reported, and a selection the selector holds has arrived."""
+        """Every part of the graph and every pacman node discovered has reported, and a selection the
+        selector holds has arrived."""
         heard = {status.hardware_id for status in (*latest.values(), *events)}
         holds = any(values_of(status).get("sequence", "0") != "0" for status in latest.values())
-        return graph_reporters(session, "pacman_") <= heard and (bool(selections) or not holds)
+        return (
+            not missing_parts(map(values_of, latest.values()))
+            and graph_reporters(session, "pacman_") <= heard
+            and (bool(selections) or not holds)
+        )
 
     listen_for_reports(session, diagnostics.get_publisher_count, heard_all, args.duration, args.timeout)
     if not latest and not selections:
         print(f"pacman-ctl: no pacman node reported within {args.timeout:g} s", file=sys.stderr)
         return 1
+    if missing := missing_parts(map(values_of, latest.values())):
+        print(f"pacman-ctl: not heard within {args.timeout:g} s: {'; '.join(missing)}", file=sys.stderr)
     if selections:
         s = selections[-1]
         print(

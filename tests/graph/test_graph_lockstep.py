@@ -299,7 +299,7 @@ def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) 
     bad = ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
     assert bad.returncode == 1 and "outside the allowed checkpoint directories" in bad.stderr, bad
     status = ctl("status")
-    assert status.returncode == 0, status
+    assert status.returncode == 0 and "not heard" not in status.stderr, status
     assert re.search(r"selection \d+: task vel_0.400 -> member 0", status.stdout), status.stdout
     assert "member_0_copy.safetensors" in status.stdout and "lockstep" in status.stdout
     echo = ctl("echo", "/pacman/selection", "--count", "1", "--timeout", "20")

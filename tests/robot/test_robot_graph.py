@@ -271,7 +271,9 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
             "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "15"],
         }
     )
-    assert done["status"].returncode == 0 and f"{BRIDGE} [OK]: active, enabled" in done["status"].stdout, done
+    status = done["status"]
+    assert status.returncode == 0 and f"{BRIDGE} [OK]: active, enabled" in status.stdout, done
+    assert "not heard" not in status.stderr, status.stderr
     assert done["lifecycle"].returncode == 0 and f"{BRIDGE}: active" in done["lifecycle"].stdout, done
     assert done["record"].returncode == 0, done["record"].stderr
     with out.open("rb") as f:

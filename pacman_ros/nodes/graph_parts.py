@@ -1,0 +1,39 @@
+"""The parts of one PACMAN graph as their statuses on /diagnostics name them: the one owner of that contract.
+
+A graph in a namespace is one selector (its status says how many members the committee has), one policy
+node per member and one world (the MuJoCo sim or a robot bridge). pacman-ctl status waits until it has
+heard every part, not only the nodes its fresh DDS participant has discovered so far: on a loaded machine
+the nodes of one graph are discovered seconds apart, and a status printed after the first two would read as
+a graph that lost its selector.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from pacman_ros.nodes.policy_status import MEMBER_KEY
+
+ROLE_KEY = "role"  # in every node's periodic status
+SELECTOR, MEMBER, WORLD = "selector", "member", "world"
+COMMITTEE_SIZE_KEY = "k"  # in the selector's status: the committee's member count
+
+
+def missing_parts(statuses: Iterable[Mapping[str, str]]) -> list[str]:
+    """The parts of one graph not among ``statuses`` (each one periodic status's key/values); [] when none is.
+
+    Without a selector's status the member count is unknown, so only "the members" can be missing.
+    """
+    by_role: dict[str, list[Mapping[str, str]]] = {SELECTOR: [], MEMBER: [], WORLD: []}
+    for values in statuses:
+        by_role.get(values.get(ROLE_KEY, ""), []).append(values)
+    missing = [] if by_role[SELECTOR] else ["the selector"]
+    members = {int(v[MEMBER_KEY]) for v in by_role[MEMBER]}
+    if by_role[SELECTOR]:
+        k = int(by_role[SELECTOR][0][COMMITTEE_SIZE_KEY])
+        if absent := sorted(set(range(k)) - members):
+            missing.append(f"member{'s' if len(absent) > 1 else ''} {', '.join(map(str, absent))} (of {k})")
+    elif not members:
+        missing.append("the members")
+    if not by_role[WORLD]:
+        missing.append("a world (pacman_sim or a robot bridge)")
+    return missing

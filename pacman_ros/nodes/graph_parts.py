@@ -21,19 +21,24 @@ COMMITTEE_SIZE_KEY = "k"  # in the selector's status: the committee's member cou
 def missing_parts(statuses: Iterable[Mapping[str, str]]) -> list[str]:
     """The parts of one graph not among ``statuses`` (each one periodic status's key/values); [] when none is.
 
-    Without a selector's status the member count is unknown, so only "the members" can be missing.
+    Without a selector's status the member count is unknown, so only "the members" can be missing. A status
+    whose count or index is not a number (not one of ours) is no part.
     """
-    by_role: dict[str, list[Mapping[str, str]]] = {SELECTOR: [], MEMBER: [], WORLD: []}
+    sizes: list[int] = []
+    members: set[int] = set()
+    worlds = 0
     for values in statuses:
-        by_role.get(values.get(ROLE_KEY, ""), []).append(values)
-    missing = [] if by_role[SELECTOR] else ["the selector"]
-    members = {int(v[MEMBER_KEY]) for v in by_role[MEMBER]}
-    if by_role[SELECTOR]:
-        k = int(by_role[SELECTOR][0][COMMITTEE_SIZE_KEY])
-        if absent := sorted(set(range(k)) - members):
-            missing.append(f"member{'s' if len(absent) > 1 else ''} {', '.join(map(str, absent))} (of {k})")
-    elif not members:
+        role = values.get(ROLE_KEY)
+        if role == SELECTOR and values.get(COMMITTEE_SIZE_KEY, "").isdigit():
+            sizes.append(int(values[COMMITTEE_SIZE_KEY]))
+        elif role == MEMBER and values.get(MEMBER_KEY, "").isdigit():
+            members.add(int(values[MEMBER_KEY]))
+        worlds += role == WORLD
+    missing = [] if sizes else ["the selector"]
+    if sizes and (absent := sorted(set(range(sizes[0])) - members)):
+        missing.append(f"member{'s' if len(absent) > 1 else ''} {', '.join(map(str, absent))} (of {sizes[0]})")
+    elif not sizes and not members:
         missing.append("the members")
-    if not by_role[WORLD]:
+    if not worlds:
         missing.append("a world (pacman_sim or a robot bridge)")
     return missing

@@ -27,7 +27,8 @@ def test_without_the_selector_its_members_and_the_world_are_still_asked_for() ->
 
 
 def test_statuses_of_other_nodes_are_no_part() -> None:
-    assert missing_parts([{"mode": "robot"}, {"member": "0"}, {"role": "recorder"}]) == [
+    others = [{"mode": "robot"}, {"member": "0"}, {"role": "recorder"}, {"role": "selector", "k": "three"}]
+    assert missing_parts([*others, {"role": "member", "member": "-1"}]) == [
         "the selector",
         "the members",
         "a world (pacman_sim or a robot bridge)",

@@ -24,21 +24,21 @@ def missing_parts(statuses: Iterable[Mapping[str, str]]) -> list[str]:
     Without a selector's status the member count is unknown, so only "the members" can be missing. A status
     whose count or index is not a number (not one of ours) is no part.
     """
-    sizes: list[int] = []
+    k: int | None = None  # the committee size, from the selector's status
     members: set[int] = set()
-    worlds = 0
+    world = False
     for values in statuses:
         role = values.get(ROLE_KEY)
         if role == SELECTOR and values.get(COMMITTEE_SIZE_KEY, "").isdigit():
-            sizes.append(int(values[COMMITTEE_SIZE_KEY]))
+            k = int(values[COMMITTEE_SIZE_KEY])
         elif role == MEMBER and values.get(MEMBER_KEY, "").isdigit():
             members.add(int(values[MEMBER_KEY]))
-        worlds += role == WORLD
-    missing = [] if sizes else ["the selector"]
-    if sizes and (absent := sorted(set(range(sizes[0])) - members)):
-        missing.append(f"member{'s' if len(absent) > 1 else ''} {', '.join(map(str, absent))} (of {sizes[0]})")
-    elif not sizes and not members:
+        world = world or role == WORLD
+    missing = [] if k is not None else ["the selector"]
+    if k is not None and (absent := sorted(set(range(k)) - members)):
+        missing.append(f"member{'s' if len(absent) > 1 else ''} {', '.join(map(str, absent))} (of {k})")
+    elif k is None and not members:
         missing.append("the members")
-    if not worlds:
+    if not world:
         missing.append("a world (pacman_sim or a robot bridge)")
     return missing

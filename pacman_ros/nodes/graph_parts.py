@@ -24,12 +24,12 @@ def missing_parts(statuses: Iterable[Mapping[str, str]]) -> list[str]:
     Without a selector's status the member count is unknown, so only "the members" can be missing. A status
     whose count or index is not a number (not one of ours) is no part.
     """
-    k: int | None = None  # the committee size, from the selector's status
+    k: int | None = None  # the committee size, from the first selector's status
     members: set[int] = set()
     world = False
     for values in statuses:
         role = values.get(ROLE_KEY)
-        if role == SELECTOR and values.get(COMMITTEE_SIZE_KEY, "").isdigit():
+        if role == SELECTOR and k is None and values.get(COMMITTEE_SIZE_KEY, "").isdigit():
             k = int(values[COMMITTEE_SIZE_KEY])
         elif role == MEMBER and values.get(MEMBER_KEY, "").isdigit():
             members.add(int(values[MEMBER_KEY]))

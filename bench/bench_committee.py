@@ -18,7 +18,6 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -27,8 +26,7 @@ from pacman_ros.committee.cover import Cover
 from pacman_ros.committee.gea import gea_cover
 from pacman_ros.committee.gia import gia_cover
 from pacman_ros.committee.gradient import GradientConfig, gradient_cover
-
-EMBEDDINGS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "metaworld_mt50_phi3_embeddings.npz"
+from pacman_ros.tasks.metaworld_mt50 import PHI3_PATH
 
 
 @dataclass
@@ -43,7 +41,7 @@ class Instance:
 
 
 def _phi3_train() -> np.ndarray:
-    with np.load(EMBEDDINGS, allow_pickle=False) as npz:
+    with np.load(PHI3_PATH, allow_pickle=False) as npz:
         return npz["embeddings"][npz["split"] == "train"].astype(np.float64)
 
 

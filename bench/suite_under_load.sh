@@ -6,7 +6,6 @@
 set -u
 repo=$(git rev-parse --show-toplevel); n=${1:-5}; out=${2:-/tmp/pacman-suite-under-load}
 rm -rf "$out" && mkdir -p "$out" && git clone -q "$repo" "$out/main"
-[ -d "$repo/../shared" ] && ln -s "$(cd "$repo/../shared" && pwd)" "$out/shared"  # the data tests read, if beside
 cd "$out/main"
 echo "== setup $(date -Is) $(git log --oneline -1)"
 make setup > "$out/setup.log" 2>&1 || { echo "setup failed"; tail -20 "$out/setup.log"; exit 1; }

@@ -6,8 +6,9 @@ Two parameter spaces, two registry names, so that a committee or a checkpoint al
   (``data/metaworld_descriptions.json``). They are cached in ``data/metaworld_mt50_minilm.npz`` (written by
   ``tools/embed_mt50_descriptions.py``), so building the family never loads the model; the model loads
   only when a new description must be embedded.
-- ``metaworld_mt50_phi3``: the official PACMAN Phi-3 embeddings (3072-d) from an .npz, to reproduce the
-  paper's clusters. No Phi-3 model ships, so new text cannot be embedded into this space: a new
+- ``metaworld_mt50_phi3``: the official PACMAN Phi-3 embeddings (3072-d), shipped as
+  ``data/metaworld_mt50_phi3_embeddings.npz`` (provenance in ``data/README.md``), to reproduce the paper's
+  clusters. No Phi-3 model ships, so new text cannot be embedded into this space: a new
   description is matched (with MiniLM) to its nearest known task, whose Phi-3 vector it then gets.
 
 Split: the official one, 30 training and 20 test tasks; the test tasks are the first 20 names in
@@ -33,7 +34,7 @@ DATA_DIR = Path(__file__).resolve().parent / "data"
 DESCRIPTIONS_PATH = DATA_DIR / "metaworld_descriptions.json"
 MINILM_CACHE_PATH = DATA_DIR / "metaworld_mt50_minilm.npz"
 PHI3_ENV_VAR = "PACMAN_MT50_EMBEDDINGS"
-PHI3_FILE = "metaworld_mt50_phi3_embeddings.npz"
+PHI3_PATH = DATA_DIR / "metaworld_mt50_phi3_embeddings.npz"
 N_TEST = 20  # the official split: the first 20 task names in alphabetical order are the test tasks
 MAX_EPISODE_STEPS = 500  # Meta-World's max_path_length
 
@@ -55,11 +56,8 @@ def official_split(names: Sequence[str]) -> dict[str, str]:
 
 
 def default_phi3_path() -> Path:
-    """Where the official embeddings are looked for: $PACMAN_MT50_EMBEDDINGS, else shared/data beside the repo."""
-    if os.environ.get(PHI3_ENV_VAR):
-        return Path(os.environ[PHI3_ENV_VAR])
-    repo_root = Path(__file__).resolve().parents[2]
-    return repo_root.parent / "shared" / "data" / PHI3_FILE
+    """Where the official embeddings are read from: $PACMAN_MT50_EMBEDDINGS, else the copy in the package."""
+    return Path(os.environ[PHI3_ENV_VAR]) if os.environ.get(PHI3_ENV_VAR) else PHI3_PATH
 
 
 def load_embeddings_npz(path: str | Path, expected_names: Sequence[str]) -> dict[str, np.ndarray]:
@@ -68,7 +66,7 @@ def load_embeddings_npz(path: str | Path, expected_names: Sequence[str]) -> dict
     if not path.is_file():
         raise DescriptorError(
             f"embeddings file {path} not found: expected an .npz with 'embeddings' and 'names_v3' "
-            f"(the official one is shared/data/{PHI3_FILE}; or set ${PHI3_ENV_VAR})"
+            f"(the package ships the official one as {PHI3_PATH}; unset ${PHI3_ENV_VAR} to use it)"
         )
     with np.load(path, allow_pickle=False) as data:
         name_key = "names_v3" if "names_v3" in data.files else "names"

@@ -7,16 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-# The shared data sits beside the repository (../shared/data, as the issues refer to it).
-EMBEDDINGS = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "metaworld_mt50_phi3_embeddings.npz"
+from pacman_ros.tasks.metaworld_mt50 import PHI3_PATH
 
 
 @pytest.fixture(scope="session")
 def embeddings_path() -> Path:
-    """The official Meta-World MT50 Phi-3 embeddings file (skips if the shared data is absent)."""
-    if not EMBEDDINGS.exists():
-        pytest.skip(f"shared data not found at {EMBEDDINGS}")
-    return EMBEDDINGS
+    """The official Meta-World MT50 Phi-3 embeddings file, as the package ships it."""
+    return PHI3_PATH
 
 
 @pytest.fixture(scope="session")

@@ -11,13 +11,9 @@ import pytest
 from pacman_ros.tasks.family import MAX_DESCRIPTION_CHARS, DescriptorError, Task
 from pacman_ros.tasks.halfcheetah_vel import HalfCheetahVelFamily
 from pacman_ros.tasks.humanoid_dir import HumanoidDirFamily
-from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import GROUP, family_names, get_family
 
 NAMES = ["halfcheetah_fwdback", "halfcheetah_vel", "humanoid_dir", "metaworld_mt50", "metaworld_mt50_phi3"]
-# The official embeddings live in shared/data beside the repository (as in CI), not in the package.
-needs_phi3 = pytest.mark.skipif(not default_phi3_path().is_file(), reason=f"no {default_phi3_path()}")
-ALL = [pytest.param(n, marks=needs_phi3) if n.endswith("phi3") else n for n in NAMES]
 
 
 def test_registry_lists_every_family_and_refuses_unknown_names() -> None:
@@ -29,7 +25,7 @@ def test_registry_lists_every_family_and_refuses_unknown_names() -> None:
     assert get_family("halfcheetah_vel") is get_family("halfcheetah_vel")
 
 
-@pytest.mark.parametrize("name", ALL)
+@pytest.mark.parametrize("name", NAMES)
 def test_splits_are_disjoint_and_well_formed(name: str) -> None:
     family = get_family(name)
     train, test = family.tasks("train"), family.tasks("test")
@@ -110,8 +106,8 @@ BAD = [
     ("metaworld_mt50", dict(params=[float("nan")] * 384), "finite"),
     ("metaworld_mt50", dict(params=[2.0] * 384), r"\[-1.0, 1.0\]"),
     ("metaworld_mt50", dict(description="   "), "empty task descriptor"),
-    pytest.param("metaworld_mt50_phi3", dict(params=[0.0] * 384), "expects 3072", marks=needs_phi3),
-    pytest.param("metaworld_mt50_phi3", dict(params=[1e6] * 3072), "must lie in", marks=needs_phi3),
+    ("metaworld_mt50_phi3", dict(params=[0.0] * 384), "expects 3072"),
+    ("metaworld_mt50_phi3", dict(params=[1e6] * 3072), "must lie in"),
 ]
 
 

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import pacman_ros
 from pacman_ros.tasks.family import DescriptorError
 from pacman_ros.tasks.metaworld_mt50 import (
+    PHI3_PATH,
     MetaWorldMT50Phi3Family,
     default_phi3_path,
     load_descriptions,
@@ -21,7 +25,8 @@ from pacman_ros.tasks.metaworld_mt50 import (
 from pacman_ros.tasks.registry import get_family
 
 PHI3 = default_phi3_path()
-needs_phi3 = pytest.mark.skipif(not PHI3.is_file(), reason=f"no {PHI3}")
+# The file as converted from the official release; a changed value anywhere changes this.
+PHI3_SHA256 = "9b4dd07c1091c06fef4ae364148739c67a4a757e8ed0259fefda7548d0c6e5f2"
 
 
 def linf(a: np.ndarray, b: np.ndarray) -> float:
@@ -59,7 +64,12 @@ def test_minilm_embeddings_put_the_drawer_tasks_closer_than_drawer_and_basketbal
     assert np.allclose(np.linalg.norm(family.params_matrix("all"), axis=1), 1.0, atol=1e-5)
 
 
-@needs_phi3
+def test_the_package_ships_the_released_phi3_embeddings() -> None:
+    assert PHI3 == PHI3_PATH and PHI3.is_relative_to(Path(pacman_ros.__file__).parent)  # no file beside the repo
+    assert hashlib.sha256(PHI3.read_bytes()).hexdigest() == PHI3_SHA256
+    assert (PHI3.parent / "README.md").read_text().count("CERL-WUSTL/PACMAN") == 1  # its provenance beside it
+
+
 def test_split_is_the_official_one_and_phi3_vectors_are_the_released_ones() -> None:
     family = MetaWorldMT50Phi3Family(PHI3)
     with np.load(PHI3, allow_pickle=False) as data:
@@ -140,5 +150,4 @@ def test_text_embeddings_load_offline_and_embed_new_descriptions() -> None:
     assert result["cache_error"] < 1e-4  # the shipped cache is what the model computes from the descriptions
     assert result["dim"] == 384 and result["same"]
     assert result["new_id"] == "drawer-close-v3"
-    if PHI3.is_file():
-        assert result["phi3"] == "drawer-close-v3"
+    assert result["phi3"] == "drawer-close-v3"

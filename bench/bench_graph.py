@@ -5,7 +5,7 @@
 Starts the lock-step HalfCheetahVel graph with pacman-launch (sim, selector, one policy process per
 member) and measures, in this order:
   1. the references: make_env + load_policy in this process, no ROS (steps/s, act and step times),
-     and a bare rclpy round trip to another process (tests/support/echo_node.py);
+     and a bare rclpy round trip to another process (harness/echo_node.py);
   2. the lock-step control rate through the graph (from the sim's step counter on /diagnostics, with
      nothing else subscribed to the control stream), and its ratio to the reference;
   3. per-hop latency p50/p99 from message stamps: sim publishes observation -> policy publishes its
@@ -39,8 +39,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
+sys.path.insert(0, str(REPO))  # the graph harness and the tiny committee (harness/, at the root)
 
+from harness.graph import Graph, Probe, wait_until, write_params  # noqa: E402
+from harness.tiny_committee import build_committee, member_checkpoint  # noqa: E402
 from pacman_msgs.msg import Observation  # noqa: E402
 from pacman_ros.committee.directory import MEMBERS_DIR, checkpoint_path  # noqa: E402
 from pacman_ros.committee.manifest import load_manifest  # noqa: E402
@@ -48,8 +50,6 @@ from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds, to_wire  # noqa: E402
 from pacman_ros.policy.inference import load_policy  # noqa: E402
 from pacman_ros.sim.env import make_env  # noqa: E402
-from tests.graph.graph_support import Graph, Probe, wait_until, write_params  # noqa: E402
-from tests.graph.tiny_committee import build_committee, member_checkpoint  # noqa: E402
 
 
 def percentiles(values: list[float]) -> str:
@@ -96,11 +96,9 @@ def first_action_of(probe: Probe, policy, theta: np.ndarray, mark_obs: int, mark
 
 
 def bare_round_trips(seconds: float) -> list[float]:
-    """Round trips of one Observation to tests/support/echo_node.py (another process) and back, both sides
+    """Round trips of one Observation to harness/echo_node.py (another process) and back, both sides
     on a plain SingleThreadedExecutor: what rclpy itself costs on this machine right now."""
-    echo = subprocess.Popen(
-        [sys.executable, str(REPO / "tests" / "support" / "echo_node.py")], stdout=subprocess.PIPE, text=True
-    )
+    echo = subprocess.Popen([sys.executable, str(REPO / "harness" / "echo_node.py")], stdout=subprocess.PIPE, text=True)
     context = Context()
     rclpy.init(context=context)
     try:

@@ -22,12 +22,13 @@ import tempfile
 from dataclasses import asdict
 from pathlib import Path
 
+# harness/ at the root; the two test hosts and the fault cases are still in tests/support/
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from harness.domain import claim_domain_id  # noqa: E402
+from harness.graph import write_params  # noqa: E402
+from harness.tiny_committee import build_committee  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
-from tests.graph.graph_support import write_params  # noqa: E402
-from tests.graph.tiny_committee import build_committee  # noqa: E402
-from tests.support.domain import claim_domain_id  # noqa: E402
 from tests.support.hosts import missing_tools  # noqa: E402
 from tests.support.network_faults import FaultCase, FaultResult, netem_available, run_case, split_graph  # noqa: E402
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO))  # the two test hosts: still tests/support/hosts.py
 
 from pacman_ros.committee.directory import RESUME_NAME  # noqa: E402
 from pacman_ros.committee.manifest import load_manifest  # noqa: E402

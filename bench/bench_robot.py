@@ -24,12 +24,12 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the graph helpers and the stand-in robot live with the tests
+sys.path.insert(0, str(REPO))  # harness/ at the root; the stand-in robot is still a module of tests/robot/
 
 from std_srvs.srv import SetBool  # noqa: E402
 
-from tests.graph.graph_support import Graph, Probe, wait_until  # noqa: E402
-from tests.support.domain import claim_domain_id  # noqa: E402
+from harness.domain import claim_domain_id  # noqa: E402
+from harness.graph import Graph, Probe, wait_until  # noqa: E402
 
 COMMITTEE = REPO / "committees" / "halfcheetah_vel"
 FORWARD = 8  # observation index of qvel[0], the forward velocity

@@ -19,11 +19,11 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the tiny-committee helper lives with the graph tests
+sys.path.insert(0, str(REPO))  # the graph harness and the tiny committee (harness/, at the root)
 
+from harness.graph import Graph, Probe, wait_until, write_params  # noqa: E402
+from harness.tiny_committee import build_committee  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
-from tests.graph.graph_support import Graph, Probe, wait_until, write_params  # noqa: E402
-from tests.graph.tiny_committee import build_committee  # noqa: E402
 
 
 def rate(probe: Probe, committee: Path, scratch: Path, sim_time: bool, seconds: float) -> float:

@@ -27,13 +27,13 @@ import numpy as np
 from tqdm import tqdm
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the graph helpers live with the graph tests
+sys.path.insert(0, str(REPO))  # the graph harness (harness/, at the root)
 
+from harness.graph import GRAPH_NODES, RECORD, Graph, Probe, rss_mb, wait_until, write_params  # noqa: E402
 from pacman_msgs.msg import Action, Observation  # noqa: E402
 from pacman_ros.nodes.qos import ACTION_TOPIC, OBSERVATION_TOPIC  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from pacman_ros.nodes.wire import stamp_seconds  # noqa: E402
-from tests.graph.graph_support import GRAPH_NODES, RECORD, Graph, Probe, rss_mb, wait_until, write_params  # noqa: E402
 
 TARGETS = (0.2, 1.1, 2.7, 0.9, 1.9, 2.4, 0.5, 1.5, 3.0)  # HalfCheetahVel targets, in turn across the members
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from harness.domain import claim_domain_id
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
-from tests.support.domain import claim_domain_id
 from tests.support.loopback_guard import LoopbackGuard
 
 pytest_plugins = ["tests.support.graph_fixtures"]  # one tiny committee and one probe for every test that runs the graph

@@ -25,7 +25,11 @@ MAY_IMPORT = {
     "experiments": {*GROUND, "rl", "experiments"},
     "nodes": {*GROUND, "nodes"},
     "sim_bridge": {*GROUND, "nodes", "sim_bridge"},
+    # What tests/ and bench/ both drive: anything of the package, never tests/ or bench/ (neither is installed).
+    "harness": {*GROUND, "rl", "experiments", "nodes", "sim_bridge", "tools", "harness"},
 }
+TOP_LEVEL = ("sim_bridge", "harness")  # layers that are folders of the repository's root, not of pacman_ros/
+NOT_INSTALLED = ("harness", "tests", "bench")  # no layer of the package may import these
 
 
 def modules(package: str) -> list[str]:
@@ -77,7 +81,8 @@ def test_the_nodes_never_import_training_code_or_torch(package: str) -> None:
 
 
 def imported_layers(path: Path) -> set[str]:
-    """The pacman_ros packages (and sim_bridge) a file imports, at any depth of the file (lazy imports too)."""
+    """The pacman_ros packages (and sim_bridge, harness, tests, bench) a file imports, at any depth of the file
+    (lazy imports too)."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
@@ -87,13 +92,13 @@ def imported_layers(path: Path) -> set[str]:
             parts = name.split(".")
             if parts[0] == "pacman_ros" and len(parts) > 1:
                 found.add(parts[1])
-            elif parts[0] == "sim_bridge":
-                found.add("sim_bridge")
+            elif parts[0] in ("sim_bridge", *NOT_INSTALLED):
+                found.add(parts[0])
     return found
 
 
 @pytest.mark.parametrize("layer", sorted(MAY_IMPORT))
 def test_each_layer_imports_only_the_layers_it_may(layer: str) -> None:
-    root = REPO / "sim_bridge" if layer == "sim_bridge" else REPO / "pacman_ros" / layer
+    root = REPO / layer if layer in TOP_LEVEL else REPO / "pacman_ros" / layer
     wrong = {str(p.relative_to(REPO)): sorted(imported_layers(p) - MAY_IMPORT[layer]) for p in root.rglob("*.py")}
     assert not {f: w for f, w in wrong.items() if w}, f"{layer} may import only {sorted(MAY_IMPORT[layer])}"

@@ -14,7 +14,7 @@ from std_msgs.msg import Header
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 
-ECHO = Path(__file__).parent / "support" / "echo_node.py"
+ECHO = Path(__file__).parents[1] / "harness" / "echo_node.py"
 
 
 def header(sec: int) -> Header:

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import yaml
 
+from harness.graph import wait_until
 from pacman_ros.committee.directory import RESUME_NAME
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.experiments.trial import ERROR_NAME, TRIALS_DIR
 from pacman_ros.rl.resume import read_resume
 from tests.experiments.smoke_run import SMOKE, VICTIM, experiment_command, experiment_env, saved_mid_run
-from tests.graph.graph_support import wait_until
 from tests.support.processes import descendants
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from harness.graph import REPO, Probe, serving_graph
 from pacman_ros.committee.manifest import load_manifest
-from tests.graph.graph_support import REPO, Probe, serving_graph
 
 DOC = REPO / "docs" / "import.md"
 BLOCK = re.compile(r"```(python|yaml|bash)\n(.*?)```", re.S)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tests.graph.graph_support import Graph, alive, write_params
+from harness.graph import Graph, alive, write_params
 
 
 def test_a_node_with_a_bad_checkpoint_stops_the_graph_without_restarts(committee: Path, tmp_path: Path) -> None:

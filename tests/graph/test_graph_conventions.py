@@ -17,11 +17,11 @@ import yaml
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import TaskDescriptor
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.qos import CLOCK, CLOCK_TOPIC, SELECT_TASK_SERVICE
 from pacman_ros.tools.launch import plan, read_params_file
-from tests.graph.graph_support import REPO, Graph, Probe, wait_until
 
 NS = "conv"
 DT_NS = 50_000_000  # HalfCheetah's control step, 0.05 s of simulated time

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Graph, write_params
+from harness.graph import REPO, Graph, write_params
 from tests.support.hosts import Host, missing_tools, two_hosts
 
 pytestmark = pytest.mark.skipif(bool(missing_tools()), reason=missing_tools() or "tools present")

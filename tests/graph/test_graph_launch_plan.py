@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from harness.graph import write_params
 from pacman_ros.tools.launch import LaunchError, main, plan
-from tests.graph.graph_support import write_params
 
 
 def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp_path: Path) -> None:

@@ -8,8 +8,8 @@ import signal
 import threading
 from pathlib import Path
 
+from harness.graph import REPO, alive
 from pacman_ros.tools.launch import Launcher, NodeSpec
-from tests.graph.graph_support import REPO, alive
 
 STUB = "tests.graph.stub_nodes"
 

@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from harness.graph import REPO, Graph, Probe, serving_graph, wait_until, write_params
+from harness.tiny_committee import member_checkpoint
 from pacman_ros.nodes.sim_reset import started_episode
 from pacman_ros.policy.inference import Policy, load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.ctl import main as ctl_main
 from pacman_ros.tools.launch import WILDCARDS, read_params_file
-from tests.graph.graph_support import REPO, Graph, Probe, serving_graph, wait_until, write_params
-from tests.graph.tiny_committee import member_checkpoint
 from tests.support.commands import run_main
 
 LATE_STEPS = 10  # lock-step steps after a switch in which the deselected member may still answer

@@ -16,7 +16,7 @@ import pytest
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 
-from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
+from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 MANAGED = {k: {"autostart": False} for k in range(3)}  # as params/*.yaml: the launcher configures and activates
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Graph, Probe, wait_until, write_params
+from harness.graph import REPO, Graph, Probe, wait_until, write_params
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import write_params
+from harness.graph import write_params
 from tests.support.hosts import missing_tools
 from tests.support.network_faults import FaultCase, run_case, split_graph
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+from harness.graph import Probe, serving_graph, wait_until, write_params
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.tools import export
-from tests.graph.graph_support import Probe, serving_graph, wait_until, write_params
 
 
 def test_policy_nodes_with_the_onnx_backend_act(committee: Path, tmp_path: Path, probe: Probe) -> None:

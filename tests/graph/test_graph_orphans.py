@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
+from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 EXIT_TIMEOUT_S = 30.0  # generous: the test waits for the exits; how long they took is printed, not asserted
 HAND_STARTED_S = 2.0  # how long a hand-started node must outlive its parent

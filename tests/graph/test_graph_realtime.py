@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
+from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 from pacman_msgs.msg import Action
 from pacman_ros.nodes.wire import stamp_now
-from tests.graph.graph_support import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 
 RATE_HZ = 50.0
 WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall for 100 ms

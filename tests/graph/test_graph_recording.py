@@ -22,6 +22,7 @@ from rclpy.node import Node
 from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
+from harness.graph import REPO, wait_until
 from pacman_msgs.msg import EpisodeResult, TaskDescriptor
 from pacman_ros.nodes.qos import (
     DIAGNOSTICS_TOPIC,
@@ -31,7 +32,6 @@ from pacman_ros.nodes.qos import (
     TOPIC_QOS,
     resolved_topic,
 )
-from tests.graph.graph_support import REPO, wait_until
 
 NAMESPACE = f"/rec{os.getpid()}"
 ACKED = Duration(seconds=10)  # a reliable sample acknowledged by every matched reader (the recorder)

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode
 from rclpy.node import Node
 
-from tests.graph.graph_support import wait_until
+from harness.graph import wait_until
 
 
 def test_rclpy_still_dies_on_an_unavailable_transition_id() -> None:

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from harness.graph import REPO, Probe, serving_graph, wait_until
 from pacman_ros.committee.manifest import load_manifest
-from tests.graph.graph_support import REPO, Probe, serving_graph, wait_until
 
 SHIPPED = REPO / "committees" / "halfcheetah_fwdback"
 X_VELOCITY = 8  # HalfCheetah's observation: 8 joint positions (x left out), then the velocities, x first

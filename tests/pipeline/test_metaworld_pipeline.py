@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
+from harness.graph import RECORD, REPO, Graph, Probe, wait_until
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import JOINT_STATES_TOPIC
-from tests.graph.graph_support import RECORD, REPO, Graph, Probe, wait_until
 
 TASKS = ["drawer-open-v3", "drawer-close-v3", "reach-v3"]
 BIN = Path(sys.executable).parent

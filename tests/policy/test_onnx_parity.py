@@ -13,6 +13,7 @@ import numpy as np
 import onnx
 import pytest
 
+from harness.graph import REPO
 from pacman_ros.committee.directory import checkpoint_path, member_onnx_name, onnx_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.inference import load_committee_members
@@ -20,7 +21,6 @@ from pacman_ros.policy.onnx_member import INPUT, OUTPUT, load_listed_onnx
 from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tools import export
-from tests.graph.graph_support import REPO
 
 RECORDED = 1_000
 SHIPPED = REPO / "committees" / "halfcheetah_vel"

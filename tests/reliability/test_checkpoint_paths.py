@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import REPO, Probe, wait_until
-from tests.graph.tiny_committee import member_checkpoint
+from harness.graph import REPO, Probe, wait_until
+from harness.tiny_committee import member_checkpoint
 
 
 def policy_command(committee: Path, *parameters: str) -> list[str]:

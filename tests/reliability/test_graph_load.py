@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import (
+from harness.graph import (
     GRAPH_NODES,
     REPO,
     Graph,

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from harness.tiny_committee import build_committee
 from pacman_ros.committee.directory import checkpoint_path, sha256_file
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.tools import evaluate as eval_cli
-from tests.graph.tiny_committee import build_committee
 
 
 def test_a_damaged_member_is_refused_before_the_progress_bar_with_both_hashes(

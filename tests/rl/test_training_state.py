@@ -14,6 +14,7 @@ import pytest
 import torch
 from safetensors.numpy import save as st_save
 
+from harness.tiny_committee import build_committee
 from pacman_ros.committee.directory import checkpoint_path, sha256_file, training_state_path
 from pacman_ros.committee.manifest import load_manifest, write_manifest
 from pacman_ros.policy.checkpoint import (
@@ -30,7 +31,6 @@ from pacman_ros.policy.inference import load_policy
 from pacman_ros.rl.ensemble_checkpoint import member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
 from pacman_ros.tools.split_members import main as split_main
-from tests.graph.tiny_committee import build_committee
 
 HIDDEN = (8, 8)
 META = CheckpointMeta("toy", 3, 2, 1, HIDDEN, 7, (0.0,) * 3, (1.0,) * 3, (0.0,), (1.0,), (-1.0, -1.0), (1.0, 1.0))

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.graph.graph_support import Probe
-from tests.graph.tiny_committee import build_committee
+from harness.graph import Probe
+from harness.tiny_committee import build_committee
 
 
 @pytest.fixture(scope="session")

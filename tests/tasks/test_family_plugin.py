@@ -23,9 +23,9 @@ from pathlib import Path
 
 import pytest
 
+from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import EpisodeResult
 from pacman_ros.nodes.wire import stamp_seconds
-from tests.graph.graph_support import REPO, Graph, Probe, wait_until
 
 PAGE = REPO / "docs" / "tasks.md"
 SECTION = "### From nothing to a running graph"

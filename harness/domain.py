@@ -1,6 +1,7 @@
-"""A ROS_DOMAIN_ID of this test run's own, so two runs on one machine never see each other.
+"""A ROS_DOMAIN_ID of this run's own (a pytest process's, a benchmark's), so two runs on one machine never see
+each other.
 
-Ids are claimed with an exclusive lock on a file per id, held for the life of the pytest
+Ids are claimed with an exclusive lock on a file per id, held for the life of the claiming
 process; a crashed run releases its lock with its process. Ids stay within 1..101, the range
 whose DDS ports stay below Linux's ephemeral ports.
 """

@@ -1,4 +1,4 @@
-"""A three-member HalfCheetahVel committee of untrained (random-init) members, for graph tests and bench.
+"""A three-member HalfCheetahVel committee of untrained (random-init) members, for the graph tests and bench/.
 
 Members serve target velocities around 0.5, 1.5 and 2.5 m/s (epsilon 0.5, L-inf): every task in
 [0, 3] is covered, so "not covered" needs a committee with gaps (``representatives`` and ``epsilon``).

@@ -1,0 +1,7 @@
+"""What the tests and the benchmarks both drive, in one place both may import (neither imports the other).
+
+``graph``: a launched graph and a probe node; ``tiny_committee``: a random-init HalfCheetahVel committee;
+``domain``: a ROS_DOMAIN_ID of a run's own; ``echo_node``: a separate-process echo of every pacman_msgs
+message. Not part of the installed package (pyproject.toml installs pacman_ros and sim_bridge only): it
+sits on top of every layer, and nothing under pacman_ros/ or sim_bridge/ imports it (tests/test_layers.py).
+"""

@@ -158,6 +158,15 @@ def _training_time(result: dict[str, Any]) -> str:
     return f"{seconds:,.0f} s" + (f" (resumed at member step {start:,})" if start else "")
 
 
+def _cpu(machine: dict[str, Any]) -> str:
+    """The CPU model and, where the trial recorded them, its flags that change matmul speed (trial.MATMUL_FLAGS:
+    'none' where it has none of them); a trial from before the flags were recorded shows the model alone."""
+    model = str(machine.get("cpu_model", "-"))
+    if "cpu_flags" not in machine:
+        return model
+    return f"{model} ({', '.join(machine['cpu_flags']) or 'none'})"
+
+
 def _compute(result: dict[str, Any]) -> str:
     """What a trial trained with: env steps, CPU seconds (and the budget's source), matmul dtype and threads,
     the CPU and the load beside it; '-' for what a trial from before these records does not have."""
@@ -166,7 +175,7 @@ def _compute(result: dict[str, Any]) -> str:
         f"{result['env_steps']:,}" if result.get("env_steps") is not None else "-",
         f"{result['cpu_seconds']:,.0f}" if result.get("cpu_seconds") is not None else "-",
         f"{machine.get('matmul_dtype', '-')}, {machine.get('threads', '-')} thread(s)" if machine else "-",
-        machine.get("cpu_model", "-"),
+        _cpu(machine),
         f"{load['min']:.1f}-{load['max']:.1f} (mean {load['mean']:.1f})" if load else "-",
     ]
     return " | ".join(cells)
@@ -192,9 +201,9 @@ def _per_trial_markdown(results: list[dict[str, Any]], retired: Sequence[dict[st
         return ""
     head = ["", "Per trial, the selector's score: mean over tasks ± 95 % CI over tasks, n = tasks (the spread within "
             "one seed, not between seeds); env steps (all members), CPU seconds of the training process, the matmul "
-            "dtype it used and its torch threads, the CPU and the 1-minute load beside it ('-': a trial from before "
-            "these were recorded, when matmul_dtype auto picked bfloat16 on CPUs with native bf16); and the training "
-            "wall time of the trial's last start.", "",
+            "dtype it used and its torch threads, the CPU (with its matmul flags, where recorded) and the 1-minute "
+            "load beside it ('-': a trial from before these were recorded, when matmul_dtype auto picked bfloat16 on "
+            "CPUs with native bf16); and the training wall time of the trial's last start.", "",
             "| trial | zero-shot | env steps | CPU s | matmul | CPU | load | training time |",
             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     return "\n".join(head + rows) + "\n"

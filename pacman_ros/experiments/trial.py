@@ -38,6 +38,14 @@ from pacman_ros.tasks.family import Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 
 LOAD_SAMPLE_S = 30.0  # how often a trial samples the machine's load average while it trains
+CPUINFO = Path("/proc/cpuinfo")
+# The CPU flags that decide which matmul kernels oneDNN/MKL (x86) or the ARM libraries run, and so how many
+# steps a CPU second buys: AVX2/FMA, AVX-512 (foundation, VNNI, BF16, FP16), AVX-VNNI and AMX on x86; BF16, I8MM
+# and SVE on ARM. A trial records those its CPU has (machine_record).
+MATMUL_FLAGS = frozenset(
+    "avx2 fma avx512f avx512_vnni avx512_bf16 avx512_fp16 avx_vnni amx_tile amx_bf16 amx_int8 amx_fp16".split()
+    + "bf16 i8mm sve sve2".split()
+)
 TRIALS_DIR = "trials"
 RESULT_NAME = "result.json"
 ATTEMPTS_NAME = "attempts.jsonl"
@@ -193,17 +201,38 @@ def cpu_budget(spec: ExperimentSpec, arm: ArmSpec, seed: int, out: Path) -> tupl
     )
 
 
+def cpu_description(cpuinfo: str) -> tuple[str | None, list[str]]:
+    """The CPU's model name and, sorted, those of its flags in MATMUL_FLAGS, from the text of /proc/cpuinfo
+    (the first processor's "model name" and "flags" lines on x86, "Features" on ARM). None: no model line."""
+    model: str | None = None
+    flags: set[str] | None = None
+    for line in cpuinfo.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip()
+        if key == "model name" and model is None:
+            model = value.strip()
+        elif key in ("flags", "Features") and flags is None:
+            flags = set(value.split()) & MATMUL_FLAGS
+    return model, sorted(flags or ())
+
+
 def machine_record(threads: int) -> dict[str, Any]:
-    """What the trial ran on: the CPU model, torch's version and the torch threads."""
+    """What the trial ran on: the CPU model, its flags that change matmul speed (MATMUL_FLAGS; [] where the
+    CPU has none of them or /proc/cpuinfo cannot be read), the core count, torch's version and the torch threads.
+    The matmul dtype the learner used is added by the trial."""
     import torch
 
-    model = platform.processor() or platform.machine()
     try:
-        lines = Path("/proc/cpuinfo").read_text().splitlines()
-        model = next(line.split(":", 1)[1].strip() for line in lines if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return {"cpu_model": model, "cpu_count": os.cpu_count(), "torch": torch.__version__, "threads": threads}
+        model, flags = cpu_description(CPUINFO.read_text())
+    except OSError:
+        model, flags = None, []
+    return {
+        "cpu_model": model or platform.processor() or platform.machine(),
+        "cpu_flags": flags,
+        "cpu_count": os.cpu_count(),
+        "torch": torch.__version__,
+        "threads": threads,
+    }
 
 
 class LoadSampler:

@@ -1,5 +1,6 @@
 """Equal compute as a real budget (issue 30): an arm trains on CPU seconds of its training process, counted
-across a resume; a trial records what it ran on; a spec with two budgets, or a zero one, is refused by name."""
+across a resume; a trial records what it ran on (the CPU's model and matmul flags, torch, threads, dtype: issue
+41); a spec with two budgets, or a zero one, is refused by name."""
 
 from __future__ import annotations
 
@@ -7,11 +8,23 @@ import json
 from pathlib import Path
 
 import pytest
+import torch
 import yaml
 
+from pacman_ros.experiments import trial as trial_module
 from pacman_ros.experiments.runner import ExperimentError, check_references
 from pacman_ros.experiments.spec import SpecError, parse_spec
-from pacman_ros.experiments.trial import RESULT_NAME, Trial, TrialError, cpu_budget, trial_dir, trials_of
+from pacman_ros.experiments.trial import (
+    RESULT_NAME,
+    Trial,
+    TrialError,
+    cpu_budget,
+    cpu_description,
+    machine_record,
+    run_trial,
+    trial_dir,
+    trials_of,
+)
 from pacman_ros.rl.cpu_clock import CPU_NAME, read_cpu_seconds
 from pacman_ros.rl.sac import SACConfig
 from pacman_ros.rl.trainer import train_committee
@@ -74,3 +87,51 @@ def test_training_stops_at_its_cpu_budget_and_a_resume_counts_on(tmp_path: Path)
                            cpu_seconds=first.cpu_seconds + 0.5, save_every=50, task_ids=["vel_0.500"])  # fmt: skip
     assert more.steps_per_member > first.steps_per_member  # resumed and trained on
     assert more.cpu_seconds >= first.cpu_seconds + 0.5 and more.steps_this_run < cap
+
+
+XEON_AMX = """processor\t: 0
+model name\t: Intel(R) Xeon(R) Platinum 8480+
+flags\t\t: fpu sse2 avx avx2 fma avx512f avx512bw avx512_vnni avx512_bf16 avx512_fp16 amx_tile amx_bf16 amx_int8
+processor\t: 1
+model name\t: Intel(R) Xeon(R) Platinum 8480+
+flags\t\t: fpu sse2 avx avx2 fma avx512f avx512bw avx512_vnni avx512_bf16 avx512_fp16 amx_tile amx_bf16 amx_int8
+"""
+GRAVITON = """processor\t: 0
+BogoMIPS\t: 2100.00
+Features\t: fp asimd evtstrm aes pmull sha1 sha2 crc32 atomics fphp asimdhp cpuid sve i8mm bf16 sve2
+CPU part\t: 0xd4f
+"""
+
+
+def test_the_cpu_flags_that_change_matmul_speed_are_read_from_cpuinfo() -> None:
+    model, flags = cpu_description(XEON_AMX)
+    assert model == "Intel(R) Xeon(R) Platinum 8480+"  # the first processor's, once
+    assert flags == ["amx_bf16", "amx_int8", "amx_tile", "avx2", "avx512_bf16", "avx512_fp16", "avx512_vnni",
+                     "avx512f", "fma"]  # fmt: skip
+    assert cpu_description(GRAVITON) == (None, ["bf16", "i8mm", "sve", "sve2"])  # ARM: "Features", no model line
+    assert cpu_description("") == (None, [])
+
+
+def test_a_machine_without_cpuinfo_still_records_its_model_and_no_flags(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(trial_module, "CPUINFO", tmp_path / "absent")
+    record = machine_record(1)
+    assert record["cpu_flags"] == [] and record["cpu_model"] and record["threads"] == 1
+
+
+def test_a_new_trial_records_the_cpu_its_matmul_flags_torch_threads_and_dtype(tmp_path: Path) -> None:
+    """One tiny trial of the smoke spec's single arm (100 env steps, one held-out task, no few-shot stage)."""
+    doc = json.loads(json.dumps(SMOKE)) | {"arms": [{"name": "single", "method": "single"}], "steps": 100}
+    doc |= {"sac": {"hidden": [16, 16], "batch_size": 16, "learning_starts": 20}, "save_every": 50}
+    doc |= {"evaluation": {"episodes": 1, "splits": ["test"], "max_tasks": 1}}
+    doc.pop("few_shot")
+    result = json.loads(Path(run_trial(parse_spec(doc).to_doc(), "single", 0, str(tmp_path))).read_text())
+    machine = result["machine"]
+    assert set(machine) == {"cpu_model", "cpu_flags", "cpu_count", "torch", "threads", "matmul_dtype"}
+    assert machine["matmul_dtype"] == "float32" and machine["threads"] == 1
+    assert machine["torch"] == torch.__version__ and machine["cpu_model"]
+    assert machine["cpu_flags"] == sorted(set(machine["cpu_flags"]) & trial_module.MATMUL_FLAGS)
+    if trial_module.CPUINFO.exists():  # this machine's flags, as /proc/cpuinfo gives them
+        assert machine["cpu_flags"] == cpu_description(trial_module.CPUINFO.read_text())[1]
+    assert result["env_steps"] == 100 and result["cpu_seconds"] > 0 and result["load_1min"]["samples"] >= 2

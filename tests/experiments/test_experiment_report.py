@@ -82,6 +82,12 @@ def test_each_trial_shows_its_training_time_and_where_it_resumed(tmp_path: Path)
     write_report(spec, tmp_path, [recorded])
     table = (tmp_path / "results.md").read_text()
     assert "| 300,000 | 2,875 | float32, 1 thread(s) | AMD EPYC | 1.0-2.2 (mean 1.5) | 3,136 s |" in table
+    flagged = recorded | {"machine": recorded["machine"] | {"cpu_flags": ["avx2", "avx512_bf16", "avx512f", "fma"]}}
+    bare = recorded | {"machine": recorded["machine"] | {"cpu_flags": []}}
+    write_report(spec, tmp_path, [flagged, bare | {"arm": "single"}])
+    table = (tmp_path / "results.md").read_text()
+    assert "| float32, 1 thread(s) | AMD EPYC (avx2, avx512_bf16, avx512f, fma) | 1.0-2.2" in table
+    assert "| float32, 1 thread(s) | AMD EPYC (none) | 1.0-2.2" in table  # recorded: none of the matmul flags
 
 
 def test_arms_are_compared_with_the_seed_as_the_unit(tmp_path: Path) -> None:

@@ -6,35 +6,36 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.pacman-installed
 MSGS_STAMP := $(VENV)/.pacman-msgs-built
 # Every layer: the robot's base install plus the extras (pyproject.toml says what each holds).
-EXTRAS := build,test,sim,train,experiments,metaworld
+EXTRAS := test,sim,train,experiments,metaworld
 # Wheels of the base install (and of the project's build backend), kept so that a fresh venv with the base
 # install alone builds without the network (tests/test_base_install.py); the project venv installs from them too.
 WHEELS := build/wheels
 
 .PHONY: setup system-tools lint test suite demo bench clean
 
-setup: $(STAMP) $(MSGS_STAMP) system-tools
+setup: $(STAMP) system-tools
 
-# Debian packages the multi-host tests use (network namespaces, packet loss): installed when missing and
-# make runs as root; elsewhere those tests skip with the reason.
+# Debian tools the multi-host tests use (network namespaces, packet loss). Set-up installs nothing outside the
+# repository: where one is missing it prints the apt line, and those tests skip with the same reason.
 SYSTEM_TOOLS := ip:iproute2 iptables:iptables
 system-tools:
-	@if [ "$$(id -u)" = 0 ]; then missing=""; \
-	  for t in $(SYSTEM_TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || missing="$$missing $${t##*:}"; done; \
-	  if [ -n "$$missing" ]; then echo "installing$$missing" >&2; \
-	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing; fi; fi
+	@missing=""; for t in $(SYSTEM_TOOLS); do command -v $${t%%:*} >/dev/null 2>&1 || missing="$$missing $${t##*:}"; done; \
+	  [ -z "$$missing" ] || echo "note: the multi-host tests skip without$$missing; to run them: apt-get install$$missing" >&2
+
+# pacman_msgs is a wheel of its own (msgs/pyproject.toml: scikit-build-core drives its CMake build), kept in the
+# wheelhouse beside the base install's wheels so that pip resolves `pacman-msgs` from there; rebuilt and
+# reinstalled when an interface or a build file changes.
+$(MSGS_STAMP): $(wildcard msgs/msg/*.msg msgs/srv/*.srv msgs/cmake/*.cmake) msgs/CMakeLists.txt msgs/package.xml msgs/pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip wheel -q --disable-pip-version-check --no-deps -w $(WHEELS) ./msgs
+	$(PY) -m pip install -q --disable-pip-version-check --no-deps --force-reinstall $(WHEELS)/pacman_msgs-*.whl
+	touch $@
 
 # Reinstall only when the dependency list changes: a second `make setup` is a no-op.
-$(STAMP): pyproject.toml tools/00_pacman_ros_localhost.pth
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+$(STAMP): pyproject.toml tools/00_pacman_ros_localhost.pth | $(MSGS_STAMP)
 	$(PY) -m pip wheel -q --disable-pip-version-check --find-links $(WHEELS) -w $(WHEELS) . 'setuptools>=68'
 	$(PY) -m pip install -q --disable-pip-version-check --find-links $(WHEELS) -e '.[$(EXTRAS)]'
 	cp tools/00_pacman_ros_localhost.pth "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/"
-	touch $@
-
-# Build pacman_msgs into the venv; rebuilt when an interface or the build files change.
-$(MSGS_STAMP): $(STAMP) $(wildcard msgs/msg/*.msg msgs/srv/*.srv) msgs/CMakeLists.txt msgs/package.xml tools/build_msgs.sh tools/fix_wheel_targets.cmake
-	bash tools/build_msgs.sh $(VENV)
 	touch $@
 
 # ruff (lint and format) and mypy, configured in pyproject.toml; part of `make test`.

@@ -1,9 +1,9 @@
 """The base install is what a robot needs: a fresh venv with `pip install pacman-ros` and no extra runs the
 selector and a policy node over DDS, and a training or simulator command there names the extra it needs (exit 2).
 
-The venv installs from the wheels `make setup` keeps in build/wheels, with no index: no network, and no torch
-or MuJoCo lent by a shared site-packages. pacman_msgs is the project's own build output (tools/build_msgs.sh):
-its installed files are copied from the project venv, since building it again would test CMake, not the layers.
+The venv is made by pip alone, from the wheels `make setup` keeps in build/wheels, with no index: no network,
+and no torch or MuJoCo lent by a shared site-packages. pacman_msgs comes in as the project's dependency, from the
+wheel its own PEP 517 build wrote there (msgs/pyproject.toml); the project venv runs that same wheel.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from tests.graph.graph_support import Probe, wait_until
 
 REPO = Path(__file__).resolve().parents[1]
 WHEELS = REPO / "build" / "wheels"
-MSGS_MANIFEST = REPO / "build" / "pacman_msgs" / "install_manifest.txt"
 COMMITTEE = REPO / "committees" / "halfcheetah_vel"
 TASK, TASK_VELOCITY = "vel_1.500", 1.5
 NOT_IN_BASE = ("torch", "mujoco", "gymnasium", "ray", "matplotlib", "sklearn", "metaworld", "transformers")
@@ -42,9 +41,9 @@ def _source_copy(target: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def base_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A venv holding the base install and pacman_msgs, nothing else."""
-    if not WHEELS.is_dir() or not MSGS_MANIFEST.is_file():
-        pytest.skip("no wheelhouse or pacman_msgs build yet: run make setup")
+    """A venv holding the base install (pacman_msgs with it), nothing else."""
+    if not any(WHEELS.glob("pacman_msgs-*.whl")):
+        pytest.skip("no wheelhouse with pacman_msgs yet: run make setup")
     root = tmp_path_factory.mktemp("base")
     venv = root / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=120)
@@ -63,13 +62,6 @@ def base_venv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     install = [*pip, "--python", str(venv / "bin" / "python"), "install", *offline, *map(str, dist.glob("*.whl"))]
     done = subprocess.run(install, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, f"base install failed (wheels older than pyproject.toml?):\n{done.stderr[-3000:]}"
-    prefix = Path(sys.prefix)
-    for line in MSGS_MANIFEST.read_text().split():
-        installed = Path(line)
-        if installed.is_relative_to(prefix) and installed.is_file():
-            target = venv / installed.relative_to(prefix)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(installed, target)
     return venv
 
 
@@ -106,6 +98,15 @@ def test_the_base_install_has_no_training_stack(base_venv: Path) -> None:
     code = "import importlib.util as u, sys; sys.exit(', '.join(m for m in sys.argv[1:] if u.find_spec(m)) or None)"
     done = subprocess.run([base_venv / "bin" / "python", "-c", code, *NOT_IN_BASE], capture_output=True, text=True)
     assert done.returncode == 0, f"the base install holds {done.stderr.strip()}"
+
+
+def test_the_nodes_start_with_pacman_msgs_from_its_own_wheel(base_venv: Path) -> None:
+    code = "import importlib.metadata as m, pacman_msgs.msg; print(m.version('pacman-msgs'))"
+    done = subprocess.run([base_venv / "bin" / "python", "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stdout.strip() == "0.1.0", done.stderr
+    for command in ("pacman-policy", "pacman-selector", "pacman-robot-bridge"):
+        done = subprocess.run([base_venv / "bin" / command, "--help"], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, f"{command} --help: {done.stderr[-2000:]}"
 
 
 def test_selector_and_policy_serve_a_task_from_the_base_install(nodes: int, probe: Probe) -> None:

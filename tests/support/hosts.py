@@ -24,7 +24,7 @@ def missing_tools() -> str:
         return "needs root (network namespaces)"
     for tool in ("ip", "iptables"):
         if shutil.which(tool) is None:
-            return f"needs {tool} (Debian's {'iproute2' if tool == 'ip' else 'iptables'}; make setup installs it)"
+            return f"needs {tool}: apt-get install {'iproute2' if tool == 'ip' else 'iptables'}"
     return ""
 
 

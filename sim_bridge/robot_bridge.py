@@ -36,7 +36,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration as RclDuration
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rclpy.qos import qos_profile_sensor_data
@@ -50,10 +50,10 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.nodes.committee_loader import declare_committee
-from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics
+from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
 from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
-from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
+from pacman_ros.nodes.lifecycle_guard import ACTIVE, INACTIVE, UNCONFIGURED, ManagedNode
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
@@ -84,7 +84,6 @@ from pacman_ros.robot.layout import (
 from pacman_ros.robot.watchdog import ON_STALE, STOP, InputChange, InputWatchdog, tick_command
 from pacman_ros.tasks.family import Task
 
-ACTIVE = "active"
 ACTIONS = ACTION_TOPIC  # the watchdog's name for the committee's actions, beside the layout's topics
 MESSAGE_CLASSES: dict[str, Any] = {JOINT_STATE: JointState, IMU: Imu, ODOMETRY: Odometry, TWIST: Twist}
 MAX_CATCH_UP_S = 0.1  # late ticks within this are made up at once; a longer stall is skipped (as the sim does)
@@ -100,12 +99,11 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (array.array, tuple)) else value
 
 
-class RobotBridgeNode(LifecycleNode):
+class RobotBridgeNode(ManagedNode):
     """Observation from the robot's topics to /sim/observation; the selected member's action to the controller."""
 
     def __init__(self) -> None:
         super().__init__("pacman_robot_bridge")
-        refuse_unavailable_transition_ids(self)
         _, self.manifest, self.family = declare_committee(self)
         self.rate_hz = declare(
             self,
@@ -137,14 +135,7 @@ class RobotBridgeNode(LifecycleNode):
             "configure: seconds to wait for a first message on every topic of the layout.",
             float_range=(0.0, 3600.0),
         )
-        autostart = declare(
-            self,
-            "autostart",
-            True,
-            "Configure and activate at start-up (exit with code 2 if configure fails); false: wait unconfigured "
-            "for a lifecycle manager (pacman-launch, pacman-ctl lifecycle).",
-            read_only=True,
-        )
+        autostart = self.declare_autostart()
         if self.on_stale not in ON_STALE:
             raise ConfigurationError(
                 f"parameter 'on_stale' is {self.on_stale!r}: expected one of {', '.join(ON_STALE)}"
@@ -153,9 +144,6 @@ class RobotBridgeNode(LifecycleNode):
         self.add_post_set_parameters_callback(self.on_parameters_set)
 
         self.lock = threading.Lock()  # between the executor thread (inputs, services, lifecycle) and the ticks
-        self.state = "unconfigured"
-        self.configure_error = ""
-        self.finished = False  # shut down through the lifecycle
         self.stopping = False  # SIGINT / SIGTERM: send the safe command, then exit
         self.layout: ObservationLayout | None = None
         self.mapping: ActionMapping | None = None
@@ -190,12 +178,7 @@ class RobotBridgeNode(LifecycleNode):
         uninstall_signal_handlers()
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, self.on_signal)
-        if autostart:
-            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
-                raise ConfigurationError(self.configure_error)
-            self.trigger_activate()
-        else:
-            self.get_logger().info("unconfigured, waiting for a lifecycle manager")
+        self.start(autostart)
 
     def on_signal(self, signum: int, frame: Any) -> None:
         self.stopping = True
@@ -247,10 +230,7 @@ class RobotBridgeNode(LifecycleNode):
             layout, mapping = self.read_layout()
             self.check_topics(layout)
         except LayoutError as err:
-            self.configure_error = str(err)
-            self.get_logger().error(f"configure failed: {err}")
-            self.diagnostics.publish(ERROR, f"configure failed: {err}", part="lifecycle")
-            return TransitionCallbackReturn.FAILURE
+            return self.configure_failed(str(err))
         with self.lock:
             self.layout, self.mapping = layout, mapping
             self.watchdog = InputWatchdog([*layout.topics, ACTIONS])
@@ -266,7 +246,7 @@ class RobotBridgeNode(LifecycleNode):
             ]
             msg_type = JointTrajectory if mapping.kind == JOINT_TRAJECTORY else Float64MultiArray
             self.command_pub = self.create_publisher(msg_type, mapping.topic, EVENTS)
-            self.configure_error, self.state = "", "inactive"
+            self.configured()
         self.get_logger().info(
             f"configured: observation of {layout.size} from {', '.join(layout.topics)} ({layout.sizes()}); commands on "
             f"{self.resolve_topic_name(mapping.topic)} for {', '.join(mapping.joints)}; disabled until ~/enable"
@@ -311,7 +291,7 @@ class RobotBridgeNode(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         with self.lock:
-            self.state = "inactive"
+            self.state = INACTIVE
             self.disable("deactivated")
         return TransitionCallbackReturn.SUCCESS
 
@@ -322,12 +302,7 @@ class RobotBridgeNode(LifecycleNode):
             if self.command_pub is not None:
                 self.destroy_publisher(self.command_pub)
             self.inputs, self.command_pub, self.layout, self.mapping, self.watchdog = [], None, None, None, None
-            self.state, self.sent_any, self.last_sent = "unconfigured", False, None
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.state, self.finished = "finalized", True
-        self.hot.wake()
+            self.state, self.sent_any, self.last_sent = UNCONFIGURED, False, None
         return TransitionCallbackReturn.SUCCESS
 
     # -- inputs and the enable service (executor thread) -----------------------------------------
@@ -403,8 +378,7 @@ class RobotBridgeNode(LifecycleNode):
                 self.disable("shutting down")
             if self.command_pub is not None:
                 self.command_pub.wait_for_all_acked(RclDuration(seconds=ACK_WAIT_S))
-        if self.finished and self.configure_error:
-            raise ConfigurationError(self.configure_error)
+        self.raise_failed_configure()
         return self.hot.background_error is None
 
     def take_selection(self, selection: CommitteeSelection) -> None:

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
@@ -42,9 +42,9 @@ from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.graph_parts import MEMBER, ROLE_KEY
 from pacman_ros.nodes.hot_path import HotLoop
-from pacman_ros.nodes.lifecycle_guard import refuse_unavailable_transition_ids
+from pacman_ros.nodes.lifecycle_guard import ACTIVE, INACTIVE, UNCONFIGURED, ManagedNode
 from pacman_ros.nodes.parameters import accept, declare, refuse
-from pacman_ros.nodes.policy_status import ACTIVE, policy_status_values
+from pacman_ros.nodes.policy_status import policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, create_graph_publisher
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_time import Stamper, steady_timer
@@ -65,12 +65,11 @@ def inside(path: Path, directories: list[Path]) -> bool:
     return any(path.is_relative_to(d) for d in directories)
 
 
-class PolicyNode(LifecycleNode):
+class PolicyNode(ManagedNode):
     """Subscribes /pacman/selection and /sim/observation, publishes /pacman/action and /diagnostics."""
 
     def __init__(self) -> None:
         super().__init__("pacman_policy")
-        refuse_unavailable_transition_ids(self)
         directory, self.manifest, self.family = declare_committee(self)
         self.member = declare(
             self,
@@ -118,19 +117,9 @@ class PolicyNode(LifecycleNode):
         if self.backend == "auto":
             listed = self.manifest.members[self.member]
             self.backend = "onnx" if listed.checkpoint is None and listed.onnx is not None else "numpy"
-        autostart = declare(
-            self,
-            "autostart",
-            True,
-            "Configure and activate at start-up (exit with code 2 if configure fails); false: wait "
-            "unconfigured for a lifecycle manager (pacman-launch, pacman-ctl lifecycle).",
-            read_only=True,
-        )
+        autostart = self.declare_autostart()
         self.policy: Policy | OnnxPolicy | None = None  # loaded at configure, dropped at cleanup
         self.checkpoint = ""
-        self.state = "unconfigured"  # the lifecycle state label, for the status
-        self.configure_error = ""  # why the last configure failed ("" once one succeeded)
-        self.finished = False  # shut down through the lifecycle: the control loop ends
         self.validated: tuple[Policy | OnnxPolicy, str] | None = None  # accepted by on_set_parameters, not yet set
         self.pending: tuple[Policy | OnnxPolicy, str] | None = None  # set: the control loop swaps it in
         self.swap_lock = threading.Lock()
@@ -158,12 +147,7 @@ class PolicyNode(LifecycleNode):
         # Only the newest state matters: best effort, so a lost one does not hold back those after it.
         self.hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
         steady_timer(self, STATUS_PERIOD_S, self.report_status)
-        if autostart:
-            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
-                raise ConfigurationError(self.configure_error)
-            self.trigger_activate()
-        else:
-            self.get_logger().info(f"member {self.member}: unconfigured, waiting for a lifecycle manager")
+        self.start(autostart, who=f"member {self.member}: ")
 
     # -- lifecycle transitions (executor thread) -------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -174,13 +158,10 @@ class PolicyNode(LifecycleNode):
             default = onnx_path if self.backend == "onnx" else checkpoint_path
             loaded = self.load(checkpoint or str(default(self.committee_dir, member)))
         except (ManifestError, CheckpointError) as err:
-            self.configure_error = f"parameter 'checkpoint': {err}"
-            self.get_logger().error(f"configure failed: {self.configure_error}")
-            self.diagnostics.publish(ERROR, f"configure failed: {self.configure_error}", part="lifecycle")
-            return TransitionCallbackReturn.FAILURE
+            return self.configure_failed(f"parameter 'checkpoint': {err}")
         with self.swap_lock:
             self.policy, self.checkpoint = loaded
-        self.configure_error, self.state = "", "inactive"
+        self.configured()
         self.get_logger().info(
             f"configured: member {self.member} ({self.manifest.members[self.member].name}): "
             f"{self.checkpoint} sha256 {loaded[0].sha256[:12]}"
@@ -196,7 +177,7 @@ class PolicyNode(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Stop answering; the weights stay loaded."""
-        self.state = "inactive"
+        self.state = INACTIVE
         self.hot.wake()
         self.get_logger().info("inactive" + (": selected, the sim's watchdog covers" if self.selected else ""))
         return TransitionCallbackReturn.SUCCESS
@@ -205,14 +186,8 @@ class PolicyNode(LifecycleNode):
         """Drop the weights (and any checkpoint waiting to be swapped in)."""
         with self.swap_lock:
             self.policy, self.checkpoint, self.validated, self.pending = None, "", None, None
-        self.state = "unconfigured"
+        self.state = UNCONFIGURED
         self.get_logger().info("cleaned up: weights dropped")
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """End the control loop: the process exits (with code 2 if it never configured)."""
-        self.state, self.finished = "finalized", True
-        self.hot.wake()
         return TransitionCallbackReturn.SUCCESS
 
     # -- checkpoints (parameter service thread) ------------------------------------------------
@@ -339,8 +314,7 @@ class PolicyNode(LifecycleNode):
                 self.latest = newest
                 if self.selected and self.state == ACTIVE:
                     self.answer(newest)
-        if self.finished and self.configure_error:
-            raise ConfigurationError(self.configure_error)
+        self.raise_failed_configure()
         return self.hot.background_error is None
 
     def close(self) -> None:

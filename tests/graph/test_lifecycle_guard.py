@@ -51,7 +51,8 @@ def test_rclpy_still_dies_on_an_unavailable_transition_id() -> None:
         wait_until(lambda: crashed or future.done(), 20, "the node to crash or to answer")
         assert not future.done(), (
             "rclpy answered an unavailable transition id without crashing: ros2/rclpy PR 1319 (issue 1209) is in "
-            "this wheel, so pacman_ros/nodes/lifecycle_guard.py and its call in nodes/policy.py can go"
+            "this wheel, so refuse_unavailable_transition_ids (pacman_ros/nodes/lifecycle_guard.py) and its call "
+            "in ManagedNode can go"
         )
         assert "ransition" in str(crashed[0]), crashed[0]
     finally:

@@ -50,6 +50,7 @@ from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observati
 from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
 from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
+from pacman_ros.nodes.names import SIM
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
@@ -93,7 +94,7 @@ class SimNode(Node):
     """The simulator of the graph; its main thread owns the environment, other threads only hand it work."""
 
     def __init__(self) -> None:
-        super().__init__("pacman_sim")
+        super().__init__(SIM)
         family = declare(
             self,
             "family",

@@ -54,6 +54,7 @@ from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
 from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import ACTIVE, INACTIVE, UNCONFIGURED, ManagedNode
+from pacman_ros.nodes.names import BRIDGE
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
@@ -103,7 +104,7 @@ class RobotBridgeNode(ManagedNode):
     """Observation from the robot's topics to /sim/observation; the selected member's action to the controller."""
 
     def __init__(self) -> None:
-        super().__init__("pacman_robot_bridge")
+        super().__init__(BRIDGE)
         _, self.manifest, self.family = declare_committee(self)
         self.rate_hz = declare(
             self,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
+from pacman_ros.nodes.names import SIM
 from pacman_ros.nodes.policy_status import MEMBER_KEY
 
 ROLE_KEY = "role"  # in every node's periodic status
@@ -40,5 +41,5 @@ def missing_parts(statuses: Iterable[Mapping[str, str]]) -> list[str]:
     elif k is None and not members:
         missing.append("the members")
     if not world:
-        missing.append("a world (pacman_sim or a robot bridge)")
+        missing.append(f"a world ({SIM} or a robot bridge)")
     return missing

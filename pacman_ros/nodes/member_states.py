@@ -17,9 +17,9 @@ from rclpy.client import Client
 from rclpy.node import Node
 from rclpy.task import Future
 
+from pacman_ros.nodes.names import policy_node
 from pacman_ros.nodes.qos import EVENTS
 
-POLICY_NODE = "pacman_policy_{}"  # the node serving member k, as pacman-launch names it
 GIVE_UP_AFTER = 5  # refreshes a get_state request may stay unanswered (its node died?) before it is asked again
 
 
@@ -31,7 +31,7 @@ class MemberStates:
         self._clients: dict[int, Client] = {}
         self._pending: dict[int, tuple[Future, int]] = {}  # the unanswered request, and refreshes since it went
         for member in range(k):
-            name = POLICY_NODE.format(member)  # relative: the policy nodes of this selector's namespace
+            name = policy_node(member)  # relative: the policy nodes of this selector's namespace
             node.create_subscription(
                 TransitionEvent,
                 f"{name}/transition_event",

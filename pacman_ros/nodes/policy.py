@@ -43,6 +43,7 @@ from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.graph_parts import MEMBER, ROLE_KEY
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import ACTIVE, INACTIVE, UNCONFIGURED, ManagedNode
+from pacman_ros.nodes.names import POLICY
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.policy_status import policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, create_graph_publisher
@@ -69,7 +70,7 @@ class PolicyNode(ManagedNode):
     """Subscribes /pacman/selection and /sim/observation, publishes /pacman/action and /diagnostics."""
 
     def __init__(self) -> None:
-        super().__init__("pacman_policy")
+        super().__init__(POLICY)
         directory, self.manifest, self.family = declare_committee(self)
         self.member = declare(
             self,

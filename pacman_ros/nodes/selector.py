@@ -28,6 +28,7 @@ from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_msgs.srv import SelectTask
+from pacman_ros.nodes import names
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.graph_parts import COMMITTEE_SIZE_KEY, ROLE_KEY, SELECTOR
@@ -58,7 +59,7 @@ class SelectorNode(Node):
     """Subscribes /pacman/task, serves pacman/select_task, publishes /pacman/selection (latched) and /diagnostics."""
 
     def __init__(self) -> None:
-        super().__init__("pacman_selector")
+        super().__init__(names.SELECTOR)
         directory, self.manifest, self.family = declare_committee(self)
         initial = declare(
             self,

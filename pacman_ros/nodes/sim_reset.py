@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import re
 
-RESET_SERVICE = "/pacman_sim/reset"  # the sim node's ~/reset in the root namespace
+from pacman_ros.nodes.names import SIM
+
+RESET_SERVICE = f"/{SIM}/reset"  # the sim node's ~/reset in the root namespace
 _ANSWER = re.compile(r"episode (\d+) started")
 
 

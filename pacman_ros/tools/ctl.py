@@ -37,7 +37,7 @@ from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observati
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.diagnostics import status_name
 from pacman_ros.nodes.graph_parts import missing_parts
-from pacman_ros.nodes.names import checked_namespace
+from pacman_ros.nodes.names import BRIDGE, POLICY, checked_namespace, policy_node
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     CLOCK_TOPIC,
@@ -189,7 +189,7 @@ def cmd_lifecycle(session: Session, args: argparse.Namespace) -> int:
 
 # -- swap --------------------------------------------------------------------------------------
 def cmd_swap(session: Session, args: argparse.Namespace) -> int:
-    target = args.node or f"pacman_policy_{args.member}"
+    target = args.node or policy_node(args.member)
     client = AsyncParameterClient(session.node, target)
     if not client.wait_for_services(timeout_sec=args.timeout):
         print(
@@ -400,9 +400,9 @@ def parser() -> argparse.ArgumentParser:
     task.add_argument("--family", default="", help="task family (default: the committee's)")
     task.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the selection")
     swap = commands.add_parser("swap", help="set a policy node's checkpoint parameter (validated by the node)")
-    swap.add_argument("--member", type=int, required=True, help="member index K (node pacman_policy_K)")
+    swap.add_argument("--member", type=int, required=True, help=f"member index K (node {POLICY}_K)")
     swap.add_argument("--checkpoint", required=True, help="checkpoint file (made absolute from the current directory)")
-    swap.add_argument("--node", default="", help="policy node name if not pacman_policy_K")
+    swap.add_argument("--node", default="", help=f"policy node name if not {POLICY}_K")
     swap.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the node")
     status = commands.add_parser("status", help="active member, checkpoints and sha256, rates, last episodes")
     status.add_argument(
@@ -415,12 +415,12 @@ def parser() -> argparse.ArgumentParser:
         "--timeout", type=positive_seconds, default=15.0, help="seconds to listen at most (discovery included)"
     )
     lifecycle = commands.add_parser("lifecycle", help="a managed node's lifecycle state, or one transition")
-    lifecycle.add_argument("node", help="node name, e.g. pacman_policy_1")
+    lifecycle.add_argument("node", help=f"node name, e.g. {policy_node(1)}")
     lifecycle.add_argument("transition", nargs="?", choices=TRANSITIONS[:-1], help="default: print the state")
     lifecycle.add_argument("--timeout", type=positive_seconds, default=20.0, help="seconds to wait for each answer")
     enable = commands.add_parser("enable", help="enable a robot bridge's commands (--off: disable, the safe command)")
     enable.add_argument("--off", action="store_true", help="disable: the bridge sends the safe command and stops")
-    enable.add_argument("--node", default="pacman_robot_bridge", help="the bridge's node name")
+    enable.add_argument("--node", default=BRIDGE, help="the bridge's node name")
     enable.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the answer")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")

@@ -182,6 +182,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
     from std_srvs.srv import Trigger
 
     from pacman_msgs.msg import CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
+    from pacman_ros.nodes.names import policy_node
     from pacman_ros.nodes.qos import EPISODE_TOPIC, OBSERVATION_TOPIC, SELECTION_TOPIC, TASK_TOPIC, TOPIC_QOS
     from pacman_ros.nodes.sim_reset import RESET_SERVICE, started_episode
     from pacman_ros.tools.ctl import Session
@@ -249,7 +250,7 @@ def drive(runs: list[TaskRun], swap_at: tuple[int, int], swap_file: Path, log) -
             selection = state["selection"]
             run.member, run.covered, run.distance = selection.member, selection.covered, selection.distance
             if index == swap_at[0]:  # discover the parameter services first: at 1,000+ steps/s that takes an episode
-                client = AsyncParameterClient(node, f"pacman_policy_{run.member}")
+                client = AsyncParameterClient(node, policy_node(run.member))
                 client.wait_for_services(timeout_sec=GRAPH_TIMEOUT_S)
             start_episode(run)
             if index == swap_at[0]:

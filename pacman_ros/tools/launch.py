@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -53,7 +52,16 @@ from typing import IO, TYPE_CHECKING, Any
 import yaml
 
 from pacman_ros.nodes import parent_watch
-from pacman_ros.nodes.names import checked_namespace
+from pacman_ros.nodes.names import (
+    BRIDGE,
+    POLICY_NODES,
+    PREFIX,
+    SELECTOR,
+    SIM,
+    checked_namespace,
+    policy_member,
+    policy_node,
+)
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
 from pacman_ros.tools.extras import require
@@ -61,9 +69,6 @@ from pacman_ros.tools.extras import require
 if TYPE_CHECKING:
     from pacman_ros.tools.lifecycle_manager import LifecycleManager
 
-SIM, SELECTOR = "pacman_sim", "pacman_selector"
-BRIDGE = "pacman_robot_bridge"  # takes the sim's place: a graph has one of the two
-POLICY = re.compile(r"^pacman_policy_(\d+)$")
 MODULES = {
     SIM: "sim_bridge.node",
     BRIDGE: "sim_bridge.robot_bridge",
@@ -155,7 +160,7 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
     shared: dict[str, Any] = {}
     for wildcard in WILDCARDS:
         shared.update(sections.pop(wildcard, {}))
-    others = [name for name in sections if not name.startswith("pacman_")]
+    others = [name for name in sections if not name.startswith(PREFIX)]
     if others:
         print(f"[launch] {path}: ignoring the sections of other nodes: {', '.join(others)}", file=sys.stderr)
     sections = {name: params for name, params in sections.items() if name not in others}
@@ -165,12 +170,9 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
         if name in (SIM, SELECTOR, BRIDGE):
             specs.append(NodeSpec(name, MODULES[name], managed=name == BRIDGE))
             continue
-        match = POLICY.match(name)
-        if match is None:
-            raise LaunchError(
-                f"{path}: unknown node {name!r}: expected {SIM} or {BRIDGE}, {SELECTOR}, pacman_policy_<k>"
-            )
-        k = int(match.group(1))
+        k = policy_member(name)
+        if k is None:
+            raise LaunchError(f"{path}: unknown node {name!r}: expected {SIM} or {BRIDGE}, {SELECTOR}, {POLICY_NODES}")
         member = params.get("member", shared.get("member"))
         if member is not None and member != k:
             raise LaunchError(f"{path}: node {name} sets member {member!r}: expected {k} (the number in its name)")
@@ -182,7 +184,7 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
     if (SIM in sections) == (BRIDGE in sections):
         raise LaunchError(f"{path}: expected one {SIM} section or one {BRIDGE} section (a robot), not both or none")
     if not members:
-        raise LaunchError(f"{path}: no pacman_policy_<k> section: the graph needs one policy node per member")
+        raise LaunchError(f"{path}: no {POLICY_NODES} section: the graph needs one policy node per member")
 
     def value(node: str, key: str, default: Any = None) -> Any:
         return sections[node].get(key, shared.get(key, default))
@@ -253,8 +255,7 @@ def check_committee(
     if set(members) != expected:
         missing, extra = sorted(expected - set(members)), sorted(set(members) - expected)
         raise LaunchError(
-            f"{path}: the committee has {manifest.k} members: expected pacman_policy_0.."
-            f"pacman_policy_{manifest.k - 1}"
+            f"{path}: the committee has {manifest.k} members: expected {policy_node(0)}..{policy_node(manifest.k - 1)}"
             + (f"; missing {missing}" if missing else "")
             + (f"; no member {extra}" if extra else "")
         )
@@ -465,7 +466,7 @@ def main(argv: list[str] | None = None) -> int:
         "--only",
         default="",
         metavar="NODE,NODE",
-        help="start only these nodes of the file, e.g. pacman_sim,pacman_selector (a graph over several hosts)",
+        help=f"start only these nodes of the file, e.g. {SIM},{SELECTOR} (a graph over several hosts)",
     )
     parser.add_argument("--dry-run", action="store_true", help="check the file and print the commands; start nothing")
     args = parser.parse_args(argv)

@@ -60,6 +60,7 @@ _TOP_KEYS = {
     "seed",
     "param_dim",
     "coverage",
+    "control_period_s",
     "arrays",
     "members",
     "tasks",
@@ -107,6 +108,9 @@ class Manifest:
     tasks: list[TaskEntry]  # every task the memberships refer to
     uncovered: list[str]  # ids of tasks no member covers
     coverage: float  # fraction of ``tasks`` covered
+    # Seconds per control step the members were trained at (their env's dt); None in a committee written before
+    # the field, whose family then says (control_period.py).
+    control_period_s: float | None = None
 
     @property
     def k(self) -> int:
@@ -189,6 +193,8 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
         "param_dim": int(dim),
         "coverage": float(manifest.coverage),
     }
+    if manifest.control_period_s is not None:
+        doc["control_period_s"] = float(manifest.control_period_s)
     directory.mkdir(parents=True, exist_ok=True)
     if not inline:
         buf = io.BytesIO()
@@ -281,6 +287,7 @@ def load_manifest(directory: str | Path, verify_files: bool = True) -> Manifest:
         tasks=tasks,
         uncovered=str_list_field(doc, "uncovered", where),
         coverage=float_field(doc, "coverage", where),
+        control_period_s=float_field(doc, "control_period_s", where) if "control_period_s" in doc else None,
     )
     _validate(manifest, where, directory, verify_files)
     return manifest
@@ -308,6 +315,8 @@ def _validate(m: Manifest, where: str, directory: Path | None = None, verify_fil
         fail("method", f"one of {', '.join(MANIFEST_METHODS)}", m.method)
     if isinstance(m.seed, bool) or not isinstance(m.seed, int):
         fail("seed", "an integer", m.seed)
+    if m.control_period_s is not None and not (math.isfinite(m.control_period_s) and m.control_period_s > 0):
+        fail("control_period_s", "a finite number of seconds > 0", m.control_period_s)
     if not m.members:
         fail("members", "at least one member", m.members)
     if not m.tasks:

@@ -58,6 +58,7 @@ def cover_manifest(
     cover = build_cover(params, k, epsilon, method=method, norm=norm, seed=seed)  # type: ignore[arg-type]
     entries = [TaskEntry(t.task_id, t.params, "train") for t in tasks]
     manifest = manifest_from_cover(cover, family.name, entries, method, seed)
+    manifest.control_period_s = family.control_period_s  # the members train on the family's env, at its dt
     empty = [m.index for m in manifest.members if not m.tasks]
     if empty:
         raise TrainingError(

@@ -72,6 +72,9 @@ class TaskFamily(ABC):
     env_class: str
     param_low: float | None = None
     param_high: float | None = None
+    # Seconds of simulated time per env step, the control period the members are trained at (a deployment's
+    # rate must match it); None where a family does not say, and then nothing checks the rate.
+    control_period_s: float | None = None
     labels_tasks: bool = (
         False  # parametric families: an id the family does not know, given with parameters, labels them
     )

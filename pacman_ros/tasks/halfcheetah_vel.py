@@ -40,6 +40,7 @@ class HalfCheetahVelFamily(TaskFamily):
     has_success = False
     max_episode_steps = 200
     obs_dim = 17  # Gymnasium HalfCheetah-v5
+    control_period_s = 0.05  # HalfCheetah-v5: timestep 0.01 x frame_skip 5
     action_dim = 6
     env_class = "pacman_ros.sim.halfcheetah_vel:HalfCheetahVelEnv"
     param_low = 0.0

@@ -30,6 +30,7 @@ class HumanoidDirFamily(TaskFamily):
     has_success = False
     max_episode_steps = 200
     obs_dim = 348  # Gymnasium Humanoid-v5
+    control_period_s = 0.015  # Humanoid-v5: timestep 0.003 x frame_skip 5
     action_dim = 17
     env_class = "pacman_ros.sim.humanoid_dir:HumanoidDirEnv"
     param_low = -1.0

@@ -105,6 +105,7 @@ class MetaWorldMT50Family(TaskFamily):
     has_success = True
     max_episode_steps = MAX_EPISODE_STEPS
     obs_dim = 39  # Meta-World v3, goal visible (as in its MT benchmarks)
+    control_period_s = 0.0125  # Meta-World v3: timestep 0.0025 x frame_skip 5
     action_dim = 4
     env_class = "pacman_ros.sim.metaworld_mt50:MetaWorldMT50Env"
 

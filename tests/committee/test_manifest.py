@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from pacman_ros.committee import build_cover, evaluate_cover
+from pacman_ros.committee.control_period import control_period, rate_problem
 from pacman_ros.committee.directory import ARRAYS_NAME, MANIFEST_NAME, checkpoint_path
 from pacman_ros.committee.manifest import (
     Manifest,
@@ -74,6 +75,21 @@ def test_round_trip_3072_d_uses_a_checked_sidecar(tmp_path: Path, phi3_train: tu
     loaded = load_manifest(tmp_path)
     assert_same(loaded, m)
     assert loaded.select(phi3_train[0][10]).member == 1
+
+
+def test_the_control_period_is_recorded_else_the_familys(tmp_path: Path) -> None:
+    m = velocity_manifest()
+    assert m.control_period_s is None and control_period(m) == 0.05  # written before the field: HalfCheetah's dt
+    m.control_period_s = 0.02
+    path = write_manifest(tmp_path, m)
+    assert yaml.safe_load(path.read_text())["control_period_s"] == 0.02
+    assert control_period(load_manifest(tmp_path)) == 0.02
+
+
+def test_a_rate_more_than_one_percent_off_the_period_is_named_with_both_numbers() -> None:
+    assert rate_problem(20.0, 0.05) == "" and rate_problem(20.19, 0.05) == "" and rate_problem(50.0, None) == ""
+    problem = rate_problem(50.0, 0.05)
+    assert "rate_hz 50" in problem and "0.05 s (20 Hz)" in problem and "allow_rate_mismatch" in problem
 
 
 def test_select_uses_the_cover(tmp_path: Path) -> None:
@@ -161,6 +177,10 @@ def edit(doc: dict, change: str) -> None:
         doc["format"] = "something-else/9"
     elif change == "missing_members":
         del doc["members"]
+    elif change == "control_period_negative":
+        doc["control_period_s"] = -0.05
+    elif change == "control_period_text":
+        doc["control_period_s"] = "fast"
 
 
 CORRUPTIONS = {
@@ -184,6 +204,8 @@ CORRUPTIONS = {
     "seed_float": "'seed'",
     "format": "'format'",
     "missing_members": "'members'",
+    "control_period_negative": "'control_period_s'",
+    "control_period_text": "'control_period_s'",
 }
 
 

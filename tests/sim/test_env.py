@@ -10,17 +10,16 @@ from gymnasium.utils.env_checker import check_env
 
 from pacman_ros.sim.env import TASK_VELOCITY, TaskEnv, make_env
 from pacman_ros.tasks.family import DescriptorError, Task
-from pacman_ros.tasks.metaworld_mt50 import default_phi3_path
 from pacman_ros.tasks.registry import get_family
 
-needs_phi3 = pytest.mark.skipif(not default_phi3_path().is_file(), reason=f"no {default_phi3_path()}")
-FAMILIES = ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50", pytest.param("metaworld_mt50_phi3", marks=needs_phi3)]
+FAMILIES = ["halfcheetah_vel", "humanoid_dir", "metaworld_mt50", "metaworld_mt50_phi3"]
 
 
 @pytest.mark.parametrize("name", FAMILIES)
 def test_every_family_env_passes_gymnasiums_checker_resets_and_steps(name: str) -> None:
     env = make_env(name, seed=0)
     assert isinstance(env, TaskEnv) and env.family.name == name
+    assert env.mujoco_env.dt == pytest.approx(env.family.control_period_s)  # the period a committee records
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "wrapped env" and "unbounded Box" notices, both expected
         check_env(env, skip_render_check=True)

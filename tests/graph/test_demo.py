@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from pacman_ros.committee.manifest import load_manifest
-from pacman_ros.tools import demo
+from pacman_ros.tools import demo, demo_report, demo_tasks
 
 
 def test_script_has_training_held_out_and_uncovered_targets(gappy_committee: Path) -> None:
     manifest = load_manifest(gappy_committee)
-    tasks = demo.script(manifest)
+    tasks = demo_tasks.script(manifest)
     kinds = [t.kind for t in tasks]
     assert kinds.count("train") == manifest.k and kinds.count("test") == 2 and kinds[-1] == "out of cover"
     for task in tasks:
@@ -46,8 +46,8 @@ def test_the_shipped_committee_tracks_every_covered_demo_target(tmp_path: Path) 
 
 def test_the_plot_draws_an_episode_the_recorder_lost(tmp_path: Path) -> None:
     """On a loaded machine the recorder can fall behind and lose an episode's states: the plot still comes."""
-    kept = demo.TaskRun(demo.ScriptedTask("vel_1.000", 1.0, "train"), member=0, covered=True, length=3)
+    kept = demo_tasks.TaskRun(demo_tasks.ScriptedTask("vel_1.000", 1.0, "train"), member=0, covered=True, length=3)
     kept.velocities, kept.members = [0.5, 0.9, 1.0], [0, 0, 0]
-    lost = demo.TaskRun(demo.ScriptedTask("vel_2.000", 2.0, "test"), member=1, covered=False, length=200)
-    demo.plot([kept, lost], {"task": 1, "step": 100, "member": 1, "accepted": True}, tmp_path / "demo.png")
+    lost = demo_tasks.TaskRun(demo_tasks.ScriptedTask("vel_2.000", 2.0, "test"), member=1, covered=False, length=200)
+    demo_report.plot([kept, lost], {"task": 1, "step": 100, "member": 1, "accepted": True}, tmp_path / "demo.png")
     assert (tmp_path / "demo.png").stat().st_size > 0 and np.isnan(lost.tracking_error)

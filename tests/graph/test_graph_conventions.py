@@ -21,7 +21,7 @@ from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import TaskDescriptor
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.qos import CLOCK, CLOCK_TOPIC, SELECT_TASK_SERVICE
-from pacman_ros.tools.launch import plan, read_params_file
+from pacman_ros.tools.launch_plan import plan, read_params_file
 
 NS = "conv"
 DT_NS = 50_000_000  # HalfCheetah's control step, 0.05 s of simulated time
@@ -166,3 +166,21 @@ def test_a_real_time_sim_refuses_use_sim_time(tmp_path: Path) -> None:
         timeout=60,
     )
     assert done.returncode == 2 and "use_sim_time" in done.stderr + done.stdout, done
+
+
+def test_a_real_time_sim_refuses_a_rate_off_its_envs_control_period(tmp_path: Path) -> None:
+    def sim(*params: str) -> subprocess.CompletedProcess[str]:
+        args = [a for p in ("mode:=realtime", *params) for a in ("-p", p)]
+        return subprocess.run(
+            [sys.executable, "-m", "sim_bridge.node", "--ros-args", *args],
+            cwd=tmp_path,
+            env=dict(os.environ, PYTHONPATH=str(REPO)),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+
+    done = sim("rate_hz:=50.0")  # HalfCheetah's members act every 0.05 s: 20 Hz
+    out = done.stderr + done.stdout
+    assert done.returncode == 2 and "rate_hz 50 is 150% off the env's dt 0.05 s (20 Hz)" in out, out
+    assert "allow_rate_mismatch" in out

@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from harness.graph import write_params
-from pacman_ros.tools.launch import LaunchError, main, plan
+from pacman_ros.tools.launch import main
+from pacman_ros.tools.launch_plan import LaunchError, plan
 
 
 def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp_path: Path) -> None:

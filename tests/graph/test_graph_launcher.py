@@ -9,7 +9,8 @@ import threading
 from pathlib import Path
 
 from harness.graph import REPO, alive
-from pacman_ros.tools.launch import Launcher, NodeSpec
+from pacman_ros.tools.launch import Launcher
+from pacman_ros.tools.launch_plan import NodeSpec
 
 STUB = "tests.graph.stub_nodes"
 

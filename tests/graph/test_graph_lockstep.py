@@ -19,7 +19,7 @@ from pacman_ros.policy.inference import Policy, load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.ctl import main as ctl_main
-from pacman_ros.tools.launch import WILDCARDS, read_params_file
+from pacman_ros.tools.launch_plan import WILDCARDS, read_params_file
 from tests.support.commands import run_main
 
 LATE_STEPS = 10  # lock-step steps after a switch in which the deselected member may still answer

@@ -237,7 +237,7 @@ def machine_record(threads: int) -> dict[str, Any]:
 
 class LoadSampler:
     """The machine's 1-minute load average sampled every LOAD_SAMPLE_S while a trial trains: how busy the
-    machine was beside it (a CPU budget is not moved by load; wall time is)."""
+    machine was beside it (wall time grows with load; CPU seconds per step grow too, by less: docs/experiments.md)."""
 
     def __init__(self) -> None:
         self.samples: list[float] = []

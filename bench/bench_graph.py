@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def run_realtime(args: argparse.Namespace, committee: Path, work: Path) -> int:
     """The real-time graph's step rate over ``args.seconds`` and the share of safe-action ticks in that window."""
-    sim = {"mode": "realtime", "rate_hz": args.rate_hz, "watchdog_timeout": 0.5}
+    sim = {"mode": "realtime", "rate_hz": args.rate_hz, "watchdog_timeout": 0.5, "allow_rate_mismatch": True}
     params = write_params(work / "realtime.yaml", committee, task_id="vel_1.500", sim=sim)
     probe = Probe(control=False)
     graph = Graph(params)

@@ -32,7 +32,7 @@ from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
 from tests.support.hosts import missing_tools  # noqa: E402
 from tests.support.network_faults import FaultCase, FaultResult, netem_available, run_case, split_graph  # noqa: E402
 
-REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1}
+REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1, "allow_rate_mismatch": True}
 
 
 def serve(graphs: list) -> None:

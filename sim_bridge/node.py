@@ -47,6 +47,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation
+from pacman_ros.committee.control_period import rate_problem
 from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
 from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
 from pacman_ros.nodes.hot_path import HotLoop
@@ -130,7 +131,19 @@ class SimNode(Node):
             float_range=(0.0, 3600.0),
         )
         self.rate_hz = declare(
-            self, "rate_hz", 50.0, "realtime: control rate in steps per second.", float_range=(0.1, 10_000.0)
+            self,
+            "rate_hz",
+            0.0,
+            "realtime: control rate in steps per second; 0: the env's own, 1 / its control period (dt).",
+            float_range=(0.0, 10_000.0),
+        )
+        self.allow_rate_mismatch = declare(
+            self,
+            "allow_rate_mismatch",
+            False,
+            "realtime: accept a rate_hz more than 1 % off 1 / the env's dt (simulated time then runs faster or "
+            "slower than the wall clock, and the members act at another period than they were trained at).",
+            read_only=True,
         )
         self.watchdog_timeout = declare(
             self,
@@ -148,8 +161,6 @@ class SimNode(Node):
         )
         if self.mode not in MODES:
             raise ConfigurationError(f"parameter 'mode' is {self.mode!r}: expected one of {', '.join(MODES)}")
-        if self.mode == "realtime" and self.watchdog_timeout < 1.0 / self.rate_hz:
-            raise ConfigurationError(self._watchdog_problem(self.watchdog_timeout, self.rate_hz))
         if self.mode == "realtime" and uses_sim_time(self):
             raise ConfigurationError(
                 f"parameter '{USE_SIM_TIME}' is true in realtime mode: expected false (only the lockstep sim "
@@ -160,6 +171,9 @@ class SimNode(Node):
             self.env = make_env(self.family, seed=seed)
         except (DescriptorError, ValueError) as err:
             raise ConfigurationError(f"parameter 'family': {err}") from None
+        self.rate_hz = self._rate(self.rate_hz)
+        if self.mode == "realtime" and (problem := self._rate_problems(self.rate_hz, self.watchdog_timeout)):
+            raise ConfigurationError(problem)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.episodes = SimEpisodes(self.env, _RosEpisodeSink(self))
@@ -198,27 +212,36 @@ class SimNode(Node):
         )
 
     # -- parameters (executor thread) ----------------------------------------------------------
-    @staticmethod
-    def _watchdog_problem(timeout: float, rate: float) -> str:
-        return (
-            f"watchdog_timeout {timeout:g} s is shorter than one control period ({1.0 / rate:g} s at "
-            f"{rate:g} Hz): expected watchdog_timeout >= 1 / rate_hz"
-        )
+    def _rate(self, rate_hz: float) -> float:
+        """A rate_hz as set, with 0 meaning the env's own rate."""
+        return rate_hz or 1.0 / self.env.mujoco_env.dt
+
+    def _rate_problems(self, rate: float, timeout: float) -> str:
+        """Why a realtime rate and watchdog do not fit the env ("" where they do)."""
+        if not self.allow_rate_mismatch and (problem := rate_problem(rate, self.env.mujoco_env.dt, "the env's dt")):
+            return f"parameter 'rate_hz': {problem}"
+        if timeout < 1.0 / rate:
+            return (
+                f"watchdog_timeout {timeout:g} s is shorter than one control period ({1.0 / rate:g} s at "
+                f"{rate:g} Hz): expected watchdog_timeout >= 1 / rate_hz"
+            )
+        return ""
 
     def on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Validate only (ROS 2 may still refuse the change after this callback): state changes in on_parameters_set."""
         new = {p.name: p.value for p in parameters}
-        rate = new.get("rate_hz", self.rate_hz)
-        timeout = new.get("watchdog_timeout", self.watchdog_timeout)
-        if self.mode == "realtime" and ("rate_hz" in new or "watchdog_timeout" in new) and timeout < 1.0 / rate:
-            return refuse(self._watchdog_problem(timeout, rate))
+        if self.mode == "realtime" and ("rate_hz" in new or "watchdog_timeout" in new):
+            rate = self._rate(new.get("rate_hz", self.rate_hz))
+            if problem := self._rate_problems(rate, new.get("watchdog_timeout", self.watchdog_timeout)):
+                return refuse(problem)
         return accept()
 
     def on_parameters_set(self, parameters: list[Parameter]) -> None:
         """Commit parameters that were accepted and set."""
         for parameter in parameters:
             if parameter.name in RUNTIME_PARAMETERS:
-                setattr(self, parameter.name, parameter.value)
+                value = self._rate(parameter.value) if parameter.name == "rate_hz" else parameter.value
+                setattr(self, parameter.name, value)
 
     # -- hand-over from the executor thread ----------------------------------------------------
     def on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:

@@ -21,7 +21,7 @@ def control_period(manifest: Manifest) -> float | None:
     return get_family(manifest.family).control_period_s
 
 
-def rate_problem(rate_hz: float, period_s: float | None) -> str:
+def rate_problem(rate_hz: float, period_s: float | None, of: str = "the committee's control period") -> str:
     """Why ``rate_hz`` does not fit a committee trained at ``period_s`` ("" where it does, or the period is unknown)."""
     if period_s is None:
         return ""
@@ -29,7 +29,7 @@ def rate_problem(rate_hz: float, period_s: float | None) -> str:
     if abs(rate_hz - trained_hz) <= RATE_TOLERANCE * trained_hz:
         return ""
     return (
-        f"rate_hz {rate_hz:g} is {abs(rate_hz / trained_hz - 1):.0%} off the committee's control period "
-        f"{period_s:g} s ({trained_hz:g} Hz); expected within {RATE_TOLERANCE:.0%} "
+        f"rate_hz {rate_hz:g} is {abs(rate_hz / trained_hz - 1):.0%} off {of} {period_s:g} s "
+        f"({trained_hz:g} Hz): expected within {RATE_TOLERANCE:.0%} "
         "(or set allow_rate_mismatch: true)"
     )

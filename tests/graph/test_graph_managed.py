@@ -26,7 +26,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     params = write_params(
         tmp_path_factory.mktemp("lifecycle") / "graph.yaml",
         committee,
-        sim={"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.5},
+        sim={"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.5, "allow_rate_mismatch": True},
         policies=MANAGED,
     )
     with serving_graph(params, probe) as g:

@@ -14,7 +14,7 @@ from tests.support.hosts import missing_tools
 from tests.support.network_faults import FaultCase, run_case, split_graph
 
 pytestmark = pytest.mark.skipif(bool(missing_tools()), reason=missing_tools() or "tools present")
-REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1}
+REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1, "allow_rate_mismatch": True}
 
 
 def test_the_graph_recovers_from_a_two_second_partition(tmp_path: Path, committee: Path) -> None:

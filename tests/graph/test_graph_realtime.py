@@ -26,7 +26,7 @@ def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe
         tmp_path_factory.mktemp("realtime") / "graph.yaml",
         gappy_committee,
         task_id="vel_1.500",
-        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S},
+        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": WATCHDOG_S, "allow_rate_mismatch": True},
     )
     with serving_graph(params, probe, "--stable", "2") as g:
         yield g

@@ -41,7 +41,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
         tmp_path_factory.mktemp("load") / "graph.yaml",
         committee,
         task_id="vel_1.500",
-        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5},
+        sim={"mode": "realtime", "rate_hz": RATE_HZ, "watchdog_timeout": 0.5, "allow_rate_mismatch": True},
     )
     with serving_graph(params, probe) as g:
         probe.wait_all_reporting(what=f"\n{g.output()}")

@@ -21,6 +21,7 @@ from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, rea
 from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
+from pacman_ros.rl.sac_config import run_config
 from pacman_ros.tasks.family import Task, TaskFamily
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes reset with seed + offset + episode
@@ -211,7 +212,7 @@ def finetune(
     meta = policy.meta
     _, tensors, _ = read_training_tensors(path)
     cfg = replace(  # the member's own architecture: its hidden widths and whether its critics are normalised
-        config or SACConfig(seed=seed, learning_starts=max(min(1000, steps // 2), 1)),
+        run_config(config, seed, learning_starts=max(min(1000, steps // 2), 1)),
         hidden=meta.hidden,
         critic_layer_norm=critic_layer_norm(tensors),
     )

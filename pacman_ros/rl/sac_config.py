@@ -112,7 +112,11 @@ class SACConfig:
         "CPU: flush denormal floats to zero, process-wide like threads (measured 11.2-11.9 -> 9.8-9.9 ms per K=3 "
         "update; values below 1e-38) (ours)",
     )
-    seed: int = _setting(0, "seeds torch (networks, sampling) and the warm-up actions")
+    seed: int = _setting(
+        0,
+        "the run's one seed (run_config): the cover method, the environments, torch (networks, sampling) and the "
+        "warm-up actions",
+    )
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -120,6 +124,17 @@ class SACConfig:
             reason = check(getattr(self, f.name)) if check is not None else None
             if reason is not None:
                 raise ConfigError(f.name, reason)
+
+
+def run_config(config: SACConfig | None, seed: int | None = None, **defaults: Any) -> SACConfig:
+    """The settings a run trains with, and in them its one seed (``SACConfig.seed``): ``config``, or, where none
+    is given, ``defaults`` seeded with ``seed`` (0 when None). ``seed`` beside a config must be the config's:
+    the cover and the environments would follow one seed and torch the other, so another is refused."""
+    if config is None:
+        return SACConfig(**defaults, seed=0 if seed is None else seed)
+    if seed is not None and seed != config.seed:
+        raise ConfigError("seed", f"the run's seed is {seed} but its SAC settings' is {config.seed}: give it once")
+    return config
 
 
 def experiment_fields() -> list[Any]:

@@ -40,6 +40,7 @@ from pacman_ros.rl.curves import plot_learning_curves
 from pacman_ros.rl.resume import ResumePoint, load_resume
 from pacman_ros.rl.rollout import EpisodeRecord, LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
+from pacman_ros.rl.sac_config import run_config
 from pacman_ros.rl.training_board import BOARD_EVERY, TrainingBoard
 from pacman_ros.rl.training_callbacks import Progress, RecentEpisodes, save_training
 from pacman_ros.rl.training_log import EpisodeLog
@@ -77,7 +78,7 @@ def train_committee(
     steps: int,
     out: str | Path,
     *,
-    seed: int = 0,
+    seed: int | None = None,
     norm: str = "linf",
     config: SACConfig | None = None,
     save_every: int = 0,
@@ -93,6 +94,8 @@ def train_committee(
     cpu_seconds: also stop once the training process has used this many CPU seconds over the whole training
     (earlier runs of a resume included; cpu_clock.py), whichever comes first: a compute budget.
 
+    seed: the run's seed where no config is given; a config carries its own (SACConfig.seed, the one owner: the
+    cover, the environments and torch all follow it), and another seed here is refused (sac_config.run_config).
     force: start afresh even if `out` holds a committee trained with other settings.
     task_ids: train on these tasks of the family instead of its training split (small pipelines, tests).
     ball_tasks: also train each member on this many tasks spread over its epsilon-ball (continuous families).
@@ -101,14 +104,15 @@ def train_committee(
         raise TrainingError(f"steps must be >= 1; got {steps}")
     if cpu_seconds is not None and not cpu_seconds > 0:
         raise TrainingError(f"cpu_seconds must be > 0; got {cpu_seconds}")
+    cfg = run_config(config, seed)
     out = Path(out)
     family = get_family(family_name)
     plan = plan_training(
-        family, k, epsilon, method, out, seed=seed, norm=norm, force=force, task_ids=task_ids, ball_tasks=ball_tasks
+        family, k, epsilon, method, out, seed=cfg.seed, norm=norm, force=force, task_ids=task_ids, ball_tasks=ball_tasks
     )
     manifest, tasks = plan.manifest, plan.tasks
 
-    members = _setup_learner(plan, k, steps, out, seed, config or SACConfig(seed=seed))
+    members = _setup_learner(plan, k, steps, out, cfg)
     learner, runner, point = members.learner, members.runner, members.point
     first = point.steps if point else plan.done  # member steps already trained
     remaining = max(steps - first, 0)
@@ -181,10 +185,11 @@ class _Members:
     point: ResumePoint | None
 
 
-def _setup_learner(plan: TrainingPlan, k: int, steps: int, out: Path, seed: int, cfg: SACConfig) -> _Members:
+def _setup_learner(plan: TrainingPlan, k: int, steps: int, out: Path, cfg: SACConfig) -> _Members:
     """Build the members' environments and learner from the plan, and load what a resumed run continues."""
     from pacman_ros.sim.env import make_env  # the simulators load only when training actually starts
 
+    seed = cfg.seed
     family, manifest, tasks = plan.family, plan.manifest, plan.tasks
     envs = [make_env(family, tasks[plan.member_tasks[j][0]], seed=seed * 1000 + j) for j in range(k)]
     space = cast(Box, envs[0].action_space)

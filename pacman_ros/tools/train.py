@@ -75,7 +75,6 @@ def main(argv: list[str] | None = None) -> int:
             args.method,
             args.steps,
             args.out,
-            seed=args.seed,
             norm=args.norm,
             config=config,
             save_every=args.save_every or 0,

@@ -12,7 +12,7 @@ import yaml
 
 from pacman_ros.experiments.spec import SpecError, parse_spec
 from pacman_ros.experiments.trial import _finetune_starts, _sac_config
-from pacman_ros.rl.sac_config import ConfigError, SACConfig, experiment_fields, finetune_learning_starts
+from pacman_ros.rl.sac_config import ConfigError, SACConfig, experiment_fields, finetune_learning_starts, run_config
 from pacman_ros.tools import evaluate as eval_cli
 from pacman_ros.tools import train as train_cli
 
@@ -59,3 +59,13 @@ def test_the_fine_tuning_warm_up_is_one_formula() -> None:
     spec = parse_spec(SMOKE)  # few_shot.learning_starts 20
     assert [_finetune_starts(spec, m) for m in (1, 30, 60, 5000)] == [1, 15, 20, 20]
     assert [finetune_learning_starts(m) for m in (1, 60, 5000)] == [1, 30, 1000]  # pacman-eval's default
+
+
+def test_the_seed_has_one_owner() -> None:
+    """SACConfig.seed is the run's seed; a seed beside a config is only accepted when it is the config's."""
+    assert run_config(None, 3).seed == 3 and run_config(None).seed == 0
+    assert run_config(None, 3, learning_starts=7) == SACConfig(seed=3, learning_starts=7)
+    config = SACConfig(seed=3)
+    assert run_config(config, 3) is config and run_config(config) is config
+    with pytest.raises(ConfigError, match="^seed: "):
+        run_config(config, 4)

@@ -91,7 +91,7 @@ _DERIVED: dict[str, Callable[[Any], float]] = {
 }
 
 
-def _reader(path: str) -> Callable[[Any], float]:
+def field_reader(path: str) -> Callable[[Any], float]:
     """A function reading one scalar field (message path, or a quaternion's derived angle) from a message."""
     *parents, last = path.split(".")
     derived = _DERIVED.get(last)
@@ -153,7 +153,7 @@ class Slice:
         if self.kind == JOINT_STATE:
             raw = self._joint_values(msg)
         else:
-            raw = np.array([_reader(path)(msg) for path in self.values], dtype=np.float64)
+            raw = np.array([field_reader(path)(msg) for path in self.values], dtype=np.float64)
         if not np.all(np.isfinite(raw)):
             bad = [v for v, x in zip(self.values, raw, strict=True) if not math.isfinite(x)]
             raise SampleError(f"{self.topic}: {self.field + ' of ' if self.field else ''}{', '.join(bad)} not finite")

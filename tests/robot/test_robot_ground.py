@@ -12,7 +12,10 @@ from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from sensor_msgs.msg import Imu, JointState
 
 from pacman_ros.robot.command import parse_command
+from pacman_ros.robot.config import parse_robot
 from pacman_ros.robot.layout import LayoutError, MissingValueError, ObservationLayout, SampleError, parse_layout
+from pacman_ros.robot.safe import CONSTANT
+from pacman_ros.robot.terms import ObservationBuilder
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
 from tests.graph.graph_support import REPO
@@ -41,6 +44,27 @@ def test_the_shipped_layout_rebuilds_the_observation_the_committee_was_trained_o
         joints, odom = robot_messages(env, names)
         values = {**layout.read("joint_states", joints), **layout.read("odom", odom)}
         np.testing.assert_allclose(layout.assemble(values), obs, rtol=0, atol=1e-12)
+        obs, *_ = env.step(rng.uniform(-1, 1, 6))
+    env.close()
+
+
+def test_the_shipped_file_reads_unchanged_as_observation_terms_and_builds_the_same_observation() -> None:
+    """The terms' parser and builder take today's layout as it is: same slices, same command, same vectors."""
+    family = get_family("halfcheetah_vel")
+    robot = parse_robot(shipped(), obs_dim=family.obs_dim, action_dim=family.action_dim, param_dim=family.param_dim)
+    assert robot.safe.kind == CONSTANT and robot.safe.constant.tolist() == [0.0] * 6
+    assert robot.command.joints == parse_command(shipped()["command"]).joints and robot.command.mode == "direct"
+    layout, builder = shipped_layout(), ObservationBuilder(robot.observation)
+    env = HalfCheetahEnv()
+    obs, _ = env.reset(seed=4)
+    names = joint_names(env)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        joints, odom = robot_messages(env, names)
+        built = builder.build({"joint_states": joints, "odom": odom})
+        values = {**layout.read("joint_states", joints), **layout.read("odom", odom)}
+        np.testing.assert_array_equal(built, layout.assemble(values))
+        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-12)
         obs, *_ = env.step(rng.uniform(-1, 1, 6))
     env.close()
 

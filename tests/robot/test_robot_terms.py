@@ -6,11 +6,15 @@ built with SimpleNamespace: the terms read messages by attribute, as they read s
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 from types import SimpleNamespace as NS
 
 import numpy as np
 import pytest
+import yaml
 
+from pacman_ros.robot.config import parse_robot
 from pacman_ros.robot.layout import LayoutError, MissingValueError, SampleError
 from pacman_ros.robot.terms import (
     NEWEST_FIRST,
@@ -271,3 +275,41 @@ def test_a_bad_term_is_refused_in_one_line_naming_the_key(slices: dict, param_di
 def test_a_whole_observation_history_of_zero_is_refused() -> None:
     with pytest.raises(LayoutError, match=r"observation.history is 0"):
         parse_observation({"slices": ["a"], "history": 0, "a": {"type": "last_action"}}, action_dim=1, param_dim=0)
+
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "robot.md"
+
+
+def test_the_isaac_lab_locomotion_example_of_the_docs_is_48_values_term_by_term() -> None:
+    block = re.search(r"<!-- isaac-lab-locomotion:.*?-->\n```yaml\n(.*?)```", DOC.read_text(), re.S)
+    assert block, "docs/robot.md has the Isaac Lab example"
+    section = yaml.safe_load(block.group(1))["pacman_robot_bridge"]["ros__parameters"]
+    robot = parse_robot(section, obs_dim=48, action_dim=12, param_dim=3)
+    terms = robot.observation
+    assert terms.sizes() == (
+        "base_lin_vel 3, base_ang_vel 3, projected_gravity 3, velocity_commands 3, joint_pos 12, joint_vel 12, "
+        "actions 12"
+    )
+    policy, controller = robot.command.order, robot.command.joints
+    assert policy[:4] == ("FL_hip_joint", "FR_hip_joint", "RL_hip_joint", "RR_hip_joint")
+    assert controller[:3] == ("FL_hip_joint", "FL_thigh_joint", "FL_calf_joint")
+    # A level robot standing in its default pose, still, commanded 0.5 m/s forward, after an action of its own.
+    names = list(reversed(controller))  # the broadcaster's order is neither
+    pose = section["default_pose"]
+    msgs = {
+        "odom": odom(LEVEL, (0.4, 0.0, 0.0)),
+        "imu/data": imu(LEVEL, (0.0, 0.0, 0.1)),
+        "joint_states": joints(names, [pose[n] for n in names]),
+    }
+    action = np.arange(12) / 10.0
+    obs = ObservationBuilder(terms).build(msgs, [0.5, 0.0, 0.0], action)
+    assert obs.shape == (48,)
+    np.testing.assert_allclose(obs[:12], [0.4, 0, 0, 0, 0, 0.1, 0, 0, -1, 0.5, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(obs[12:36], 0.0, atol=1e-15)  # in the default pose, still
+    np.testing.assert_array_equal(obs[36:], action)
+    # Action value i is joint policy[i]: its target is its default plus a quarter of it, wherever the controller
+    # keeps it.
+    target = robot.command.target(action)
+    for i, joint in enumerate(policy):
+        assert target[controller.index(joint)] == pytest.approx(pose[joint] + 0.25 * action[i])
+    assert robot.safe.kind == "hold_position" and robot.safe.ramp_s == 2.0

@@ -27,10 +27,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from harness.domain import claim_domain_id  # noqa: E402
 from harness.graph import write_params  # noqa: E402
+from harness.hosts import missing_tools  # noqa: E402
+from harness.network_faults import FaultCase, FaultResult, netem_available, run_case, split_graph  # noqa: E402
 from harness.tiny_committee import build_committee  # noqa: E402
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults  # noqa: E402
-from tests.support.hosts import missing_tools  # noqa: E402
-from tests.support.network_faults import FaultCase, FaultResult, netem_available, run_case, split_graph  # noqa: E402
 
 REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1, "allow_rate_mismatch": True}
 

@@ -2,7 +2,7 @@
 
     sudo .venv/bin/python bench/bench_ray_cluster.py            # root: it makes two network namespaces
 
-A Ray head in one network namespace and a worker node in another, joined by a veth pair (tests/support/
+A Ray head in one network namespace and a worker node in another, joined by a veth pair (harness/
 hosts.py, as the multi-host graph tests do: the addresses exist only inside the two namespaces). Each node
 offers one CPU, so the experiment's two trials (a K=2 PACMAN committee and the single policy, one seed) run
 one on each node. Once the trial on the worker has saved, the worker's raylet is SIGKILLed: Ray declares the
@@ -29,14 +29,14 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # the two test hosts: still tests/support/hosts.py
+sys.path.insert(0, str(REPO))  # the two test hosts (harness/hosts.py, at the root)
 
+from harness.hosts import Host, missing_tools, two_hosts  # noqa: E402
 from pacman_ros.committee.directory import RESUME_NAME  # noqa: E402
 from pacman_ros.committee.manifest import load_manifest  # noqa: E402
 from pacman_ros.experiments.spec import parse_spec  # noqa: E402
 from pacman_ros.experiments.trial import Trial, read_attempts, run_trial, trial_dir  # noqa: E402
 from pacman_ros.rl.resume import ResumeError, read_resume_doc  # noqa: E402
-from tests.support.hosts import Host, missing_tools, two_hosts  # noqa: E402
 
 RAY = str(Path(sys.executable).with_name("ray"))
 SPEC = {

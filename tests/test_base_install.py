@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from harness.graph import Probe, wait_until
 from pacman_msgs.msg import Observation
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import OBSERVATION_TOPIC, TOPIC_QOS
-from tests.graph.graph_support import Probe, wait_until
 
 REPO = Path(__file__).resolve().parents[1]
 WHEELS = REPO / "build" / "wheels"

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from harness.graph import REPO, Graph, write_params
-from tests.support.hosts import Host, missing_tools, two_hosts
+from harness.hosts import Host, missing_tools, two_hosts
 
 pytestmark = pytest.mark.skipif(bool(missing_tools()), reason=missing_tools() or "tools present")
 ROBOT_NODES, COMPUTE_NODES = "pacman_sim,pacman_selector", "pacman_policy_0,pacman_policy_1,pacman_policy_2"

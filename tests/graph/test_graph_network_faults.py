@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from harness.graph import write_params
-from tests.support.hosts import missing_tools
-from tests.support.network_faults import FaultCase, run_case, split_graph
+from harness.hosts import missing_tools
+from harness.network_faults import FaultCase, run_case, split_graph
 
 pytestmark = pytest.mark.skipif(bool(missing_tools()), reason=missing_tools() or "tools present")
 REALTIME = {"mode": "realtime", "rate_hz": 50.0, "watchdog_timeout": 0.1, "allow_rate_mismatch": True}

@@ -28,8 +28,8 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from harness.graph import REPO, Probe, wait_until
 from pacman_ros.nodes.qos import EVENTS
-from tests.graph.graph_support import REPO, Probe, wait_until
 
 MJCF_JOINTS = ["hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4"]
 HIPS_THEN_ANKLES = MJCF_JOINTS[0::2] + MJCF_JOINTS[1::2]

@@ -26,10 +26,10 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 
+from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_ros.nodes.qos import EVENTS
 from pacman_ros.tools.launch import read_params_file
 from pacman_ros.tools.lifecycle_client import LifecycleClient
-from tests.graph.graph_support import REPO, Graph, Probe, wait_until
 
 BRIDGE = "pacman_robot_bridge"
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"

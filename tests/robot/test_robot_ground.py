@@ -11,6 +11,7 @@ import yaml
 from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from sensor_msgs.msg import Imu, JointState
 
+from harness.graph import REPO
 from pacman_ros.robot.command import parse_command
 from pacman_ros.robot.config import parse_robot
 from pacman_ros.robot.layout import LayoutError, MissingValueError, ObservationLayout, SampleError, parse_layout
@@ -18,7 +19,6 @@ from pacman_ros.robot.safe import CONSTANT
 from pacman_ros.robot.terms import ObservationBuilder
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
-from tests.graph.graph_support import REPO
 from tests.robot.standin_robot import joint_names, robot_messages
 
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"

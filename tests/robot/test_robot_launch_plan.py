@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from harness.graph import REPO
 from pacman_ros.tools.launch import LaunchError, plan
-from tests.graph.graph_support import REPO
 
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
 

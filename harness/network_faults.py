@@ -2,7 +2,7 @@
 
 Shared by tests/graph/test_graph_network_faults.py (the partition case, asserted) and
 bench/bench_network.py (every case, measured). The graph runs with the sim and the selector on
-"robot" and the policies on "compute" (tests/support/hosts.py); a probe on the robot host
+"robot" and the policies on "compute" (harness/hosts.py); a probe on the robot host
 (tests/support/net_probe.py) records what the sim sees while the fault is on.
 """
 
@@ -18,8 +18,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from tests.graph.graph_support import REPO, Graph
-from tests.support.hosts import Host, run, two_hosts
+from harness.graph import REPO, Graph
+from harness.hosts import Host, run, two_hosts
 
 ROBOT_NODES, COMPUTE_NODES = "pacman_sim,pacman_selector", "pacman_policy_0,pacman_policy_1,pacman_policy_2"
 WARMUP_S = 6.0  # probe time before the fault: the graph is serving and the probe has matched every topic

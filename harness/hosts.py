@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-from tests.graph.graph_support import wait_until
+from harness.graph import wait_until
 
 
 def missing_tools() -> str:

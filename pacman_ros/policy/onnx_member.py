@@ -12,9 +12,11 @@ The model's metadata holds one key, "pacman_onnx", a JSON object (the contract):
 family and its sizes, what the input takes, the input and output names, the element type, and where the graph
 came from (``source``: pacman-export or pacman-import, ``source_sha256``: the sha256 of the checkpoint or foreign
 file it was built from). Loading refuses, with a reason naming the file, anything else: a truncated or foreign
-file, a contract that is missing or does not match the family or the graph, ops outside ALLOWED_OPS, subgraphs,
+file, a contract that is missing or does not match the family or the graph, ops the op policy refuses, subgraphs,
 functions, external tensor data (which would read other files) and a file whose sha256 differs from the one the
-manifest lists. The first format, "pacman-onnx/1" (two float64 inputs), is refused with how to re-export.
+manifest lists. The op policy (REFUSED_OPS): any deterministic operator of the standard domain; control flow,
+random ops and custom domains are refused by name. The first format, "pacman-onnx/1" (two float64 inputs), is
+refused with how to re-export.
 """
 
 from __future__ import annotations
@@ -48,29 +50,17 @@ DTYPES = {"float32": TensorProto.FLOAT, "float64": TensorProto.DOUBLE}
 SOURCES = ("pacman-export", "pacman-import")
 OPSET = 17
 IR_VERSION = 8  # what opset 17 needs; onnxruntime 1.31 reads it
-# What a feed-forward actor needs (torch's nn.Linear exports as Gemm); nothing that reads files, loops or branches.
-ALLOWED_OPS = frozenset(
-    {
-        "MatMul",
-        "Gemm",
-        "Add",
-        "Sub",
-        "Mul",
-        "Div",
-        "Neg",
-        "Relu",
-        "LeakyRelu",
-        "Elu",
-        "Selu",
-        "Tanh",
-        "Sigmoid",
-        "Softplus",
-        "Clip",
-        "Concat",
-        "Identity",
-        "Constant",
-    }
-)
+# The op policy: any operator of the standard ONNX domain that computes the same answer from the same input and
+# holds no graph of its own. An exporter's shape plumbing (Shape, Gather, Unsqueeze, Reshape, Expand, Slice, Cast,
+# ConstantOfShape, ...) and any activation pass; these do not, each for the reason given.
+REFUSED_OPS = {
+    **dict.fromkeys(("If", "Loop", "Scan", "SequenceMap"), "control flow (a policy step must be one fixed graph)"),
+    **dict.fromkeys(
+        ("RandomNormal", "RandomNormalLike", "RandomUniform", "RandomUniformLike", "Multinomial", "Bernoulli"),
+        "random (the same observation must give the same action)",
+    ),
+    "Dropout": "random in training mode (export the policy in eval mode, which drops it)",
+}
 MAX_ONNX_BYTES = 1 << 30  # as for checkpoints: far above any member
 _CONTRACT_KEYS = {
     "format",
@@ -406,17 +396,16 @@ def _check_ops(model: onnx.ModelProto, where: str) -> None:
     """Only the ops an actor needs, no functions or subgraphs, no external data."""
     if model.functions:
         raise OnnxMemberError(f"{where}: model functions are not allowed")
-    opsets = {o.domain for o in model.opset_import}
-    if opsets - {"", "ai.onnx"}:
-        raise OnnxMemberError(f"{where}: op domains outside the standard one: {sorted(opsets - {'', 'ai.onnx'})}")
     graph = model.graph
     tensors = list(graph.initializer)
     for node in graph.node:
-        if node.domain not in ("", "ai.onnx") or node.op_type not in ALLOWED_OPS:
-            raise OnnxMemberError(
-                f"{where}: op {node.domain + '.' if node.domain else ''}{node.op_type} (node {node.name!r}) is "
-                f"outside the allow-list {sorted(ALLOWED_OPS)}"
-            )
+        op = f"op {node.domain + '.' if node.domain else ''}{node.op_type} (node {node.name!r})"
+        if node.domain not in ("", "ai.onnx"):
+            raise OnnxMemberError(f"{where}: {op} is outside the standard ONNX domain (a custom op)")
+        if node.op_type in REFUSED_OPS:
+            raise OnnxMemberError(f"{where}: {op} is refused: {REFUSED_OPS[node.op_type]}")
+        if not onnx.defs.has(node.op_type):
+            raise OnnxMemberError(f"{where}: {op} is not a standard ONNX operator")
         for a in node.attribute:
             if a.type in (onnx.AttributeProto.GRAPH, onnx.AttributeProto.GRAPHS):
                 raise OnnxMemberError(f"{where}: node {node.name!r} holds a subgraph")

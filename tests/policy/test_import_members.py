@@ -147,13 +147,63 @@ class TwoInputs(torch.nn.Module):
         return self.net(torch.cat([obs, task], 1))
 
 
-class Sine(torch.nn.Module):
+class Broadcasting(torch.nn.Module):
+    """A specialist that broadcasts its task parameters and squares a term, as exporters write such code: Shape,
+    Gather, Unsqueeze, Concat, Expand and Pow in the graph, beside an activation outside the old allow-list."""
+
     def __init__(self) -> None:
         super().__init__()
-        self.net = actor(17)
+        self.net = actor(18)
+        self.register_buffer("task", torch.tensor([[1.5]]))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.sin(self.net(obs))
+        task = self.task.expand(obs.shape[0], 1)
+        return torch.sin(self.net(torch.cat([obs, task], 1))) * torch.pow(obs[:, :6], 2).clamp(max=1.0)
+
+
+def one_op(op: str, **attributes: object) -> Callable[[Path], Path]:
+    """A file whose action passes through one node of ``op``."""
+
+    def make(path: Path) -> Path:
+        node = helper.make_node(op, ["obs"], ["actions"], name=f"the_{op.lower()}", **attributes)
+        graph = helper.make_graph(
+            [node],
+            op,
+            [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["n", 17])],
+            [helper.make_tensor_value_info("actions", TensorProto.FLOAT, ["n", 17])],
+        )
+        onnx.save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)]), str(path))
+        return path
+
+    return make
+
+
+def custom_domain(path: Path) -> Path:
+    graph = helper.make_graph(
+        [helper.make_node("Scale", ["obs"], ["actions"], domain="com.example", name="theirs")],
+        "custom",
+        [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["n", 17])],
+        [helper.make_tensor_value_info("actions", TensorProto.FLOAT, ["n", 6])],
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17), helper.make_opsetid("com.example", 1)])
+    onnx.save(model, str(path))
+    return path
+
+
+def test_what_exporters_write_for_shapes_and_broadcasts_imports(tmp_path: Path) -> None:
+    model = Broadcasting()
+    export(model, tmp_path / "broadcast.onnx", 17)
+    ops = {n.op_type for n in onnx.load(str(tmp_path / "broadcast.onnx")).graph.node}
+    assert {"Shape", "Sin", "Pow"} <= ops, ops  # what the old allow-list of 18 ops refused
+    member = {"onnx": "broadcast.onnx", "input": "observation", "trained_for": [[1.5]]}
+    spec = write_spec(tmp_path / "members.yaml", [member], epsilon=0.25)
+    assert import_members.main([str(spec), str(tmp_path / "out")]) == 0
+    (entry,) = load_manifest(tmp_path / "out").members
+    obs = np.random.default_rng(1).normal(size=(8, 17))
+    with torch.no_grad():
+        expected = model(torch.tensor(obs, dtype=torch.float32)).numpy()
+    policy = load_listed_onnx(tmp_path / "out", entry, FAMILY)
+    assert np.max(np.abs(policy.act(obs, np.zeros((8, 1))) - expected)) <= 1e-5
 
 
 def integer_input(path: Path) -> Path:
@@ -175,7 +225,16 @@ BAD: list[tuple[str, Callable[[Path], Path], dict, tuple[str, ...]]] = [
     ("actions", lambda p: export(actor(17, act_dim=5), p, 17), {}, ("(n, 6)",)),
     ("two inputs", lambda p: export(TwoInputs(), p, 17, 1), {}, ("one input", "'obs', 'task'")),
     ("integers", integer_input, {}, ("INT64", "float32 or float64")),
-    ("op", lambda p: export(Sine(), p, 17), {}, ("Sin", "allow-list")),
+    ("random op", one_op("RandomNormalLike"), {}, ("RandomNormalLike", "'the_randomnormallike'", "random")),
+    ("dropout", one_op("Dropout"), {}, ("Dropout", "eval mode")),
+    (
+        "control flow",
+        one_op("If", then_branch=helper.make_graph([], "t", [], []), else_branch=helper.make_graph([], "e", [], [])),
+        {},
+        ("If", "control flow"),
+    ),  # fmt: skip
+    ("custom domain", custom_domain, {}, ("com.example.Scale", "'theirs'", "custom op")),
+    ("not an operator", one_op("Teleport"), {}, ("Teleport", "not a standard ONNX operator")),
 ]
 
 

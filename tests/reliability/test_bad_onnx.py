@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -117,14 +118,24 @@ def test_graph_io_that_differs_from_the_contract_is_refused(good: tuple[Path, st
     refused(edited(path, lambda m: setattr(m.graph.input[0], "name", "obs")), "do not match the contract")
 
 
-def test_ops_outside_the_allow_list_are_refused(good: tuple[Path, str]) -> None:
+def test_random_and_control_flow_ops_are_refused_by_the_op_policy(good: tuple[Path, str]) -> None:
     path, _ = good
 
-    def add_sin(model: onnx.ModelProto) -> None:
-        model.graph.node[-1].output[0] = "pre_action"
-        model.graph.node.append(helper.make_node("Sin", ["pre_action"], ["action"], name="sneaky"))
+    def appending(op: str, **attributes: object) -> Callable[[onnx.ModelProto], None]:
+        def edit(model: onnx.ModelProto) -> None:
+            model.graph.node[-1].output[0] = "pre_action"
+            model.graph.node.append(helper.make_node(op, ["pre_action"], ["action"], name="sneaky", **attributes))
 
-    refused(edited(path, add_sin), "Sin", "allow-list")
+        return edit
+
+    def copy(name: str) -> Path:
+        return Path(shutil.copy(path, path.with_name(name)))
+
+    refused(edited(copy("random.onnx"), appending("RandomUniformLike")), "RandomUniformLike", "'sneaky'", "random")
+    branch = helper.make_graph([], "branch", [], [])
+    refused(edited(copy("if.onnx"), appending("If", then_branch=branch, else_branch=branch)), "If", "control flow")
+    sin = edited(copy("sin.onnx"), appending("Sin"))
+    assert load_onnx_member(sin, FAMILY).meta.family == FAMILY.name  # a deterministic op passes
 
 
 def test_custom_domain_ops_are_refused(good: tuple[Path, str]) -> None:

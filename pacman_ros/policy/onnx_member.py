@@ -22,6 +22,7 @@ refused with how to re-export.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -177,9 +178,10 @@ def adopt_onnx(
     output_name: str | None = None,
 ) -> bytes:
     """A foreign ONNX actor (the bytes of file ``where``) as a member of ``family``: checked (one float input of
-    the family's width for ``takes``, one output of its actions, named as given where given, only allowed ops),
-    with a normaliser ((mean, std) over the input) put in front where given, and the contract in its metadata.
-    OnnxMemberError naming ``where`` for anything else."""
+    the family's width for ``takes``, the output of its actions, named as given where given, ops the op policy
+    accepts), with a normaliser ((mean, std) over the input) put in front where given, and the contract in its
+    metadata. Of several outputs (SB3's PPO gives actions, values and log-probabilities) the actions are kept
+    and the rest pruned. OnnxMemberError naming ``where`` for anything else."""
     if takes not in TAKES:
         raise OnnxMemberError(f"{where}: 'input' must be one of {', '.join(TAKES)}; got {takes!r}")
     model = _parse(data, where)
@@ -187,14 +189,18 @@ def adopt_onnx(
     graph = model.graph
     names = [i.name for i in graph.input if i.name not in {t.name for t in graph.initializer}]
     outs = [o.name for o in graph.output]
-    if len(names) != 1 or len(outs) != 1:
+    takes_what = f"the observation{'' if takes == OBSERVATION else ' and task parameters'}"
+    if input_name is not None and input_name not in names:
+        raise OnnxMemberError(f"{where}: expected the graph's input to be named {input_name!r}; its inputs are {names}")
+    if len(names) != 1:
         raise OnnxMemberError(
-            f"{where}: expected one input (the observation{'' if takes == OBSERVATION else ' and task parameters'}) "
-            f"and one output (the actions); the graph has inputs {names} and outputs {outs}"
+            f"{where}: expected one input ({takes_what}); the graph has inputs {names}: a member takes one input, "
+            "and a recurrent state input is not supported yet"
         )
-    for role, want, got in (("input", input_name, names[0]), ("output", output_name, outs[0])):
-        if want is not None and want != got:
-            raise OnnxMemberError(f"{where}: expected the graph's {role} to be named {want!r}; it is named {got!r}")
+    chosen = _action_output(outs, output_name, where)
+    if len(outs) > 1:
+        _keep_only_output(graph, chosen)
+    outs = [chosen]
     dtypes = {kind: name for name, kind in DTYPES.items()}
     element = graph.input[[i.name for i in graph.input].index(names[0])].type.tensor_type.elem_type
     if element not in dtypes:
@@ -220,6 +226,42 @@ def adopt_onnx(
     out = model.SerializeToString(deterministic=True)
     load_onnx_bytes(out, where, family)  # the checks and the session a policy node will run
     return out
+
+
+ACTION_NAME = re.compile(r"action", re.IGNORECASE)  # an output named like the actions: actions, action, mu_action
+
+
+def _action_output(outs: list[str], output_name: str | None, where: str) -> str:
+    """Which output holds the actions: ``output_name``, else the only one, else the one named like actions."""
+    if output_name is not None:
+        if output_name not in outs:
+            raise OnnxMemberError(
+                f"{where}: expected the graph's output to be named {output_name!r}; its outputs are {outs}"
+            )
+        return output_name
+    if len(outs) == 1:
+        return outs[0]
+    named = [o for o in outs if ACTION_NAME.search(o)]
+    if len(named) != 1:
+        raise OnnxMemberError(
+            f"{where}: the graph has outputs {outs}: name the one holding the actions with output_name"
+        )
+    return named[0]
+
+
+def _keep_only_output(graph: onnx.GraphProto, output: str) -> None:
+    """Drop the graph's other outputs, and the nodes and initializers only they needed."""
+    needed, kept = {output}, []
+    for node in reversed(graph.node):
+        if needed & set(node.output):
+            kept.append(node)
+            needed |= set(node.input)
+    graph.ClearField("node")
+    graph.node.extend(reversed(kept))
+    for field in ("output", "initializer"):
+        items = [x for x in getattr(graph, field) if x.name in needed]
+        graph.ClearField(field)
+        getattr(graph, field).extend(items)
 
 
 def _prepend_normaliser(model: onnx.ModelProto, contract: OnnxContract, mean: Any, std: Any, where: str) -> None:

@@ -35,10 +35,13 @@ def actor(width: int, act_dim: int = 6, seed: int = 0) -> torch.nn.Module:
     )
 
 
-def export(model: torch.nn.Module, path: Path, *inputs: int, batch: bool = True) -> Path:
+def export(
+    model: torch.nn.Module, path: Path, *inputs: int, batch: bool = True, outputs: list[str] | None = None
+) -> Path:
     """``model`` through torch.onnx.export (the TorchScript exporter: the dynamo one needs onnxscript)."""
     names = ["obs", "task"][: len(inputs)]
-    axes = {n: {0: "batch"} for n in [*names, "actions"]} if batch else None
+    outputs = outputs or ["actions"]
+    axes = {n: {0: "batch"} for n in [*names, *outputs]} if batch else None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the exporter's deprecation notice
         torch.onnx.export(
@@ -47,7 +50,7 @@ def export(model: torch.nn.Module, path: Path, *inputs: int, batch: bool = True)
             str(path),
             dynamo=False,
             input_names=names,
-            output_names=["actions"],
+            output_names=outputs,
             dynamic_axes=axes,
         )
     return path
@@ -161,6 +164,35 @@ class Broadcasting(torch.nn.Module):
         return torch.sin(self.net(torch.cat([obs, task], 1))) * torch.pow(obs[:, :6], 2).clamp(max=1.0)
 
 
+class ThreeOutputs(torch.nn.Module):
+    """Actions, a value and a log-probability, as Stable-Baselines3's documented PPO export returns them."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.net, self.value = actor(17), torch.nn.Linear(17, 1)
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        return self.net(obs), self.value(obs), -(obs**2).sum(1, keepdim=True)
+
+
+def test_of_several_outputs_the_actions_are_kept_and_the_rest_pruned(tmp_path: Path) -> None:
+    model = ThreeOutputs()
+    export(model, tmp_path / "ppo.onnx", 17, outputs=["actions", "values", "log_prob"])
+    export(model, tmp_path / "named.onnx", 17, outputs=["mu", "value", "logp"])
+    members = [
+        {"onnx": "ppo.onnx", "input": "observation", "trained_for": [[0.5]]},  # the one named like actions
+        {"onnx": "named.onnx", "input": "observation", "output_name": "mu", "trained_for": [[2.0]]},
+    ]
+    assert import_members.main([str(write_spec(tmp_path / "m.yaml", members, epsilon=0.5)), str(tmp_path / "o")]) == 0
+    obs = np.random.default_rng(2).normal(size=(4, 17))
+    with torch.no_grad():
+        expected = model(torch.tensor(obs, dtype=torch.float32))[0].numpy()
+    for entry in load_manifest(tmp_path / "o").members:
+        graph = onnx.load(str(tmp_path / "o" / entry.onnx)).graph
+        assert len(graph.output) == 1 and "Pow" not in {n.op_type for n in graph.node}  # the log-prob's nodes: gone
+        assert np.max(np.abs(load_listed_onnx(tmp_path / "o", entry, FAMILY).act(obs, np.zeros(1)) - expected)) < 1e-5
+
+
 def one_op(op: str, **attributes: object) -> Callable[[Path], Path]:
     """A file whose action passes through one node of ``op``."""
 
@@ -218,8 +250,14 @@ def integer_input(path: Path) -> Path:
 
 
 BAD: list[tuple[str, Callable[[Path], Path], dict, tuple[str, ...]]] = [
-    ("names", lambda p: export(actor(17), p, 17), {"input_name": "observation"}, ("named 'obs'",)),
-    ("output name", lambda p: export(actor(17), p, 17), {"output_name": "action"}, ("named 'actions'",)),
+    ("names", lambda p: export(actor(17), p, 17), {"input_name": "observation"}, ("'observation'", "['obs']")),
+    ("output name", lambda p: export(actor(17), p, 17), {"output_name": "action"}, ("'action'", "['actions']")),
+    (
+        "which output",
+        lambda p: export(ThreeOutputs(), p, 17, outputs=["mu", "value"]),
+        {},
+        ("'mu', 'value'", "output_name"),
+    ),  # fmt: skip
     ("width", lambda p: export(actor(16), p, 16), {}, ("(n, 17)",)),
     ("conditioned width", lambda p: export(actor(17), p, 17), {"input": "observation+task_parameters"}, ("(n, 18)",)),
     ("actions", lambda p: export(actor(17, act_dim=5), p, 17), {}, ("(n, 6)",)),

@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.pacman-installed
 MSGS_STAMP := $(VENV)/.pacman-msgs-built
 # Every layer: the robot's base install plus the extras (pyproject.toml says what each holds).
-EXTRAS := test,sim,train,experiments,metaworld
+EXTRAS := test,sim,train,experiments,metaworld,interop
 # Wheels of the base install (and of the project's build backend), kept so that a fresh venv with the base
 # install alone builds without the network (tests/test_base_install.py); the project venv installs from them too.
 WHEELS := build/wheels

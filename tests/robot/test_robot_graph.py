@@ -2,9 +2,13 @@
 
 One launch for the module (the shipped HalfCheetahVel committee, params/halfcheetah_vel_robot.yaml), a
 stand-in HalfCheetah speaking only JointState and Odometry out and Float64MultiArray in. The tests run in
-order on it: nothing commanded before ~/enable; commands after it; a covered target tracked; a task switch
-and a checkpoint swap as on the sim; a NaN and a silent sensor stopping the command with a WARN on
-/diagnostics; a clean stop that leaves the safe command on the robot. Bad layouts are refused at configure.
+order on it: before ~/enable only the start-up safe command; commands after it; a covered target tracked; a
+second bridge beside it (its own namespace, reading the same robot) with position targets in another joint
+order, max_step, hold_position, the last action in the observation and ticks on joint_states; a task switch and
+a checkpoint swap as on the sim; a NaN and a silent sensor stopping the command with a WARN on /diagnostics; the
+e-stop; a killed bridge whose restart brings the robot to safe; a clean stop that leaves the safe command on the
+robot. Bad sections, a rate off the committee's control period, an e-stop topic of another type and a controller
+that declares other joints are refused at configure, and nothing reaches a controller.
 """
 
 from __future__ import annotations
@@ -17,17 +21,22 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
+from rclpy.node import Node
 from rclpy.parameter import Parameter
-from std_msgs.msg import Float64MultiArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import SetBool
 
-from harness.graph import REPO, Graph, Probe, wait_until
-from pacman_ros.nodes.qos import EVENTS
+from harness.graph import RECORD, REPO, Graph, Probe, wait_until
+from pacman_msgs.msg import Action, CommitteeSelection, Observation
+from pacman_ros.nodes.qos import CONTROL, EVENTS, LATCHED
 from pacman_ros.tools.launch import read_params_file
 from pacman_ros.tools.lifecycle_client import LifecycleClient
 
@@ -115,11 +124,11 @@ def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) 
         probe.withdraw_task()
 
 
-def enable(probe: Probe) -> SetBool.Response:
+def enable(probe: Probe, on: bool = True, node: str = f"/{BRIDGE}") -> SetBool.Response:
     """~/enable from the test process (the quick start's pacman-ctl line does the same in a process of its own)."""
-    client = probe.node.create_client(SetBool, f"/{BRIDGE}/enable")
+    client = probe.node.create_client(SetBool, f"{node}/enable")
     assert client.wait_for_service(timeout_sec=20), "the bridge's ~/enable service"
-    future = client.call_async(SetBool.Request(data=True))
+    future = client.call_async(SetBool.Request(data=on))
     wait_until(future.done, 20, "the enable answer")
     probe.node.destroy_client(client)
     return future.result()
@@ -154,13 +163,22 @@ def test_the_shipped_params_file_sets_only_the_bridges_declared_parameters(graph
     assert flat(read_params_file(SHIPPED)[BRIDGE]) <= set(declared)
 
 
-def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, probe: Probe, robot: Robot) -> None:
+SAFE = [0.0] * 6  # the shipped file's safe command
+JOINTS = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]  # the stand-in's, the MJCF order
+
+
+def test_before_enable_only_the_start_up_safe_command_then_commands_flow(
+    graph: Graph, probe: Probe, robot: Robot
+) -> None:
+    graph.wait_line(rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command \(constant\)", 30)
     wait_until(
         lambda: sum(a.member == 0 for a in probe.actions) > 20, 30, "member 0 acting on the bridge's observations"
     )
     status = probe.active_status(BRIDGE)
     assert status["enabled"] == "False"
-    assert not robot.commands, "a command reached the robot before ~/enable"
+    # The one command before ~/enable: the safe one, once the inputs were healthy (a controller left holding a
+    # dead bridge's command is brought to safe). The probe may have matched the bridge's writer after it.
+    assert len(robot.commands) <= 1 and all(list(c.data) == SAFE for c in robot.commands), robot.commands
     done = doc_line(".venv/bin/pacman-ctl enable")
     assert done.returncode == 0 and "enabled: commands on /effort_controller/commands" in done.stdout, done
     wait_until(lambda: len(robot.commands) > 20, 10, "commands on effort_controller/commands")
@@ -170,6 +188,122 @@ def test_nothing_is_commanded_before_enable_then_commands_flow(graph: Graph, pro
 def test_a_covered_target_is_tracked(graph: Graph, robot: Robot) -> None:
     # Generous: the committee's member holds 1.5 m/s within about 0.1 on the sim (docs/robot.md measures both).
     wait_until(lambda: robot.velocity_error() < 0.5, 60, f"the robot near {TARGET} m/s")
+
+
+MODES = "/modes"  # a second bridge beside the graph's: its own namespace, the same robot's absolute topics
+DEFAULT_POSE = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]
+MAX_STEP = 0.05
+ACTION = [0.6, -0.4, 0.2, -0.2, 0.4, -0.6]  # in the policy's order (JOINTS reversed): a distinct target per joint
+
+
+def modes_section() -> dict:
+    """Position targets from the default pose in the policy's joint order, max_step, hold_position, the last
+    action in the observation (in joint_velocities' place: still 17 values), ticks on the JointState's arrivals."""
+    shipped = yaml.safe_load(SHIPPED.read_text())[BRIDGE]["ros__parameters"]
+    observation = merged(
+        shipped["observation"],
+        {
+            "slices": ["root_pose", "joint_positions", "root_velocity", "actions"],
+            "root_pose": {"topic": "/odom"},
+            "joint_positions": {"topic": "/joint_states", "offset": "default_pose"},
+            "root_velocity": {"topic": "/odom"},
+            "actions": {"type": "last_action"},
+        },
+    )
+    del observation["joint_velocities"]
+    command = {
+        "type": "forward_command",
+        "controller": "hold_controller",
+        "mode": "position",
+        "joints": JOINTS,
+        "policy_joints": JOINTS[::-1],
+        "scale": 0.5,
+        "lower": -1.5,
+        "upper": 1.5,
+        "max_step": MAX_STEP,
+        "safe": "hold_position",
+    }
+    changes = {"autostart": True, "tick_on": "/joint_states", "default_pose": DEFAULT_POSE, "stale_periods": 20.0}
+    return {**shipped, **changes, "observation": observation, "command": command}
+
+
+def pose_of(positions: list[float], heard: list[JointState]) -> bool:
+    """Whether ``positions`` are exactly the positions of a JointState the robot sent."""
+    return any(list(js.position) == positions for js in heard)
+
+
+def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
+    graph: Graph, probe: Probe, robot: Robot, tmp_path: Path
+) -> None:
+    node = probe.node
+    joint_states: list[JointState] = []
+    commands: list[Float64MultiArray] = []
+    observations: list[Observation] = []
+    node.create_subscription(JointState, "/joint_states", joint_states.append, RECORD)
+    node.create_subscription(Float64MultiArray, f"{MODES}/hold_controller/commands", commands.append, RECORD)
+    node.create_subscription(Observation, f"{MODES}/sim/observation", observations.append, RECORD)
+    selection_pub = node.create_publisher(CommitteeSelection, f"{MODES}/pacman/selection", LATCHED)
+    action_pub = node.create_publisher(Action, f"{MODES}/pacman/action", CONTROL)
+    doc = yaml.safe_load(params_file(tmp_path / "modes.yaml").read_text())
+    del doc[BRIDGE]
+    doc[f"{MODES}/{BRIDGE}"] = {"ros__parameters": modes_section()}
+    path = tmp_path / "modes.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    log = tmp_path / "modes.log"
+    with log.open("wb") as out:
+        bridge = subprocess.Popen(
+            [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__ns:={MODES}",
+             "--params-file", str(path)],
+            cwd=REPO, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+        )  # fmt: skip
+    try:
+        # Started: the safe command once its inputs are healthy, hold_position: the pose measured then.
+        wait_until(lambda: commands, 60, f"the start-up safe command\n{log.read_text()}")
+        assert "ticks on /joint_states at most 20 Hz" in log.read_text()
+        assert pose_of(list(commands[0].data), joint_states), commands[0].data
+        # Each tick follows a JointState; the joints relative to the default pose, the last action zero.
+        wait_until(lambda: len(observations) > 5, 20, "observations ticked by /joint_states")
+        obs = list(observations[-1].observation)
+        assert obs[11:17] == [0.0] * 6, "no action sent yet"
+        relative = np.array(obs[2:8]) + DEFAULT_POSE
+        assert any(np.allclose(relative, js.position, rtol=0, atol=1e-12) for js in joint_states[-20:]), obs
+        # Enabled with no actions (the actions are stale): hold_position holds the pose measured at the take-over,
+        # tick after tick, while the robot's joints go on moving (the graph's bridge drives it).
+        assert enable(probe, node=f"{MODES}/{BRIDGE}").success
+        mark = len(commands)
+        wait_until(lambda: len(commands) > mark + 5, 20, "the held pose, tick after tick")
+        held = list(commands[mark].data)
+        assert all(list(c.data) == held for c in commands[mark:]) and pose_of(held, joint_states), held
+        assert max(abs(a - b) for a, b in zip(joint_states[-1].position, held)) > 1e-3, "the robot moves"
+        # A member's actions: targets from the default pose, each joint its own value put in the controller's
+        # order, moved at most max_step per command.
+        selection = CommitteeSelection(task_id="vel_1.500", member=0, sequence=1, covered=True)
+        selection.parameters = [1.5]
+        selection_pub.publish(selection)
+        by_joint = dict(zip(JOINTS[::-1], ACTION))
+        target = [p + 0.5 * by_joint[j] for j, p in zip(JOINTS, DEFAULT_POSE)]
+        answered = -1
+
+        def reached() -> bool:
+            nonlocal answered
+            if observations and observations[-1].step > answered:
+                answered = observations[-1].step
+                action_pub.publish(Action(member=0, episode=0, step=answered, action=ACTION))
+            return bool(commands) and np.allclose(commands[-1].data, target, rtol=0, atol=1e-12)
+
+        wait_until(reached, 60, f"the commands at the targets {target}", poll_s=0.005)
+        policy = [list(c.data) for c in commands[mark:] if list(c.data) != held]
+        steps = [max(abs(a - b) for a, b in zip(c, d)) for c, d in zip(policy, policy[1:])]
+        assert len(policy) > 2 and max(steps) <= MAX_STEP + 1e-12, steps
+        # The observation holds the action last sent, in the policy's order.
+        wait_until(lambda: list(observations[-1].observation[11:17]) == ACTION, 20, "the last action observed")
+        done = enable(probe, on=False, node=f"{MODES}/{BRIDGE}")
+        assert done.success and "the safe command was sent" in done.message
+    finally:
+        bridge.terminate()
+        assert bridge.wait(timeout=20) == 0, log.read_text()[-3000:]
+        for entity in (selection_pub, action_pub):
+            node.destroy_publisher(entity)
 
 
 def test_a_task_switch_changes_the_member_that_commands(graph: Graph, probe: Probe, robot: Robot) -> None:
@@ -205,31 +339,83 @@ def test_a_broken_sensor_stops_the_command_and_says_so(
     assert "joint_states" in warned[0].message and says in warned[0].message, warned[0].message
     sent = len(robot.commands)
     wait_until(lambda: len(robot.commands) > sent + 3, 10, "commands while the sensor is broken")
-    assert all(list(c.data) == [0.0] * 6 for c in robot.commands[sent:]), "the safe command (zeros) while stale"
+    assert all(list(c.data) == SAFE for c in robot.commands[sent:]), "the safe command (zeros) while stale"
     set_fault(probe, "none")
     wait_until(lambda: [s for s in probe.events(f"{BRIDGE}: watchdog", after=mark) if s.level == b"\x00"], 10, "back")
     wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands back")
 
 
-JOINTS = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
-BAD_LAYOUTS = {  # slice -> keys changed, and the refusal
-    "missing-joint": ({"joint_positions": {"joints": [*JOINTS[:5], "tail"]}}, r"no joint tail in the JointState"),
+BAD_SECTIONS = {  # the bridge section's keys changed (merged into the shipped section), and the one-line refusal
+    "missing-joint": (
+        {"observation": {"joint_positions": {"joints": [*JOINTS[:5], "tail"]}}},
+        r"no joint tail in the JointState",
+    ),
     "wrong-type": (
         {
-            "root_pose": {
-                "type": "imu",
-                "topic": "sim/observation",
-                "fields": ["orientation.pitch", "angular_velocity.y"],
+            "observation": {
+                "root_pose": {
+                    "type": "imu",
+                    "topic": "sim/observation",
+                    "fields": ["orientation.pitch", "angular_velocity.y"],
+                }
             }
         },
         r"topic /sim/observation carries pacman_msgs/msg/Observation, but the layout reads it as imu",
     ),
-    "no-topic": ({"root_velocity": {"topic": ""}}, r"observation.root_velocity.topic: the slice names no topic"),
+    "no-topic": (
+        {"observation": {"root_velocity": {"topic": ""}}},
+        r"observation.root_velocity.topic: the slice names no topic",
+    ),
     "size": (
-        {"joint_velocities": {"joints": JOINTS[:1]}},
+        {"observation": {"joint_velocities": {"joints": JOINTS[:1]}}},
         r"gives 12 values \(root_pose 2, joint_positions 6, root_velocity 3, joint_velocities 1\).* has 17",
     ),
+    "history": ({"observation": {"joint_positions": {"history": 0}}}, r"observation.joint_positions.history is 0"),
+    "safe": ({"command": {"safe": "freeze"}}, r"command.safe is 'freeze'"),
+    "rate": (
+        {"rate_hz": 25.0},
+        r"parameter 'rate_hz': rate_hz 25 is 25% off the committee's control period 0.05 s \(20 Hz\)",
+    ),
+    "tick-on": ({"tick_on": "imu"}, r"parameter 'tick_on': /imu is not a topic of the observation"),
+    "estop-type": (
+        {"estop_topic": "odom"},
+        r"parameter 'estop_topic': topic /odom carries nav_msgs/msg/Odometry, not std_msgs/msg/Bool",
+    ),
+    "controller-joints": (  # REFUSED_CONTROLLER's node declares the joints in another order
+        {},
+        r"command.joints names \[bthigh, bshin, bfoot, fthigh, fshin, ffoot\], but controller refused_controller "
+        r"declares joints \[ffoot, fshin, fthigh, bfoot, bshin, bthigh\]: the same joints in another order",
+    ),
+    "controller-absent": (
+        {"command": {"controller": "absent_controller"}, "controller_check": "required", "input_timeout": 5.0},
+        r"controller_check is required, but no node /absent_controller \(controller absent_controller\) is in the "
+        r"graph within input_timeout 5 s",
+    ),
 }
+REFUSED_CONTROLLER = "refused_controller"  # every bad section commands it (absent_controller aside)
+
+
+def merged(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` merged in, mapping by mapping."""
+    out = dict(base)
+    for key, value in changes.items():
+        out[key] = merged(out.get(key, {}), value) if isinstance(value, dict) else value
+    return out
+
+
+@pytest.fixture()
+def refused_controller(probe: Probe) -> Iterator[Node]:
+    """A node named like a ros2_control controller, declaring its ``joints`` (reversed) as such a controller does:
+    a real node in the probe's process, its parameter services on the probe's executor."""
+    node = Node(REFUSED_CONTROLLER, context=probe.context)
+    node.declare_parameter("joints", JOINTS[::-1])
+    probe.executor.add_node(node)
+    wait_until(
+        lambda: (REFUSED_CONTROLLER, "/") in probe.node.get_node_names_and_namespaces(), 20, "the controller's node"
+    )
+    yield node
+    probe.executor.remove_node(node)
+    node.destroy_node()
 
 
 def run_side_by_side(commands: dict[str, list[str]]) -> dict[str, subprocess.CompletedProcess[str]]:
@@ -245,19 +431,29 @@ def run_side_by_side(commands: dict[str, list[str]]) -> dict[str, subprocess.Com
     return done
 
 
-def test_a_bad_layout_is_refused_at_configure_with_its_name(graph: Graph, tmp_path: Path) -> None:
+def test_a_bad_section_is_refused_at_configure_with_its_name_and_nothing_is_sent(
+    graph: Graph, probe: Probe, refused_controller: Node, tmp_path: Path
+) -> None:
+    heard: list[Float64MultiArray] = []
+    for controller in (REFUSED_CONTROLLER, "absent_controller"):
+        probe.node.create_subscription(Float64MultiArray, f"{controller}/commands", heard.append, EVENTS)
+    shipped = yaml.safe_load(SHIPPED.read_text())[BRIDGE]["ros__parameters"]
     commands = {}
-    for case, (changes, _) in BAD_LAYOUTS.items():
-        doc = yaml.safe_load(SHIPPED.read_text())[BRIDGE]["ros__parameters"]
-        for key, value in changes.items():
-            doc["observation"][key].update(value)
+    for case, (changes, _) in BAD_SECTIONS.items():
+        base = merged(
+            shipped, {"autostart": True, "input_timeout": 30.0, "command": {"controller": REFUSED_CONTROLLER}}
+        )
         name = f"{BRIDGE}_{case.replace('-', '_')}"
-        path = params_file(tmp_path / f"{case}.yaml", {**doc, "autostart": True, "input_timeout": 30.0}, name=name)
+        path = params_file(tmp_path / f"{case}.yaml", merged(base, changes), name=name)
         commands[case] = [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}",
                           "--params-file", str(path)]  # fmt: skip
-    for case, done in run_side_by_side(commands).items():
-        assert done.returncode == 2, (case, done.stderr)
-        assert re.search(BAD_LAYOUTS[case][1], done.stderr), (case, done.stderr)
+    cases = list(commands)
+    for batch in (cases[:4], cases[4:8], cases[8:]):  # a few at a time: two cores run the graph beside them
+        for case, done in run_side_by_side({case: commands[case] for case in batch}).items():
+            assert done.returncode == 2, (case, done.stderr)
+            refusals = [line for line in done.stderr.splitlines() if "configure failed" in line]
+            assert len(refusals) == 1 and re.search(BAD_SECTIONS[case][1], refusals[0]), (case, done.stderr)
+    assert not heard, "a refused bridge sent a command"
 
 
 def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Graph, tmp_path: Path) -> None:
@@ -284,10 +480,61 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
 def test_disable_sends_the_safe_command_then_nothing(graph: Graph, probe: Probe, robot: Robot) -> None:
     done = doc_line(".venv/bin/pacman-ctl enable --off")
     assert done.returncode == 0 and "disabled: the safe command was sent" in done.stdout, done
-    wait_until(lambda: list(robot.commands[-1].data) == [0.0] * 6, 20, "the safe command")
+    wait_until(lambda: list(robot.commands[-1].data) == SAFE, 20, "the safe command")
     sent = len(robot.commands)
     assert enable(probe).success  # and back, for the next test
     wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
+
+
+def flowing(robot: Robot, after: int = 0) -> bool:
+    """Policy commands reach the robot (a non-zero one among the last five, from index ``after``)."""
+    return any(any(x != 0.0 for x in c.data) for c in robot.commands[max(after, len(robot.commands) - 5) :])
+
+
+@pytest.fixture(scope="module")
+def estop(probe: Probe) -> Iterator[Any]:
+    """The e-stop as an operator's button publishes it: std_msgs/Bool, latched; released when the module ends."""
+    publisher = probe.node.create_publisher(Bool, "estop", LATCHED)
+    yield publisher
+    publisher.publish(Bool(data=False))
+    probe.node.destroy_publisher(publisher)
+
+
+def test_the_estop_sends_the_safe_command_at_once_and_holds_enable_off(
+    graph: Graph, probe: Probe, robot: Robot, estop: Any
+) -> None:
+    wait_until(lambda: flowing(robot), 10, "commands flowing")
+    wait_until(lambda: estop.get_subscription_count() > 0, 20, "the bridge subscribed to the e-stop")
+    lines, sent = len(graph.lines), len(robot.commands)
+    estop.publish(Bool(data=True))
+    graph.wait_line(rf"\[{BRIDGE}\] .*e-stop on /estop: the safe command sent, disabled", 10, after=lines)
+    wait_until(lambda: len(robot.commands) > sent and list(robot.commands[-1].data) == SAFE, 10, "the safe command")
+    refused = enable(probe)
+    assert not refused.success and "the e-stop on /estop holds (true)" in refused.message, refused.message
+    mark = len(probe.statuses)
+    status = wait_until(lambda: probe.status(BRIDGE, after=mark), 10, "a status during the e-stop")
+    assert (status["estop"], status["enabled"]) == ("True", "False")
+    assert list(robot.commands[-1].data) == SAFE, "a command after the e-stop"
+    estop.publish(Bool(data=False))
+    graph.wait_line(rf"\[{BRIDGE}\] .*e-stop on /estop released", 10, after=lines)
+    assert enable(probe).success
+    wait_until(lambda: flowing(robot, sent), 10, "commands once enabled again")
+
+
+def test_a_killed_bridge_is_restarted_and_brings_the_robot_to_safe(graph: Graph, probe: Probe, robot: Robot) -> None:
+    """SIGKILL sends nothing: the controller holds the dead bridge's last command until the restarted bridge,
+    its inputs healthy, sends the safe command (disabled, as at first)."""
+    wait_until(lambda: flowing(robot), 10, "commands flowing")
+    lines = len(graph.lines)
+    os.kill(graph.pids()[BRIDGE], signal.SIGKILL)
+    graph.wait_line(rf"\[launch\] started {BRIDGE}", 20, after=lines)
+    graph.wait_line(rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command", 60, after=lines)
+    wait_until(lambda: list(robot.commands[-1].data) == SAFE, 10, "the safe command on the robot")
+    mark = len(probe.statuses)
+    assert probe.active_status(BRIDGE, after=mark)["enabled"] == "False"
+    sent = len(robot.commands)
+    assert enable(probe).success
+    wait_until(lambda: flowing(robot, sent), 20, "commands once enabled again")
 
 
 def test_a_killed_selector_resumes_the_task_the_bridge_follows(graph: Graph, probe: Probe, robot: Robot) -> None:
@@ -306,9 +553,9 @@ def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
 ) -> None:
     lifecycle = LifecycleClient(probe.node, BRIDGE)
     assert lifecycle.ready(20) and lifecycle.transition("deactivate", 20)
-    assert list(robot.commands[-1].data) == [0.0] * 6, "the safe command on deactivate"
+    assert list(robot.commands[-1].data) == SAFE, "the safe command on deactivate"
     assert lifecycle.transition("activate", 20) and lifecycle.state(20) == "active"
-    assert list(robot.commands[-1].data) == [0.0] * 6, "no command until enabled again"
+    assert list(robot.commands[-1].data) == SAFE, "no command until enabled again"
     sent = len(robot.commands)
     assert enable(probe).success
     wait_until(lambda: len(robot.commands) > sent + 10, 10, "commands once enabled again")
@@ -319,5 +566,5 @@ def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
 def test_stopping_the_graph_leaves_the_safe_command_on_the_robot(graph: Graph, robot: Robot) -> None:
     wait_until(lambda: any(any(x != 0.0 for x in c.data) for c in robot.commands[-5:]), 10, "commands flowing")
     assert graph.stop() == 0, graph.output()[-3000:]
-    wait_until(lambda: robot.commands and list(robot.commands[-1].data) == [0.0] * 6, 20, "the safe command last")
+    wait_until(lambda: robot.commands and list(robot.commands[-1].data) == SAFE, 20, "the safe command last")
     assert not math.isnan(robot.odometry[-1].twist.twist.linear.x)

@@ -16,6 +16,12 @@ and validated (family, dimensions, path inside ``allowed_checkpoint_dirs``) in t
 service's thread, off the control path; a bad file is refused through SetParametersResult with the
 reason and the old weights keep acting; a good one is swapped in between two control steps.
 
+A recurrent ONNX member (state inputs and outputs, RSL-RL's LSTM export) carries its state from one observation
+to the next; it starts from zeros at an episode's start (the observation's episode number changes or its step is
+0), when this member becomes selected after another, when the node becomes active and after a checkpoint swap,
+and an observation sent again is answered from the state it was first answered from (nodes/recurrent_state.py).
+Each node holds its own member: hidden state never crosses members.
+
 The read-only ``backend`` parameter picks the runtime: ``numpy`` (Policy.act on the safetensors
 checkpoint) or ``onnx`` (onnxruntime on the member's ONNX export; then ``checkpoint`` names an .onnx
 file, and the manifest's one is checked against both sha256s it lists). ``auto``, the default, takes
@@ -47,6 +53,7 @@ from pacman_ros.nodes.names import POLICY
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.policy_status import policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, create_graph_publisher
+from pacman_ros.nodes.recurrent_state import StateKeeper
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_time import Stamper, steady_timer
 from pacman_ros.nodes.wire import from_wire, to_wire
@@ -125,6 +132,7 @@ class PolicyNode(ManagedNode):
         self.pending: tuple[Policy | OnnxPolicy, str] | None = None  # set: the control loop swaps it in
         self.swap_lock = threading.Lock()
         self.swaps = 0
+        self.state_keeper = StateKeeper()  # when a recurrent member's state starts over (the control loop's)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
 
@@ -172,6 +180,7 @@ class PolicyNode(ManagedNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Answer observations from the next control step (while selected)."""
         self.state = ACTIVE
+        self.state_keeper.start_over()  # it saw none of the steps while inactive
         self.hot.wake()
         self.get_logger().info(f"active{' and selected' if self.selected else ''}")
         return TransitionCallbackReturn.SUCCESS
@@ -256,6 +265,7 @@ class PolicyNode(ManagedNode):
                 return
             old = self.policy.sha256
             self.policy, self.checkpoint = pending
+        self.state_keeper.start_over()  # new weights: a state of the old ones means nothing to them
         self.swaps += 1
         where = f" at episode {self.latest.episode} step {self.latest.step}" if self.latest else ""
         self.get_logger().info(f"checkpoint swapped{where}: {old[:12]} -> {self.policy.sha256[:12]}")
@@ -271,6 +281,7 @@ class PolicyNode(ManagedNode):
         was_selected = self.selected
         self.selected, self.params, self.sequence = selection.member == self.member, params, selection.sequence
         if self.selected and not was_selected:
+            self.state_keeper.start_over()  # another member acted until now
             self.get_logger().info(f"selected (sequence {selection.sequence}), task parameters {params[:4].tolist()}")
         elif was_selected and not self.selected:
             self.get_logger().info(
@@ -283,6 +294,7 @@ class PolicyNode(ManagedNode):
         if observation.terminated or observation.truncated or policy is None:
             return
         try:
+            self.state_keeper.before_step(policy, observation.episode, observation.step)
             action = policy.act(from_wire(observation.observation), self.params)
         except ValueError as err:  # an observation this member cannot act on (wrong size, NaN)
             self.errors += 1
@@ -290,6 +302,7 @@ class PolicyNode(ManagedNode):
                 self.get_logger().error(f"no action for episode {observation.episode} step {observation.step}: {err}")
             self.last_error = str(err)
             return
+        self.state_keeper.stepped(observation.episode, observation.step)
         msg = self.action
         msg.episode, msg.step = observation.episode, observation.step
         msg.action = to_wire(action)
@@ -338,6 +351,8 @@ class PolicyNode(ManagedNode):
             "sha256": policy.sha256 if policy else "",
             "backend": self.backend,
             "swaps": self.swaps,
+            "recurrent": bool(getattr(policy, "recurrent", False)),
+            "state_resets": self.state_keeper.resets,
             "actions": self.actions,
             "actions_per_s": round(self.rate, 1),
             "errors": self.errors,

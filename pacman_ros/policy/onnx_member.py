@@ -8,10 +8,18 @@ exported policies are) or the observation followed by the task parameters (``tak
 as the project's own members). A normaliser lives inside the graph. pacman-export builds such a graph from a
 member checkpoint (``build_onnx``); pacman-import adopts a foreign one (``adopt_onnx``).
 
-The model's metadata holds one key, "pacman_onnx", a JSON object (the contract): format "pacman-onnx/2", the
-family and its sizes, what the input takes, the input and output names, the element type, and where the graph
-came from (``source``: pacman-export or pacman-import, ``source_sha256``: the sha256 of the checkpoint or foreign
-file it was built from). Loading refuses, with a reason naming the file, anything else: a truncated or foreign
+A recurrent member (RSL-RL's and Isaac Lab's LSTM or GRU export: inputs obs, h_in, c_in; outputs actions, h_out,
+c_out) has state inputs beside the observation, each paired with the output that gives its next value, their
+shapes fixed by the file. ``OnnxPolicy.act`` feeds the state back step after step; ``reset_state`` puts it to
+zeros (an episode's start, a member switch, a swap: the policy node decides when), ``rewind`` to what it was
+before the last step (an observation sent again is answered from the same state).
+
+The model's metadata holds one key, "pacman_onnx", a JSON object (the contract): format "pacman-onnx/3", the
+family and its sizes, what the input takes, the input and output names, the element type, the recurrent state
+pairs (``state``: input, output, shape), the control period the policy was trained at (``control_period_s``, or
+null where unknown) and where the graph came from (``source``: pacman-export or pacman-import, ``source_sha256``:
+the sha256 of the checkpoint or foreign file it was built from). Files of "pacman-onnx/2" (no state, no control
+period) still load. Loading refuses, with a reason naming the file, anything else: a truncated or foreign
 file, a contract that is missing or does not match the family or the graph, ops the op policy refuses, subgraphs,
 functions, external tensor data (which would read other files) and a file whose sha256 differs from the one the
 manifest lists. The op policy (REFUSED_OPS): any deterministic operator of the standard domain; control flow,
@@ -22,9 +30,10 @@ refused with how to re-export.
 from __future__ import annotations
 
 import json
+import math
 import re
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +49,8 @@ from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_m
 from pacman_ros.policy.inference import batch_inputs
 from pacman_ros.tasks.family import TaskFamily
 
-FORMAT = "pacman-onnx/2"
+FORMAT = "pacman-onnx/3"
+FORMAT_2 = "pacman-onnx/2"  # still loaded: no recurrent state, no control period
 OLD_FORMAT = "pacman-onnx/1"
 METADATA_KEY = "pacman_onnx"
 INPUT = "observation"  # the names pacman-export gives; an adopted graph keeps its own
@@ -63,7 +73,9 @@ REFUSED_OPS = {
     "Dropout": "random in training mode (export the policy in eval mode, which drops it)",
 }
 MAX_ONNX_BYTES = 1 << 30  # as for checkpoints: far above any member
-_CONTRACT_KEYS = {
+MAX_STATE_VALUES = 1 << 20  # numbers in one recurrent state tensor: far above any policy's (an LSTM of 256: 256)
+CONTROL_PERIOD_KEY = "control_period_s"  # also a plain metadata entry, for tools that read the file's metadata
+_CONTRACT_KEYS_2 = {
     "format",
     "family",
     "obs_dim",
@@ -76,10 +88,20 @@ _CONTRACT_KEYS = {
     "source",
     "source_sha256",
 }
+_CONTRACT_KEYS = _CONTRACT_KEYS_2 | {"state", CONTROL_PERIOD_KEY}
 
 
 class OnnxMemberError(CheckpointError):
     """An ONNX member that is missing, truncated, foreign, lies about its contract or uses ops it may not."""
+
+
+@dataclass(frozen=True)
+class StatePair:
+    """One recurrent state: the input it is fed through, the output that gives its next value, its fixed shape."""
+
+    input: str
+    output: str
+    shape: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -96,6 +118,8 @@ class OnnxContract:
     dtype: str  # "float32" or "float64", of both
     source: str  # "pacman-export" or "pacman-import"
     source_sha256: str  # of the checkpoint or foreign file the graph was built from
+    state: tuple[StatePair, ...] = ()  # recurrent state pairs; none for a feed-forward member
+    control_period_s: float | None = None  # seconds per step the policy was trained at; None: unknown
 
     @property
     def width(self) -> int:
@@ -104,9 +128,14 @@ class OnnxContract:
 
 
 def build_onnx(
-    meta: CheckpointMeta, tensors: Mapping[str, np.ndarray], source_sha256: str, dtype: str = "float32"
+    meta: CheckpointMeta,
+    tensors: Mapping[str, np.ndarray],
+    source_sha256: str,
+    dtype: str = "float32",
+    control_period_s: float | None = None,
 ) -> bytes:
-    """The serialized ONNX model of a validated checkpoint (from read_checkpoint), computing in ``dtype``:
+    """The serialized ONNX model of a validated checkpoint (from read_checkpoint), computing in ``dtype``, with
+    the committee's control period in its metadata where known:
 
     x = (input - mean) / std            input: the observation followed by the task parameters
     x = Relu(x @ W_i + b_i)             for every hidden layer
@@ -161,6 +190,7 @@ def build_onnx(
         dtype,
         SOURCES[0],
         source_sha256,
+        control_period_s=control_period_s,
     )
     _set_contract(model, contract)
     onnx.checker.check_model(model, full_check=True)
@@ -176,12 +206,18 @@ def adopt_onnx(
     normaliser: tuple[np.ndarray, np.ndarray] | None = None,
     input_name: str | None = None,
     output_name: str | None = None,
+    state: Mapping[str, str] | None = None,
+    control_period_s: float | None = None,
+    source_sha256: str | None = None,
 ) -> bytes:
     """A foreign ONNX actor (the bytes of file ``where``) as a member of ``family``: checked (one float input of
     the family's width for ``takes``, the output of its actions, named as given where given, ops the op policy
     accepts), with a normaliser ((mean, std) over the input) put in front where given, and the contract in its
-    metadata. Of several outputs (SB3's PPO gives actions, values and log-probabilities) the actions are kept
-    and the rest pruned. OnnxMemberError naming ``where`` for anything else."""
+    metadata. Every other input must be a recurrent state paired with an output: by ``state`` (input -> output)
+    or by name (h_in -> h_out, c_in -> c_out, state_in -> state_out), its shape fixed by the file. Of several
+    outputs (SB3's PPO gives actions, values and log-probabilities) the actions and the state are kept and the rest
+    pruned. ``source_sha256``: of the file the bytes came from, where they are a conversion (default: theirs).
+    OnnxMemberError naming ``where`` for anything else."""
     if takes not in TAKES:
         raise OnnxMemberError(f"{where}: 'input' must be one of {', '.join(TAKES)}; got {takes!r}")
     model = _parse(data, where)
@@ -189,23 +225,18 @@ def adopt_onnx(
     graph = model.graph
     names = [i.name for i in graph.input if i.name not in {t.name for t in graph.initializer}]
     outs = [o.name for o in graph.output]
-    takes_what = f"the observation{'' if takes == OBSERVATION else ' and task parameters'}"
     if input_name is not None and input_name not in names:
         raise OnnxMemberError(f"{where}: expected the graph's input to be named {input_name!r}; its inputs are {names}")
-    if len(names) != 1:
-        raise OnnxMemberError(
-            f"{where}: expected one input ({takes_what}); the graph has inputs {names}: a member takes one input, "
-            "and a recurrent state input is not supported yet"
-        )
-    chosen = _action_output(outs, output_name, where)
-    if len(outs) > 1:
-        _keep_only_output(graph, chosen)
-    outs = [chosen]
-    dtypes = {kind: name for name, kind in DTYPES.items()}
-    element = graph.input[[i.name for i in graph.input].index(names[0])].type.tensor_type.elem_type
+    pairs = _state_pairs(names, outs, input_name, state or {}, where)
+    observation = _observation_input(names, pairs, input_name, takes, where)
+    chosen = _action_output([o for o in outs if o not in pairs.values()], output_name, where)
+    if len(outs) > 1 + len(pairs):
+        _keep_only_outputs(graph, {chosen, *pairs.values()})
+    dtypes: dict[int, str] = {kind: name for name, kind in DTYPES.items()}
+    element = int(_value(graph.input, observation).type.tensor_type.elem_type)
     if element not in dtypes:
         raise OnnxMemberError(
-            f"{where}: input {names[0]!r} is {TensorProto.DataType.Name(element)}: expected float32 or float64"
+            f"{where}: input {observation!r} is {TensorProto.DataType.Name(element)}: expected float32 or float64"
         )
     contract = OnnxContract(
         family.name,
@@ -213,11 +244,13 @@ def adopt_onnx(
         family.action_dim,
         family.param_dim,
         takes,
-        names[0],
-        outs[0],
+        observation,
+        chosen,
         dtypes[element],
         SOURCES[1],
-        sha256_bytes(data),
+        source_sha256 or sha256_bytes(data),
+        state=tuple(_state_pair(graph, i, o, element, where) for i, o in pairs.items()),
+        control_period_s=control_period_s,
     )
     _check_io(graph, contract, where)
     if normaliser is not None:
@@ -226,6 +259,153 @@ def adopt_onnx(
     out = model.SerializeToString(deterministic=True)
     load_onnx_bytes(out, where, family)  # the checks and the session a policy node will run
     return out
+
+
+def with_control_period(data: bytes, control_period_s: float | None) -> bytes:
+    """A member's bytes (already checked) with ``control_period_s`` in its contract."""
+    model = onnx.load_model_from_string(data)
+    contract = _contract(model, "member")
+    _set_contract(model, replace(contract, control_period_s=control_period_s))
+    return model.SerializeToString(deterministic=True)
+
+
+def state_partner(name: str) -> str | None:
+    """The output a recurrent state input pairs with by name, its one token "in" made "out": h_in -> h_out,
+    hidden_in_0 -> hidden_out_0, in.state -> out.state (None: no such token; "input" is not one)."""
+    tokens = re.split(r"([_.\-])", name)
+    hits = [i for i, t in enumerate(tokens) if t.lower() == "in"]
+    if len(hits) != 1:
+        return None
+    t = tokens[hits[0]]
+    tokens[hits[0]] = "OUT" if t == "IN" else "Out" if t == "In" else "out"
+    return "".join(tokens)
+
+
+def _state_pairs(
+    inputs: list[str], outs: list[str], input_name: str | None, given: Mapping[str, str], where: str
+) -> dict[str, str]:
+    """The recurrent state pairs (input -> output): ``given`` (the members file's ``state``), then by name."""
+    for name, partner in given.items():
+        if name not in inputs or name == input_name:
+            raise OnnxMemberError(
+                f"{where}: state input {name!r} is not a state input of the graph; its inputs are {inputs}"
+            )
+        if partner not in outs:
+            raise OnnxMemberError(
+                f"{where}: state output {partner!r} (of {name!r}) is not an output; its outputs are {outs}"
+            )
+    pairs = dict(given)
+    for name in inputs:
+        named = state_partner(name)
+        if name != input_name and name not in pairs and named in outs and named not in pairs.values():
+            pairs[name] = str(named)
+    taken = list(pairs.values())
+    if len(set(taken)) != len(taken):
+        raise OnnxMemberError(f"{where}: two state inputs pair with one output: {pairs}")
+    return pairs
+
+
+def _observation_input(
+    inputs: list[str], pairs: Mapping[str, str], input_name: str | None, takes: str, where: str
+) -> str:
+    """The observation's input: ``input_name``, else the one input that is no recurrent state."""
+    rest = [n for n in inputs if n not in pairs and n != input_name]
+    if input_name is not None:
+        if rest:
+            raise OnnxMemberError(
+                f"{where}: input {rest[0]!r} is neither the observation ({input_name!r}) nor a recurrent state: no "
+                f"output pairs with it by name (as h_in -> h_out); name its output with state: {{{rest[0]}: ...}}"
+            )
+        return input_name
+    if len(rest) != 1:
+        takes_what = f"the observation{'' if takes == OBSERVATION else ' and task parameters'}"
+        raise OnnxMemberError(
+            f"{where}: expected one input ({takes_what}) beside recurrent state inputs paired with outputs "
+            f"(h_in -> h_out); the graph has inputs {inputs}{f', state pairs {dict(pairs)}' if pairs else ''}: name "
+            "the observation with input_name and each state with state: {input: output}"
+        )
+    return rest[0]
+
+
+def _value(values: Any, name: str) -> onnx.ValueInfoProto:
+    return next(v for v in values if v.name == name)
+
+
+def _dims(value: onnx.ValueInfoProto) -> list[int | str]:
+    return [d.dim_value or d.dim_param or "?" for d in value.type.tensor_type.shape.dim]
+
+
+def _state_pair(graph: onnx.GraphProto, name: str, output: str, element: int, where: str) -> StatePair:
+    """The pair ``name`` -> ``output``, its shape fixed by the file and its element type the observation's."""
+    value = _value(graph.input, name)
+    t = value.type.tensor_type
+    dims = _dims(value)
+    if not t.HasField("shape") or not all(isinstance(d, int) and d > 0 for d in dims):
+        raise OnnxMemberError(
+            f"{where}: state input {name!r} has shape {dims}, not fixed by the file: a recurrent state's every "
+            "dimension must be a number (export with a fixed batch of 1, no dynamic_axes on the state)"
+        )
+    if t.elem_type != element:
+        raise OnnxMemberError(
+            f"{where}: state input {name!r} is {TensorProto.DataType.Name(t.elem_type)}, the observation "
+            f"{TensorProto.DataType.Name(element)}: expected one element type"
+        )
+    shape = tuple(int(d) for d in dims)
+    if int(np.prod(shape)) > MAX_STATE_VALUES:
+        raise OnnxMemberError(f"{where}: state input {name!r} of shape {shape} holds over {MAX_STATE_VALUES} values")
+    return StatePair(name, output, shape)
+
+
+def inline_external_data(data: bytes, where: str, directory: Path) -> bytes:
+    """A foreign file whose tensors lie in a file beside it (the dynamo exporter writes policy.onnx.data) as one
+    file: each such tensor's bytes read from ``directory``, by a bare file name (no path), within the size bound.
+    A member file never holds external data: a policy node reads nothing but the member."""
+    model = _parse(data, where)
+    external = [t for t in _tensors(model) if t.data_location == TensorProto.EXTERNAL]
+    if not external:
+        return data
+    blobs: dict[str, bytes] = {}
+    for tensor in external:
+        info = {e.key: e.value for e in tensor.external_data}
+        location = info.get("location", "")
+        source = directory / location
+        if not location or Path(location).name != location or location in (".", ".."):
+            raise OnnxMemberError(
+                f"{where}: initializer {tensor.name!r} keeps its data in {location!r}: only a file beside it, named "
+                "without a path, is read"
+            )
+        if location not in blobs:
+            if source.resolve().parent != directory.resolve():
+                raise OnnxMemberError(f"{where}: external data {location!r} links outside {directory}")
+            blobs[location] = read_member_file(source, "external data", MAX_ONNX_BYTES, OnnxMemberError)
+        blob = blobs[location]
+        try:
+            offset = int(info.get("offset", "0"))
+            length = int(info.get("length", str(len(blob) - offset)))
+        except ValueError:
+            raise OnnxMemberError(
+                f"{where}: initializer {tensor.name!r}: external data offset or length is not a number"
+            ) from None
+        if offset < 0 or length < 0 or offset + length > len(blob):
+            raise OnnxMemberError(
+                f"{where}: initializer {tensor.name!r}: bytes {offset}..{offset + length} lie outside {source} "
+                f"({len(blob)} bytes)"
+            )
+        tensor.raw_data = blob[offset : offset + length]
+        del tensor.external_data[:]
+        tensor.data_location = TensorProto.DEFAULT
+    out = model.SerializeToString(deterministic=True)
+    if len(out) > MAX_ONNX_BYTES:
+        raise OnnxMemberError(f"{where}: {len(out)} bytes with its external data, over {MAX_ONNX_BYTES}")
+    return out
+
+
+def _tensors(model: onnx.ModelProto) -> list[TensorProto]:
+    """The graph's initializers and the tensors its nodes' attributes hold."""
+    tensors = list(model.graph.initializer)
+    for node in model.graph.node:
+        tensors += [a.t for a in node.attribute if a.type == onnx.AttributeProto.TENSOR]
+    return tensors
 
 
 ACTION_NAME = re.compile(r"action", re.IGNORECASE)  # an output named like the actions: actions, action, mu_action
@@ -249,9 +429,9 @@ def _action_output(outs: list[str], output_name: str | None, where: str) -> str:
     return named[0]
 
 
-def _keep_only_output(graph: onnx.GraphProto, output: str) -> None:
+def _keep_only_outputs(graph: onnx.GraphProto, outputs: set[str]) -> None:
     """Drop the graph's other outputs, and the nodes and initializers only they needed."""
-    needed, kept = {output}, []
+    needed, kept = set(outputs), []
     for node in reversed(graph.node):
         if needed & set(node.output):
             kept.append(node)
@@ -296,13 +476,16 @@ def _prepend_normaliser(model: onnx.ModelProto, contract: OnnxContract, mean: An
 
 
 def _set_contract(model: onnx.ModelProto, contract: OnnxContract) -> None:
-    kept = {p.key: p.value for p in model.metadata_props if p.key != METADATA_KEY}
+    kept = {p.key: p.value for p in model.metadata_props if p.key not in (METADATA_KEY, CONTROL_PERIOD_KEY)}
+    if contract.control_period_s is not None:  # the plain entry other tools read, beside the contract
+        kept[CONTROL_PERIOD_KEY] = repr(float(contract.control_period_s))
     doc = {"format": FORMAT, **asdict(contract)}
     helper.set_model_props(model, {**kept, METADATA_KEY: json.dumps(doc, sort_keys=True, allow_nan=False)})
 
 
 class OnnxPolicy:
-    """A member run by onnxruntime on one CPU thread; the same act() interface as Policy."""
+    """A member run by onnxruntime on one CPU thread; the same act() interface as Policy. A recurrent member
+    (``recurrent``) carries its state from one act() to the next, one observation at a time."""
 
     def __init__(self, contract: OnnxContract, session: onnxruntime.InferenceSession, sha256: str, batch: bool) -> None:
         self.meta = contract
@@ -311,16 +494,41 @@ class OnnxPolicy:
         self._session = session
         self._batch = batch  # False: the graph takes one row at a time (a fixed batch dimension of 1)
         self._dtype = np.dtype(contract.dtype)
+        self._fetch = [contract.output, *(p.output for p in contract.state)]
+        self._state: dict[str, np.ndarray] = {}
+        self._before: dict[str, np.ndarray] = {}  # the state before the last step, for rewind()
+        self.reset_state()
+
+    @property
+    def recurrent(self) -> bool:
+        """Whether the member carries a state from step to step."""
+        return bool(self.meta.state)
+
+    def reset_state(self) -> None:
+        """The recurrent state to zeros, as at an episode's start (nothing for a feed-forward member)."""
+        self._state = {p.input: np.zeros(p.shape, dtype=self._dtype) for p in self.meta.state}
+        self._before = self._state
+
+    def rewind(self) -> None:
+        """The recurrent state back to what it was before the last act(): to answer one observation again."""
+        self._state = self._before
 
     def act(self, obs: np.ndarray, params: np.ndarray) -> np.ndarray:
-        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64.
-        ValueError for inputs of the wrong shape, and for a graph that answers with non-finite actions."""
+        """obs (obs_dim,) or (n, obs_dim); params (param_dim,) or (n, param_dim) -> action(s), float64; a recurrent
+        member takes one observation and moves its state one step. ValueError for inputs of the wrong shape, and
+        for a graph that answers with non-finite actions or state (the state then stays where it was)."""
         meta = self.meta
         obs2, params2, single = batch_inputs(meta, obs, params)
         x = obs2 if meta.takes == OBSERVATION else np.concatenate([obs2, params2], axis=1)
         x = np.ascontiguousarray(x, dtype=self._dtype)
-        rows = [x] if self._batch else [x[i : i + 1] for i in range(x.shape[0])]
-        action = np.concatenate([self._session.run([meta.output], {meta.input: r})[0] for r in rows])
+        if meta.state:
+            if x.shape[0] != 1:
+                raise ValueError(f"a recurrent member acts on one observation at a time, got {x.shape[0]}")
+            answer = self._session.run(self._fetch, {meta.input: x, **self._state})
+            action, state = answer[0], self._next_state(answer[1:])
+        else:
+            rows = [x] if self._batch else [x[i : i + 1] for i in range(x.shape[0])]
+            action, state = np.concatenate([self._session.run([meta.output], {meta.input: r})[0] for r in rows]), {}
         action = np.asarray(action, dtype=np.float64)
         if action.shape != (x.shape[0], meta.act_dim):
             raise ValueError(
@@ -328,7 +536,22 @@ class OnnxPolicy:
             )
         if not np.isfinite(action).all():
             raise ValueError("the ONNX member answered non-finite actions")
+        if meta.state:
+            self._before, self._state = self._state, state
         return action[0] if single else action
+
+    def _next_state(self, values: list[Any]) -> dict[str, np.ndarray]:
+        state = {}
+        for pair, value in zip(self.meta.state, values):
+            value = np.asarray(value, dtype=self._dtype)
+            if value.shape != pair.shape:
+                raise ValueError(
+                    f"the ONNX member answered state {pair.output!r} of shape {value.shape}, expected {pair.shape}"
+                )
+            if not np.isfinite(value).all():
+                raise ValueError(f"the ONNX member answered a non-finite state {pair.output!r}")
+            state[pair.input] = value
+        return state
 
 
 def load_onnx_member(
@@ -387,6 +610,7 @@ def load_onnx_bytes(
         policy.act(np.zeros(contract.obs_dim), np.zeros(contract.param_dim))  # a graph that cannot answer says so now
     except Exception as err:  # onnxruntime raises its own types on a graph it cannot run
         raise OnnxMemberError(f"{where}: onnxruntime cannot run it: {err}") from None
+    policy.reset_state()  # the check's step leaves no state behind
     return policy
 
 
@@ -414,10 +638,11 @@ def _contract(model: onnx.ModelProto, where: str) -> OnnxContract:
             f"{where}: format {OLD_FORMAT!r} (two float64 inputs) is no longer loaded: re-run "
             f"pacman-export --onnx on its committee ({FORMAT!r}: one float32 input; --dtype float64 keeps float64)"
         )
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise OnnxMemberError(f"{where}: contract 'format' must be {FORMAT!r}")
-    if set(doc) != _CONTRACT_KEYS:
-        raise OnnxMemberError(f"{where}: contract fields wrong: expected {sorted(_CONTRACT_KEYS)}, got {sorted(doc)}")
+    if not isinstance(doc, dict) or doc.get("format") not in (FORMAT, FORMAT_2):
+        raise OnnxMemberError(f"{where}: contract 'format' must be {FORMAT!r} (or {FORMAT_2!r})")
+    keys = _CONTRACT_KEYS if doc["format"] == FORMAT else _CONTRACT_KEYS_2
+    if set(doc) != keys:
+        raise OnnxMemberError(f"{where}: contract fields wrong: expected {sorted(keys)}, got {sorted(doc)}")
     for name, minimum in (("obs_dim", 1), ("act_dim", 1), ("param_dim", 0)):
         v = doc[name]
         if not isinstance(v, int) or isinstance(v, bool) or v < minimum:
@@ -431,7 +656,37 @@ def _contract(model: onnx.ModelProto, where: str) -> OnnxContract:
     digest = doc["source_sha256"]
     if not isinstance(digest, str) or len(digest) != 64 or any(c not in "0123456789abcdef" for c in digest):
         raise OnnxMemberError(f"{where}: contract source_sha256 must be 64 lowercase hex digits")
-    return OnnxContract(**{k: v for k, v in doc.items() if k != "format"})
+    fields = {k: v for k, v in doc.items() if k != "format"}
+    fields["state"] = _contract_state(doc.get("state", []), where)
+    period = doc.get(CONTROL_PERIOD_KEY)
+    if period is not None and (
+        isinstance(period, bool) or not isinstance(period, (int, float)) or not math.isfinite(period) or period <= 0
+    ):
+        raise OnnxMemberError(f"{where}: contract {CONTROL_PERIOD_KEY} must be null or a number of seconds > 0")
+    return OnnxContract(**fields)
+
+
+def _contract_state(doc: Any, where: str) -> tuple[StatePair, ...]:
+    """The contract's state pairs: each an input, an output and a shape of whole numbers >= 1."""
+    bad = OnnxMemberError(f"{where}: contract state must be a list of {{input, output, shape}} with distinct names")
+    if not isinstance(doc, list):
+        raise bad
+    pairs = []
+    for item in doc:
+        if not isinstance(item, dict) or set(item) != {"input", "output", "shape"}:
+            raise bad
+        shape = item["shape"]
+        names_ok = all(isinstance(item[k], str) and item[k] for k in ("input", "output"))
+        dims_ok = isinstance(shape, list) and all(
+            isinstance(d, int) and not isinstance(d, bool) and d >= 1 for d in shape
+        )
+        if not (names_ok and dims_ok) or int(np.prod(shape)) > MAX_STATE_VALUES:
+            raise bad
+        pairs.append(StatePair(item["input"], item["output"], tuple(shape)))
+    names = [p.input for p in pairs] + [p.output for p in pairs]
+    if len(set(names)) != len(names):
+        raise bad
+    return tuple(pairs)
 
 
 def _check_ops(model: onnx.ModelProto, where: str) -> None:
@@ -439,7 +694,6 @@ def _check_ops(model: onnx.ModelProto, where: str) -> None:
     if model.functions:
         raise OnnxMemberError(f"{where}: model functions are not allowed")
     graph = model.graph
-    tensors = list(graph.initializer)
     for node in graph.node:
         op = f"op {node.domain + '.' if node.domain else ''}{node.op_type} (node {node.name!r})"
         if node.domain not in ("", "ai.onnx"):
@@ -451,9 +705,7 @@ def _check_ops(model: onnx.ModelProto, where: str) -> None:
         for a in node.attribute:
             if a.type in (onnx.AttributeProto.GRAPH, onnx.AttributeProto.GRAPHS):
                 raise OnnxMemberError(f"{where}: node {node.name!r} holds a subgraph")
-            if a.type == onnx.AttributeProto.TENSOR:
-                tensors.append(a.t)
-    for tensor in tensors:
+    for tensor in _tensors(model):
         if tensor.data_location == TensorProto.EXTERNAL:
             raise OnnxMemberError(
                 f"{where}: initializer {tensor.name!r} uses external data (it would read other files)"
@@ -461,33 +713,44 @@ def _check_ops(model: onnx.ModelProto, where: str) -> None:
 
 
 def _check_io(graph: onnx.GraphProto, contract: OnnxContract, where: str) -> bool:
-    """The graph's one input and one output are the contract's, (batch, width) and (batch, act_dim) in its dtype;
-    whether the batch dimension takes any n (False: a fixed 1)."""
+    """The graph's inputs and outputs are the contract's: the observation (batch, width) and the actions (batch,
+    act_dim) in its dtype, and each recurrent state's input and output in its fixed shape; whether the batch
+    dimension takes any n (False: a fixed 1)."""
     element = DTYPES[contract.dtype]
     initialised = {t.name for t in graph.initializer}
     inputs = [v for v in graph.input if v.name not in initialised]
     want = (
         f"{contract.input}: {contract.dtype} (n, {contract.width}) -> {contract.output}: {contract.dtype} "
         f"(n, {contract.act_dim})"
-    )
+    ) + "".join(f", {p.input} -> {p.output}: {list(p.shape)}" for p in contract.state)
 
     def signature(v: onnx.ValueInfoProto) -> tuple[str, str, list[int | str]]:
         t = v.type.tensor_type
         kind = TensorProto.DataType.Name(t.elem_type) if t.elem_type else "not a tensor"
-        return v.name, kind, [d.dim_value or d.dim_param or "?" for d in t.shape.dim]
+        return v.name, kind, _dims(v)
 
     got = f"{[signature(v) for v in inputs]} -> {[signature(v) for v in graph.output]}"
-    if len(inputs) != 1 or len(graph.output) != 1:
-        raise OnnxMemberError(f"{where}: graph inputs/outputs {got} do not match the contract ({want})")
+    mismatch = OnnxMemberError(f"{where}: graph inputs/outputs {got} do not match the contract ({want})")
+    want_in = [contract.input, *(p.input for p in contract.state)]
+    want_out = [contract.output, *(p.output for p in contract.state)]
+    if sorted(v.name for v in inputs) != sorted(want_in) or sorted(v.name for v in graph.output) != sorted(want_out):
+        raise mismatch
     batches = []
-    for value, name, width in (
-        (inputs[0], contract.input, contract.width),
-        (graph.output[0], contract.output, contract.act_dim),
+    for value, width in (
+        (_value(inputs, contract.input), contract.width),
+        (_value(graph.output, contract.output), contract.act_dim),
     ):
         t = value.type.tensor_type
         dims = list(t.shape.dim)
-        ok = value.name == name and t.elem_type == element and len(dims) == 2 and dims[1].dim_value == width
+        ok = t.elem_type == element and len(dims) == 2 and dims[1].dim_value == width
         if not ok or (dims[0].dim_value not in (0, 1)):
-            raise OnnxMemberError(f"{where}: graph inputs/outputs {got} do not match the contract ({want})")
+            raise mismatch
         batches.append(dims[0].dim_value == 0)
+    for pair in contract.state:
+        for value, fixed in ((_value(inputs, pair.input), True), (_value(graph.output, pair.output), False)):
+            dims = _dims(value)
+            static = all(isinstance(d, int) for d in dims) and value.type.tensor_type.HasField("shape")
+            # an output's shape may be left to onnxruntime (checked on every step); an input's is the file's
+            if value.type.tensor_type.elem_type != element or ((fixed or static) and tuple(dims) != pair.shape):
+                raise mismatch
     return batches[0]

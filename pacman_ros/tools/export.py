@@ -2,11 +2,12 @@
 
 Each members/member_<k>.onnx is built from the validated checkpoint (policy/onnx_member.py): one input, the
 observation followed by the task parameters, one output of actions, float32 (``--dtype float64`` on request),
-the normalisation and the action bounds inside the graph. Before anything is written each graph is loaded back
-through the same checks a policy node runs and compared with Policy.act on observations recorded from the member
-acting in its simulator: within 1e-5 of the action's half-range in float32 (1e-9 in float64). Then the ONNX files
-are written atomically and the manifest lists them with their sha256. A member that cannot be exported stops
-the export with the reason and nothing is written.
+the normalisation and the action bounds inside the graph, the committee's control period in its metadata (the
+contract's ``control_period_s`` and a plain ``control_period_s`` entry). Before anything is written each graph is
+loaded back through the same checks a policy node runs and compared with Policy.act on observations recorded from
+the member acting in its simulator: within 1e-5 of the action's half-range in float32 (1e-9 in float64). Then the
+ONNX files are written atomically and the manifest lists them with their sha256. A member that cannot be exported
+stops the export with the reason and nothing is written.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pacman_ros.committee.control_period import control_period
 from pacman_ros.committee.directory import atomic_write, checkpoint_path, member_onnx_name, sha256_bytes
 from pacman_ros.committee.manifest import ManifestError, MemberEntry, load_manifest, write_manifest
 from pacman_ros.policy.checkpoint import CheckpointError, CheckpointMeta, read_checkpoint
@@ -60,10 +62,12 @@ def checked_onnx(
     task: Task,
     dtype: str,
     where: str,
+    control_period_s: float | None = None,
 ) -> bytes:
-    """The member's ONNX bytes, once they load as a policy node loads them and act as Policy.act does on recorded
-    observations of ``task``; CheckpointError naming ``where`` otherwise."""
-    data = build_onnx(meta, tensors, sha, dtype)
+    """The member's ONNX bytes (the committee's control period in their metadata where known), once they load as a
+    policy node loads them and act as Policy.act does on recorded observations of ``task``; CheckpointError naming
+    ``where`` otherwise."""
+    data = build_onnx(meta, tensors, sha, dtype, control_period_s)
     runtime = load_onnx_bytes(data, where, family, source_sha256=sha)
     policy = Policy(meta, tensors, sha)
     gap = parity_gap(runtime, policy, recorded_observations(family, task, policy), task.params)
@@ -86,13 +90,14 @@ def export_onnx(committee: str | Path, dtype: str = "float32") -> list[Path]:
     committee = Path(committee)
     manifest = load_manifest(committee)
     family = get_family(manifest.family)
+    period = control_period(manifest)
     built: list[tuple[str, bytes]] = []
     for member in manifest.members:
         source = checkpoint_path(committee, member)
         meta, tensors, sha = read_checkpoint(
             source, family=family.name, obs_dim=family.obs_dim, act_dim=family.action_dim, param_dim=family.param_dim
         )
-        data = checked_onnx(meta, tensors, sha, family, member_task(family, member), dtype, str(source))
+        data = checked_onnx(meta, tensors, sha, family, member_task(family, member), dtype, str(source), period)
         built.append((member_onnx_name(member.index), data))
     paths = []
     for member, (relative, data) in zip(manifest.members, built):

@@ -14,6 +14,7 @@ import onnx
 import pytest
 
 from harness.graph import REPO
+from pacman_ros.committee.control_period import control_period
 from pacman_ros.committee.directory import checkpoint_path, member_onnx_name, onnx_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.inference import load_committee_members
@@ -93,9 +94,13 @@ def test_onnxruntime_matches_policy_act_on_recorded_observations(exported: Path)
 def test_the_graph_has_one_named_input_and_output_and_the_contract(exported: Path) -> None:
     model = onnx.load(str(exported / member_onnx_name(0)))
     assert [i.name for i in model.graph.input] == [INPUT] and [o.name for o in model.graph.output] == [OUTPUT]
-    assert {p.key for p in model.metadata_props} == {"pacman_onnx"}
-    contract = json.loads(model.metadata_props[0].value)
-    assert contract["takes"] == "observation+task_parameters" and contract["format"] == "pacman-onnx/2"
+    props = {p.key: p.value for p in model.metadata_props}
+    assert set(props) == {"pacman_onnx", "control_period_s"}
+    contract = json.loads(props["pacman_onnx"])
+    assert contract["takes"] == "observation+task_parameters" and contract["format"] == "pacman-onnx/3"
+    # the committee's control period (HalfCheetah's 0.05 s), for pacman-import and for other tools' readers
+    assert contract["control_period_s"] == float(props["control_period_s"]) == control_period(load_manifest(exported))
+    assert contract["state"] == []  # a feed-forward member
 
 
 def test_a_bad_member_checkpoint_stops_the_export_and_writes_nothing(committee: Path, tmp_path: Path) -> None:

@@ -1,7 +1,7 @@
 """Bad ONNX members through load_onnx_member: each is refused with a reason naming the file, as bad
 safetensors are (test_bad_checkpoints.py): truncated or foreign bytes, a contract that lies or does not
-match, a file of the first format, a sha256 that differs from the manifest's, ops outside the allow-list,
-external data (foreign files at import: tests/policy/test_import_members.py)."""
+match (a recurrent state's too), a file of the first format (the second still loads), a sha256 that differs from
+the manifest's, ops the op policy refuses, external data (foreign files at import: tests/policy/)."""
 
 from __future__ import annotations
 
@@ -106,11 +106,30 @@ def test_a_hash_mismatch_with_the_manifest_is_refused(good: tuple[Path, str]) ->
         (contract_edit(takes="everything"), ("takes",)),
         (contract_edit(source_sha256="xyz"), ("source_sha256",)),
         (contract_edit(extra=1), ("contract fields wrong",)),
+        (contract_edit(state=[{"input": "h_in"}]), ("contract state must be a list of {input, output, shape}",)),
+        (contract_edit(state=[{"input": "h", "output": "h2", "shape": [1, 0]}]), ("contract state",)),
+        (contract_edit(state=[{"input": "h", "output": "h2", "shape": [1, 4]}]), ("do not match", "h -> h2")),
+        (contract_edit(control_period_s=0), ("control_period_s must be null or a number of seconds > 0",)),
     ],
 )
 def test_a_wrong_contract_is_refused(good: tuple[Path, str], change: Callable, words: tuple[str, ...]) -> None:
     path, _ = good
     refused(edited(path, change), *words)
+
+
+def test_a_member_of_the_second_format_still_loads(good: tuple[Path, str]) -> None:
+    """pacman-onnx/2 had no recurrent state and no control period: such a file loads as a feed-forward member."""
+    path, _ = good
+
+    def second(model: onnx.ModelProto) -> None:
+        prop = next(p for p in model.metadata_props if p.key == METADATA_KEY)
+        doc = json.loads(prop.value)
+        del doc["state"], doc["control_period_s"]
+        prop.value = json.dumps({**doc, "format": "pacman-onnx/2"})
+
+    policy = load_onnx_member(edited(path, second), FAMILY)
+    assert not policy.recurrent and policy.meta.control_period_s is None and policy.act([0.0] * 17, [1.0]).shape == (6,)
+    refused(edited(path, contract_edit(state=[])), "contract fields wrong")  # /2 has no state field
 
 
 def test_graph_io_that_differs_from_the_contract_is_refused(good: tuple[Path, str]) -> None:

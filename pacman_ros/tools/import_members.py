@@ -1,12 +1,15 @@
 """pacman-import MEMBERS.yaml OUT: a committee directory from policies that already exist.
 
 MEMBERS.yaml names the family and one entry per member: an ONNX file exported by another tool (Isaac Lab,
-Stable-Baselines3, ``torch.onnx.export``: one float input, one output of actions) or a member checkpoint of
-this project, and the task parameters the policy was trained for (docs/import.md):
+Stable-Baselines3, RSL-RL, ``torch.onnx.export``: one float input, one output of actions, and for a recurrent
+policy its state inputs and outputs), a TorchScript file (Isaac Lab's policy.pt, converted with torch), or a member
+checkpoint of this project, and the task parameters the policy was trained for (docs/import.md):
 
     family: halfcheetah_vel
     norm: linf                    # optional (default linf): the distance of the cover
     epsilon: 0.5                  # optional: default the smallest radius covering every member's own tasks
+    control_period_s: 0.05        # optional, like joint_names, default_joint_pos, action_scale, ...: checked
+                                  # against what the files' metadata say (policy/robot_contract.py)
     members:
       - onnx: slow.onnx           # paths are relative to this file
         input: observation        # what the graph takes: observation, or observation+task_parameters
@@ -14,7 +17,11 @@ this project, and the task parameters the policy was trained for (docs/import.md
         normaliser: slow.npz      # optional: arrays 'mean' and 'std' over the input, put in front of the graph
         input_name: obs           # optional: the names the graph's input and output must have
         output_name: actions
+        state: {h_in: h_out}      # optional: recurrent state pairs beyond those paired by name (h_in -> h_out)
         name: slow                # optional (default member_<k>)
+      - torchscript: policy.pt    # torch.jit.load only; needs the train extra
+        input: observation
+        trained_for: [1.5]
       - checkpoint: member_1.safetensors
         trained_for: [vel_2.500]
 
@@ -22,7 +29,10 @@ Each member's representative is the centre of the box around its tasks; the cove
 coverage follow from the representatives and epsilon (committee/cover.py). Every member gets an ONNX file
 (a checkpoint's is built and checked as pacman-export --onnx does; a foreign one is checked, given its
 normaliser and the contract in its metadata, policy/onnx_member.py), a checkpoint keeps its file too, and the
-manifest lists every file with its sha256. Policy nodes serve the result with ``backend: onnx``.
+manifest lists every file with its sha256. Policy nodes serve the result with ``backend: onnx``. The robot contract
+the files' metadata carry (mjlab / Isaac Lab: joint names, default pose, action scale, observation and command names,
+control period) must agree across the members and with the members file: the control period goes into
+committee.yaml, the rest into robot_contract.yaml, and the robot bridge's command section is printed for review.
 
 Everything is read and checked before the first file is written; a refusal is one line naming the file and
 the reason (exit code 2), and OUT is left as it was. OUT must not exist or be empty.
@@ -38,8 +48,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import onnx
 import yaml
 
+from pacman_ros.committee.control_period import rate_problem
 from pacman_ros.committee.cover import NORMS, Norm, evaluate_cover, pairwise_distance
 from pacman_ros.committee.directory import (
     MEMBERS_DIR,
@@ -56,14 +68,26 @@ from pacman_ros.committee.manifest import (
     manifest_from_cover,
     write_manifest,
 )
+from pacman_ros.policy import robot_contract
 from pacman_ros.policy.checkpoint import MAX_CHECKPOINT_BYTES, CheckpointError, read_checkpoint, read_member_file
-from pacman_ros.policy.onnx_member import CONDITIONED, MAX_ONNX_BYTES, TAKES, OnnxMemberError, adopt_onnx
+from pacman_ros.policy.onnx_member import (
+    CONDITIONED,
+    MAX_ONNX_BYTES,
+    TAKES,
+    OnnxMemberError,
+    adopt_onnx,
+    inline_external_data,
+    with_control_period,
+)
+from pacman_ros.policy.robot_contract import CONTROL_PERIOD, RobotContractError
 from pacman_ros.tasks.family import DescriptorError, Task, TaskFamily
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools.export import checked_onnx
 
-_TOP_KEYS = {"family", "norm", "epsilon", "members"}
-_MEMBER_KEYS = {"onnx", "checkpoint", "input", "trained_for", "normaliser", "input_name", "output_name", "name"}
+_TOP_KEYS = {"family", "norm", "epsilon", "members", *robot_contract.KEYS}
+_FILE_KEYS = ("onnx", "torchscript", "checkpoint")  # exactly one per member
+_FOREIGN_KEYS = {"normaliser", "input_name", "output_name", "state"}  # of an ONNX or TorchScript member
+_MEMBER_KEYS = {*_FILE_KEYS, *_FOREIGN_KEYS, "input", "trained_for", "name"}
 
 
 class SpecError(ValueError):
@@ -79,6 +103,8 @@ class Imported:
     onnx: bytes
     checkpoint: bytes | None = None
     files: list[str] = field(default_factory=list)  # where its bytes came from, for the report
+    contract: robot_contract.Contract = field(default_factory=dict)  # what its file's metadata say
+    told_by: str = ""  # where the contract came from, for a refusal
 
 
 def import_committee(spec_path: str | Path, out: str | Path) -> Path:
@@ -103,7 +129,15 @@ def import_committee(spec_path: str | Path, out: str | Path) -> Path:
     if len(set(names)) != len(names):
         raise SpecError(f"{where}: field 'members[].name': expected unique names; got {names}")
     manifest = _manifest(members, family, norm, spec.get("epsilon"), where)
+    contract = _robot_contract(spec, members, family, where)
+    period = contract.get(CONTROL_PERIOD)
+    manifest.control_period_s = period
+    if period is not None:
+        for member in members:
+            member.onnx = with_control_period(member.onnx, period)
     (out / MEMBERS_DIR).mkdir(parents=True, exist_ok=True)
+    if robot_contract.robot_keys(contract):
+        atomic_write(out / robot_contract.ROBOT_CONTRACT_NAME, robot_contract.dump_robot_contract(contract))
     for entry, member in zip(manifest.members, members):
         entry.name = member.name
         entry.onnx = member_onnx_name(entry.index)
@@ -142,23 +176,27 @@ def _member(doc: Any, index: int, spec_path: Path, family: TaskFamily) -> Import
     """One member entry, its files read and checked."""
     where = f"{spec_path}: members[{index}]"
     if not isinstance(doc, dict):
-        raise SpecError(f"{where}: expected a mapping with 'onnx' or 'checkpoint' and 'trained_for'")
+        raise SpecError(f"{where}: expected a mapping with 'onnx', 'torchscript' or 'checkpoint' and 'trained_for'")
     unknown = sorted(set(doc) - _MEMBER_KEYS)
     if unknown:
         raise SpecError(f"{where}: unknown fields {unknown}: expected some of {sorted(_MEMBER_KEYS)}")
-    if ("onnx" in doc) == ("checkpoint" in doc):
-        raise SpecError(f"{where}: expected exactly one of 'onnx' (a file another tool exported) or 'checkpoint'")
+    kinds = [k for k in _FILE_KEYS if k in doc]
+    if len(kinds) != 1:
+        raise SpecError(
+            f"{where}: expected exactly one of 'onnx' (a file another tool exported), 'torchscript' (a policy.pt) "
+            "or 'checkpoint'"
+        )
     name = doc.get("name", f"member_{index}")
     if not isinstance(name, str) or not name:
         raise SpecError(f"{where}: field 'name': expected a non-empty string; got {name!r}")
     tasks = _trained_for(doc.get("trained_for"), where, family)
-    kind = "onnx" if "onnx" in doc else "checkpoint"
+    kind = kinds[0]
     file = spec_path.parent / _string(doc, kind, where)
     takes = doc.get("input", CONDITIONED if kind == "checkpoint" else None)
     if takes not in TAKES:
         raise SpecError(f"{where}: field 'input': expected {' or '.join(TAKES)} (what {file} takes); got {takes!r}")
     if kind == "checkpoint":
-        extra = sorted({"normaliser", "input_name", "output_name"} & set(doc))
+        extra = sorted(_FOREIGN_KEYS & set(doc))
         if takes != CONDITIONED or extra:
             raise SpecError(
                 f"{where}: a checkpoint takes {CONDITIONED} and holds its normaliser; "
@@ -171,7 +209,9 @@ def _member(doc: Any, index: int, spec_path: Path, family: TaskFamily) -> Import
         if sha != sha256_bytes(data):
             raise CheckpointError(f"{file}: changed while it was read")
         onnx = checked_onnx(meta, tensors, sha, family, tasks[0], "float32", str(file))
-        return Imported(name, tasks, onnx, data, [str(file)])
+        # trained in the family's simulator, at its control period
+        period = {} if family.control_period_s is None else {CONTROL_PERIOD: family.control_period_s}
+        return Imported(name, tasks, onnx, data, [str(file)], period, f"{file} (trained in the family's simulator)")
     normaliser = None
     files = [str(file)]
     if "normaliser" in doc:
@@ -182,9 +222,52 @@ def _member(doc: Any, index: int, spec_path: Path, family: TaskFamily) -> Import
     for key in ("input_name", "output_name"):
         if key in doc:
             names[key] = _string(doc, key, where)
-    data = read_member_file(file, "member ONNX", MAX_ONNX_BYTES, OnnxMemberError)
-    onnx = adopt_onnx(data, str(file), family, takes, normaliser=normaliser, **names)
-    return Imported(name, tasks, onnx, None, files)
+    state = _state(doc.get("state", {}), where)
+    what = "TorchScript policy" if kind == "torchscript" else "member ONNX"
+    data = read_member_file(file, what, MAX_ONNX_BYTES, OnnxMemberError)
+    source = sha256_bytes(data)
+    if kind == "torchscript":
+        from pacman_ros.tools.torchscript import torchscript_to_onnx  # torch: only for a TorchScript file
+
+        data = torchscript_to_onnx(data, str(file), family.obs_dim + (family.param_dim if takes == CONDITIONED else 0))
+    else:
+        data = inline_external_data(data, str(file), file.parent)  # the dynamo exporter's policy.onnx.data
+    contract = robot_contract.from_metadata(_metadata(data), str(file))
+    onnx = adopt_onnx(
+        data,
+        str(file),
+        family,
+        takes,
+        normaliser=normaliser,
+        state=state,
+        control_period_s=contract.get(CONTROL_PERIOD),
+        source_sha256=source,
+        **names,
+    )
+    return Imported(name, tasks, onnx, None, files, contract, f"{file}'s metadata")
+
+
+def _state(value: Any, where: str) -> dict[str, str]:
+    """The members file's ``state``: recurrent state input -> the output giving its next value."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in value.items()):
+        raise SpecError(f"{where}: field 'state': expected a mapping of state inputs to outputs; got {value!r}")
+    return value
+
+
+def _metadata(data: bytes) -> dict[str, str]:
+    """An ONNX file's metadata_props (the bytes parsed once already: they are a model)."""
+    return {p.key: p.value for p in onnx.load_model_from_string(data).metadata_props}
+
+
+def _robot_contract(
+    spec: dict[str, Any], members: list[Imported], family: TaskFamily, where: str
+) -> robot_contract.Contract:
+    """What the members file and every member's file say of the robot, as one; each key agreeing wherever given."""
+    given = robot_contract.from_spec(spec, where)
+    sources = [(where, given)] + [(m.told_by, m.contract) for m in members]
+    contract = robot_contract.merge(sources)
+    robot_contract.check_fits(contract, family.action_dim, where)
+    return contract
 
 
 def _trained_for(value: Any, where: str, family: TaskFamily) -> list[Task]:
@@ -257,16 +340,38 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         path = import_committee(args.members, args.out)
-    except (SpecError, CheckpointError, ManifestError, OSError) as err:
+    except (SpecError, CheckpointError, ManifestError, RobotContractError, OSError) as err:
         print(f"pacman-import: {err}", file=sys.stderr)
         return 2
     manifest = load_manifest(path.parent)
+    family = get_family(manifest.family)
     print(
         f"{path}: {manifest.k} members of {manifest.family}, epsilon {manifest.epsilon:g} ({manifest.norm}), "
         f"coverage {manifest.coverage:.0%} of the {len(manifest.tasks)} tasks they were trained for; "
         "serve it with backend: onnx (docs/import.md)"
     )
+    _report_period(manifest.control_period_s, family)
+    contract = robot_contract.load_robot_contract(path.parent)
+    if contract:
+        print(f"{path.parent / robot_contract.ROBOT_CONTRACT_NAME}: {', '.join(contract)}")
+        sections = robot_contract.bridge_sections(
+            contract, width=family.obs_dim, act_dim=family.action_dim, param_dim=family.param_dim
+        )
+        print(sections, end="")
     return 0
+
+
+def _report_period(period: float | None, family: TaskFamily) -> None:
+    """Say which control period the committee records, and where it differs from the family's simulator."""
+    if period is None:
+        print("control period: not in the files; the family's applies")
+        return
+    print(f"control period: {period:g} s ({1 / period:g} Hz), recorded in committee.yaml")
+    if family.control_period_s is not None and rate_problem(1 / family.control_period_s, period):
+        print(
+            f"  the {family.name} simulator steps every {family.control_period_s:g} s: the sim node refuses this "
+            "committee at its own rate (a robot bridge runs it at the recorded period)"
+        )
 
 
 if __name__ == "__main__":

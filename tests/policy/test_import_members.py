@@ -316,3 +316,36 @@ def test_bad_members_files_are_refused(tmp_path: Path, committee: Path, capsys: 
     assert [f.name for f in out.iterdir()] == ["committee.yaml"] and (
         out / "committee.yaml"
     ).read_text() == "format: x\n"
+
+
+def test_tensors_kept_beside_the_file_are_read_into_the_member(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The dynamo exporter (torch >= 2.9's default) writes the weights to policy.onnx.data beside the graph: the
+    import reads them into the member's one file; data named by a path, or lying outside that file, is refused."""
+    model = actor(17)
+    path = export(model, tmp_path / "policy.onnx", 17)
+    graph = onnx.load(str(path))
+    onnx.save_model(graph, str(path), save_as_external_data=True, location="policy.onnx.data", size_threshold=0)
+    member = {"onnx": "policy.onnx", "input": "observation", "trained_for": [[0.5], [1.0]]}
+    assert import_members.main([str(write_spec(tmp_path / "m.yaml", [member])), str(tmp_path / "o")]) == 0
+    (entry,) = load_manifest(tmp_path / "o").members
+    member_graph = onnx.load(str(tmp_path / "o" / entry.onnx), load_external_data=False).graph
+    assert all(t.data_location == TensorProto.DEFAULT for t in member_graph.initializer)
+    obs = np.random.default_rng(3).normal(size=(4, 17))
+    with torch.no_grad():
+        expected = model(torch.tensor(obs, dtype=torch.float32)).numpy()
+    assert np.max(np.abs(load_listed_onnx(tmp_path / "o", entry, FAMILY).act(obs, np.zeros(1)) - expected)) <= 1e-5
+
+    def relocated(location: str) -> Path:
+        edited = onnx.load(str(path), load_external_data=False)
+        for tensor in edited.graph.initializer:
+            for e in tensor.external_data:
+                if e.key == "location":
+                    e.value = location
+        onnx.save_model(edited, str(path))
+        return write_spec(tmp_path / "m.yaml", [member])
+
+    refused(relocated("../policy.onnx.data"), tmp_path / "x", capsys, "'../policy.onnx.data'", "without a path")
+    (tmp_path / "short.data").write_bytes(b"\0" * 8)
+    refused(relocated("short.data"), tmp_path / "x", capsys, "lie outside", "short.data")

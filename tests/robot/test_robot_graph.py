@@ -297,6 +297,15 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
         assert len(policy) > 2 and max(steps) <= MAX_STEP + 1e-12, steps
         # The observation holds the action last sent, in the policy's order.
         wait_until(lambda: list(observations[-1].observation[11:17]) == ACTION, 20, "the last action observed")
+        # The ticking topic falls silent: the ticks go on at rate_hz, the watchdog says so, the pose is held.
+        mark = len(commands)
+        set_fault(probe, "silent")
+        try:
+            wait_until(lambda: "input /joint_states: silent for" in log.read_text(), 20, "the watchdog's warning")
+            wait_until(lambda: len(commands) > mark + 5, 20, "safe commands while /joint_states is silent")
+            assert all(c.data == commands[-1].data for c in commands[-3:]), "the held pose"
+        finally:
+            set_fault(probe, "none")
         done = enable(probe, on=False, node=f"{MODES}/{BRIDGE}")
         assert done.success and "the safe command was sent" in done.message
     finally:

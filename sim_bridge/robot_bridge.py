@@ -95,7 +95,7 @@ from pacman_ros.robot.layout import (
     SampleError,
 )
 from pacman_ros.robot.pose import DEFAULT_POSE
-from pacman_ros.robot.safe import Ramp, SafeCommand, _reading_topic, read_joints
+from pacman_ros.robot.safe import Ramp, SafeCommand, read_joints, reading_topic
 from pacman_ros.robot.terms import OBSERVATION_KEYS, TERM_KEYS, ObservationBuilder, ObservationTerms, TermInputError
 from pacman_ros.robot.watchdog import HOLD, ON_STALE, STOP, InputChange, InputWatchdog
 from pacman_ros.tasks.family import Task
@@ -313,7 +313,7 @@ class RobotBridgeNode(ManagedNode):
             self.robot, self.builder, self.tick_topic = robot, ObservationBuilder(robot.observation), tick_topic
             self.watchdog = InputWatchdog([*robot.observation.topics, ACTIONS])
             self.values, self.measured, self.velocities = {}, None, None
-            self.position_topic = _reading_topic(robot.observation.slices, mapping.joints, "position")
+            self.position_topic = reading_topic(robot.observation.slices, mapping.joints, "position")
             self.inputs = [
                 self.create_subscription(
                     MESSAGE_CLASSES[kind],

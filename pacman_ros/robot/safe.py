@@ -142,7 +142,7 @@ class SafeCommand:
         return np.clip(-b.kd * v, b.lower, b.upper)
 
 
-def _reading_topic(slices: Iterable[Any], joints: tuple[str, ...], field: str) -> str:
+def reading_topic(slices: Iterable[Any], joints: tuple[str, ...], field: str) -> str:
     """The first JointState topic whose slices read ``field`` of every one of ``joints`` ("" if none does)."""
     covered: dict[str, set[str]] = {}
     for s in slices:
@@ -179,7 +179,7 @@ def parse_safe(spec: Mapping[str, Any], mapping: CommandMapping, slices: Iterabl
         kd = numbers(spec.get("damping"), n, "command.damping", 0.0)
         if np.any(kd < 0):
             raise LayoutError(f"command.damping: expected gains >= 0; got {spec['damping']}")
-        topic = _reading_topic(slices, mapping.joints, "velocity")
+        topic = reading_topic(slices, mapping.joints, "velocity")
         if not topic:
             raise LayoutError(
                 f"command.safe: damping needs the joint velocities of {', '.join(mapping.joints)}, and no joint_state "
@@ -195,7 +195,7 @@ def parse_safe(spec: Mapping[str, Any], mapping: CommandMapping, slices: Iterabl
     if ramp_s > 0 and mapping.mode != POSITION:
         raise LayoutError(f"command.ramp_s: a ramp blends position targets, but command.mode is {mapping.mode}")
     if kind == HOLD_POSITION or ramp_s > 0:
-        topic = _reading_topic(slices, mapping.joints, "position")
+        topic = reading_topic(slices, mapping.joints, "position")
         if not topic:
             what = "command.safe: hold_position" if kind == HOLD_POSITION else "command.ramp_s: the ramp"
             raise LayoutError(

@@ -49,7 +49,9 @@ def torchscript_to_onnx(data: bytes, where: str, width: int) -> bytes:
     import torch
 
     try:
-        module = torch.jit.load(io.BytesIO(data), map_location="cpu")  # TorchScript only: never torch.load
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # torch 2.10+ points to torch.export
+            module = torch.jit.load(io.BytesIO(data), map_location="cpu")  # TorchScript only: never torch.load
     except Exception as err:  # torch raises RuntimeError and others on what is not a TorchScript archive
         raise OnnxMemberError(f"{where}: not a TorchScript archive: {str(err).splitlines()[0]}") from None
     module.eval()

@@ -38,6 +38,9 @@ MODULES = {
     SELECTOR: "pacman_ros.nodes.selector",
     "policy": "pacman_ros.nodes.policy",
 }
+# A selector section with a task source (a joystick's or a planner's stream: docs/robot.md) runs the task stream,
+# the selector that takes those messages as tasks, in the selector's place.
+TASK_STREAM_MODULE, TASK_SOURCE_KEY = "pacman_ros.nodes.task_stream", "task_source"
 WILDCARDS = ("/**", "**")
 
 
@@ -128,7 +131,8 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
     members: dict[int, str] = {}
     for name, params in sections.items():
         if name in (SIM, SELECTOR, BRIDGE):
-            specs.append(NodeSpec(name, MODULES[name], managed=name == BRIDGE))
+            streams = name == SELECTOR and TASK_SOURCE_KEY in {**shared, **params}
+            specs.append(NodeSpec(name, TASK_STREAM_MODULE if streams else MODULES[name], managed=name == BRIDGE))
             continue
         k = policy_member(name)
         if k is None:

@@ -28,6 +28,15 @@ def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp
     assert command[3:] == ["--ros-args", "-r", "__node:=pacman_policy_0", "--params-file", str(params)]
 
 
+def test_a_selector_with_a_task_source_runs_as_the_task_stream(committee: Path, tmp_path: Path) -> None:
+    params = write_params(tmp_path / "graph.yaml", committee)
+    doc = yaml.safe_load(params.read_text())
+    doc["pacman_selector"]["ros__parameters"]["task_source"] = {"type": "twist", "params": ["linear.x"]}
+    params.write_text(yaml.safe_dump(doc))
+    selector = next(s for s in plan(params) if s.name == "pacman_selector")
+    assert selector.command(params)[1:3] == ["-m", "pacman_ros.nodes.task_stream"]
+
+
 def test_a_policy_section_without_member_gets_it_from_its_name(committee: Path, tmp_path: Path) -> None:
     params = write_params(tmp_path / "graph.yaml", committee)
     doc = yaml.safe_load(params.read_text())

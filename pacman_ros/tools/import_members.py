@@ -77,6 +77,7 @@ from pacman_ros.policy.onnx_member import (
     OnnxMemberError,
     adopt_onnx,
     inline_external_data,
+    load_listed_onnx,
     with_control_period,
 )
 from pacman_ros.policy.robot_contract import CONTROL_PERIOD, RobotContractError
@@ -350,6 +351,11 @@ def main(argv: list[str] | None = None) -> int:
         f"coverage {manifest.coverage:.0%} of the {len(manifest.tasks)} tasks they were trained for; "
         "serve it with backend: onnx (docs/import.md)"
     )
+    for entry in manifest.members:
+        state = load_listed_onnx(path.parent, entry, family).meta.state
+        if state:
+            pairs = ", ".join(f"{p.input} -> {p.output} {list(p.shape)}" for p in state)
+            print(f"{entry.name}: recurrent, state {pairs}: zeros at each episode's start, switch and swap")
     _report_period(manifest.control_period_s, family)
     contract = robot_contract.load_robot_contract(path.parent)
     if contract:
@@ -364,7 +370,8 @@ def main(argv: list[str] | None = None) -> int:
 def _report_period(period: float | None, family: TaskFamily) -> None:
     """Say which control period the committee records, and where it differs from the family's simulator."""
     if period is None:
-        print("control period: not in the files; the family's applies")
+        known = f" ({family.control_period_s:g} s)" if family.control_period_s is not None else ""
+        print(f"control period: not in the files; the family's{known} applies")
         return
     print(f"control period: {period:g} s ({1 / period:g} Hz), recorded in committee.yaml")
     if family.control_period_s is not None and rate_problem(1 / family.control_period_s, period):

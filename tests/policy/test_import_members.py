@@ -349,3 +349,10 @@ def test_tensors_kept_beside_the_file_are_read_into_the_member(
     refused(relocated("../policy.onnx.data"), tmp_path / "x", capsys, "'../policy.onnx.data'", "without a path")
     (tmp_path / "short.data").write_bytes(b"\0" * 8)
     refused(relocated("short.data"), tmp_path / "x", capsys, "lie outside", "short.data")
+
+
+def test_a_normaliser_of_the_wrong_width_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    export(actor(17), tmp_path / "a.onnx", 17)
+    np.savez(tmp_path / "stats.npz", mean=np.zeros(16), std=np.ones(16))
+    members = [{"onnx": "a.onnx", "input": "observation", "normaliser": "stats.npz", "trained_for": [[0.5], [1.0]]}]
+    refused(write_spec(tmp_path / "m.yaml", members), tmp_path / "out", capsys, "must each hold 17 numbers", "(16,)")

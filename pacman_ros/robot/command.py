@@ -15,8 +15,8 @@ Either mode goes out on either controller kind (``type``): Float64MultiArray on 
 ``trajectory_field: positions`` for position targets). ``check_controller_joints`` refuses a mapping whose
 joints are not the controller's declared ``joints``, in set or in order.
 
-``parse_command`` gives the mapping with a constant safe command (``ActionMapping.safe``, per joint, within the
-limits); ``parse_mapping`` the mapping alone, for a safe behaviour of ``pacman_ros.robot.safe``.
+``parse_mapping`` reads ``command.<key>`` (``MAPPING_KEYS``) into the mapping; what the robot gets while the
+policy does not drive it (``command.safe``) is ``pacman_ros.robot.safe``'s, and ``config.parse_robot`` reads both.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from pacman_ros.robot.layout import LayoutError, numbers
+from pacman_ros.robot.layout import LayoutError, names, numbers
 from pacman_ros.robot.pose import DEFAULT_POSE, resolve_default_pose
 
 FORWARD_COMMAND, JOINT_TRAJECTORY = "forward_command", "joint_trajectory"
@@ -36,9 +36,20 @@ COMMAND_TOPICS = {FORWARD_COMMAND: "commands", JOINT_TRAJECTORY: "joint_trajecto
 TRAJECTORY_FIELDS = ("positions", "velocities", "effort")
 DIRECT, POSITION = "direct", "position"
 MODES = (DIRECT, POSITION)
-COMMAND_KEYS = ("type", "controller", "joints", "scale", "offset", "lower", "upper", "safe", "trajectory_field")
-"""The keys of a constant-safe, direct mapping (what ``parse_command`` has always read)."""
-MAPPING_KEYS = (*(k for k in COMMAND_KEYS if k != "safe"), "mode", "policy_joints", DEFAULT_POSE, "max_step")
+MAPPING_KEYS = (
+    "type",
+    "controller",
+    "joints",
+    "scale",
+    "offset",
+    "lower",
+    "upper",
+    "trajectory_field",
+    "mode",
+    "policy_joints",
+    DEFAULT_POSE,
+    "max_step",
+)
 """command.<key> that ``parse_mapping`` reads (``safe``, ``damping`` and ``ramp_s`` are the safe module's)."""
 
 
@@ -120,13 +131,6 @@ class CommandMapping:
         return self.limit_step(self.target(action), previous)
 
 
-@dataclass(frozen=True, kw_only=True)
-class ActionMapping(CommandMapping):
-    """A mapping with a constant safe command (sent when the bridge stops, is disabled, or an input goes stale)."""
-
-    safe: np.ndarray
-
-
 def check_controller_joints(mapping: CommandMapping, declared: Sequence[str]) -> None:
     """LayoutError quoting both lists unless ``command.joints`` is the controller's ``joints`` parameter, in order
     (a ros2_control controller takes its commands in the order it declares)."""
@@ -141,11 +145,9 @@ def check_controller_joints(mapping: CommandMapping, declared: Sequence[str]) ->
 
 
 def _joint_list(value: Any, key: str) -> tuple[str, ...]:
-    if not isinstance(value, (list, tuple)) or not value or not all(isinstance(j, str) and j for j in value):
-        raise LayoutError(f"command.{key}: expected the controller's joint names in order; got {value!r}")
-    if len(set(value)) != len(value):
-        raise LayoutError(f"command.{key} names a joint twice: {list(value)}")
-    return tuple(value)
+    return names(
+        value, f"command.{key}: expected the controller's joint names in order", f"command.{key} names a joint twice"
+    )
 
 
 def parse_mapping(spec: Mapping[str, Any], default_pose: Any = None) -> CommandMapping:
@@ -225,22 +227,3 @@ def parse_mapping(spec: Mapping[str, Any], default_pose: Any = None) -> CommandM
         pose=pose,
         max_step=max_step,
     )
-
-
-def parse_command(spec: Mapping[str, Any], default_pose: Any = None) -> ActionMapping:
-    """The mapping with its constant safe command (``command.safe``: one number or one per joint, within the
-    limits; 0 by default)."""
-    mapping = parse_mapping(spec, default_pose)
-    safe = numbers(spec.get("safe"), len(mapping.joints), "command.safe", 0.0, finite=False)
-    check_constant_safe(mapping, safe)
-    fields = {name: getattr(mapping, name) for name in CommandMapping.__dataclass_fields__}
-    return ActionMapping(**fields, safe=safe)
-
-
-def check_constant_safe(mapping: CommandMapping, safe: np.ndarray) -> None:
-    """LayoutError unless the constant safe command is finite and within the limits, joint by joint."""
-    outside = [
-        j for j, s, lo, hi in zip(mapping.joints, safe, mapping.lower, mapping.upper, strict=True) if not lo <= s <= hi
-    ]
-    if outside or not np.all(np.isfinite(safe)):
-        raise LayoutError(f"command.safe must be finite and within command.lower..upper; not for {', '.join(outside)}")

@@ -1,6 +1,8 @@
-"""The observation a committee acts on, assembled from standard ROS messages by a layout from the params file.
+"""Standard ROS messages read value by value: the kinds of message the robot ground reads, their fields, the
+reader of one slice of a topic, and the errors and per-value settings the ground shares. The observation itself
+(the order of its slices, the terms, histories and clips, its size) is ``terms``'; this module reads messages.
 
-A layout is an ordered list of slices. Each slice reads one topic of one kind of message:
+A message slice reads one topic of one kind of message:
 
 - ``joint_state`` (sensor_msgs/JointState): named ``joints``, one ``field`` (position, velocity or effort),
   looked up by name in every message (joint_state_broadcaster does not guarantee the order);
@@ -10,14 +12,18 @@ A layout is an ordered list of slices. Each slice reads one topic of one kind of
   angle of a rotation about that one axis, 2 atan2(q_axis, q_w), which a planar robot (HalfCheetah's rooty)
   keeps through more than a quarter turn where pitch folds back at +-pi/2.
 
-Each value becomes ``raw * scale + offset`` (one number for the whole slice, or one per value). Messages are
-read by attribute, so this module needs neither rclpy nor the message packages.
+Each value becomes ``raw * scale + offset`` (one number for the whole slice, or one per value). ``parse_slice``
+reads a slice's message keys (``SLICE_KEYS``; ``terms.parse_term`` reads the rest), ``Slice`` reads it from a
+message (the observation's slices and the safe behaviour's joint readings), ``field_reader`` one field (the task
+stream's too). ``LayoutError`` is a params file's refusal anywhere in the ground, ``SampleError`` and
+``MissingValueError`` a message's; ``numbers`` and ``names`` read per-value settings and lists of names.
+Messages are read by attribute, so this module needs neither rclpy nor the message packages.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -61,15 +67,16 @@ FIELDS: dict[str, tuple[str, ...]] = {
 
 
 class LayoutError(ValueError):
-    """A layout the bridge cannot assemble an observation with; the message names the slice and the key."""
+    """A section the bridge cannot work with (an observation, a command, a safe behaviour, a task stream's
+    mapping); the message names the key."""
 
 
 class SampleError(ValueError):
-    """A message the layout cannot read (a joint missing, a field too short, not a number); names what."""
+    """A message the ground cannot read (a joint missing, a field too short, not a number); names what."""
 
 
 class MissingValueError(SampleError):
-    """A message without a value the layout reads (a joint, a field's entries): the next one will lack it too."""
+    """A message without a value the ground reads (a joint, a field's entries): the next one will lack it too."""
 
 
 def _euler(q: Any) -> tuple[float, float, float]:
@@ -124,17 +131,23 @@ def numbers(value: Any, size: int, where: str, default: float, finite: bool = Tr
     return out
 
 
-def _names(value: Any, where: str) -> tuple[str, ...]:
+def names(value: Any, refusal: str, twice: str) -> tuple[str, ...]:
+    """A non-empty list of distinct, non-empty names (joints, fields, slices); else LayoutError: ``refusal`` and the
+    value (``command.joints: expected ...; got 3``), or ``twice`` and the list for a name given twice."""
     if not isinstance(value, (list, tuple)) or not value or not all(isinstance(v, str) and v for v in value):
-        raise LayoutError(f"{where}: expected a non-empty list of names; got {value!r}")
+        raise LayoutError(f"{refusal}; got {value!r}")
     if len(set(value)) != len(value):
-        raise LayoutError(f"{where}: names a value twice: {list(value)}")
+        raise LayoutError(f"{twice}: {list(value)}")
     return tuple(value)
+
+
+def _names(value: Any, where: str) -> tuple[str, ...]:
+    return names(value, f"{where}: expected a non-empty list of names", f"{where}: names a value twice")
 
 
 @dataclass(frozen=True)
 class Slice:
-    """One part of the observation: values of one topic, scaled and offset."""
+    """The named joints or fields of one topic's messages, scaled and offset."""
 
     name: str
     kind: str
@@ -174,44 +187,8 @@ class Slice:
         return np.array([column[index[j]] for j in self.values], dtype=np.float64)
 
 
-@dataclass(frozen=True)
-class ObservationLayout:
-    """The slices in observation order."""
-
-    slices: tuple[Slice, ...]
-
-    @property
-    def size(self) -> int:
-        return sum(s.size for s in self.slices)
-
-    def sizes(self) -> str:
-        """Every slice's size, for a refusal: ``joint_pos 6, root 3``."""
-        return ", ".join(f"{s.name} {s.size}" for s in self.slices)
-
-    def check_size(self, expected: int, whose: str) -> None:
-        """LayoutError unless the layout gives exactly ``expected`` values (the committee's observation size)."""
-        if self.size != expected:
-            raise LayoutError(
-                f"the observation layout gives {self.size} values ({self.sizes()}), but {whose} observation has "
-                f"{expected}"
-            )
-
-    @property
-    def topics(self) -> dict[str, str]:
-        """Each topic the layout reads -> the kind of message on it."""
-        return {s.topic: s.kind for s in self.slices}
-
-    def read(self, topic: str, msg: Any) -> dict[str, np.ndarray]:
-        """The values of every slice of ``topic`` from one of its messages (SampleError if it cannot be read)."""
-        return {s.name: s.read(msg) for s in self.slices if s.topic == topic}
-
-    def assemble(self, values: Mapping[str, np.ndarray]) -> np.ndarray:
-        """The observation from each slice's latest values (every slice must have some)."""
-        return np.concatenate([values[s.name] for s in self.slices])
-
-
 def parse_slice(name: str, spec: Mapping[str, Any]) -> Slice:
-    """One slice from its keys (``observation.<name>.<key>`` in the params file)."""
+    """One message slice from its keys (``observation.<name>.<key>`` of ``SLICE_KEYS`` in the params file)."""
     where = f"observation.{name}"
     kind = spec.get("type")
     if kind not in MESSAGE_TYPES:
@@ -246,21 +223,3 @@ def parse_slice(name: str, spec: Mapping[str, Any]) -> Slice:
         numbers(spec.get("scale"), len(values), f"{where}.scale", 1.0),
         numbers(spec.get("offset"), len(values), f"{where}.offset", 0.0),
     )
-
-
-def parse_layout(names: Sequence[str], specs: Mapping[str, Mapping[str, Any]]) -> ObservationLayout:
-    """The layout of ``observation.slices`` (``names``, in order), each slice's keys in ``specs``."""
-    if not names:
-        raise LayoutError("observation.slices is empty: expected the names of the observation's slices, in order")
-    if len(set(names)) != len(names):
-        raise LayoutError(f"observation.slices names a slice twice: {list(names)}")
-    slices = tuple(parse_slice(name, specs.get(name, {})) for name in names)
-    kinds: dict[str, Slice] = {}
-    for s in slices:
-        other = kinds.setdefault(s.topic, s)
-        if other.kind != s.kind:
-            raise LayoutError(
-                f"observation.{s.name}.topic {s.topic!r} is read as {s.kind} but observation.{other.name} reads it as "
-                f"{other.kind}: one topic carries one type"
-            )
-    return ObservationLayout(slices)

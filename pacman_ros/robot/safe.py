@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from pacman_ros.robot.command import JOINT_TRAJECTORY, POSITION, CommandMapping, check_constant_safe
+from pacman_ros.robot.command import JOINT_TRAJECTORY, POSITION, CommandMapping
 from pacman_ros.robot.layout import JOINT_STATE, LayoutError, Slice, numbers
 
 CONSTANT, HOLD_POSITION, DAMPING = "constant", "hold_position", "damping"
@@ -142,6 +142,15 @@ class SafeCommand:
         return np.clip(-b.kd * v, b.lower, b.upper)
 
 
+def check_constant_safe(mapping: CommandMapping, safe: np.ndarray) -> None:
+    """LayoutError unless the constant safe command is finite and within the limits, joint by joint."""
+    outside = [
+        j for j, s, lo, hi in zip(mapping.joints, safe, mapping.lower, mapping.upper, strict=True) if not lo <= s <= hi
+    ]
+    if outside or not np.all(np.isfinite(safe)):
+        raise LayoutError(f"command.safe must be finite and within command.lower..upper; not for {', '.join(outside)}")
+
+
 def reading_topic(slices: Iterable[Any], joints: tuple[str, ...], field: str) -> str:
     """The first JointState topic whose slices read ``field`` of every one of ``joints`` ("" if none does)."""
     covered: dict[str, set[str]] = {}
@@ -153,8 +162,8 @@ def reading_topic(slices: Iterable[Any], joints: tuple[str, ...], field: str) ->
 
 def parse_safe(spec: Mapping[str, Any], mapping: CommandMapping, slices: Iterable[Any]) -> SafeBehaviour:
     """The safe behaviour of ``command.safe`` (with ``command.damping`` and ``command.ramp_s``), for ``mapping``
-    and an observation whose ``slices`` (``ObservationTerms.slices`` or ``ObservationLayout.slices``) say which
-    joint fields a JointState topic gives."""
+    and an observation whose ``slices`` (``ObservationTerms.slices``) say which joint fields a JointState topic
+    gives."""
     slices = list(slices)
     value, n = spec.get("safe"), len(mapping.joints)
     kind = value if isinstance(value, str) else CONSTANT

@@ -1,7 +1,9 @@
-"""Observation terms: what a trained policy's observation holds, value by value, assembled one way for training
-and for the robot.
+"""The observation a committee acts on: what a trained policy's observation holds, value by value, parsed from the
+params file's ``observation:`` and assembled one way for training and for the robot. This module owns the
+observation (its slices in order, each slice's terms, histories and clips, its size, which topic carries which
+kind of message); ``layout`` reads the messages.
 
-The observation is an ordered list of slices (``observation.slices``). Beside the slices of ``layout`` (the
+The observation is an ordered list of slices (``observation.slices``). Beside a message slice of ``layout`` (the
 named fields of a JointState, an Imu, an Odometry or a Twist), a slice can be:
 
 - ``type: last_action``: the action the robot was last sent, as the policy gave it (policy order, before the
@@ -42,6 +44,7 @@ from pacman_ros.robot.layout import (
     LayoutError,
     SampleError,
     Slice,
+    names,
     numbers,
     parse_slice,
 )
@@ -58,7 +61,7 @@ ORDERS = (OLDEST_FIRST, NEWEST_FIRST)
 ORIENTATIONS = {IMU: "orientation", ODOMETRY: "pose.pose.orientation"}
 """Where each kind of message keeps the base's orientation (the others have none)."""
 TERM_KEYS = (*SLICE_KEYS, "term", "history", "order", "clip")
-"""observation.<slice>.<key>: the layout's keys and the terms' own."""
+"""observation.<slice>.<key>: a message slice's (``layout.SLICE_KEYS``) and the terms' own."""
 OBSERVATION_KEYS = ("slices", "history", "order")
 """observation.<key> beside the slices."""
 GRAVITY_VALUES = ("gravity.x", "gravity.y", "gravity.z")
@@ -387,12 +390,12 @@ def parse_observation(
     """The observation of ``observation:`` (``slices`` in order, each slice's keys under its name, and the whole
     observation's ``history`` and ``order``), for a family of ``action_dim`` actions and ``param_dim`` task
     parameters (0: none), with the file's default pose (by joint name) where a slice names it."""
-    names = spec.get("slices")
-    if not isinstance(names, (list, tuple)) or not names or not all(isinstance(n, str) and n for n in names):
-        raise LayoutError(f"observation.slices: expected the names of the slices, in order; got {names!r}")
-    if len(set(names)) != len(names):
-        raise LayoutError(f"observation.slices names a slice twice: {list(names)}")
-    clash = [n for n in names if n in OBSERVATION_KEYS]
+    slice_names = names(
+        spec.get("slices"),
+        "observation.slices: expected the names of the slices, in order",
+        "observation.slices names a slice twice",
+    )
+    clash = [n for n in slice_names if n in OBSERVATION_KEYS]
     if clash:
         raise LayoutError(f"observation.slices: {clash[0]!r} is a key of observation, not a slice name")
     order = _order(spec.get("order"), "observation", OLDEST_FIRST)
@@ -405,7 +408,7 @@ def parse_observation(
             default_pose=default_pose,
             order=order,
         )
-        for name in names
+        for name in slice_names
     )
     kinds: dict[str, Term] = {}
     for s in slices:

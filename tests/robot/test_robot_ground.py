@@ -1,9 +1,11 @@
-"""The robot bridge's ground without DDS: the observation layout, the action mapping and the input watchdog,
-on real message objects (sensor_msgs, nav_msgs) and a real MuJoCo HalfCheetah."""
+"""The robot bridge's ground without DDS: the observation's message slices, the action mapping and the input
+watchdog, on real message objects (sensor_msgs, nav_msgs) and a real MuJoCo HalfCheetah."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pytest
@@ -12,11 +14,11 @@ from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from sensor_msgs.msg import Imu, JointState
 
 from harness.graph import REPO
-from pacman_ros.robot.command import parse_command
+from pacman_ros.robot.command import parse_mapping
 from pacman_ros.robot.config import parse_robot
-from pacman_ros.robot.layout import LayoutError, MissingValueError, ObservationLayout, SampleError, parse_layout
-from pacman_ros.robot.safe import CONSTANT
-from pacman_ros.robot.terms import ObservationBuilder
+from pacman_ros.robot.layout import LayoutError, MissingValueError, SampleError
+from pacman_ros.robot.safe import CONSTANT, parse_safe
+from pacman_ros.robot.terms import ObservationBuilder, ObservationTerms, observation, parse_observation, read_frame
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
 from tests.robot.standin_robot import joint_names, robot_messages
@@ -28,82 +30,84 @@ def shipped() -> dict:
     return yaml.safe_load(SHIPPED.read_text())["pacman_robot_bridge"]["ros__parameters"]
 
 
-def shipped_layout() -> ObservationLayout:
-    observation = shipped()["observation"]
-    return parse_layout(observation["slices"], observation)
+def terms_of(spec: dict, action_dim: int = 1, param_dim: int = 0) -> ObservationTerms:
+    """``observation:`` as the bridge parses it, for a family of these sizes."""
+    return parse_observation(spec, action_dim=action_dim, param_dim=param_dim)
 
 
-def test_the_shipped_layout_rebuilds_the_observation_the_committee_was_trained_on() -> None:
-    layout, family = shipped_layout(), get_family("halfcheetah_vel")
-    layout.check_size(family.obs_dim, "the committee's")
+def slices(specs: dict) -> ObservationTerms:
+    """An observation of these slices, in this order."""
+    return terms_of({"slices": list(specs), **specs})
+
+
+def shipped_terms() -> ObservationTerms:
+    family = get_family("halfcheetah_vel")
+    return terms_of(shipped()["observation"], family.action_dim, family.param_dim)
+
+
+def halfcheetah_run(seed: int, actions: int) -> Iterator[tuple[dict[str, Any], np.ndarray]]:
+    """200 steps of a HalfCheetah under random actions: the stand-in robot's messages and the env's observation."""
     env = HalfCheetahEnv()
-    obs, _ = env.reset(seed=3)
+    obs, _ = env.reset(seed=seed)
     names = joint_names(env)
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(actions)
     for _ in range(200):
         joints, odom = robot_messages(env, names)
-        values = {**layout.read("joint_states", joints), **layout.read("odom", odom)}
-        np.testing.assert_allclose(layout.assemble(values), obs, rtol=0, atol=1e-12)
+        yield {"joint_states": joints, "odom": odom}, obs
         obs, *_ = env.step(rng.uniform(-1, 1, 6))
     env.close()
 
 
-def test_the_shipped_file_reads_unchanged_as_observation_terms_and_builds_the_same_observation() -> None:
-    """The terms' parser and builder take today's layout as it is: same slices, same command, same vectors."""
+def test_the_shipped_observation_is_the_one_the_committee_was_trained_on() -> None:
+    terms = shipped_terms()
+    terms.check_size(get_family("halfcheetah_vel").obs_dim, "the committee's")
+    for messages, obs in halfcheetah_run(seed=3, actions=0):
+        built = observation(terms, [read_frame(terms, messages)])
+        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-12)
+
+
+def test_the_shipped_file_reads_through_parse_robot_and_its_builder_builds_the_same_observation() -> None:
+    """The bridge's parser and builder take the shipped file as it is: the same command, the same vectors."""
     family = get_family("halfcheetah_vel")
     robot = parse_robot(shipped(), obs_dim=family.obs_dim, action_dim=family.action_dim, param_dim=family.param_dim)
     assert robot.safe.kind == CONSTANT and robot.safe.constant.tolist() == [0.0] * 6
-    assert robot.command.joints == parse_command(shipped()["command"]).joints and robot.command.mode == "direct"
-    layout, builder = shipped_layout(), ObservationBuilder(robot.observation)
-    env = HalfCheetahEnv()
-    obs, _ = env.reset(seed=4)
-    names = joint_names(env)
-    rng = np.random.default_rng(1)
-    for _ in range(200):
-        joints, odom = robot_messages(env, names)
-        built = builder.build({"joint_states": joints, "odom": odom})
-        values = {**layout.read("joint_states", joints), **layout.read("odom", odom)}
-        np.testing.assert_array_equal(built, layout.assemble(values))
+    assert robot.command.joints == parse_mapping(shipped()["command"]).joints and robot.command.mode == "direct"
+    terms, builder = shipped_terms(), ObservationBuilder(robot.observation)
+    for messages, obs in halfcheetah_run(seed=4, actions=1):
+        built = builder.build(messages)
+        np.testing.assert_array_equal(built, observation(terms, [read_frame(terms, messages)]))
         np.testing.assert_allclose(built, obs, rtol=0, atol=1e-12)
-        obs, *_ = env.step(rng.uniform(-1, 1, 6))
-    env.close()
 
 
 def test_joints_are_found_by_name_in_any_order_with_scale_and_offset() -> None:
-    layout = parse_layout(
-        ["legs"],
+    terms = slices(
         {"legs": {"type": "joint_state", "topic": "joint_states", "field": "velocity", "joints": ["b", "a"],
                   "scale": [2.0, 10.0], "offset": 1.0}},
     )  # fmt: skip
     msg = JointState(name=["a", "c", "b"], position=[0.0] * 3, velocity=[1.0, 5.0, 3.0])
-    np.testing.assert_array_equal(layout.read("joint_states", msg)["legs"], [7.0, 11.0])
+    np.testing.assert_array_equal(terms.read("joint_states", msg)["legs"], [7.0, 11.0])
 
 
 def test_a_missing_joint_a_short_field_and_a_nan_name_what_is_wrong() -> None:
-    layout = parse_layout(
-        ["legs"], {"legs": {"type": "joint_state", "topic": "joint_states", "field": "effort", "joints": ["a", "b"]}}
-    )
+    terms = slices({"legs": {"type": "joint_state", "topic": "joint_states", "field": "effort", "joints": ["a", "b"]}})
     with pytest.raises(MissingValueError, match=r"no joint b in the JointState"):
-        layout.read("joint_states", JointState(name=["a"], effort=[1.0]))
+        terms.read("joint_states", JointState(name=["a"], effort=[1.0]))
     with pytest.raises(MissingValueError, match=r"2 names but 0 effort values"):
-        layout.read("joint_states", JointState(name=["a", "b"]))
+        terms.read("joint_states", JointState(name=["a", "b"]))
     with pytest.raises(SampleError, match=r"effort of b not finite"):
-        layout.read("joint_states", JointState(name=["a", "b"], effort=[1.0, math.nan]))
+        terms.read("joint_states", JointState(name=["a", "b"], effort=[1.0, math.nan]))
 
 
 ANGLES = ["orientation.pitch", "orientation.angle_y", "orientation.roll", "angular_velocity.y"]
 
 
 def test_orientation_angles() -> None:
-    layout = parse_layout(
-        ["imu"],
-        {"imu": {"type": "imu", "topic": "imu", "fields": ANGLES}},
-    )
+    terms = slices({"imu": {"type": "imu", "topic": "imu", "fields": ANGLES}})
     msg = Imu()
     theta = 2.5  # past a quarter turn: pitch folds back, the planar angle does not
     msg.orientation.w, msg.orientation.y = math.cos(theta / 2), math.sin(theta / 2)
     msg.angular_velocity.y = 0.25
-    pitch, angle, roll, rate = layout.read("imu", msg)["imu"]
+    pitch, angle, roll, rate = terms.read("imu", msg)["imu"]
     assert angle == pytest.approx(theta, abs=1e-12) and pitch == pytest.approx(math.pi - theta, abs=1e-9)
     assert abs(roll) == pytest.approx(math.pi, abs=1e-9) and rate == 0.25
 
@@ -131,31 +135,31 @@ BAD_LAYOUTS = {
 @pytest.mark.parametrize(("specs", "refusal"), list(BAD_LAYOUTS.values()), ids=list(BAD_LAYOUTS))
 def test_a_bad_layout_is_refused_naming_the_key(specs: dict, refusal: str) -> None:
     with pytest.raises(LayoutError, match=refusal):
-        parse_layout(list(specs), specs)
+        slices(specs)
 
 
 def test_a_size_mismatch_names_every_slice() -> None:
     observation = shipped()["observation"]
     observation["joint_velocities"]["joints"] = ["bthigh", "bshin"]
-    layout = parse_layout(observation["slices"], observation)
+    terms = terms_of(observation, 6, 1)
     with pytest.raises(LayoutError, match=r"gives 13 values \(root_pose 2, joint_positions 6, root_velocity 3, "
                                           r"joint_velocities 2\), but the committee's observation has 17"):  # fmt: skip
-        layout.check_size(17, "the committee's")
+        terms.check_size(17, "the committee's")
 
 
 def test_the_action_mapping_scales_offsets_and_limits_each_joint() -> None:
-    mapping = parse_command(
-        {"controller": "arm_controller", "joints": ["a", "b"], "scale": [2.0, 0.5], "offset": [0.0, 1.0],
-         "lower": -1.0, "upper": [1.0, 1.2], "safe": [0.0, 1.0]}
-    )  # fmt: skip
+    spec = {"controller": "arm_controller", "joints": ["a", "b"], "scale": [2.0, 0.5], "offset": [0.0, 1.0],
+            "lower": -1.0, "upper": [1.0, 1.2], "safe": [0.0, 1.0]}  # fmt: skip
+    mapping = parse_mapping(spec)
     assert mapping.topic == "arm_controller/commands"
+    assert parse_safe(spec, mapping, ()).constant.tolist() == [0.0, 1.0]
     np.testing.assert_array_equal(mapping.command(np.array([0.25, 1.0])), [0.5, 1.2])
     np.testing.assert_array_equal(mapping.command(np.array([-3.0, -1.0])), [-1.0, 0.5])
     with pytest.raises(ValueError, match="expected 2 finite action values"):
         mapping.command(np.array([math.nan, 0.0]))
     with pytest.raises(LayoutError, match="command.joints names 2 joints"):
         mapping.check_size(6, "the committee's")
-    trajectory = parse_command({"type": "joint_trajectory", "controller": "jtc", "joints": ["a"]})
+    trajectory = parse_mapping({"type": "joint_trajectory", "controller": "jtc", "joints": ["a"]})
     assert trajectory.topic == "jtc/joint_trajectory" and trajectory.trajectory_field == "positions"
 
 
@@ -170,7 +174,7 @@ def test_the_action_mapping_scales_offsets_and_limits_each_joint() -> None:
 )
 def test_a_bad_command_mapping_is_refused_naming_the_key(spec: dict, refusal: str) -> None:
     with pytest.raises(LayoutError, match=refusal):
-        parse_command(spec)
+        parse_safe(spec, parse_mapping(spec), ())  # the bridge's order: the mapping, then its safe command
 
 
 PERIOD = 0.05

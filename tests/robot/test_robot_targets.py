@@ -10,14 +10,9 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from pacman_ros.robot.command import (
-    POSITION,
-    check_controller_joints,
-    parse_command,
-    parse_mapping,
-)
+from pacman_ros.robot.command import POSITION, check_controller_joints, parse_mapping
 from pacman_ros.robot.config import parse_robot
-from pacman_ros.robot.layout import LayoutError, MissingValueError, parse_layout
+from pacman_ros.robot.layout import LayoutError, MissingValueError
 from pacman_ros.robot.safe import CONSTANT, DAMPING, HOLD_POSITION, Ramp, parse_safe, ramp
 from pacman_ros.robot.terms import parse_observation
 
@@ -63,10 +58,11 @@ def test_max_step_limits_each_joints_move_per_tick() -> None:
 
 
 def test_a_direct_command_is_put_in_the_controllers_order_too() -> None:
-    mapping = parse_command({"controller": "effort_controller", "joints": CONTROLLER, "policy_joints": POLICY,
-                             "scale": [1.0, 2.0, 3.0, 4.0], "offset": 0.5})  # fmt: skip
+    spec = {"controller": "effort_controller", "joints": CONTROLLER, "policy_joints": POLICY,
+            "scale": [1.0, 2.0, 3.0, 4.0], "offset": 0.5}  # fmt: skip
+    mapping = parse_mapping(spec)
     np.testing.assert_allclose(mapping.command(np.array([1.0, 2.0, 3.0, 4.0])), [1.5, 6.5, 6.5, 16.5])
-    assert mapping.safe.tolist() == [0.0] * 4
+    assert parse_safe(spec, mapping, ()).constant.tolist() == [0.0] * 4  # no command.safe: zeros
 
 
 def test_the_controllers_declared_joints_are_checked_in_set_and_order() -> None:
@@ -146,7 +142,7 @@ def test_hold_position_holds_the_positions_measured_at_take_over() -> None:
 
 
 def test_damping_opposes_the_measured_velocities() -> None:
-    mapping = parse_command({"controller": "effort_controller", "joints": CONTROLLER, "policy_joints": POLICY,
+    mapping = parse_mapping({"controller": "effort_controller", "joints": CONTROLLER, "policy_joints": POLICY,
                              "lower": -10.0, "upper": 10.0})  # fmt: skip
     safe = parse_safe({"safe": "damping", "damping": [1.0, 2.0, 3.0, 50.0]}, mapping, state_slices("velocity"))
     assert safe.kind == DAMPING and safe.needs_velocities and not safe.needs_positions
@@ -222,12 +218,6 @@ def test_a_bad_safe_behaviour_is_refused_in_one_line_naming_the_key(spec: dict, 
     assert "\n" not in str(caught.value)
 
 
-def test_parse_command_still_takes_a_constant_safe_only() -> None:
-    """Until a bridge reads the safe module, a behaviour's name in command.safe is refused as before."""
-    with pytest.raises(LayoutError, match=r"command.safe: expected a number or a list of numbers; got 'damping'"):
-        parse_command({**EFFORT, "safe": "damping"})
-
-
 def test_a_whole_section_is_checked_at_once() -> None:
     section = {
         "default_pose": POSE,
@@ -249,7 +239,8 @@ def test_a_whole_section_is_checked_at_once() -> None:
         parse_robot({**section, "command": {**section["command"], "kp": 20.0}}, obs_dim=12, action_dim=4, param_dim=0)
 
 
-def test_the_layout_of_today_gives_the_safe_module_its_joint_readings_too() -> None:
-    layout = parse_layout(["v"], {"v": {"type": "joint_state", "topic": "js", "field": "velocity", "joints": ["a"]}})
+def test_a_one_slice_observation_gives_the_safe_module_its_joint_readings_too() -> None:
+    spec = {"slices": ["v"], "v": {"type": "joint_state", "topic": "js", "field": "velocity", "joints": ["a"]}}
+    terms = parse_observation(spec, action_dim=1, param_dim=0)
     mapping = parse_mapping({"controller": "c", "joints": ["a"]})
-    assert parse_safe({"safe": "damping", "damping": 2.0}, mapping, layout.slices).joint_topic == "js"
+    assert parse_safe({"safe": "damping", "damping": 2.0}, mapping, terms.slices).joint_topic == "js"

@@ -25,7 +25,7 @@ from tests.policy.test_import_members import actor, export
 from tests.policy.test_recurrent_members import export as export_recurrent
 
 FAMILY = get_family("halfcheetah_vel")
-STRETCH = 20  # steps a compared stretch holds at least
+STRETCH = 20  # steps a compared stretch holds at least (or up to its episode's end)
 
 
 @pytest.fixture()
@@ -62,13 +62,18 @@ def stretches(actions: list, others: set[tuple[int, int]], swapped: set[tuple[in
         if contiguous and run:
             run.append(by_step[key])
         else:
-            if len(run) >= STRETCH:
+            if long_enough(run):
                 runs.append(run)
             run = [by_step[key]] if step == 0 or switched or key in swapped else []
         previous = key
-    if len(run) >= STRETCH:
+    if long_enough(run):
         runs.append(run)
     return runs
+
+
+def long_enough(run: list) -> bool:
+    """STRETCH steps, or up to its episode's last step (a swap or a switch late in an episode)."""
+    return len(run) >= STRETCH or bool(run and run[-1].step == FAMILY.max_episode_steps - 1)
 
 
 def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(

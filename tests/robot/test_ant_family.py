@@ -1,10 +1,11 @@
 """The example family plugin examples/ant_velocity: the Ant-v5 on position targets, observed as the robot bridge
 observes it, and the committee shipped for it.
 
-The plugin is installed the way tests/tasks/test_family_plugin.py installs examples/reacher_target: ``pip install
--e`` offline with ``--no-build-isolation``, under a lock (test runs share the venv), only when it is not already
-installed from this checkout; it stays installed, as for a user (``pip uninstall pacman-ant-velocity``). The family
-is then loaded through the registry by its entry-point name, as every tool and node loads it.
+The plugin is installed the way tests/tasks/test_family_plugin.py installs examples/reacher_target
+(harness/examples.py: ``pip install -e`` offline with ``--no-build-isolation``, under a lock, since test runs share
+the venv, only when it is not already installed from this checkout); it stays installed, as for a user (``pip
+uninstall pacman-ant-velocity``). The family is then loaded through the registry by its entry-point name, as every
+tool and node loads it.
 
 What is checked, without DDS:
 
@@ -20,31 +21,20 @@ What is checked, without DDS:
 
 from __future__ import annotations
 
-import fcntl
-import importlib
-import importlib.metadata
-import importlib.util
 import json
-import site
-import subprocess
-import sys
-import sysconfig
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from harness.examples import install_example
 from harness.graph import REPO
 
 EXAMPLE = REPO / "examples" / "ant_velocity"
 PARAMS = EXAMPLE / "ant_robot.yaml"
 COMMITTEE = EXAMPLE / "committee"
-DISTRIBUTION = "pacman-ant-velocity"
 FAMILY = "ant_velocity"
-INSTALL_LOCK = Path(sys.prefix) / ".pacman-example-plugin.lock"
-OFFLINE_INSTALL = ["-q", "--no-deps", "--no-build-isolation", "--no-index", "--disable-pip-version-check"]
 MJCF_JOINTS = ["hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4"]
 HIPS_THEN_ANKLES = MJCF_JOINTS[0::2] + MJCF_JOINTS[1::2]
 DEFAULT_POSE = dict(zip(MJCF_JOINTS, [0.0, 1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0], strict=True))  # ant.xml init_qpos
@@ -62,32 +52,10 @@ MAX_MEMBER_BYTES = 2 * 1024 * 1024  # tests/test_tracked_files.py: no tracked fi
 ATOL = 1e-9
 
 
-def installed_from() -> str:
-    importlib.invalidate_caches()
-    try:
-        direct_url = importlib.metadata.distribution(DISTRIBUTION).read_text("direct_url.json") or "{}"
-    except importlib.metadata.PackageNotFoundError:
-        return ""
-    return str(json.loads(direct_url).get("url", ""))
-
-
 @pytest.fixture(scope="module")
 def family() -> Any:
     """``pip install -e examples/ant_velocity`` (offline, once per venv), then the family from the registry."""
-    INSTALL_LOCK.parent.mkdir(parents=True, exist_ok=True)
-    with open(INSTALL_LOCK, "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # another run installing an example waits here
-        if installed_from() != EXAMPLE.as_uri():
-            subprocess.run(
-                [sys.executable, "-m", "pip", "install", *OFFLINE_INSTALL, "-e", str(EXAMPLE)],
-                check=True,
-                capture_output=True,
-                timeout=300,
-            )
-        assert installed_from() == EXAMPLE.as_uri()
-    importlib.invalidate_caches()
-    if importlib.util.find_spec("pacman_ant_velocity") is None:  # installed just now: read its .pth in this process
-        site.addsitedir(sysconfig.get_paths()["purelib"])
+    install_example(EXAMPLE)
     from pacman_ros.tasks import registry
 
     registry._entry_points.cache_clear()  # entry points read before the install

@@ -5,14 +5,11 @@ Each command runs as the page writes it, with a tiny budget appended (argparse k
 option) and in a scratch copy of the example's folder, so the checkout stays clean and runs beside this
 one do not meet. ``pip install -e`` installs the example into this venv once and leaves it there, as for a
 user (``pip uninstall pacman-reacher-target`` removes it); test runs share the venv, so it installs under a
-lock and only when the example is not installed from this checkout already.
+lock and only when the example is not installed from this checkout already (harness/examples.py).
 """
 
 from __future__ import annotations
 
-import fcntl
-import importlib
-import importlib.metadata
 import json
 import shlex
 import shutil
@@ -23,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from harness.examples import install_example
 from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import EpisodeResult
 from pacman_ros.nodes.wire import stamp_seconds
@@ -30,10 +28,7 @@ from pacman_ros.nodes.wire import stamp_seconds
 PAGE = REPO / "docs" / "tasks.md"
 SECTION = "### From nothing to a running graph"
 EXAMPLE = REPO / "examples" / "reacher_target"
-DISTRIBUTION = "pacman-reacher-target"
 BIN = Path(sys.executable).parent
-INSTALL_LOCK = Path(sys.prefix) / ".pacman-example-plugin.lock"
-OFFLINE_INSTALL = ["-q", "--no-deps", "--no-build-isolation", "--no-index", "--disable-pip-version-check"]
 TINY = {  # appended to the page's commands: seconds of training, one episode per evaluation
     "pacman-cluster": ["--json"],
     "pacman-train": [
@@ -59,16 +54,6 @@ def command(program: str) -> list[str]:
     return found[0]
 
 
-def installed_from() -> str:
-    """Where this venv's copy of the example was installed from ("" when it is not installed)."""
-    importlib.invalidate_caches()
-    try:
-        direct_url = importlib.metadata.distribution(DISTRIBUTION).read_text("direct_url.json") or "{}"
-    except importlib.metadata.PackageNotFoundError:
-        return ""
-    return str(json.loads(direct_url).get("url", ""))
-
-
 def run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
     """One of the page's pacman commands, from the venv, with its tiny budget appended."""
     done = subprocess.run(
@@ -89,17 +74,7 @@ def installed() -> None:
     assert argv[:3] == ["pip", "install", "-e"], argv
     source = REPO / argv[3]
     assert source == EXAMPLE
-    INSTALL_LOCK.parent.mkdir(parents=True, exist_ok=True)
-    with open(INSTALL_LOCK, "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)  # another run installing the same example waits here
-        if installed_from() != source.as_uri():
-            subprocess.run(
-                [sys.executable, "-m", "pip", "install", *OFFLINE_INSTALL, "-e", str(source)],
-                check=True,
-                capture_output=True,
-                timeout=300,
-            )
-        assert installed_from() == source.as_uri()
+    install_example(source)
 
 
 @pytest.fixture(scope="module")

@@ -36,6 +36,7 @@ MEMBERS_DIR = "members"
 LOG_NAME = "training_log.csv"
 CURVES_DIR = "curves"
 RESUME_NAME = "training.resume.safetensors"
+ROBOT_CONTRACT_NAME = "robot_contract.yaml"  # what imported members say of the robot (policy/robot_contract.py)
 CHECKPOINT_SUFFIX = ".safetensors"
 TRAINING_STATE_SUFFIX = ".training.safetensors"
 

@@ -84,6 +84,9 @@ class Policy:
         action = np.tanh(x @ self._mean[0] + self._mean[1]) * self._scale + self._bias
         return action[0] if single else action
 
+    def reset_state(self) -> None:
+        """Nothing to reset: a feed-forward member (OnnxPolicy carries the state of a recurrent one)."""
+
 
 def load_policy(
     path: str | Path,

@@ -23,8 +23,8 @@ from typing import Any
 import yaml
 
 from pacman_ros.committee.control_period import RATE_TOLERANCE
+from pacman_ros.committee.directory import ROBOT_CONTRACT_NAME
 
-ROBOT_CONTRACT_NAME = "robot_contract.yaml"
 FORMAT = "pacman-robot-contract/1"
 CONTROL_PERIOD = "control_period_s"
 NAMES = ("joint_names", "command_names", "observation_names")  # comma-separated names

@@ -74,6 +74,7 @@ def run_episodes(policy: Policy, env, task: Task, episodes: int, seed: int) -> S
     returns, successes, velocities = [], [], []
     for e in range(episodes):
         obs, _ = env.reset(seed=seed + e)
+        policy.reset_state()  # a recurrent ONNX member starts each episode from zeros
         total, success, done = 0.0, False, False
         while not done:
             obs, reward, terminated, truncated, info = env.step(policy.act(obs, task.params))

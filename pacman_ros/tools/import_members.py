@@ -55,6 +55,7 @@ from pacman_ros.committee.control_period import rate_problem
 from pacman_ros.committee.cover import NORMS, Norm, evaluate_cover, pairwise_distance
 from pacman_ros.committee.directory import (
     MEMBERS_DIR,
+    ROBOT_CONTRACT_NAME,
     atomic_write,
     member_checkpoint_name,
     member_onnx_name,
@@ -138,7 +139,7 @@ def import_committee(spec_path: str | Path, out: str | Path) -> Path:
             member.onnx = with_control_period(member.onnx, period)
     (out / MEMBERS_DIR).mkdir(parents=True, exist_ok=True)
     if robot_contract.robot_keys(contract):
-        atomic_write(out / robot_contract.ROBOT_CONTRACT_NAME, robot_contract.dump_robot_contract(contract))
+        atomic_write(out / ROBOT_CONTRACT_NAME, robot_contract.dump_robot_contract(contract))
     for entry, member in zip(manifest.members, members):
         entry.name = member.name
         entry.onnx = member_onnx_name(entry.index)
@@ -359,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     _report_period(manifest.control_period_s, family)
     contract = robot_contract.load_robot_contract(path.parent)
     if contract:
-        print(f"{path.parent / robot_contract.ROBOT_CONTRACT_NAME}: {', '.join(contract)}")
+        print(f"{path.parent / ROBOT_CONTRACT_NAME}: {', '.join(contract)}")
         sections = robot_contract.bridge_sections(
             contract, width=family.obs_dim, act_dim=family.action_dim, param_dim=family.param_dim
         )

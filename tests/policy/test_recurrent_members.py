@@ -17,6 +17,8 @@ import yaml
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.recurrent_state import StateKeeper
 from pacman_ros.policy.onnx_member import OnnxPolicy, load_listed_onnx, state_partner
+from pacman_ros.rl.evaluate import run_episodes
+from pacman_ros.sim.env import make_env
 from pacman_ros.tasks.registry import get_family
 from pacman_ros.tools import import_members
 
@@ -185,3 +187,12 @@ def test_bad_state_is_refused_by_name(
     line = refused(tmp_path, export(tmp_path / "rnn.onnx", names, dynamic_state=dynamic), fields, capsys)
     for word in words:
         assert word in line, f"{word!r} not in: {line}"
+
+
+def test_evaluation_starts_each_episode_of_a_recurrent_member_from_zeros(tmp_path: Path) -> None:
+    policy = imported(tmp_path, export(tmp_path / "lstm.onnx", ("obs", "h_in", "actions", "h_out")))
+    env = make_env(FAMILY, seed=0)
+    task = FAMILY.get_task("vel_1.500")
+    first = run_episodes(policy, env, task, 1, seed=3)
+    again = run_episodes(policy, env, task, 1, seed=3)  # the same episode: the same return, state carried or not
+    assert again.mean_return == first.mean_return

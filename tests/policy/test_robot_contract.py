@@ -15,10 +15,10 @@ import pytest
 import torch
 import yaml
 
-from pacman_ros.committee.directory import checkpoint_path
+from pacman_ros.committee.directory import ROBOT_CONTRACT_NAME, checkpoint_path
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.policy.onnx_member import load_listed_onnx
-from pacman_ros.policy.robot_contract import ROBOT_CONTRACT_NAME, load_robot_contract
+from pacman_ros.policy.robot_contract import load_robot_contract
 from pacman_ros.robot.command import parse_mapping
 from pacman_ros.robot.terms import parse_observation
 from pacman_ros.tasks.registry import get_family

@@ -200,9 +200,11 @@ class AntStandin(Node):
         joints, imu, odom = self.messages()
         for msg in (joints, imu, odom):
             stamp_now(msg.header.stamp)
-        self.joint_pub.publish(joints)
+        # joint_states last, as a driver whose joint state closes its cycle: a bridge ticking on it (tick_on) then
+        # finds the same cycle's Imu and Odometry already sent.
         self.imu_pub.publish(imu)
         self.odom_pub.publish(odom)
+        self.joint_pub.publish(joints)
 
     def messages(self) -> tuple[JointState, Imu, Odometry]:
         d = self.data

@@ -342,12 +342,12 @@ def find(table: dict[tuple[float, ...], Any], values: np.ndarray, what: str) -> 
 def test_the_bridges_observations_are_the_training_environments(ant: AntGraph, run: Run, family: Any) -> None:
     """Every observation from enable on, rebuilt from the recorded messages by the plugin's observation code.
 
-    Which messages: the bridge reads each topic's newest message when it ticks. It ticks on joint_states, but the
-    stand-in sends joint_states FIRST in its tick, then imu, then odom (AntStandin.tick), each to its own reader:
-    whether the bridge's executor thread has taken a tick's Imu and Odometry before its control loop builds the
-    frame that tick's JointState set off is a race. So a frame holds the JointState of tick N beside the Imu and
-    the Odometry of tick N or of N - 1 (measured in five runs, idle and beside 2 and 4 busy loops: of 60 frames,
-    34 to 46 all of N, 11 to 17 the Imu and Odometry of N - 1, 3 to 8 the Imu of N and the Odometry of N - 1).
+    Which messages: the bridge reads each topic's newest message when it ticks. It ticks on joint_states, which the
+    stand-in sends last in its tick, after imu and odom (AntStandin.tick), each to its own reader: that the bridge's
+    executor thread has taken the tick's Imu and Odometry before the JointState sets the frame off is likely, not
+    certain. So a frame holds the JointState of tick N beside the Imu and the Odometry of tick N or of N - 1 (when
+    the stand-in sent joint_states first: of 60 frames 34 to 46 all of N; since it sends it last, 60 of 60 in two
+    runs).
     Which message each frame read is found by the values it copies unchanged (joint_vel: the JointState's
     velocities; base_ang_vel: the Imu's angular velocity; base_lin_vel: the Odometry's linear twist; exact); its
     tick by the stamps. Then the whole observation (joint positions less the

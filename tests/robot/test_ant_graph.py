@@ -25,6 +25,7 @@ What is checked, in order (the tests share the graph and run in this order):
   ``test_zero_effort_lets_the_ant_sink_onto_its_joint_stops`` shows zero effort letting it sink below FALLEN.
 - (d) the e-stop (std_msgs/Bool on ``estop``, latched): true sends the hold command at once and disables, enable is
   refused while it holds, false lets enable command again.
+- (e) a SIGKILLed bridge, restarted by the launcher, holds the Ant where it stands once its inputs are healthy.
 
 Robot time is counted in stand-in ticks (one Odometry message each, 0.05 s); the tests wait for events with
 generous timeouts and assert no rates, latencies or durations.
@@ -33,7 +34,9 @@ generous timeouts and assert no rates, latencies or durations.
 from __future__ import annotations
 
 import bisect
+import os
 import re
+import signal
 import subprocess
 import sys
 from collections.abc import Callable, Iterator
@@ -527,3 +530,25 @@ def test_the_estop_sends_the_hold_and_refuses_enable_until_released(ant: AntGrap
     finally:
         estop.publish(Bool(data=False))  # latched: no later bridge of this session may start e-stopped
         probe.node.destroy_publisher(estop)
+
+
+def test_a_killed_bridge_is_restarted_and_holds_the_ant_where_it_stands(ant: AntGraph, run: Run) -> None:
+    """SIGKILL sends nothing: the controller keeps the dead bridge's last policy target. The launcher restarts the
+    bridge, which, its inputs healthy, sends its safe command once, hold_position: the pose measured then, so the
+    Ant is held where it stands rather than driven to a constant; it starts disabled, as at first."""
+    sent = len(ant.commands)
+    assert ant.enable().success
+    ant.wait(lambda: len(ant.commands) > sent + 5, "commands once enabled")
+    assert not held_pose(ant, np.array(ant.commands[-1].data)), "a policy's command"
+    lines = len(ant.graph.lines)
+    os.kill(ant.graph.pids()[BRIDGE], signal.SIGKILL)
+    ant.graph.wait_line(rf"\[launch\] started {BRIDGE}", 30, after=lines)
+    ant.graph.wait_line(
+        rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command \(hold_position\)", 60, after=lines
+    )
+    measured = recent(ant)
+    ant.wait(lambda: held_pose(ant, np.array(ant.commands[-1].data), measured), "the hold of the pose measured then")
+    held = len(ant.commands)
+    standing = ant.ticks(HOLD_TICKS)  # disabled after the restart: nothing but the hold reaches the robot
+    assert len(ant.commands) == held, "a command from the restarted bridge before enable"
+    assert min(o.pose.pose.position.z for o in standing) > STANDING

@@ -57,22 +57,13 @@ from harness.graph import RECORD, REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import Action, Observation, TaskDescriptor
 from pacman_msgs.srv import SelectTask
 from pacman_ros.nodes.qos import LATCHED, SELECT_TASK_SERVICE
+from tests.robot.test_ant_family import FRAME, SLICES  # one frame of ant_robot.yaml's layout, term by term
 from tests.robot.test_ant_standin import FALLEN, HIPS_THEN_ANKLES, MJCF_JOINTS, STANDING, TICK_S, TOLERANCE
 
 BRIDGE = "pacman_robot_bridge"
 EXAMPLE = REPO / "examples" / "ant_velocity"
 PARAMS = EXAMPLE / "ant_robot.yaml"
 COMMITTEE = EXAMPLE / "committee"
-FRAME = 34
-SLICES = {  # one frame of ant_robot.yaml's layout, term by term
-    "base_lin_vel": 3,
-    "base_ang_vel": 3,
-    "projected_gravity": 3,
-    "velocity_command": 1,
-    "joint_pos": 8,
-    "joint_vel": 8,
-    "actions": 8,
-}
 TIMEOUT = 60.0  # s of wall-clock time for any one event: generous for a loaded 2-core machine
 START_TASK, TASK = 0.2, 0.5  # the selector starts on member 1's side; pacman-ctl task --params 0.5 moves it
 WINDOW = 60  # observations recorded after enable (3 s of robot time)

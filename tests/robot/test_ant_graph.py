@@ -531,14 +531,13 @@ def test_a_killed_bridge_is_restarted_and_holds_the_ant_where_it_stands(ant: Ant
     assert ant.enable().success
     ant.wait(lambda: len(ant.commands) > sent + 5, "commands once enabled")
     assert not held_pose(ant, np.array(ant.commands[-1].data)), "a policy's command"
-    lines = len(ant.graph.lines)
+    lines, measured = len(ant.graph.lines), len(ant.joints)  # the restarted bridge measures a pose after the kill
     os.kill(ant.graph.pids()[BRIDGE], signal.SIGKILL)
     ant.graph.wait_line(rf"\[launch\] started {BRIDGE}", 30, after=lines)
     ant.graph.wait_line(
         rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command \(hold_position\)", 60, after=lines
     )
-    measured = recent(ant)
-    ant.wait(lambda: held_pose(ant, np.array(ant.commands[-1].data), measured), "the hold of the pose measured then")
+    ant.wait(lambda: held_pose(ant, np.array(ant.commands[-1].data), measured), "the hold of a pose measured then")
     held = len(ant.commands)
     standing = ant.ticks(HOLD_TICKS)  # disabled after the restart: nothing but the hold reaches the robot
     assert len(ant.commands) == held, "a command from the restarted bridge before enable"

@@ -538,7 +538,10 @@ def test_a_killed_bridge_is_restarted_and_holds_the_ant_where_it_stands(ant: Ant
         rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command \(hold_position\)", 60, after=lines
     )
     ant.wait(lambda: held_pose(ant, np.array(ant.commands[-1].data), measured), "the hold of a pose measured then")
-    held = len(ant.commands)
-    standing = ant.ticks(HOLD_TICKS)  # disabled after the restart: nothing but the hold reaches the robot
+    held, pose = len(ant.commands), np.array(ant.commands[-1].data)
+    heights = [o.pose.pose.position.z for o in ant.ticks(HOLD_TICKS)]  # disabled: nothing but the hold goes out
     assert len(ant.commands) == held, "a command from the restarted bridge before enable"
-    assert min(o.pose.pose.position.z for o in standing) > STANDING
+    # Held where it stands: the joints at the pose measured at the restart (zero effort would let them sink onto
+    # their stops) and the torso steady at whatever height the dead bridge's last target left it, above FALLEN.
+    assert np.all(np.abs(np.array(ant.joints[-1].position) - pose) < TOLERANCE), (ant.joints[-1].position, pose)
+    assert min(heights) > FALLEN and max(heights) - min(heights) < 0.02, (min(heights), max(heights))

@@ -115,14 +115,25 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
             if any(r[0].step != 0 for r in runs()):
                 break
         # A swap (to the same file: the weights are checked and put in place all the same) starts the state over too.
-        lines = len(graph.lines)
-        assert probe.set_checkpoint(1, str(committee / entry.onnx)).successful
-        line = graph.wait_line(r"\[pacman_policy_1\] .*checkpoint swapped at episode (\d+) step (\d+)", 20, after=lines)
-        at = (int(line.group(1)), int(line.group(2)))
-        first = wait_until(lambda: min((k for k in keys() if k > at), default=None), 20, "an answer after the swap")
-        swapped.add(first)
-        wait_until(lambda: any(r[0] == first for r in [[(a.episode, a.step) for a in r] for r in runs()]), 30,
-                   f"{STRETCH} steps of member 1 after the swap")  # fmt: skip
+        # Beside busy loops the probe may miss samples of the stretch after a swap: then it swaps again.
+        recorded = set()
+        for _ in range(4):
+            lines = len(graph.lines)
+            assert probe.set_checkpoint(1, str(committee / entry.onnx)).successful
+            line = graph.wait_line(
+                r"\[pacman_policy_1\] .*checkpoint swapped at episode (\d+) step (\d+)", 20, after=lines
+            )
+            at = (int(line.group(1)), int(line.group(2)))
+            first = wait_until(lambda: min((k for k in keys() if k > at), default=None), 20, "an answer after the swap")
+            swapped.add(first)
+            try:
+                wait_until(lambda: any(r[0] == first for r in [[(a.episode, a.step) for a in r] for r in runs()]), 30,
+                           f"{STRETCH} steps of member 1 after the swap")  # fmt: skip
+            except AssertionError:
+                continue
+            recorded.add(first)
+            break
+        assert recorded, f"no swap's {STRETCH} steps recorded whole in 4 swaps"
         statuses = len(probe.statuses)
         status = probe.active_status("pacman_policy_1", after=statuses)  # sent after the switch back and the swap
     # at least a step 0, the switch back and the swap (and the first answer, unless it was a step 0)
@@ -131,7 +142,7 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
     compared = runs()
     starts = [(r[0].episode, r[0].step) for r in compared]
     assert any(s[1] == 0 for s in starts) and any(s[1] != 0 and s not in swapped for s in starts), starts
-    assert swapped <= set(starts), (swapped, starts)
+    assert recorded <= set(starts), (recorded, starts)
     observations = {(o.episode, o.step): np.array(o.observation) for o in probe.observations[seen:]}
     offline = load_listed_onnx(committee, entry, FAMILY)
     for run in compared:

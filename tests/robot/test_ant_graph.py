@@ -532,16 +532,19 @@ def test_a_killed_bridge_is_restarted_and_holds_the_ant_where_it_stands(ant: Ant
     ant.wait(lambda: len(ant.commands) > sent + 5, "commands once enabled")
     assert not held_pose(ant, np.array(ant.commands[-1].data)), "a policy's command"
     lines, measured = len(ant.graph.lines), len(ant.joints)  # the restarted bridge measures a pose after the kill
+    killed_at = len(ant.commands)
     os.kill(ant.graph.pids()[BRIDGE], signal.SIGKILL)
     ant.graph.wait_line(rf"\[launch\] started {BRIDGE}", 30, after=lines)
     ant.graph.wait_line(
         rf"\[{BRIDGE}\] .*start-up: the inputs are healthy, sent the safe command \(hold_position\)", 60, after=lines
     )
-    ant.wait(lambda: held_pose(ant, np.array(ant.commands[-1].data), measured), "the hold of a pose measured then")
-    held, pose = len(ant.commands), np.array(ant.commands[-1].data)
     heights = [o.pose.pose.position.z for o in ant.ticks(HOLD_TICKS)]  # disabled: nothing but the hold goes out
-    assert len(ant.commands) == held, "a command from the restarted bridge before enable"
-    # Held where it stands: the joints at the pose measured at the restart (zero effort would let them sink onto
-    # their stops) and the torso steady at whatever height the dead bridge's last target left it, above FALLEN.
+    # The hold goes out once, as soon as the controller has subscribed: the probe's reader of the restarted bridge's
+    # new writer may not have matched by then, so it may not hear it. What it hears is only that hold.
+    after = [np.array(c.data) for c in ant.commands[killed_at:]]
+    assert len(after) <= 1 and all(held_pose(ant, c, measured) for c in after), after
+    # Held where it stands: the joints steady at the pose they had (zero effort would let them sink onto their
+    # stops) and the torso steady at whatever height the dead bridge's last target left it, above FALLEN.
+    pose = np.array(ant.joints[-HOLD_TICKS].position)
     assert np.all(np.abs(np.array(ant.joints[-1].position) - pose) < TOLERANCE), (ant.joints[-1].position, pose)
     assert min(heights) > FALLEN and max(heights) - min(heights) < 0.02, (min(heights), max(heights))

@@ -3,6 +3,7 @@ topics, publishes tasks and sets parameters over DDS: what the graph tests and t
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import re
 import signal
@@ -42,6 +43,7 @@ from pacman_ros.nodes.wire import stamp_now, stamp_seconds
 
 REPO = Path(__file__).resolve().parents[1]
 STARTED = re.compile(r"\[launch\] started (\S+) \(pid (\d+)\)")
+CLOSE_TIMEOUT_S = 60.0  # a probe closes in well under a second; this long only on the deadlock (Probe.close)
 GRAPH_NODES = ("pacman_sim", "pacman_selector", "pacman_policy_0", "pacman_policy_1", "pacman_policy_2")  # k=3
 # Deep reader queues: the test process may fall behind a 1 kHz control stream without losing messages.
 RECORD = QoSProfile(
@@ -161,7 +163,7 @@ def alive(pid: int) -> bool:
 def serving_graph(params: Path, probe: Probe, *args: str, member: int = 1) -> Iterator[Graph]:
     """``pacman-launch params`` once ``member`` is acting; on exit the graph is killed and the probe's latched
     descriptor dropped (the next module's graph must not start on it)."""
-    mark = len(probe.actions)  # the probe outlives graphs: only this graph's actions count
+    mark = len(probe.actions)  # a probe may outlive graphs: only this graph's actions count
     started = time.time()  # and a backlog of the last graph's actions may still arrive after ``mark``
     graph = Graph(params, *args)
 
@@ -349,5 +351,11 @@ class Probe:
         self.closing = True
         self.executor.shutdown()
         self.thread.join(timeout=10)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        # Should the deadlock strike anyway, the deletion holds the GIL and no Python timeout can fire: the
+        # faulthandler's own thread prints every stack and ends the worker, a failure rather than a hang.
+        faulthandler.dump_traceback_later(CLOSE_TIMEOUT_S, exit=True)
+        try:
+            self.node.destroy_node()
+            rclpy.try_shutdown(context=self.context)
+        finally:
+            faulthandler.cancel_dump_traceback_later()

@@ -61,7 +61,7 @@ def test_the_page_runs_to_an_acting_imported_member(
     assert manifest.k == 2 and manifest.coverage == 1.0 and manifest.members[1].checkpoint is None
     assert all(member.onnx_sha256 for member in manifest.members)
     assert len(launched) == 1
-    mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
+    mark = len(probe.statuses)  # the module's probe may hold statuses of earlier graphs
     with serving_graph(launched[0], probe, member=1):
         status = probe.active_status("pacman_policy_1", after=mark)
         assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status

@@ -35,6 +35,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     )
     with serving_graph(params, probe) as g:
         yield g
+        probe.close()  # before the graph stops (Probe.close)
 
 
 def policy_of(committee: Path, member: int, name: str | None = None):

@@ -31,6 +31,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     )
     with serving_graph(params, probe) as g:
         yield g
+        probe.close()  # before the graph stops (Probe.close)
 
 
 def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:

@@ -17,7 +17,7 @@ def test_policy_nodes_with_the_onnx_backend_act(committee: Path, tmp_path: Path,
     assert export.main(["--onnx", str(directory)]) == 0
     manifest = load_manifest(directory)
     params = write_params(tmp_path / "graph.yaml", directory, policies={k: {"backend": "onnx"} for k in range(3)})
-    mark = len(probe.statuses)  # the session's probe holds statuses of earlier graphs
+    mark = len(probe.statuses)  # the module's probe may hold statuses of earlier graphs
     with serving_graph(params, probe):
         status = probe.active_status("pacman_policy_1", after=mark)
         assert status["backend"] == "onnx" and status["sha256"] == manifest.members[1].onnx_sha256, status

@@ -30,6 +30,7 @@ def graph(gappy_committee: Path, tmp_path_factory: pytest.TempPathFactory, probe
     )
     with serving_graph(params, probe, "--stable", "2") as g:
         yield g
+        probe.close()  # before the graph stops (Probe.close)
 
 
 def test_realtime_sim_steps_on_its_clock(graph: Graph, probe: Probe) -> None:

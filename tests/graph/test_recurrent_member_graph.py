@@ -86,7 +86,7 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
         k=2,
         sim={"mode": "realtime", "rate_hz": 100.0, "allow_rate_mismatch": True},
     )
-    mark, seen = len(probe.actions), len(probe.observations)  # the session's probe holds earlier graphs' too
+    mark, seen = len(probe.actions), len(probe.observations)  # the module's probe may hold earlier graphs' too
 
     def ours() -> list:
         return [a for a in probe.actions[mark:] if a.member == 1]

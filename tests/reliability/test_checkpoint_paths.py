@@ -77,9 +77,9 @@ def policy(places: dict[str, Path], probe: Probe) -> Iterator[subprocess.Popen[s
         probe.parameter_client("pacman_policy_0", timeout_s=60)
         yield process
     finally:
+        probe.close()  # before the node goes (Probe.close)
         os.killpg(process.pid, signal.SIGKILL)
         process.wait(timeout=10)
-        probe.clients.pop("pacman_policy_0", None)
         shutil.rmtree(places["committee"] / "updates", ignore_errors=True)
 
 

@@ -46,6 +46,7 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     with serving_graph(params, probe) as g:
         probe.wait_all_reporting(what=f"\n{g.output()}")
         yield g
+        probe.close()  # before the graph stops (Probe.close)
 
 
 def test_a_descriptor_flood_leaves_control_memory_and_selection_intact(graph: Graph, probe: Probe) -> None:

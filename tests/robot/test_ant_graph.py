@@ -123,18 +123,17 @@ class AntGraph:
 
     def __init__(self, probe: Probe, tmp: Path) -> None:
         self.probe = probe
-        self.observed = len(probe.observations)  # the session's probe: what came before is other graphs'
+        self.observed = len(probe.observations)  # what came before is not this graph's
         node = probe.node
         self.joints: list[JointState] = []
         self.imu: list[Imu] = []
         self.odom: list[Odometry] = []
         self.commands: list[Float64MultiArray] = []
-        self.subscriptions = [  # before the stand-in starts: from its first messages on
-            node.create_subscription(JointState, "joint_states", self.joints.append, RECORD),
-            node.create_subscription(Imu, "imu", self.imu.append, RECORD),
-            node.create_subscription(Odometry, "odom", self.odom.append, RECORD),
-            node.create_subscription(Float64MultiArray, "position_controller/commands", self.commands.append, RECORD),
-        ]
+        # Before the stand-in starts: from its first messages on. The probe's close takes them away.
+        node.create_subscription(JointState, "joint_states", self.joints.append, RECORD)
+        node.create_subscription(Imu, "imu", self.imu.append, RECORD)
+        node.create_subscription(Odometry, "odom", self.odom.append, RECORD)
+        node.create_subscription(Float64MultiArray, "position_controller/commands", self.commands.append, RECORD)
         self.log = tmp / "ant_standin.log"
         with self.log.open("wb") as out:
             self.standin = subprocess.Popen(
@@ -183,8 +182,7 @@ class AntGraph:
             self.probe.node.destroy_client(client)
 
     def close(self) -> None:
-        for sub in self.subscriptions:  # readers only; the probe's writers stay (harness.graph.Probe.close)
-            self.probe.node.destroy_subscription(sub)
+        """Stop the graph and the stand-in; close the probe first (harness.graph.Probe.close)."""
         self.graph.kill()
         if self.standin.poll() is None:
             self.standin.terminate()
@@ -208,6 +206,7 @@ def ant(family: Any, probe: Probe, tmp_path_factory: pytest.TempPathFactory) -> 
         started.wait(lambda: any(active.search(line) for line in started.graph.lines), "the graph active")
         yield started
     finally:
+        probe.close()  # before the graph and the stand-in stop (Probe.close)
         started.close()
 
 

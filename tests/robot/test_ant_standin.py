@@ -23,7 +23,6 @@ from typing import Any
 
 import pytest
 from nav_msgs.msg import Odometry
-from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -64,12 +63,10 @@ class Ant:
         self.imu: list[Imu] = []
         self.odom: list[Odometry] = []
         node = probe.node
-        self.subscriptions = [
-            node.create_subscription(JointState, f"{namespace}/joint_states", self.joints.append, EVENTS),
-            node.create_subscription(Imu, f"{namespace}/imu", self.imu.append, EVENTS),
-            node.create_subscription(Odometry, f"{namespace}/odom", self.odom.append, EVENTS),
-        ]
-        self.publishers: list[Publisher] = []
+        # The probe's close takes these and the command publishers away (harness.graph.Probe.close).
+        node.create_subscription(JointState, f"{namespace}/joint_states", self.joints.append, EVENTS)
+        node.create_subscription(Imu, f"{namespace}/imu", self.imu.append, EVENTS)
+        node.create_subscription(Odometry, f"{namespace}/odom", self.odom.append, EVENTS)
 
     def wait(self, condition: Callable[[], Any], what: str, timeout_s: float = TIMEOUT) -> Any:
         """wait_until, with the stand-in's log in the failure."""
@@ -95,7 +92,6 @@ class Ant:
         """Publish ``values`` on ``<namespace>/<topic>`` (again every 0.5 s: the robot holds the last one) until
         ``until`` holds."""
         pub = self.probe.node.create_publisher(Float64MultiArray, f"{self.namespace}/{topic}", EVENTS)
-        self.publishers.append(pub)
         self.wait(lambda: pub.get_subscription_count() > 0, f"the stand-in subscribed to {topic}")
         sent = [0.0]
 
@@ -127,12 +123,6 @@ class Ant:
                 self.process.wait(timeout=10)
         return self.process.returncode
 
-    def close(self) -> None:
-        self.stop()
-        for sub in self.subscriptions:
-            self.probe.node.destroy_subscription(sub)
-        for pub in self.publishers:
-            self.probe.node.destroy_publisher(pub)
 
 
 @pytest.fixture(scope="module")
@@ -148,8 +138,9 @@ def ants(probe: Probe, tmp_path_factory: pytest.TempPathFactory) -> Iterator[dic
     try:
         yield started
     finally:
+        probe.close()  # before the stand-ins stop (Probe.close)
         for ant in started.values():
-            ant.close()
+            ant.stop()
 
 
 def finite(*values: float) -> bool:

@@ -120,8 +120,8 @@ def graph(robot: Robot, probe: Probe, tmp_path_factory: pytest.TempPathFactory) 
         g.wait_line(r"\[launch\] .* active; all 4 managed nodes active", 60)
         yield g
     finally:
+        probe.close()  # before the graph and the stand-in stop (Probe.close)
         g.kill()
-        probe.withdraw_task()
 
 
 def enable(probe: Probe, on: bool = True, node: str = f"/{BRIDGE}") -> SetBool.Response:

@@ -1,5 +1,5 @@
 """Fixtures of the tests that run the graph (tests/graph, the load test in tests/reliability): a tiny
-committee on disk and one probe node in the test process, shared by the whole session.
+committee on disk (shared by the whole session) and one probe node in the test process per module.
 
 The tests run the real nodes in separate processes (through pacman-launch) over real DDS; they
 inherit ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST from tests/conftest.py.
@@ -28,8 +28,10 @@ def gappy_committee(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return build_committee(tmp_path_factory.mktemp("gappy_committee"), epsilon=0.25)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def probe() -> Iterator[Probe]:
+    """One per module, not per session: a probe that watched one graph after another go hung in Fast DDS at the
+    session's end (harness.graph.Probe.close). A module's graph fixture closes it before its graph stops."""
     p = Probe()
     yield p
     p.close()

@@ -124,7 +124,6 @@ class Ant:
         return self.process.returncode
 
 
-
 @pytest.fixture(scope="module")
 def ants(probe: Probe, tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Ant]]:
     logs = tmp_path_factory.mktemp("ant")

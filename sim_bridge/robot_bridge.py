@@ -27,6 +27,9 @@ declared ``joints`` when its node answers (``controller_check``), and refuses in
 /diagnostics; the node stays unconfigured and nothing is sent) a key it cannot use, a topic that carries another
 type, a joint its JointState lacks, a controller that declares other joints; ``activate`` starts the observations.
 A message that cannot be read while running only makes its input unhealthy.
+
+Its /diagnostics status carries the input-to-command latency (``pacman_ros.robot.latency``): p50, p99 and max over
+the last minute of commands, from the arrival that made a tick to the command answering that tick's observation.
 """
 
 from __future__ import annotations
@@ -84,6 +87,7 @@ from pacman_ros.nodes.sim_status import sim_task_message
 from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
 from pacman_ros.robot.command import JOINT_TRAJECTORY, POSITION, CommandMapping, check_controller_joints
 from pacman_ros.robot.config import COMMAND_SECTION_KEYS, RobotConfig, parse_robot
+from pacman_ros.robot.latency import CommandLatency
 from pacman_ros.robot.layout import (
     IMU,
     JOINT_STATE,
@@ -211,6 +215,8 @@ class RobotBridgeNode(ManagedNode):
         self.command_pub: Publisher | None = None
         self.tick_topic = ""  # the layout's topic named by tick_on ("" for the timer)
         self.arrived = False  # tick_on: a message of tick_topic came since the last look
+        self.arrived_at = 0.0  # tick_on: when the newest one came (the tick it makes begins then)
+        self.latency = CommandLatency()
         self.values: dict[str, np.ndarray] = {}  # each slice's latest values
         self.position_topic = ""  # the JointState topic whose positions of the controller's joints the layout reads
         self.measured: np.ndarray | None = None  # the newest readable positions of the controller's joints
@@ -518,7 +524,7 @@ class RobotBridgeNode(ManagedNode):
                 except SampleError:
                     self.velocities = None  # damping gives such a joint zero effort
             if topic == self.tick_topic:
-                self.arrived = True
+                self.arrived, self.arrived_at = True, now
         if topic == self.tick_topic:
             self.hot.wake()
 
@@ -648,9 +654,9 @@ class RobotBridgeNode(ManagedNode):
             now = time.monotonic()
             if self.tick_topic:
                 with self.lock:
-                    arrived, self.arrived = self.arrived, False
+                    arrived, self.arrived, since = self.arrived, False, self.arrived_at
                 if arrived and now >= next_tick - TICK_ON_SLACK * period:
-                    self.tick(now, period)
+                    self.tick(now, period, since)
                     last_tick, fallback = now, False
                     next_tick = max(next_tick + period, now + period * (1.0 - TICK_ON_SLACK))
                 elif now - last_tick >= (period if fallback else self.stale_periods * period):
@@ -705,6 +711,7 @@ class RobotBridgeNode(ManagedNode):
             watchdog.seen(ACTIONS, now)
             if self.enabled and watchdog.healthy and self.state == ACTIVE:
                 self.publish_command(self.shaped(robot.command, target, now))
+                self.latency.commanded(action.step, time.monotonic())
                 builder.record_action(values)
                 self.counts["commands"] += 1
                 self.sent_since_enable, self.safe_command = True, None
@@ -721,17 +728,18 @@ class RobotBridgeNode(ManagedNode):
             previous = self.measured
         return mapping.limit_step(target, previous)
 
-    def tick(self, now: float, period: float) -> None:
+    def tick(self, now: float, period: float, since: float | None = None) -> None:
         """One control step: judge the inputs, publish the observation; once after activation the safe command;
-        while an input is unhealthy, the safe or the last command."""
+        while an input is unhealthy, the safe or the last command. ``since``: when the message that made this tick
+        arrived (tick_on); the latency of the command answering it counts from then (else from ``now``)."""
         with self.lock:
             watchdog, robot = self.watchdog, self.robot
             if self.state != ACTIVE or watchdog is None or robot is None:
                 return
             changes = watchdog.judge(now, self.stale_periods * period)
             robot_healthy = not set(watchdog.faults) - {ACTIONS}
-            if robot_healthy:
-                self.publish_frame()
+            if robot_healthy and self.publish_frame():
+                self.latency.ticked(self.step, now if since is None else since)
             if self.startup_pending and robot_healthy and self.controller_listens():
                 self.startup_pending = False
                 self.send_safe(fresh=True)
@@ -756,17 +764,19 @@ class RobotBridgeNode(ManagedNode):
         matched = publisher.get_subscription_count()
         return matched > 0 and matched >= self.count_subscribers(robot.command.topic)
 
-    def publish_frame(self) -> None:
-        """The observation from the newest values, the task and the last action sent (the lock held)."""
+    def publish_frame(self) -> bool:
+        """The observation from the newest values, the task and the last action sent (the lock held); whether
+        one went out."""
         robot, builder = self.robot, self.builder
         if robot is None or builder is None:
-            return
+            return False
         try:
             internal = robot.observation.internal(self.task.params if self.task else None, builder.last_action)
         except TermInputError:  # a task slice before the first selection
             self.counts["waiting_for_task"] += 1
-            return
+            return False
         self.publish_observation(builder.push({**self.values, **internal}))
+        return True
 
     def publish_observation(self, obs: np.ndarray) -> None:
         self.step += 1
@@ -824,6 +834,7 @@ class RobotBridgeNode(ManagedNode):
             "on_stale": self.on_stale,
             "step": self.step,
             **self.counts,
+            **self.latency.summary(),
             "stale_inputs": "; ".join(f"{k}: {v}" for k, v in faults.items()),
         }
         unhealthy = self.state == ACTIVE and bool(faults)

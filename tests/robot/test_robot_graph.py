@@ -183,6 +183,15 @@ def test_before_enable_only_the_start_up_safe_command_then_commands_flow(
     assert done.returncode == 0 and "enabled: commands on /effort_controller/commands" in done.stdout, done
     wait_until(lambda: len(robot.commands) > 20, 10, "commands on effort_controller/commands")
     assert any(any(abs(x) > 1e-6 for x in c.data) for c in robot.commands[-20:])
+    # Each command answers a tick's observation: the status reports how long after the tick it went out.
+    mark = len(probe.statuses)
+    timed = wait_until(
+        lambda: (s := probe.status(BRIDGE, after=mark)) and int(s["input_to_command_samples"]) > 0 and s,
+        10,
+        "a status with input-to-command latencies",
+    )
+    p50, p99, most = (float(timed[f"input_to_command_{k}_ms"]) for k in ("p50", "p99", "max"))
+    assert 0.0 < p50 <= p99 <= most, timed
 
 
 def test_a_covered_target_is_tracked(graph: Graph, robot: Robot) -> None:

@@ -4,7 +4,7 @@
 
 Runs, one after the other, the shipped HalfCheetahVel committee in the real-time sim graph
 (params/halfcheetah_vel_realtime.yaml, 20 Hz) and in the robot graph (params/halfcheetah_vel_robot.yaml, the
-robot bridge at 20 Hz against tests/robot/standin_robot.py, enabled through ~/enable). For each target (one
+robot bridge at 20 Hz against harness/standin_robot.py, enabled through ~/enable). For each target (one
 per member's ball by default) it publishes the task, waits ``--settle`` seconds, then averages over
 ``--seconds`` the forward velocity (observation[8], qvel[0]) of every /sim/observation: its mean, and the
 mean of |velocity - target| (the reward's velocity term without its sign). The sim graph runs 200-step
@@ -24,9 +24,7 @@ from pathlib import Path
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))  # harness/ at the root; the stand-in robot is still a module of tests/robot/
-
-from std_srvs.srv import SetBool  # noqa: E402
+sys.path.insert(0, str(REPO))  # harness/ at the root
 
 from harness.domain import claim_domain_id  # noqa: E402
 from harness.graph import Graph, Probe, wait_until  # noqa: E402
@@ -58,21 +56,14 @@ def track(probe: Probe, targets: list[float], settle: float, seconds: float) -> 
     return rows
 
 
-def enable(probe: Probe) -> None:
-    client = probe.node.create_client(SetBool, "/pacman_robot_bridge/enable")
-    assert client.wait_for_service(timeout_sec=30), "the bridge's ~/enable"
-    future = client.call_async(SetBool.Request(data=True))
-    wait_until(future.done, 20, "the enable answer")
-    assert future.result().success, future.result().message
-
-
 def run(graph_file: Path, probe: Probe, args: argparse.Namespace, robot: bool) -> list[tuple[float, float, float, int]]:
     graph = Graph(graph_file)
     try:
         graph.wait_line(r"\[launch\] .* active; all \d+ policy nodes active", 90)
         wait_until(lambda: len(probe.observations) > 20, 30, "observations")
         if robot:
-            enable(probe)
+            done = probe.enable_bridge()
+            assert done.success, done.message
         return track(probe, args.targets, args.settle, args.seconds)
     finally:
         graph.stop()
@@ -93,7 +84,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as scratch:
         print("real-time sim graph (params/halfcheetah_vel_realtime.yaml):")
         results["sim"] = run(params("halfcheetah_vel_realtime.yaml", Path(scratch)), probe, args, robot=False)
-        standin = subprocess.Popen([sys.executable, "-m", "tests.robot.standin_robot"], cwd=REPO)
+        standin = subprocess.Popen([sys.executable, "-m", "harness.standin_robot"], cwd=REPO)
         try:
             print("robot graph on the stand-in robot (params/halfcheetah_vel_robot.yaml):")
             results["robot"] = run(params("halfcheetah_vel_robot.yaml", Path(scratch)), probe, args, robot=True)

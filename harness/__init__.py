@@ -2,7 +2,8 @@
 
 ``graph``: a launched graph and a probe node; ``tiny_committee``: a random-init HalfCheetahVel committee;
 ``domain``: a ROS_DOMAIN_ID of a run's own; ``echo_node``: a separate-process echo of every pacman_msgs
-message; ``examples``: an example plugin of examples/ installed into the venv (offline, under a lock, once).
+message; ``standin_robot``: MuJoCo HalfCheetah behind a ros2_control robot's standard messages; ``examples``:
+an example plugin of examples/ installed into the venv (offline, under a lock, once).
 Not part of the installed package (pyproject.toml installs pacman_ros and sim_bridge only): it sits on top of
 every layer, and nothing under pacman_ros/ or sim_bridge/ imports it (tests/test_layers.py).
 """

@@ -25,10 +25,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 
 from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
 from pacman_ros.nodes.diagnostics import status_name
+from pacman_ros.nodes.names import BRIDGE
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     DIAGNOSTICS_TOPIC,
@@ -302,14 +303,24 @@ class Probe:
         descriptors = wait_until(lambda: described.done() and described.result(), timeout_s, "describe").descriptors
         return {d.name: d for d in descriptors}
 
+    def call(self, kind: Any, name: str, request: Any, timeout_s: float = 20.0) -> Any:
+        """Call service ``name`` (of type ``kind``) once it is there; the response."""
+        client = self.node.create_client(kind, name)
+        try:
+            assert client.wait_for_service(timeout_sec=timeout_s), f"the {name} service"
+            future = client.call_async(request)
+            wait_until(future.done, timeout_s, f"the answer of {name}")
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
     def reset_sim(self, timeout_s: float = 20.0) -> Any:
         """Call the sim's ~/reset service (std_srvs/Trigger); the response."""
-        client = self.node.create_client(Trigger, RESET_SERVICE)
-        assert client.wait_for_service(timeout_sec=timeout_s), f"the {RESET_SERVICE} service"
-        future = client.call_async(Trigger.Request())
-        wait_until(future.done, timeout_s, "the reset answer")
-        self.node.destroy_client(client)
-        return future.result()
+        return self.call(Trigger, RESET_SERVICE, Trigger.Request(), timeout_s)
+
+    def enable_bridge(self, on: bool = True, timeout_s: float = 30.0) -> Any:
+        """Call the robot bridge's ~/enable (std_srvs/SetBool); the response."""
+        return self.call(SetBool, f"/{BRIDGE}/enable", SetBool.Request(data=on), timeout_s)
 
     def wait_all_reporting(self, timeout_s: float = 10.0, names: tuple[str, ...] = GRAPH_NODES, what: str = "") -> None:
         """Until every node in ``names`` publishes a status from now on: all up, none still loading."""

@@ -1,8 +1,8 @@
 # HalfCheetahVel committee on a robot instead of the sim: the robot bridge takes pacman_sim's place
 # (docs/robot.md). The layout below rebuilds, from the stand-in robot's standard messages
-# (tests/robot/standin_robot.py), exactly the observation the committee was trained on:
+# (harness/standin_robot.py), exactly the observation the committee was trained on:
 # qpos[1:] (rootz, rooty, six joint angles) then qvel (root x, z and pitch velocities, six joint velocities).
-#   .venv/bin/python -m tests.robot.standin_robot &          # or your robot
+#   .venv/bin/python -m harness.standin_robot &          # or your robot
 #   .venv/bin/pacman-launch params/halfcheetah_vel_robot.yaml
 #   .venv/bin/pacman-ctl enable                              # commands flow only from here on
 /**:

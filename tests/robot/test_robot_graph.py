@@ -83,7 +83,7 @@ class Robot:
 
     def __init__(self, probe: Probe) -> None:
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "tests.robot.standin_robot"],
+            [sys.executable, "-m", "harness.standin_robot"],
             cwd=REPO,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -144,7 +144,7 @@ def test_the_quick_start_starts_this_graph() -> None:
     """The fixtures start what the quick start's first two lines start (the watchdog more generous: a loaded
     2-core machine can stall a process for 100 ms); the tests below run its pacman-ctl lines."""
     assert QUICK_START[:2] == [
-        ".venv/bin/python -m tests.robot.standin_robot",
+        ".venv/bin/python -m harness.standin_robot",
         ".venv/bin/pacman-launch params/halfcheetah_vel_robot.yaml",
     ]
     assert all(line.startswith(".venv/bin/pacman-ctl ") for line in QUICK_START[2:])

@@ -21,7 +21,7 @@ from pacman_ros.robot.safe import CONSTANT, parse_safe
 from pacman_ros.robot.terms import ObservationBuilder, ObservationTerms, observation, parse_observation, read_frame
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
-from tests.robot.standin_robot import joint_names, robot_messages
+from harness.standin_robot import joint_names, robot_messages
 
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
 

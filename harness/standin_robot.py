@@ -10,7 +10,7 @@ the first). The model steps at a fixed real-time rate (``rate_hz``, 20: HalfChee
 The ``fault`` parameter (settable at run time) lets a test break a sensor: ``silent`` stops the JointState,
 ``nan`` sends one NaN joint position; ``none`` is a healthy robot.
 
-    python -m tests.robot.standin_robot --ros-args -p rate_hz:=20.0
+    python -m harness.standin_robot --ros-args -p rate_hz:=20.0
 """
 
 from __future__ import annotations

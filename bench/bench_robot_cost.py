@@ -1,0 +1,201 @@
+"""What the deployment stack itself costs on a robot's computer: CPU, memory and input-to-command latency.
+
+    .venv/bin/python bench/bench_robot_cost.py [--seconds 60] [--rate 50] [--k 3 8] [--backends numpy onnx]
+                                               [--busy 0 2] [--json OUT.json]
+
+For each committee size K, backend and load it starts the stand-in robot (harness/standin_robot.py) at --rate
+and the robot graph of params/halfcheetah_vel_robot.yaml at --rate (ticking on joint_states; allow_rate_mismatch,
+as HalfCheetah's period is 0.05 s), enables it, waits --warmup s, then measures over --seconds: each process's
+CPU seconds (utime + stime of /proc/PID/stat, children not counted), its resident and proportional memory at
+the end (/proc/PID/smaps_rollup), the ticks the bridge counted, and the bridge's input-to-command latency over
+the window (p50, p99, max: pacman_ros/robot/latency.py). The stack is the launcher, the bridge, the selector and
+the K policy nodes; the stand-in (the robot's own drivers and simulator here) is shown apart. Members are
+random-init HalfCheetahVel members of the shipped shape (256x256, harness/tiny_committee.py): what a member
+costs does not depend on how well it was trained. --busy N runs N `yes > /dev/null` beside the graph.
+Nothing here is a pass or fail; docs/benchmarks.md keeps the figures, dated, with this command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))  # harness/ at the root
+
+from harness.domain import claim_domain_id  # noqa: E402
+from harness.graph import Graph, Probe, wait_until  # noqa: E402
+from harness.tiny_committee import build_committee  # noqa: E402
+from pacman_ros.nodes.names import BRIDGE  # noqa: E402
+from pacman_ros.tools import export  # noqa: E402
+
+TICKS = os.sysconf("SC_CLK_TCK")
+PAGE_KIB = 1024  # smaps_rollup reports kB
+
+
+def committee(scratch: Path, k: int) -> Path:
+    """K random-init members covering velocities [0, 3] (one ball each), with their ONNX exports."""
+    width = 3.0 / k
+    directory = build_committee(scratch / f"k{k}", [width * (i + 0.5) for i in range(k)], epsilon=width / 2)
+    assert export.main(["--onnx", str(directory)]) == 0, "the ONNX export"
+    return directory
+
+
+def params(scratch: Path, directory: Path, k: int, backend: str, rate: float) -> Path:
+    """The shipped robot params file at ``rate``, ticking on joint_states, with K policy sections on ``backend``."""
+    doc = yaml.safe_load((REPO / "params" / "halfcheetah_vel_robot.yaml").read_text())
+    doc["/**"]["ros__parameters"]["committee"] = str(directory)
+    bridge = doc[BRIDGE]["ros__parameters"]
+    bridge.update(rate_hz=rate, allow_rate_mismatch=True, tick_on="joint_states")
+    for member in range(k):
+        doc[f"pacman_policy_{member}"] = {"ros__parameters": {"autostart": False, "member": member, "backend": backend}}
+    path = scratch / f"robot_k{k}_{backend}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS  # utime, stime (fields 14 and 15 of stat)
+
+
+def memory_mib(pid: int) -> tuple[float, float]:
+    """Resident and proportional set size in MiB."""
+    values = {}
+    with open(f"/proc/{pid}/smaps_rollup") as f:
+        for line in f:
+            key, _, rest = line.partition(":")
+            if key in ("Rss", "Pss"):
+                values[key] = int(rest.split()[0]) / PAGE_KIB
+    return values["Rss"], values["Pss"]
+
+
+def bridge_status(probe: Probe, after: int) -> dict[str, str]:
+    """The bridge's newest status from index ``after`` of the probe's statuses."""
+    return wait_until(lambda: probe.status(BRIDGE, after=after), 10, "a status of the bridge")
+
+
+def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) -> dict[str, Any]:
+    standin = subprocess.Popen(
+        [sys.executable, "-m", "harness.standin_robot", "--ros-args", "-p", f"rate_hz:={args.rate}"], cwd=REPO
+    )
+    graph = Graph(graph_file)
+    try:
+        graph.wait_line(rf"\[launch\] .*all {k + 1} managed nodes active", 120)
+        probe.publish_task(parameters=[1.5])
+        done = probe.enable_bridge()
+        assert done.success, done.message
+        time.sleep(args.warmup)
+        pids = {"launcher": graph.process.pid, **graph.pids()}
+        first = bridge_status(probe, len(probe.statuses))
+        start = {name: cpu_seconds(pid) for name, pid in pids.items()}
+        standin_start = cpu_seconds(standin.pid)
+        began = time.monotonic()
+        time.sleep(args.seconds)
+        last = bridge_status(probe, len(probe.statuses))
+        elapsed = time.monotonic() - began
+        cpu = {name: cpu_seconds(pid) - start[name] for name, pid in pids.items()}
+        standin_cpu = cpu_seconds(standin.pid) - standin_start
+        memory = {name: memory_mib(pid) for name, pid in pids.items()}
+        standin_memory = memory_mib(standin.pid)
+    finally:
+        graph.stop()
+        probe.withdraw_task()
+        standin.terminate()
+        standin.wait(timeout=10)
+    ticks = int(last["observations"]) - int(first["observations"])
+    commands = int(last["commands"]) - int(first["commands"])
+    stack_cpu = sum(cpu.values())
+    return {
+        "seconds": elapsed,
+        "ticks": ticks,
+        "commands": commands,
+        "processes": {n: {"cpu_s": cpu[n], "rss_mib": memory[n][0], "pss_mib": memory[n][1]} for n in cpu},
+        "standin": {"cpu_s": standin_cpu, "rss_mib": standin_memory[0], "pss_mib": standin_memory[1]},
+        "stack_cpu_s": stack_cpu,
+        "stack_cpu_ms_per_tick": 1e3 * stack_cpu / max(ticks, 1),
+        "stack_core_percent": 100 * stack_cpu / elapsed,
+        "stack_rss_mib": sum(m[0] for m in memory.values()),
+        "stack_pss_mib": sum(m[1] for m in memory.values()),
+        "latency_ms": {q: float(last.get(f"input_to_command_{q}_ms", "nan")) for q in ("p50", "p99", "max")},
+        "latency_samples": int(last.get("input_to_command_samples", 0)),
+    }
+
+
+def report(name: str, row: dict[str, Any]) -> None:
+    s = row["seconds"]
+    print(f"\n{name}: {row['ticks']} ticks, {row['commands']} commands in {s:.1f} s")
+    print("| process | CPU (% of a core) | CPU ms per tick | RSS (MiB) | PSS (MiB) |")
+    print("| --- | --- | --- | --- | --- |")
+    for process, p in row["processes"].items():
+        ms = 1e3 * p["cpu_s"] / max(row["ticks"], 1)
+        print(f"| {process} | {100 * p['cpu_s'] / s:.2f} | {ms:.3f} | {p['rss_mib']:.0f} | {p['pss_mib']:.0f} |")
+    print(
+        f"| **stack** | **{row['stack_core_percent']:.2f}** | **{row['stack_cpu_ms_per_tick']:.3f}** | "
+        f"**{row['stack_rss_mib']:.0f}** | **{row['stack_pss_mib']:.0f}** |"
+    )
+    t = row["standin"]
+    share = 100 * t["cpu_s"] / s
+    print(f"| stand-in robot (not the stack) | {share:.2f} | | {t['rss_mib']:.0f} | {t['pss_mib']:.0f} |")
+    lat = row["latency_ms"]
+    print(
+        f"input to command: p50 {lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.3f} ms "
+        f"({row['latency_samples']} commands)"
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seconds", type=float, default=60.0, help="the measured window")
+    parser.add_argument("--warmup", type=float, default=5.0, help="seconds after enable before the window")
+    parser.add_argument("--rate", type=float, default=50.0, help="control rate (Hz) of the bridge and the robot")
+    parser.add_argument("--k", type=int, nargs="+", default=[3, 8], help="committee sizes")
+    parser.add_argument("--backends", nargs="+", default=["numpy", "onnx"], choices=["numpy", "onnx"])
+    parser.add_argument("--busy", type=int, nargs="+", default=[0, 2], help="busy loops beside the graph")
+    parser.add_argument("--json", type=Path, help="write every figure here too")
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, _lock = claim_domain_id()
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    with open("/proc/cpuinfo") as f:
+        cpu_model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
+    print(f"{cpu_model}, {os.cpu_count()} CPUs, {platform.python_version()}, numpy {np.__version__}")
+    probe = Probe(control=False)  # no reader of the control stream: the bridge sends to the graph's only
+    results: dict[str, Any] = {"cpu": cpu_model, "cpus": os.cpu_count(), "rate_hz": args.rate, "runs": {}}
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            scratch = Path(tmp)
+            for k in args.k:
+                directory = committee(scratch, k)
+                for backend in args.backends:
+                    for busy in args.busy:
+                        loops = [subprocess.Popen(["yes"], stdout=subprocess.DEVNULL) for _ in range(busy)]
+                        try:
+                            row = measure(probe, params(scratch, directory, k, backend, args.rate), args, k)
+                        finally:
+                            for loop in loops:
+                                loop.kill()
+                        name = f"K={k}, {backend}, {busy} busy loops"
+                        report(name, row)
+                        results["runs"][name] = row
+    finally:
+        probe.close()
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -34,7 +34,6 @@ the last minute of commands, from the arrival that made a tick to the command an
 
 from __future__ import annotations
 
-import functools
 import re
 import signal
 import threading
@@ -205,12 +204,12 @@ class RobotBridgeNode(ManagedNode):
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
 
-        self.lock = threading.Lock()  # between the executor thread (inputs, services, lifecycle) and the ticks
+        self.lock = threading.Lock()  # between the executor thread (services, lifecycle, e-stop) and the main thread
         self.stopping = False  # SIGINT / SIGTERM: send the safe command, then exit
         self.robot: RobotConfig | None = None
         self.builder: ObservationBuilder | None = None
         self.watchdog: InputWatchdog | None = None
-        self.inputs: list[Subscription] = []
+        self.inputs: dict[Subscription, str] = {}  # the layout's subscriptions (on the control path) and topics
         self.estop_sub: Subscription | None = None
         self.command_pub: Publisher | None = None
         self.tick_topic = ""  # the layout's topic named by tick_on ("" for the timer)
@@ -320,15 +319,11 @@ class RobotBridgeNode(ManagedNode):
             self.watchdog = InputWatchdog([*robot.observation.topics, ACTIONS])
             self.values, self.measured, self.velocities = {}, None, None
             self.position_topic = reading_topic(robot.observation.slices, mapping.joints, "position")
-            self.inputs = [
-                self.create_subscription(
-                    MESSAGE_CLASSES[kind],
-                    topic,
-                    functools.partial(self.on_input, topic),
-                    qos_profile_sensor_data,
-                )
+            # On the control path: the main thread reads them between ticks, no executor wake-up per message.
+            self.inputs = {
+                self.hot.subscribe(MESSAGE_CLASSES[kind], topic, qos_profile_sensor_data): topic
                 for topic, kind in robot.observation.topics.items()
-            ]
+            }
             msg_type = JointTrajectory if mapping.kind == JOINT_TRAJECTORY else Float64MultiArray
             self.command_pub = self.create_publisher(msg_type, mapping.topic, EVENTS)
             self.estopped = estopped
@@ -490,16 +485,17 @@ class RobotBridgeNode(ManagedNode):
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         with self.lock:
-            for sub in [*self.inputs, *([self.estop_sub] if self.estop_sub else [])]:
-                self.destroy_subscription(sub)
+            self.hot.unsubscribe(list(self.inputs))
+            if self.estop_sub is not None:
+                self.destroy_subscription(self.estop_sub)
             if self.command_pub is not None:
                 self.destroy_publisher(self.command_pub)
-            self.inputs, self.estop_sub, self.command_pub, self.watchdog = [], None, None, None
+            self.inputs, self.estop_sub, self.command_pub, self.watchdog = {}, None, None, None
             self.robot, self.builder, self.tick_topic, self.safe_command = None, None, "", None
             self.state, self.sent_any, self.last_sent, self.estopped = UNCONFIGURED, False, None, False
         return TransitionCallbackReturn.SUCCESS
 
-    # -- inputs, the e-stop and the enable service (executor thread) -----------------------------
+    # -- inputs (main thread), the e-stop and the enable service (executor thread) ----------------
     def on_input(self, topic: str, msg: Any) -> None:
         robot, watchdog, now = self.robot, self.watchdog, time.monotonic()
         if robot is None or watchdog is None:
@@ -525,8 +521,6 @@ class RobotBridgeNode(ManagedNode):
                     self.velocities = None  # damping gives such a joint zero effort
             if topic == self.tick_topic:
                 self.arrived, self.arrived_at = True, now
-        if topic == self.tick_topic:
-            self.hot.wake()
 
     def on_estop(self, msg: Bool) -> None:
         """The e-stop's state: true sends the safe command at once and disables; false lets enable work again."""
@@ -649,6 +643,8 @@ class RobotBridgeNode(ManagedNode):
             for sub, msg in taken:
                 if sub is self.selection_sub:
                     self.take_selection(msg)
+                elif (topic := self.inputs.get(sub)) is not None:
+                    self.on_input(topic, msg)
                 else:
                     self.offer(msg)
             now = time.monotonic()

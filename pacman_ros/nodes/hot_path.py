@@ -11,6 +11,9 @@ here, before any simulation or inference. The control path therefore bypasses th
   the executor never waits on;
 - the node's main thread waits on those alone (plus a wake-up guard condition and the SIGINT guard)
   with one reused rcl wait set, the way ``rclpy.wait_for_message`` does;
+- a subscription may join the control path later, from any thread (the robot bridge's inputs, made at
+  configure) and leave it (``unsubscribe``): the main thread destroys it between two waits, never while
+  its wait set holds it;
 - everything else (parameter services, slow topics, timers) runs on a ``SingleThreadedExecutor`` in
   a background thread, and hands work to the main thread with ``HotLoop.wake()``; the main thread
   applies it between two control steps.
@@ -57,6 +60,8 @@ class HotLoop:
         self.node = node
         self.group = HotPathGroup()
         self._subscriptions: list[Subscription] = []
+        self._retired: list[Subscription] = []  # left the control path; destroyed by the main thread's next wait
+        self._lock = threading.Lock()  # the subscription lists, between the main thread and the others
         self._wake = GuardCondition(None, None, context=node.context)
         self._sigint = SignalHandlerGuardCondition(context=node.context)
         self._executor = SingleThreadedExecutor(context=node.context)
@@ -67,13 +72,25 @@ class HotLoop:
 
     def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None) -> Subscription:
         """Put a topic on the control path (with the topic's QoS from qos.py unless ``qos`` is given); the main
-        thread takes its messages in ``wait``, in the order the subscriptions were made."""
+        thread takes its messages in ``wait``, in the order the subscriptions were made. From another thread
+        while the main thread waits, the subscription counts from its next wait on."""
         subscription = self.node.create_subscription(
             msg_type, topic, lambda _: None, qos or TOPIC_QOS[topic], callback_group=self.group
         )
-        self._subscriptions.append(subscription)
-        self._wait_set = None
+        with self._lock:
+            self._subscriptions.append(subscription)
+            self._wait_set = None
+        self.wake()
         return subscription
+
+    def unsubscribe(self, subscriptions: Sequence[Subscription]) -> None:
+        """Take subscriptions off the control path (thread-safe): ``wait`` returns none of their messages from
+        its next call on, and destroys them then, outside any wait."""
+        with self._lock:
+            self._subscriptions = [s for s in self._subscriptions if s not in subscriptions]
+            self._retired.extend(subscriptions)
+            self._wait_set = None
+        self.wake()
 
     def start(self) -> None:
         """Start serving the node's other callbacks in the background thread."""
@@ -107,10 +124,14 @@ class HotLoop:
         """Wait up to ``timeout_s`` for messages on the hot subscriptions (or ``only`` those: the others' messages
         stay queued in DDS, at no cost to this process); returns every message taken, subscription by subscription
         in the order they were added, and whether ``wake()`` was called."""
-        if self._wait_set is None:
-            self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 2, 0, 0, 0, 0, self.node.context.handle)
-        listened = self._subscriptions if only is None else only
-        ws = self._wait_set
+        with self._lock:
+            retired, self._retired = self._retired, []
+            if self._wait_set is None:
+                self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 2, 0, 0, 0, 0, self.node.context.handle)
+            listened = self._subscriptions if only is None else only
+            ws = self._wait_set
+        for sub in retired:
+            self.node.destroy_subscription(sub)
         ws.clear_entities()
         for sub in listened:
             ws.add_subscription(sub.handle)

@@ -14,6 +14,7 @@ from gymnasium.envs.mujoco.half_cheetah_v5 import HalfCheetahEnv
 from sensor_msgs.msg import Imu, JointState
 
 from harness.graph import REPO
+from harness.standin_robot import joint_names, robot_messages
 from pacman_ros.robot.command import parse_mapping
 from pacman_ros.robot.config import parse_robot
 from pacman_ros.robot.layout import LayoutError, MissingValueError, SampleError
@@ -21,7 +22,6 @@ from pacman_ros.robot.safe import CONSTANT, parse_safe
 from pacman_ros.robot.terms import ObservationBuilder, ObservationTerms, observation, parse_observation, read_frame
 from pacman_ros.robot.watchdog import HOLD, STOP, InputWatchdog, tick_command
 from pacman_ros.tasks.registry import get_family
-from harness.standin_robot import joint_names, robot_messages
 
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
 

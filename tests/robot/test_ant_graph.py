@@ -27,6 +27,7 @@ What is checked, in order (the tests share the graph and run in this order):
 - (d) the e-stop (std_msgs/Bool on ``estop``, latched): true sends the hold command at once and disables, enable is
   refused while it holds, false lets enable command again.
 - (e) a SIGKILLed bridge, restarted by the launcher, holds the Ant where it stands once its inputs are healthy.
+- (f) a bridge at 25 Hz, off the committee's control period, is refused at configure with both numbers.
 
 Robot time is counted in stand-in ticks (one Odometry message each, 0.05 s); the tests wait for events with
 generous timeouts and assert no rates, latencies or durations.
@@ -549,3 +550,24 @@ def test_a_killed_bridge_is_restarted_and_holds_the_ant_where_it_stands(ant: Ant
     pose = np.array(ant.joints[-HOLD_TICKS].position)
     assert np.all(np.abs(np.array(ant.joints[-1].position) - pose) < TOLERANCE), (ant.joints[-1].position, pose)
     assert min(heights) > FALLEN and max(heights) - min(heights) < 0.02, (min(heights), max(heights))
+
+
+def test_a_bridge_off_the_committees_control_period_is_refused_at_configure(family: Any, tmp_path: Path) -> None:
+    """The Ant committee's members were trained at 0.05 s: a bridge started by hand at 25 Hz refuses to configure
+    in one line naming both numbers, and exits 2."""
+    doc = yaml.safe_load(PARAMS.read_text())
+    name = f"{BRIDGE}_rate"
+    section = {**doc[BRIDGE]["ros__parameters"], "rate_hz": 25.0, "autostart": True}
+    params = tmp_path / "rate.yaml"
+    params.write_text(
+        yaml.safe_dump({"/**": {"ros__parameters": {"committee": str(COMMITTEE)}}, name: {"ros__parameters": section}})
+    )
+    done = subprocess.run(
+        [sys.executable, "-m", "sim_bridge.robot_bridge", "--ros-args", "-r", f"__node:={name}", "--params-file",
+         str(params)],
+        cwd=REPO, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    refusals = [line for line in done.stderr.splitlines() if "configure failed" in line]
+    expected = r"parameter 'rate_hz': rate_hz 25 is 25% off the committee's control period 0.05 s \(20 Hz\)"
+    assert len(refusals) == 1 and re.search(expected, refusals[0]), done.stderr

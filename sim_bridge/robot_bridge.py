@@ -306,9 +306,9 @@ class RobotBridgeNode(ManagedNode):
             robot = self.read_robot()
             self.check_rate()
             tick_topic = self.check_tick_on(robot.observation)
-            self.check_estop_topic()
             deadline = time.monotonic() + self.input_timeout
             self.check_topics(robot.observation, deadline)
+            self.check_estop_topic()  # after the inputs came: the graph has shown this process their publishers
             self.check_controller(robot.command, deadline)
             estopped = self.initial_estop()
         except LayoutError as err:
@@ -366,7 +366,8 @@ class RobotBridgeNode(ManagedNode):
         return dict(self.get_topic_names_and_types()).get(name, [])
 
     def check_estop_topic(self) -> None:
-        """An e-stop topic that is in the graph carries std_msgs/Bool."""
+        """An e-stop topic that is in the graph carries std_msgs/Bool (a topic of the layout, as the graph shows it
+        once its first message came; another one as far as the graph shows it by then)."""
         if not self.estop_topic:
             return
         name = self.resolve_topic_name(self.estop_topic)

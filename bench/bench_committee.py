@@ -88,6 +88,8 @@ INSTANCES = [
         0.6,
         ("gea-1024", "gea-1024-plain", "gradient-1200", "gradient-1200-plain"),
     ),
+    # Issue 42's instance: every method at its defaults, each under 60 s and 4 GiB on 2 cores at the same coverage.
+    Instance("d384_100k_eps025", _clusters(100_000, 384), 8, 0.25, ("gia", "gea", "gradient")),
     Instance("d2_1m", _uniform(1_000_000, 2), 8, 0.05, ("gea-1024",)),
 ]
 

@@ -22,7 +22,7 @@ import tempfile
 from dataclasses import asdict
 from pathlib import Path
 
-# harness/ at the root; the two test hosts and the fault cases are still in tests/support/
+# harness/ at the root: the two test hosts, the fault cases and the probe run inside a host
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from harness.domain import claim_domain_id  # noqa: E402

@@ -3,7 +3,7 @@
 Shared by tests/graph/test_graph_network_faults.py (the partition case, asserted) and
 bench/bench_network.py (every case, measured). The graph runs with the sim and the selector on
 "robot" and the policies on "compute" (harness/hosts.py); a probe on the robot host
-(tests/support/net_probe.py) records what the sim sees while the fault is on.
+(harness/net_probe.py) records what the sim sees while the fault is on.
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def run_case(case: FaultCase, robot: Host, compute: Host, graphs: list[Graph]) -
     env = host_env(robot, compute)
     restarts_before = sum("restarting" in line for g in graphs for line in g.lines)
     probe = subprocess.Popen(
-        [*robot.prefix(env), sys.executable, "-m", "tests.support.net_probe", str(WARMUP_S + case.seconds + AFTER_S)],
+        [*robot.prefix(env), sys.executable, "-m", "harness.net_probe", str(WARMUP_S + case.seconds + AFTER_S)],
         cwd=REPO,
         stdout=subprocess.PIPE,
         text=True,

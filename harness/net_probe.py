@@ -1,4 +1,4 @@
-"""Run inside a test host (``python -m tests.support.net_probe SECONDS``): record the graph as that host
+"""Run inside a test host (``python -m harness.net_probe SECONDS``): record the graph as that host
 sees it for SECONDS, then print one JSON object. The network tests and bench/bench_network.py read it.
 
 Recorded with the wall clock (one machine, so every host shares it): the sim's status reports, the

@@ -8,6 +8,11 @@ its own training_log.csv: env steps of all members per second between the first 
 the warm-up and the last one (steady state, every step also updating). The reference: bench/cleanrl_sac.py
 (one env, 256x256, batch 256) at 1 and 2 torch threads, each in a fresh process, timed over the same
 steady-state window; the baseline is its best thread count. The load average is printed beside each figure.
+
+Then the update's arithmetic: its GFLOP counted from the layer shapes (``update_gflop``), the GFLOP/s each run
+achieved (updates per second: env steps/s / K for pacman-train, env steps/s for the reference), beside what one
+torch.baddbmm of the hidden layer's shape reaches on the same threads in this run (``matmul_rate``), in float32
+and, where the CPU has native bf16 (avx512_bf16 or amx_bf16), for ``--matmul-dtype bfloat16`` too.
 """
 
 from __future__ import annotations
@@ -24,9 +29,51 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from pacman_ros.committee.directory import LOG_NAME
+from pacman_ros.sim.env import make_env
+from pacman_ros.tasks.registry import get_family
 
 REPO = Path(__file__).resolve().parents[1]
 EPISODE = 200  # HalfCheetahVel episode length: the log has one row per member every 200 steps
+BATCH, HIDDEN = 256, (256, 256)  # pacman-train's defaults and the reference's
+
+
+def update_gflop(k: int, obs: int, param: int, act: int, batch: int = BATCH, hidden: Sequence[int] = HIDDEN) -> float:
+    """GFLOP of one SAC update of K members (2 per multiply-add), from the layer shapes: the critic loss (the
+    actor forward on the next states, both target critics forward, both critics forward and backward) and the
+    actor loss (the actor forward and backward, both critics forward and backward to their input). A backward
+    pass counts twice its forward (weights' and inputs' gradients), once where only the input's is needed; the
+    entropy temperature and the target update are left out (elementwise)."""
+
+    def macs(sizes: Sequence[int]) -> int:
+        return sum(a * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+
+    actor, critic = macs((obs + param, *hidden, 2 * act)), macs((obs + param + act, *hidden, 1))
+    per_sample = actor * (1 + 3) + critic * (2 * 1 + 2 * 3) + critic * 2 * 2
+    return 2.0 * batch * k * per_sample / 1e9
+
+
+def matmul_rate(k: int, dtype: str, threads: int, seconds: float = 1.0) -> float:
+    """GFLOP/s of torch.baddbmm on the hidden layer's shape for K members' twin critics, (2K, batch, 256) x
+    (2K, 256, 256), on ``threads`` threads, as the ensemble's networks call it."""
+    import torch
+
+    torch.set_num_threads(threads)
+    kind = {"float32": torch.float32, "bfloat16": torch.bfloat16}[dtype]
+    width = HIDDEN[-1]
+    x, w, b = (torch.randn(2 * k, *shape, dtype=kind) for shape in ((BATCH, width), (width, width), (1, width)))
+    for _ in range(10):
+        torch.baddbmm(b, x, w)
+    calls, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        torch.baddbmm(b, x, w)
+        calls += 1
+    return 2.0 * 2 * k * BATCH * width * width * calls / (time.perf_counter() - start) / 1e9
+
+
+def native_bf16() -> bool:
+    with open("/proc/cpuinfo") as f:
+        flags = next((line.split(":", 1)[1].split() for line in f if line.startswith("flags")), [])
+    return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
 def ours(
@@ -36,13 +83,14 @@ def ours(
     threads: int,
     cover: Sequence[str] = ("--family", "halfcheetah_vel", "--epsilon", "0.5", "--method", "gia"),
     episode: int = EPISODE,
+    extra: Sequence[str] = (),
 ) -> float:
     """Env steps/s of one real pacman-train run (``cover``: its family and cover arguments, and any other
     options), in the steady state its training_log.csv shows (episodes of ``episode`` steps)."""
     with tempfile.TemporaryDirectory() as tmp:
         command = [sys.executable, "-m", "pacman_ros.tools.train", *cover, "--k", str(k), "--steps", str(steps),
                    "--learning-starts", str(learning_starts), "--threads", str(threads), "--out", tmp,
-                   "--no-progress"]  # fmt: skip
+                   "--no-progress", *extra]  # fmt: skip
         subprocess.run(command, check=True, capture_output=True, cwd=REPO)
         with open(Path(tmp) / LOG_NAME, newline="") as f:
             rows = [r for r in csv.DictReader(f) if int(r["member_step"]) > learning_starts + episode]
@@ -81,8 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"HalfCheetahVel, {args.steps} steps per member, learning starts {args.learning_starts}, {os.cpu_count()} cores"
     )
+    dtypes = ["float32", *(["bfloat16"] if native_bf16() else [])]
+    trains = {f"pacman-train K={args.k} --threads {args.threads} {dtype}": dtype for dtype in dtypes}
     results = {}
-    for name in ("reference t=1", "reference t=2", f"pacman-train K={args.k} --threads {args.threads}"):
+    for name in ("reference t=1", "reference t=2", *trains):
         load = os.getloadavg()[0]
         if name.startswith("reference"):
             command = [sys.executable, __file__, "--reference", name[-1], "--steps", str(args.steps),
@@ -90,12 +140,26 @@ def main(argv: list[str] | None = None) -> int:
             done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=REPO)
             rate = float(json.loads(done.stdout.splitlines()[-1])["rate"])
         else:
-            rate = ours(args.k, args.steps, args.learning_starts, args.threads)
+            extra = ("--matmul-dtype", trains[name])
+            rate = ours(args.k, args.steps, args.learning_starts, args.threads, extra=extra)
         results[name] = rate
-        print(f"{name:<32} {rate:8.1f} env steps/s  (load 1m {max(load, os.getloadavg()[0]):.2f})", flush=True)
-    best = max(v for n, v in results.items() if n.startswith("reference"))
-    ratio = results[f"pacman-train K={args.k} --threads {args.threads}"] / best
-    print(f"pacman-train / best reference: {ratio:.2f}x")
+        print(f"{name:<40} {rate:8.1f} env steps/s  (load 1m {max(load, os.getloadavg()[0]):.2f})", flush=True)
+    best_threads = max((1, 2), key=lambda t: results[f"reference t={t}"])
+    best = results[f"reference t={best_threads}"]
+    family = get_family("halfcheetah_vel")
+    env = make_env(family)
+    dims = (env.observation_space.shape[0], family.param_dim, env.action_space.shape[0])
+    env.close()
+    ours_gflop, reference_gflop = update_gflop(args.k, *dims), update_gflop(1, dims[0], 0, dims[2])
+    print(f"\none update: {ours_gflop:.2f} GFLOP for K={args.k}, {reference_gflop:.3f} for the reference (shapes)")
+    print(f"reference at t={best_threads}: {best * reference_gflop:.1f} GFLOP/s achieved")
+    for name, dtype in trains.items():
+        rate = matmul_rate(args.k, dtype, args.threads)
+        achieved = results[name] / args.k * ours_gflop
+        print(
+            f"{name}: {results[name] / best:.2f}x the best reference; {achieved:.1f} GFLOP/s achieved, "
+            f"{100 * achieved / rate:.0f} % of {dtype} baddbmm's {rate:.1f} GFLOP/s on {args.threads} threads"
+        )
     return 0
 
 

@@ -241,8 +241,9 @@ def run(ant: AntGraph, probe: Probe) -> Run:
     )
 
     # Before enable: the observations carry the starting task mid-vector, and the one command, hold_position's at
-    # start-up, is the pose of a JointState the robot sent, clipped to the limits (the probe's reader matched the
-    # bridge's writer before it went out, or it heard nothing).
+    # start-up, is a pose the robot then holds, within the limits (the probe's reader matched the bridge's writer
+    # before it went out, or it heard nothing). That pose is of the first JointStates the bridge read, which a
+    # probe new to the graph may not have recorded on a loaded machine: the newest one shows the hold instead.
     def commanded(velocity: float) -> bool:
         """The newest observation holds ``velocity`` as its velocity command, in every frame."""
         heard = probe.observations[ant.observed :]
@@ -250,7 +251,9 @@ def run(ant: AntGraph, probe: Probe) -> Run:
 
     ant.wait(lambda: commanded(START_TASK), f"observations of the task {START_TASK}")
     startup = [np.array(c.data) for c in ant.commands]
-    assert len(startup) <= 1 and all(held_pose(ant, c) for c in startup), startup
+    pose = np.array(ant.joints[-1].position)
+    assert len(startup) <= 1 and all(np.all(np.abs(pose - c) < TOLERANCE) for c in startup), (startup, pose)
+    assert all(np.array_equal(c, np.clip(c, LOWER, UPPER)) for c in startup), startup
     answer = ant.select(TASK)
     assert answer.accepted, answer.reason
     member = answer.selection.member

@@ -252,7 +252,7 @@ class RobotBridgeNode(ManagedNode):
         self.task_pub.publish(sim_task_message(Task("", np.zeros(self.family.param_dim)), None, 0))
         self.obs_msg = Observation(episode=0)
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        self.hot.subscribe(Action, ACTION_TOPIC, NEWEST)
+        self.action_sub = self.hot.subscribe(Action, ACTION_TOPIC, NEWEST)
         self.create_service(SetBool, "~/enable", self.on_enable)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         # rclpy's own handlers would shut the context down before the safe command could go out.
@@ -644,10 +644,11 @@ class RobotBridgeNode(ManagedNode):
             for sub, msg in taken:
                 if sub is self.selection_sub:
                     self.take_selection(msg)
+                elif sub is self.action_sub:
+                    self.offer(msg)
                 elif (topic := self.inputs.get(sub)) is not None:
                     self.on_input(topic, msg)
-                else:
-                    self.offer(msg)
+                # else: an input taken just before cleanup took it off the control path; unconfigured, it is dropped
             now = time.monotonic()
             if self.tick_topic:
                 with self.lock:

@@ -84,8 +84,8 @@ class HotLoop:
         return subscription
 
     def unsubscribe(self, subscriptions: Sequence[Subscription]) -> None:
-        """Take subscriptions off the control path (thread-safe): ``wait`` returns none of their messages from
-        its next call on, and destroys them then, outside any wait."""
+        """Take subscriptions off the control path (thread-safe): no ``wait`` returns their messages once this
+        returns (one in progress drops them), and the next one destroys them, outside any wait."""
         with self._lock:
             self._subscriptions = [s for s in self._subscriptions if s not in subscriptions]
             self._retired.extend(subscriptions)
@@ -142,8 +142,10 @@ class HotLoop:
         ready = ws.get_ready_entities("subscription")
         taken: list[tuple[Subscription, Any]] = []
         if ready:
+            with self._lock:  # unsubscribed during this wait: none of its messages (it goes at the next wait)
+                gone = set(self._retired)
             for sub in listened:
-                if sub.handle.pointer in ready:
+                if sub not in gone and sub.handle.pointer in ready:
                     while (item := sub.handle.take_message(sub.msg_type, False)) is not None:
                         taken.append((sub, item[0]))
         return taken, woken

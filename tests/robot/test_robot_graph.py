@@ -571,10 +571,16 @@ def test_a_killed_selector_resumes_the_task_the_bridge_follows(graph: Graph, pro
 def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
     graph: Graph, probe: Probe, robot: Robot
 ) -> None:
+    """Deactivate sends the safe command; cleanup and configure take the inputs off the control path and make
+    them anew (nodes/hot_path.py), in the same process; activate waits for enable."""
     lifecycle = LifecycleClient(probe.node, BRIDGE)
+    pid = graph.pids()[BRIDGE]
     assert lifecycle.ready(20) and lifecycle.transition("deactivate", 20)
     assert list(robot.commands[-1].data) == SAFE, "the safe command on deactivate"
+    assert lifecycle.transition("cleanup", 20) and lifecycle.state(20) == "unconfigured"
+    assert lifecycle.transition("configure", 40) and lifecycle.state(20) == "inactive", graph.output()[-4000:]
     assert lifecycle.transition("activate", 20) and lifecycle.state(20) == "active"
+    assert graph.pids()[BRIDGE] == pid, f"the bridge restarted:\n{graph.output()[-4000:]}"
     assert list(robot.commands[-1].data) == SAFE, "no command until enabled again"
     sent = len(robot.commands)
     assert enable(probe).success

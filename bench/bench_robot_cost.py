@@ -41,7 +41,8 @@ from pacman_ros.nodes.names import BRIDGE  # noqa: E402
 from pacman_ros.tools import export  # noqa: E402
 
 TICKS = os.sysconf("SC_CLK_TCK")
-PAGE_KIB = 1024  # smaps_rollup reports kB
+KIB_PER_MIB = 1024  # smaps_rollup reports kB
+STANDIN = "stand-in robot"
 
 
 def committee(scratch: Path, k: int) -> Path:
@@ -78,7 +79,7 @@ def memory_mib(pid: int) -> tuple[float, float]:
         for line in f:
             key, _, rest = line.partition(":")
             if key in ("Rss", "Pss"):
-                values[key] = int(rest.split()[0]) / PAGE_KIB
+                values[key] = int(rest.split()[0]) / KIB_PER_MIB
     return values["Rss"], values["Pss"]
 
 
@@ -98,18 +99,15 @@ def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) ->
         done = probe.enable_bridge()
         assert done.success, done.message
         time.sleep(args.warmup)
-        pids = {"launcher": graph.process.pid, **graph.pids()}
+        pids = {"launcher": graph.process.pid, **graph.pids(), STANDIN: standin.pid}
         first = bridge_status(probe, len(probe.statuses))
         start = {name: cpu_seconds(pid) for name, pid in pids.items()}
-        standin_start = cpu_seconds(standin.pid)
         began = time.monotonic()
         time.sleep(args.seconds)
         last = bridge_status(probe, len(probe.statuses))
         elapsed = time.monotonic() - began
         cpu = {name: cpu_seconds(pid) - start[name] for name, pid in pids.items()}
-        standin_cpu = cpu_seconds(standin.pid) - standin_start
         memory = {name: memory_mib(pid) for name, pid in pids.items()}
-        standin_memory = memory_mib(standin.pid)
     finally:
         graph.stop()
         probe.withdraw_task()
@@ -117,18 +115,20 @@ def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) ->
         standin.wait(timeout=10)
     ticks = int(last["observations"]) - int(first["observations"])
     commands = int(last["commands"]) - int(first["commands"])
-    stack_cpu = sum(cpu.values())
+    rows = {n: {"cpu_s": cpu[n], "rss_mib": memory[n][0], "pss_mib": memory[n][1]} for n in cpu}
+    standin_row = rows.pop(STANDIN)  # the robot's, not the stack's
+    stack_cpu = sum(r["cpu_s"] for r in rows.values())
     return {
         "seconds": elapsed,
         "ticks": ticks,
         "commands": commands,
-        "processes": {n: {"cpu_s": cpu[n], "rss_mib": memory[n][0], "pss_mib": memory[n][1]} for n in cpu},
-        "standin": {"cpu_s": standin_cpu, "rss_mib": standin_memory[0], "pss_mib": standin_memory[1]},
+        "processes": rows,
+        "standin": standin_row,
         "stack_cpu_s": stack_cpu,
         "stack_cpu_ms_per_tick": 1e3 * stack_cpu / max(ticks, 1),
         "stack_core_percent": 100 * stack_cpu / elapsed,
-        "stack_rss_mib": sum(m[0] for m in memory.values()),
-        "stack_pss_mib": sum(m[1] for m in memory.values()),
+        "stack_rss_mib": sum(r["rss_mib"] for r in rows.values()),
+        "stack_pss_mib": sum(r["pss_mib"] for r in rows.values()),
         "latency_ms": {q: float(last.get(f"input_to_command_{q}_ms", "nan")) for q in ("p50", "p99", "max")},
         "latency_samples": int(last.get("input_to_command_samples", 0)),
     }
@@ -148,7 +148,7 @@ def report(name: str, row: dict[str, Any]) -> None:
     )
     t = row["standin"]
     share = 100 * t["cpu_s"] / s
-    print(f"| stand-in robot (not the stack) | {share:.2f} | | {t['rss_mib']:.0f} | {t['pss_mib']:.0f} |")
+    print(f"| {STANDIN} (not the stack) | {share:.2f} | | {t['rss_mib']:.0f} | {t['pss_mib']:.0f} |")
     lat = row["latency_ms"]
     print(
         f"input to command: p50 {lat['p50']:.3f} ms, p99 {lat['p99']:.3f} ms, max {lat['max']:.3f} ms "

@@ -439,15 +439,22 @@ def refused_controller(probe: Probe) -> Iterator[Node]:
 
 
 def run_side_by_side(commands: dict[str, list[str]]) -> dict[str, subprocess.CompletedProcess[str]]:
-    """Each command in a process of its own, all at once; their outcomes when all have exited."""
+    """Each command in a process of its own, all at once; their outcomes when all have exited. One still running
+    after 60 s fails the test and is killed with the others (a bridge that configured would otherwise live on)."""
     running = {
         name: subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         for name, cmd in commands.items()
     }
     done = {}
-    for name, process in running.items():
-        out, err = process.communicate(timeout=60)
-        done[name] = subprocess.CompletedProcess(commands[name], process.returncode, out, err)
+    try:
+        for name, process in running.items():
+            out, err = process.communicate(timeout=60)
+            done[name] = subprocess.CompletedProcess(commands[name], process.returncode, out, err)
+    finally:
+        for process in running.values():
+            if process.poll() is None:
+                process.kill()
+                process.wait(timeout=10)
     return done
 
 

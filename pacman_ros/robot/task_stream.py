@@ -57,18 +57,19 @@ class TaskSource:
         return len(self.axes) if self.kind == JOY else len(self.fields)
 
     def params(self, msg: Any) -> np.ndarray:
-        """The task parameters of one message (SampleError naming an axis it lacks, or a value not finite)."""
+        """The task parameters of one message (SampleError naming an axis it lacks, or a value not finite; the caller
+        names the topic, resolved in its namespace)."""
         if self.kind == JOY:
             axes = list(msg.axes)
             missing = [str(i) for i in self.axes if i >= len(axes)]
             if missing:
-                raise MissingValueError(f"{self.topic}: the Joy has {len(axes)} axes, no axis {', '.join(missing)}")
+                raise MissingValueError(f"the Joy has {len(axes)} axes, no axis {', '.join(missing)}")
             raw = np.array([axes[i] for i in self.axes], dtype=np.float64)
         else:
             prefix = "twist." if self.kind == TWIST_STAMPED else ""
             raw = np.array([field_reader(prefix + f)(msg) for f in self.fields], dtype=np.float64)
         if not np.all(np.isfinite(raw)):
-            raise SampleError(f"{self.topic}: a task value is not finite ({raw.tolist()})")
+            raise SampleError(f"a task value is not finite ({raw.tolist()})")
         return np.clip(raw * self.scale + self.offset, self.lower, self.upper)
 
 

@@ -27,7 +27,7 @@ def test_a_twist_gives_the_task_parameters_by_its_fields() -> None:
     np.testing.assert_allclose(source.params(twist(3.0, -1.0, 4.0)), [2.0, -0.5, 1.0])  # within lower..upper
     stamped = parse_task_source({"type": "twist_stamped", "params": ["linear.x"]}, param_dim=1)
     np.testing.assert_allclose(stamped.params(NS(twist=twist(0.7))), [0.7])
-    with pytest.raises(SampleError, match="cmd_vel: a task value is not finite"):
+    with pytest.raises(SampleError, match="^a task value is not finite"):
         source.params(twist(math.nan))
 
 
@@ -35,7 +35,7 @@ def test_a_joystick_gives_them_by_its_axes() -> None:
     source = parse_task_source({"type": "joy", "axes": [1, 3], "scale": [2.0, -1.0], "offset": [0.5, 0.0]}, 2)
     assert source.topic == "joy"
     np.testing.assert_allclose(source.params(NS(axes=[0.0, 0.5, 0.0, 0.25], buttons=[])), [1.5, -0.25])
-    with pytest.raises(MissingValueError, match="joy: the Joy has 2 axes, no axis 3"):
+    with pytest.raises(MissingValueError, match="^the Joy has 2 axes, no axis 3$"):
         source.params(NS(axes=[0.0, 1.0], buttons=[]))
 
 

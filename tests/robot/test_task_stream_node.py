@@ -3,7 +3,8 @@ committee (members at 0.5 and 1.5 m/s, epsilon 0.5: the balls meet at 1.0), line
 
 The node is the graph's selector (one owner of /pacman/selection): every Twist becomes a selection whose parameters
 are that message's, and the member switches once per crossing where the nearest member flips with the noise. It
-runs in a namespace of its own, so no other test's graph hears its latched selection.
+runs in a namespace of its own, so no other test's graph hears its latched selection. A second node takes a
+sensor_msgs/Joy axis through the mapping instead, in a namespace of its own too.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Twist
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Joy
 
 from harness.graph import REPO, Probe, wait_until
 from pacman_msgs.msg import CommitteeSelection
@@ -46,19 +48,30 @@ def stream(seed: int = 11) -> list[float]:
     return [float(1.0 - 0.3 * math.cos(2 * math.pi * t / 4.0) + rng.normal(0.0, 0.05)) for t in times]
 
 
+def start(namespace: str, committee: Path, log: Path, *args: str) -> subprocess.Popen[bytes]:
+    """pacman-task-stream in ``namespace`` on the tiny committee, its output in ``log``; ``args``: -p KEY:=VALUE."""
+    params = [arg for pair in args for arg in ("-p", pair)]
+    with log.open("wb") as out:
+        return subprocess.Popen(
+            [sys.executable, "-m", "pacman_ros.nodes.task_stream", "--ros-args", "-r", f"__ns:={namespace}",
+             "-p", f"committee:={committee}", *params],
+            cwd=REPO, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+        )  # fmt: skip
+
+
+def stop(process: subprocess.Popen[bytes], log: Path) -> None:
+    process.terminate()
+    assert process.wait(timeout=20) == 0, log.read_text()[-3000:]
+
+
 @pytest.fixture(scope="module")
 def task_stream(committee: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     log = tmp_path_factory.mktemp("task_stream") / "task_stream.log"
-    with log.open("wb") as out:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "pacman_ros.nodes.task_stream", "--ros-args", "-r", f"__ns:={NS}",
-             "-p", f"committee:={committee}", "-p", "task_source.params:=[linear.x]",
-             "-p", f"hysteresis:={HYSTERESIS}", "-p", f"dwell_s:={DWELL_S}"],
-            cwd=REPO, stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
-        )  # fmt: skip
+    process = start(
+        NS, committee, log, "task_source.params:=[linear.x]", f"hysteresis:={HYSTERESIS}", f"dwell_s:={DWELL_S}"
+    )
     yield log
-    process.terminate()
-    assert process.wait(timeout=20) == 0, log.read_text()[-3000:]
+    stop(process, log)
 
 
 def first_answer(cmd_vel: Any, selections: list[CommitteeSelection]) -> int:
@@ -105,3 +118,52 @@ def test_a_noisy_twist_stream_switches_once_per_crossing_and_the_task_follows_ev
     assert sum(a != b for a, b in zip(nearest, nearest[1:])) > 10  # the noise flips the nearest member
     assert sum(a != b for a, b in zip(members, members[1:])) == 4, members  # one switch per crossing
     assert task_stream.read_text().count("selection ") <= 5 + 1, "only switches are logged"
+
+
+JOY_NS = "/stream_joy"
+JOY_AXES = [0.0, -1.0, -0.6, -0.2, 0.2, 0.6, 1.0]  # axis 1, the left stick's vertical, as joy_node sends it
+
+
+def test_a_joystick_axis_mapped_to_the_target_velocity_selects_each_message_and_a_short_joy_is_refused(
+    committee: Path, probe: Probe, tmp_path: Path
+) -> None:
+    """task_source.type: joy on its default topic ``joy``: axis 1 scaled and offset into 0..2 m/s (value = axis * 1
+    + 1), clipped to 0.2..1.8. Each Joy becomes one selection with that value; with no hysteresis or dwell the
+    member is the nearest representative's. A Joy without axis 1 is refused in one line naming the topic and the
+    axis, and selects nothing."""
+    log = tmp_path / "task_stream_joy.log"
+    process = start(
+        JOY_NS, committee, log, "task_source.type:=joy", "task_source.axes:=[1]", "task_source.scale:=1.0",
+        "task_source.offset:=1.0", "task_source.lower:=0.2", "task_source.upper:=1.8", "hysteresis:=0.0",
+        "dwell_s:=0.0",
+    )  # fmt: skip
+    selections: list[CommitteeSelection] = []
+    probe.node.create_subscription(CommitteeSelection, f"{JOY_NS}/pacman/selection", selections.append, SELECTIONS)
+    joy = probe.node.create_publisher(Joy, f"{JOY_NS}/joy", STREAM)
+    try:
+        wait_until(lambda: joy.get_subscription_count() > 0, 60, f"the node on joy\n{log.read_text()}")
+        # The first message again until one is answered (the node's reader may match after the first went out).
+        for _ in range(30):
+            joy.publish(Joy(axes=[0.0, JOY_AXES[0], 0.0]))
+            try:
+                wait_until(lambda: selections and list(selections[-1].parameters) == [1.0], 2, "an answer")
+                break
+            except AssertionError:
+                continue
+        base = selections[-1].sequence
+        for axis in JOY_AXES[1:]:
+            joy.publish(Joy(axes=[0.0, axis, 0.0]))
+        wait_until(lambda: selections[-1].sequence >= base + len(JOY_AXES) - 1, 30, "a selection per Joy")
+        streamed = sorted((s for s in selections if s.sequence > base), key=lambda s: s.sequence)
+        expected = [min(max(float(np.float32(axis)) + 1.0, 0.2), 1.8) for axis in JOY_AXES[1:]]  # Joy axes: float32
+        assert [s.parameters[0] for s in streamed] == expected
+        assert [s.member for s in streamed] == [int(abs(v - 1.5) < abs(v - 0.5)) for v in expected]
+        heard = len(selections)
+        joy.publish(Joy(axes=[0.3]))
+        wait_until(lambda: "joy: the Joy has 1 axes, no axis 1" in log.read_text(), 30, "the refusal")
+        refusals = [line for line in log.read_text().splitlines() if "refused task descriptor" in line]
+        assert len(refusals) == 1 and f"{JOY_NS}/joy: the Joy has 1 axes, no axis 1" in refusals[0], refusals
+        assert len(selections) == heard, "a selection from a Joy without the mapped axis"
+    finally:
+        probe.node.destroy_publisher(joy)
+        stop(process, log)

@@ -4,11 +4,12 @@ One launch for the module (the shipped HalfCheetahVel committee, params/halfchee
 stand-in HalfCheetah speaking only JointState and Odometry out and Float64MultiArray in. The tests run in
 order on it: before ~/enable only the start-up safe command; commands after it; a covered target tracked; a
 second bridge beside it (its own namespace, reading the same robot) with position targets in another joint
-order, max_step, hold_position, the last action in the observation and ticks on joint_states; a task switch and
-a checkpoint swap as on the sim; a NaN and a silent sensor stopping the command with a WARN on /diagnostics; the
-e-stop; a killed bridge whose restart brings the robot to safe; a clean stop that leaves the safe command on the
-robot. Bad sections, a rate off the committee's control period, an e-stop topic of another type and a controller
-that declares other joints are refused at configure, and nothing reaches a controller.
+order sent as one-point JointTrajectory messages, max_step, hold_position, the last action in the observation
+and ticks on joint_states; a task switch and a checkpoint swap as on the sim; a NaN and a silent sensor
+stopping the command with a WARN on /diagnostics; the e-stop; a killed bridge whose restart brings the robot to
+safe; a clean stop that leaves the safe command on the robot. Bad sections, a rate off the committee's control
+period, an e-stop topic of another type and a controller that declares other joints are refused at configure,
+and nothing reaches a controller.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import SetBool
+from trajectory_msgs.msg import JointTrajectory
 
 from harness.graph import RECORD, REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
@@ -202,12 +204,14 @@ def test_a_covered_target_is_tracked(graph: Graph, robot: Robot) -> None:
 MODES = "/modes"  # a second bridge beside the graph's: its own namespace, the same robot's absolute topics
 DEFAULT_POSE = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0]
 MAX_STEP = 0.05
+TRAJECTORY = "joint_trajectory_controller"  # the second bridge's controller: one-point JointTrajectory positions
 ACTION = [0.6, -0.4, 0.2, -0.2, 0.4, -0.6]  # in the policy's order (JOINTS reversed): a distinct target per joint
 
 
 def modes_section() -> dict:
-    """Position targets from the default pose in the policy's joint order, max_step, hold_position, the last
-    action in the observation (in joint_velocities' place: still 17 values), ticks on the JointState's arrivals."""
+    """Position targets from the default pose in the policy's joint order as JointTrajectory positions, max_step,
+    hold_position, the last action in the observation (in joint_velocities' place: still 17 values), ticks on the
+    JointState's arrivals."""
     shipped = yaml.safe_load(SHIPPED.read_text())[BRIDGE]["ros__parameters"]
     observation = merged(
         shipped["observation"],
@@ -221,8 +225,9 @@ def modes_section() -> dict:
     )
     del observation["joint_velocities"]
     command = {
-        "type": "forward_command",
-        "controller": "hold_controller",
+        "type": "joint_trajectory",
+        "controller": TRAJECTORY,
+        "trajectory_field": "positions",
         "mode": "position",
         "joints": JOINTS,
         "policy_joints": JOINTS[::-1],
@@ -236,6 +241,22 @@ def modes_section() -> dict:
     return {**shipped, **changes, "observation": observation, "command": command}
 
 
+class Positions:
+    """The positions each recorded JointTrajectory commands (its one point's), as a list of lists: the second
+    bridge's commands, read as the Float64MultiArray ones are."""
+
+    def __init__(self, trajectories: list[JointTrajectory]) -> None:
+        self.trajectories = trajectories
+
+    def __len__(self) -> int:
+        return len(self.trajectories)
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, slice):
+            return [list(t.points[0].positions) for t in self.trajectories[index]]
+        return list(self.trajectories[index].points[0].positions)
+
+
 def pose_of(positions: list[float], heard: list[JointState]) -> bool:
     """Whether ``positions`` are exactly the positions of a JointState the robot sent."""
     return any(list(js.position) == positions for js in heard)
@@ -246,10 +267,11 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
 ) -> None:
     node = probe.node
     joint_states: list[JointState] = []
-    commands: list[Float64MultiArray] = []
+    trajectories: list[JointTrajectory] = []
     observations: list[Observation] = []
     node.create_subscription(JointState, "/joint_states", joint_states.append, RECORD)
-    node.create_subscription(Float64MultiArray, f"{MODES}/hold_controller/commands", commands.append, RECORD)
+    node.create_subscription(JointTrajectory, f"{MODES}/{TRAJECTORY}/joint_trajectory", trajectories.append, RECORD)
+    commands = Positions(trajectories)
     node.create_subscription(Observation, f"{MODES}/sim/observation", observations.append, RECORD)
     selection_pub = node.create_publisher(CommitteeSelection, f"{MODES}/pacman/selection", LATCHED)
     action_pub = node.create_publisher(Action, f"{MODES}/pacman/action", CONTROL)
@@ -269,7 +291,7 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
         # Started: the safe command once its inputs are healthy, hold_position: the pose measured then.
         wait_until(lambda: commands, 60, f"the start-up safe command\n{log.read_text()}")
         assert "ticks on /joint_states at most 20 Hz" in log.read_text()
-        assert pose_of(list(commands[0].data), joint_states), commands[0].data
+        assert pose_of(commands[0], joint_states), commands[0]
         # Each tick follows a JointState; the joints relative to the default pose, the last action zero.
         wait_until(lambda: len(observations) > 5, 20, "observations ticked by /joint_states")
         obs = list(observations[-1].observation)
@@ -281,8 +303,8 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
         assert enable(probe, node=f"{MODES}/{BRIDGE}").success
         mark = len(commands)
         wait_until(lambda: len(commands) > mark + 5, 20, "the held pose, tick after tick")
-        held = list(commands[mark].data)
-        assert all(list(c.data) == held for c in commands[mark:]) and pose_of(held, joint_states), held
+        held = commands[mark]
+        assert all(c == held for c in commands[mark:]) and pose_of(held, joint_states), held
         assert max(abs(a - b) for a, b in zip(joint_states[-1].position, held)) > 1e-3, "the robot moves"
         # A member's actions: targets from the default pose, each joint its own value put in the controller's
         # order, moved at most max_step per command.
@@ -298,10 +320,10 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
             if observations and observations[-1].step > answered:
                 answered = observations[-1].step
                 action_pub.publish(Action(member=0, episode=0, step=answered, action=ACTION))
-            return bool(commands) and np.allclose(commands[-1].data, target, rtol=0, atol=1e-12)
+            return bool(commands) and np.allclose(commands[-1], target, rtol=0, atol=1e-12)
 
         wait_until(reached, 60, f"the commands at the targets {target}", poll_s=0.005)
-        policy = [list(c.data) for c in commands[mark:] if list(c.data) != held]
+        policy = [c for c in commands[mark:] if c != held]
         steps = [max(abs(a - b) for a, b in zip(c, d)) for c, d in zip(policy, policy[1:])]
         assert len(policy) > 2 and max(steps) <= MAX_STEP + 1e-12, steps
         # The observation holds the action last sent, in the policy's order.
@@ -312,9 +334,15 @@ def test_position_targets_hold_position_and_the_last_action_on_a_second_bridge(
         try:
             wait_until(lambda: "input /joint_states: silent for" in log.read_text(), 20, "the watchdog's warning")
             wait_until(lambda: len(commands) > mark + 5, 20, "safe commands while /joint_states is silent")
-            assert all(c.data == commands[-1].data for c in commands[-3:]), "the held pose"
+            assert all(c == commands[-1] for c in commands[-3:]), "the held pose"
         finally:
             set_fault(probe, "none")
+        # Each command a one-point JointTrajectory in the controller's joint order, due one control period later.
+        period_ns = round(1e9 / float(modes_section()["rate_hz"]))
+        assert all(list(t.joint_names) == JOINTS and len(t.points) == 1 for t in trajectories)
+        due = {(t.points[0].time_from_start.sec, t.points[0].time_from_start.nanosec) for t in trajectories}
+        assert due == {(0, period_ns)}, due
+        assert not any(len(t.points[0].velocities) or len(t.points[0].effort) for t in trajectories)
         done = enable(probe, on=False, node=f"{MODES}/{BRIDGE}")
         assert done.success and "the safe command was sent" in done.message
     finally:

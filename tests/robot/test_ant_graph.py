@@ -5,8 +5,8 @@ policy nodes), one launch for the module; the test process's probe records what 
 The params file is a copy of the shipped one in tmp_path, changed only where a test needs it: the committee as an
 absolute path (the shipped file names it relative to itself), ``tick_on: joint_states`` (each observation follows
 one stand-in tick instead of the bridge's own timer), a selector that starts on vel_0.200 (so that setting 0.5
-shows in the observation), and a generous watchdog and input timeout (a loaded 2-core machine stalls a process
-for 100 ms; the stand-in and the graph start at once).
+shows in the observation), a ramp on enable (``command.ramp_s``), and a generous watchdog and input timeout (a
+loaded 2-core machine stalls a process for 100 ms; the stand-in and the graph start at once).
 
 What is checked, in order (the tests share the graph and run in this order):
 
@@ -19,7 +19,9 @@ What is checked, in order (the tests share the graph and run in this order):
   and why not all: see ``test_the_bridges_observations_are_the_training_environments``.
 - (b) each joint gets its own target: every command on position_controller/commands after enable is
   ``clip(default_pose + 0.5 * action, lower, upper)`` of one recorded Action of the selected member, the action's
-  policy order (hips, then ankles) permuted into the controller's MJCF order, within the limits.
+  policy order (hips, then ankles) permuted into the controller's MJCF order, within the limits; over the first
+  ``command.ramp_s`` (1 s) blended from the pose measured at enable: ``start + alpha * (target - start)``, alpha
+  rising from near 0 to 1, then the targets themselves.
 - (c) disabled, the safe command (hold_position) holds the pose measured then and the Ant stands: over 3 s of robot
   time the torso stays above tests/robot/test_ant_standin.py's FALLEN height and settles (its last second steady),
   where that module's ``test_zero_effort_lets_the_ant_sink_onto_its_joint_stops`` shows zero effort letting it sink
@@ -71,6 +73,7 @@ START_TASK, TASK = 0.2, 0.5  # the selector starts on member 1's side; pacman-ct
 WINDOW = 60  # observations recorded after enable (3 s of robot time)
 HOLD_TICKS = int(3.0 / TICK_S)  # robot time the disabled Ant must keep standing on the hold
 ATOL = 1e-9
+RAMP_S = 1.0  # command.ramp_s of the module's bridge: 20 ticks of robot time
 SHIPPED = yaml.safe_load(PARAMS.read_text())[BRIDGE]["ros__parameters"]
 COMMAND = SHIPPED["command"]
 DEFAULT = np.array([SHIPPED["default_pose"][j] for j in MJCF_JOINTS])  # the controller's (MJCF) order
@@ -113,7 +116,9 @@ def params_copy(path: Path) -> Path:
     """The shipped ant_robot.yaml, changed only as the module docstring says."""
     doc = yaml.safe_load(PARAMS.read_text())
     doc["/**"]["ros__parameters"]["committee"] = str(COMMITTEE)
-    doc[BRIDGE]["ros__parameters"].update({"tick_on": "joint_states", "stale_periods": 6.0, "input_timeout": 30.0})
+    section = doc[BRIDGE]["ros__parameters"]
+    section.update({"tick_on": "joint_states", "stale_periods": 6.0, "input_timeout": 30.0})
+    section["command"]["ramp_s"] = RAMP_S
     doc["pacman_selector"]["ros__parameters"]["task_id"] = f"vel_{START_TASK:.3f}"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
@@ -220,7 +225,9 @@ class Run:
     actions: list[Action]  # the selected member's, from enable on
     commands: list[np.ndarray]  # position_controller/commands, from enable on
     startup: list[np.ndarray]  # what the probe heard before enable: the start-up safe command
+    measured: int  # where the JointStates recorded just before enable start (one of them is the ramp's start)
     sent: list[Action] = field(default_factory=list)  # the action each command came from
+    alphas: list[float] = field(default_factory=list)  # each command's place on the enable ramp (1: the target)
 
 
 def consecutive(observations: list[Observation]) -> list[Observation]:
@@ -258,7 +265,7 @@ def run(ant: AntGraph, probe: Probe) -> Run:
     assert answer.accepted, answer.reason
     member = answer.selection.member
     ant.wait(lambda: commanded(TASK), f"observations of the task {TASK}")
-    observed, acted, sent = len(probe.observations), len(probe.actions), len(ant.commands)
+    observed, acted, sent, measured = len(probe.observations), len(probe.actions), len(ant.commands), recent(ant)
     done = ant.enable()
     assert done.success and "enabled: commands on /position_controller/commands" in done.message, done.message
 
@@ -283,7 +290,7 @@ def run(ant: AntGraph, probe: Probe) -> Run:
     newest = probe.observations[-1].step
     ant.wait(lambda: any(a.member == member and a.step >= newest + 3 for a in probe.actions[acted:]), "actions")
     actions = [a for a in probe.actions[acted:] if a.member == member and a.episode == 0]
-    return Run(member, observations, actions, commands, startup)
+    return Run(member, observations, actions, commands, startup, measured)
 
 
 def test_the_graph_comes_up_with_the_controllers_joints_checked(ant: AntGraph, probe: Probe) -> None:
@@ -371,7 +378,7 @@ def test_the_bridges_observations_are_the_training_environments(ant: AntGraph, r
     by_rate = {(m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z): m for m in ant.imu}
     by_twist = {(m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z): m for m in ant.odom}
     by_action = {tuple(a.action): a for a in run.actions}
-    sent = {tuple(a.action) for a in sent_actions(run)}
+    sent = {tuple(a.action) for a in sent_actions(run, ant)}
 
     # The layout: 34 values a frame (the plugin's parse of the shipped file agrees), the velocity command 10th.
     terms = robot_config(family).observation
@@ -426,26 +433,59 @@ def test_the_bridges_observations_are_the_training_environments(ant: AntGraph, r
     assert kinds["one tick"] > 0, kinds
 
 
-def sent_actions(run: Run) -> list[Action]:
-    """The action each command after enable came from (computed once): the selected member's recorded Action whose
-    target, by the mapping written out in this module, is the command."""
-    if not run.sent:
-        for n, command in enumerate(run.commands):
-            found = [a for a in run.actions if np.allclose(target(a.action), command, rtol=0, atol=1e-12)]
-            assert found, f"command {n} {command.tolist()} is no action's target"
+def on_ramp(command: np.ndarray, start: np.ndarray, goal: np.ndarray) -> float | None:
+    """Where ``command`` lies on the line from ``start`` to ``goal`` (alpha: 0 at start, 1 at goal), if it lies on
+    it, between the two, to 1e-9; else None."""
+    direction = goal - start
+    if not direction.any():
+        return None
+    alpha = float(direction @ (command - start) / (direction @ direction))
+    on = np.allclose(start + alpha * direction, command, rtol=0, atol=1e-9)
+    return alpha if on and -1e-9 <= alpha <= 1 + 1e-9 else None
+
+
+def sent_actions(run: Run, ant: AntGraph) -> list[Action]:
+    """The action each command after enable came from (computed once), and the command's place on the enable ramp:
+    the selected member's recorded Action whose target, by the mapping written out in this module, is the command
+    (alpha 1), or, while the ramp lasts, whose target the command lies short of on the line from the ramp's start,
+    the positions of one JointState recorded just before enable, clipped to the limits."""
+    if run.sent:
+        return run.sent
+    starts = [np.clip(js.position, LOWER, UPPER) for js in ant.joints[run.measured :]]
+    start: np.ndarray | None = None
+    for n, command in enumerate(run.commands):
+        found = [a for a in run.actions if np.allclose(target(a.action), command, rtol=0, atol=1e-12)]
+        if found:
             run.sent.append(found[0])
+            run.alphas.append(1.0)
+            continue
+        assert 1.0 not in run.alphas, f"command {n} {command.tolist()} is no action's target"
+        candidates = [start] if start is not None else starts
+        ramped = [
+            (alpha, a, s)
+            for a in run.actions
+            for s in candidates
+            if (alpha := on_ramp(command, s, target(a.action))) is not None
+        ]
+        assert ramped, f"command {n} {command.tolist()}: no action's target, nor on the ramp to one"
+        alpha, action, start = ramped[0]
+        run.sent.append(action)
+        run.alphas.append(alpha)
     return run.sent
 
 
-def test_each_joint_gets_its_own_target_in_the_controllers_order(run: Run) -> None:
-    """Every command since enable is default_pose + 0.5 * action, the action (hips, then ankles) put in the MJCF
-    order by name, clipped to the joint ranges; one action each, in step order; a mix-up of the orders would show."""
-    sent = sent_actions(run)
+def test_each_joint_gets_its_own_target_in_the_controllers_order(ant: AntGraph, run: Run) -> None:
+    """Every command since enable, once the ramp is over, is default_pose + 0.5 * action, the action (hips, then
+    ankles) put in the MJCF order by name, clipped to the joint ranges; one action each, in step order; a mix-up of
+    the orders would show."""
+    sent = sent_actions(run, ant)
     steps = [a.step for a in sent]
     assert steps == sorted(set(steps)), "each command a newer action than the last"
     identity = np.arange(8)
-    for command, action in zip(run.commands, sent):
+    for command, action, alpha in zip(run.commands, sent, run.alphas):
         assert np.all(command >= LOWER) and np.all(command <= UPPER)
+        if alpha < 1:
+            continue  # on the ramp: test_the_enable_ramps_from_the_measured_pose_to_the_policys_targets
         # The same action unpermuted (the policy's order taken for the controller's) gives another command.
         assert not np.allclose(target(action.action, identity), command, rtol=0, atol=1e-6), command
     # Joint by joint, by name: hip_2 is the action's second value and the command's third, ankle_1 the fifth and
@@ -456,8 +496,23 @@ def test_each_joint_gets_its_own_target_in_the_controllers_order(run: Run) -> No
         expected = min(max(DEFAULT[c] + SCALE * action[p], LOWER[c]), UPPER[c])
         assert command[c] == pytest.approx(expected, abs=1e-12), joint
     clipped = sum(int(np.any(np.abs(DEFAULT + SCALE * np.array(a.action)[POLICY_INDEX] - c) > 1e-12))
-                  for a, c in zip(sent, run.commands))  # fmt: skip
-    print(f"{len(run.commands)} commands, each its action's target; {clipped} with a joint clipped to its range")
+                  for a, c, alpha in zip(sent, run.commands, run.alphas) if alpha == 1)  # fmt: skip
+    print(f"{run.alphas.count(1.0)} commands after the ramp, each its action's target; {clipped} with a joint clipped")
+
+
+def test_the_enable_ramps_from_the_measured_pose_to_the_policys_targets(ant: AntGraph, run: Run) -> None:
+    """command.ramp_s: the first commands after enable lie on the line from the pose measured at enable (one
+    JointState recorded just before it) to their action's target, alpha rising from near 0 to 1 over the ramp, and
+    from then on each command is its action's target (alpha 1). How many ticks the ramp spans is the machine's
+    timing (about RAMP_S / 0.05 s); only its shape is asserted."""
+    sent_actions(run, ant)
+    ramped = [alpha for alpha in run.alphas if alpha < 1]
+    assert len(ramped) >= 3, f"{len(ramped)} commands on a {RAMP_S} s ramp: {run.alphas}"
+    assert run.alphas[: len(ramped)] == ramped, f"a target before the ramp ended: {run.alphas}"
+    assert ramped[0] < 0.5, f"the first command already {ramped[0]:.2f} of the way to its target"
+    assert all(b > a for a, b in zip(ramped, ramped[1:])), f"the ramp goes back: {ramped}"
+    assert len(run.alphas) > len(ramped) + 10, "the targets themselves after the ramp"
+    print(f"{len(ramped)} commands on the ramp, alpha {', '.join(f'{a:.2f}' for a in ramped)}")
 
 
 def held_pose(ant: AntGraph, command: np.ndarray, after: int = 0) -> bool:

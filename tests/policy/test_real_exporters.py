@@ -5,6 +5,7 @@
   ``model.policy.actor`` for SAC, then ``torch.onnx.export``), straight from the model in memory (an SB3 .zip holds
   pickles: nothing here loads one). Imported, scored by pacman-eval, and matching ``model.predict(obs,
   deterministic=True)`` to 1e-5 on the observations of an episode (PPO's actions clipped as predict clips them).
+  Then launched: each member's policy node acts on the graph over DDS, its actions the member file's (1e-5).
 - RSL-RL (rsl-rl-lib 6.1): an actor with its empirical observation normaliser, exported by
   ``OnPolicyRunner.export_policy_to_onnx`` (the model's ``as_onnx``, torch's default exporter, which writes the weights
   to policy.onnx.data beside the graph), once feed-forward (MLPModel) and once recurrent (RNNModel, LSTM: inputs obs,
@@ -19,6 +20,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pickle
 import subprocess
@@ -38,6 +40,7 @@ from rsl_rl.runners.on_policy_runner import OnPolicyRunner
 from stable_baselines3 import PPO, SAC
 from tensordict import TensorDict
 
+from harness.graph import Probe, serving_graph, wait_until, write_params
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.recurrent_state import StateKeeper
 from pacman_ros.policy.onnx_member import OnnxPolicy, load_listed_onnx
@@ -133,7 +136,22 @@ def sb3_export(module: torch.nn.Module, model: PPO | SAC, path: Path) -> Path:
     return path
 
 
-def test_stable_baselines3_ppo_and_sac(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@dataclasses.dataclass
+class Sb3:
+    """The two trained models, their exported files and the committee pacman-import made of them."""
+
+    ppo: PPO
+    sac: SAC
+    files: Path
+    members: list[dict]  # pacman-import's members file, PPO's output not named yet
+    committee: Path  # imported from them, PPO's action output named (its first, as SB3's forward returns them)
+
+
+@pytest.fixture(scope="module")
+def sb3(tmp_path_factory: pytest.TempPathFactory) -> Sb3:
+    """A tiny PPO (target 1.0) and a tiny SAC (target 2.0), trained and exported as SB3's documentation shows."""
+    torch.set_num_threads(1)
+    tmp_path = tmp_path_factory.mktemp("sb3")
     ppo = PPO("MlpPolicy", make_env(FAMILY, SLOW, seed=0), n_steps=64, batch_size=32, n_epochs=2, seed=0,
               policy_kwargs={"net_arch": [32, 32]}, device="cpu")  # fmt: skip
     ppo.learn(256)
@@ -142,14 +160,23 @@ def test_stable_baselines3_ppo_and_sac(tmp_path: Path, capsys: pytest.CaptureFix
     sac.learn(256)
     sb3_export(OnnxableSB3Policy(ppo.policy), ppo, tmp_path / "ppo.onnx")
     sb3_export(OnnxableSACActor(sac.policy.actor), sac, tmp_path / "sac.onnx")
-
-    # PPO's three outputs are named by the exporter ('53', '24', ...): the import lists them and output_name picks
-    outputs = [o.name for o in onnx.load(str(tmp_path / "ppo.onnx")).graph.output]
-    assert len(outputs) == 3
     members = [
         {"onnx": "ppo.onnx", "input": "observation", "trained_for": [1.0]},
         {"onnx": "sac.onnx", "input": "observation", "trained_for": [2.0]},
     ]
+    first = onnx.load(str(tmp_path / "ppo.onnx")).graph.output[0].name
+    spec = tmp_path / "graph_members.yaml"
+    named = [{**members[0], "output_name": first}, members[1]]
+    spec.write_text(yaml.safe_dump({"family": FAMILY.name, "epsilon": 0.5, "members": named}))
+    assert import_members.main([str(spec), str(tmp_path / "graph_committee")]) == 0
+    return Sb3(ppo, sac, tmp_path, members, tmp_path / "graph_committee")
+
+
+def test_stable_baselines3_ppo_and_sac(sb3: Sb3, capsys: pytest.CaptureFixture[str]) -> None:
+    ppo, sac, tmp_path, members = sb3.ppo, sb3.sac, sb3.files, sb3.members
+    # PPO's three outputs are named by the exporter ('53', '24', ...): the import lists them and output_name picks
+    outputs = [o.name for o in onnx.load(str(tmp_path / "ppo.onnx")).graph.output]
+    assert len(outputs) == 3
     spec = tmp_path / "members.yaml"
     spec.write_text(yaml.safe_dump({"family": FAMILY.name, "epsilon": 0.5, "members": members}))
     capsys.readouterr()
@@ -170,6 +197,33 @@ def test_stable_baselines3_ppo_and_sac(tmp_path: Path, capsys: pytest.CaptureFix
         assert np.max(np.abs(got - expected)) <= TOLERANCE, type(model).__name__
     (slow, fast) = evaluate(committee, "vel_1.000", "vel_2.000")
     assert slow["selected"] == 0 and fast["selected"] == 1
+
+
+def test_the_imported_sb3_members_serve_on_the_graph(sb3: Sb3, probe: Probe, tmp_path: Path) -> None:
+    """The same committee launched (pacman-launch: the sim, the selector, a policy node per member, over DDS):
+    PPO's node acts on the task 1.0, SAC's once the task moves to 2.0, and every action heard is the member file's
+    answer to the observation it answers (1e-5), as offline."""
+    committee = sb3.committee
+    offline = members_of(committee)
+    params = write_params(tmp_path / "graph.yaml", committee, task_id="vel_1.000", k=2)
+    mark, seen = len(probe.actions), len(probe.observations)
+    try:
+        with serving_graph(params, probe, member=0):
+            probe.publish_task(parameters=[2.0])
+            wait_until(lambda: sum(a.member == 1 for a in probe.actions[mark:]) > 20, 60, "actions of SAC's member")
+    finally:
+        probe.close()  # before the graph stops (harness.graph.Probe.close); the module's last graph
+    observations = {(o.episode, o.step): np.array(o.observation) for o in probe.observations[seen:]}
+    compared = {0: 0, 1: 0}
+    for action in probe.actions[mark:]:
+        obs = observations.get((action.episode, action.step))
+        if obs is None:
+            continue  # an observation the probe missed
+        task = [1.0] if action.member == 0 else [2.0]
+        expected = offline[action.member].act(obs, np.array(task))
+        assert np.max(np.abs(np.array(action.action) - expected)) <= TOLERANCE, (action.member, action.step)
+        compared[action.member] += 1
+    assert compared[0] > 0 and compared[1] > 0, compared
 
 
 # -- RSL-RL ----------------------------------------------------------------------------------------------------------

@@ -21,8 +21,9 @@ from pacman_ros.tasks.registry import get_family
 FAMILY = "halfcheetah_vel"
 
 
-def member_checkpoint(path: Path, seed: int) -> Path:
-    """A random-init HalfCheetahVel member at ``path`` (the env's dimensions and action bounds)."""
+def member_checkpoint(path: Path, seed: int, hidden: Sequence[int] = (256, 256), training_state: bool = False) -> Path:
+    """A random-init HalfCheetahVel member at ``path`` (the env's dimensions and action bounds); ``training_state``
+    adds random-init critics beside it, for a test that fine-tunes a member."""
     family = get_family(FAMILY)
     env = make_env(family)
     space = env.action_space
@@ -34,15 +35,23 @@ def member_checkpoint(path: Path, seed: int) -> Path:
         act_dim=space.shape[0],
         param_dim=family.param_dim,
         seed=seed,
+        hidden=hidden,
         action_low=space.low.tolist(),
         action_high=space.high.tolist(),
+        training_state=training_state,
     )
 
 
 def build_committee(
-    directory: Path, representatives: Sequence[float] = (0.5, 1.5, 2.5), epsilon: float = 0.5, seed: int = 0
+    directory: Path,
+    representatives: Sequence[float] = (0.5, 1.5, 2.5),
+    epsilon: float = 0.5,
+    seed: int = 0,
+    hidden: Sequence[int] = (256, 256),
+    training_state: bool = False,
 ) -> Path:
-    """Write committee.yaml and one checkpoint per member into ``directory``; returns the directory."""
+    """Write committee.yaml and one checkpoint per member into ``directory``; returns the directory. ``hidden``
+    and ``training_state`` are member_checkpoint's."""
     family = get_family(FAMILY)
     tasks = [TaskEntry(task_id=t.task_id, params=t.params, split="train") for t in family.tasks("train")]
     params = np.stack([t.params for t in tasks])
@@ -50,7 +59,7 @@ def build_committee(
     manifest = manifest_from_cover(cover, FAMILY, tasks, method="manual", seed=seed)
     for member in manifest.members:
         relative = f"members/{member.name}.safetensors"
-        member_checkpoint(directory / relative, seed=seed + member.index)
+        member_checkpoint(directory / relative, seed + member.index, hidden, training_state)
         member.checkpoint = relative
         member.sha256 = sha256_file(directory / relative)
     write_manifest(directory, manifest)

@@ -66,7 +66,18 @@ _TOP_KEYS = {
     "tasks",
     "uncovered",
 }
-_MEMBER_KEYS = {"index", "name", "representative", "tasks", "checkpoint", "sha256", "onnx", "onnx_sha256"}
+_MEMBER_KEYS = {
+    "index",
+    "name",
+    "representative",
+    "tasks",
+    "checkpoint",
+    "sha256",
+    "onnx",
+    "onnx_sha256",
+    "grown_from",
+    "grow_request",
+}
 # Each member file the manifest may name, with the field holding its sha256 (checked on load).
 _MEMBER_FILES = (("checkpoint", "sha256"), ("onnx", "onnx_sha256"))
 _TASK_KEYS = {"task_id", "split", "params"}
@@ -84,6 +95,10 @@ class MemberEntry:
     sha256: str | None = None  # hex digest of the checkpoint file, checked on load when the file exists
     onnx: str | None = None  # the member as ONNX (pacman-export --onnx), RELATIVE path, e.g. members/member_0.onnx
     onnx_sha256: str | None = None  # hex digest of the ONNX file, checked on load when the file exists
+    # A member added by growing the deployed committee (committee/growth.py): the member it was fine-tuned from
+    # (listed before it) and the grow request that added it; None for a member from training or import.
+    grown_from: int | None = None
+    grow_request: str | None = None
 
 
 @dataclass
@@ -111,6 +126,9 @@ class Manifest:
     # Seconds per control step the members were trained at (their env's dt); None in a committee written before
     # the field, whose family then says (control_period.py).
     control_period_s: float | None = None
+    # The sidecar file the yaml names (set by load_manifest; None: ARRAYS_NAME). Growth writes the other name, so
+    # the yaml on disk keeps matching its own sidecar until the new yaml replaces it (committee/growth.py).
+    arrays: str | None = None
 
     @property
     def k(self) -> int:
@@ -129,6 +147,9 @@ class Manifest:
 
 # How a manifest's representatives may have been chosen: a cover method, or by hand.
 MANIFEST_METHODS = (*METHODS, "manual")
+# Where a manifest's task came from: a split of the family, or a task the deployed committee grew a member for.
+GROWN_SPLIT = "grown"
+MANIFEST_SPLITS = (*TASK_SPLITS, GROWN_SPLIT)
 
 
 def member_name(index: int) -> str:
@@ -202,8 +223,9 @@ def write_manifest(directory: str | Path, manifest: Manifest) -> Path:
             buf, representatives=manifest.representatives, task_params=np.stack([t.params for t in manifest.tasks])
         )
         data = buf.getvalue()
-        atomic_write(directory / ARRAYS_NAME, data)
-        doc["arrays"] = {"file": ARRAYS_NAME, "sha256": sha256_bytes(data)}
+        arrays = manifest.arrays or ARRAYS_NAME
+        atomic_write(directory / arrays, data)
+        doc["arrays"] = {"file": arrays, "sha256": sha256_bytes(data)}
     doc["members"] = [_member_doc(m, inline) for m in manifest.members]
     doc["tasks"] = [
         {"task_id": t.task_id, "split": t.split, **({"params": _floats(t.params)} if inline else {})}
@@ -270,6 +292,8 @@ def load_manifest(directory: str | Path, verify_files: bool = True) -> Manifest:
                 sha256=str_field(m, "sha256", where, field, optional=True),
                 onnx=str_field(m, "onnx", where, field, optional=True),
                 onnx_sha256=str_field(m, "onnx_sha256", where, field, optional=True),
+                grown_from=int_field(m, "grown_from", where, field) if "grown_from" in m else None,
+                grow_request=str_field(m, "grow_request", where, field, optional=True),
             )
         )
     tasks = []
@@ -288,6 +312,7 @@ def load_manifest(directory: str | Path, verify_files: bool = True) -> Manifest:
         uncovered=str_list_field(doc, "uncovered", where),
         coverage=float_field(doc, "coverage", where),
         control_period_s=float_field(doc, "control_period_s", where) if "control_period_s" in doc else None,
+        arrays=doc["arrays"]["file"] if "arrays" in doc else None,
     )
     _validate(manifest, where, directory, verify_files)
     return manifest
@@ -317,6 +342,8 @@ def _validate(m: Manifest, where: str, directory: Path | None = None, verify_fil
         fail("seed", "an integer", m.seed)
     if m.control_period_s is not None and not (math.isfinite(m.control_period_s) and m.control_period_s > 0):
         fail("control_period_s", "a finite number of seconds > 0", m.control_period_s)
+    if m.arrays is not None and (not isinstance(m.arrays, str) or PurePosixPath(m.arrays).name != m.arrays):
+        fail("arrays.file", "a file name in the committee directory", m.arrays)
     if not m.members:
         fail("members", "at least one member", m.members)
     if not m.tasks:
@@ -331,6 +358,12 @@ def _validate(m: Manifest, where: str, directory: Path | None = None, verify_fil
             fail(f"{field}.representative", f"{dim} finite numbers (param_dim)", rep)
         if not isinstance(mem.name, str) or not mem.name:
             fail(f"{field}.name", "a non-empty name", mem.name)
+        if mem.grown_from is not None and (
+            isinstance(mem.grown_from, bool) or not isinstance(mem.grown_from, int) or not 0 <= mem.grown_from < i
+        ):
+            fail(f"{field}.grown_from", f"the index of a member listed before it (0..{i - 1})", mem.grown_from)
+        if mem.grow_request is not None and (not isinstance(mem.grow_request, str) or not mem.grow_request):
+            fail(f"{field}.grow_request", "a non-empty request id", mem.grow_request)
         for path_key, sha_key in _MEMBER_FILES:
             relative, digest = getattr(mem, path_key), getattr(mem, sha_key)
             if relative is not None:
@@ -360,8 +393,8 @@ def _validate(m: Manifest, where: str, directory: Path | None = None, verify_fil
     for i, t in enumerate(m.tasks):
         if not isinstance(t.task_id, str) or not t.task_id:
             fail(f"tasks[{i}].task_id", "a non-empty task id", t.task_id)
-        if t.split not in TASK_SPLITS:
-            fail(f"tasks[{i}].split", f"one of {', '.join(TASK_SPLITS)}", t.split)
+        if t.split not in MANIFEST_SPLITS:
+            fail(f"tasks[{i}].split", f"one of {', '.join(MANIFEST_SPLITS)}", t.split)
         p = np.asarray(t.params)
         if p.shape != (dim,) or not np.issubdtype(p.dtype, np.number) or not np.all(np.isfinite(p)):
             fail(f"tasks[{i}].params", f"{dim} finite numbers (param_dim)", p)
@@ -449,6 +482,10 @@ def _member_doc(m: MemberEntry, inline: bool) -> dict[str, Any]:
         out["onnx"] = m.onnx
     if m.onnx_sha256 is not None:
         out["onnx_sha256"] = m.onnx_sha256
+    if m.grown_from is not None:
+        out["grown_from"] = m.grown_from
+    if m.grow_request is not None:
+        out["grow_request"] = m.grow_request
     return out
 
 

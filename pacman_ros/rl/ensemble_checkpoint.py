@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from pacman_ros.policy.checkpoint import CheckpointMeta, save_policy
+from pacman_ros.policy.checkpoint import CheckpointMeta, save_member_files
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic
+from pacman_ros.rl.sac_config import SACConfig
 
 
 def member_tensors(
@@ -97,8 +98,10 @@ def init_policy_checkpoint(
     hidden: Sequence[int] = (256, 256),
     action_low: Sequence[float] | float = -1.0,
     action_high: Sequence[float] | float = 1.0,
+    training_state: bool = False,
 ) -> Path:
-    """Write an untrained (random-init) member: a valid checkpoint for graph tests, no training needed."""
+    """Write an untrained (random-init) member: a valid checkpoint for graph tests, no training needed;
+    ``training_state`` adds random-init critics and the default temperature beside it, to fine-tune from."""
     low = np.broadcast_to(np.asarray(action_low, dtype=np.float64), (act_dim,))
     high = np.broadcast_to(np.asarray(action_high, dtype=np.float64), (act_dim,))
     meta = CheckpointMeta(
@@ -119,4 +122,6 @@ def init_policy_checkpoint(
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
         actor = EnsembleActor(1, obs_dim + param_dim, act_dim, meta.hidden, torch.tensor(low), torch.tensor(high))
-    return save_policy(path, meta, member_tensors(actor, 0))
+        critic = EnsembleTwinCritic(1, obs_dim + param_dim + act_dim, meta.hidden) if training_state else None
+    alpha = torch.full((1,), float(np.log(SACConfig().alpha)))  # the temperature a fresh learner starts from
+    return save_member_files(path, meta, member_tensors(actor, 0, critic, critic, alpha))

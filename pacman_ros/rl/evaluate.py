@@ -21,7 +21,7 @@ from pacman_ros.policy.checkpoint import CheckpointError, critic_layer_norm, rea
 from pacman_ros.policy.inference import Policy, load_committee_members, load_policy
 from pacman_ros.rl.rollout import LockstepRunner
 from pacman_ros.rl.sac import EnsembleSAC, SACConfig
-from pacman_ros.rl.sac_config import run_config
+from pacman_ros.rl.sac_config import finetune_learning_starts, run_config
 from pacman_ros.tasks.family import Task, TaskFamily
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes reset with seed + offset + episode
@@ -180,7 +180,6 @@ def few_shot(
         if finetune_steps:
             tuned = finetune(
                 checkpoint_path(directory, manifest.members[chosen]),
-                policies[chosen],
                 family,
                 task,
                 finetune_steps,
@@ -205,15 +204,36 @@ def few_shot(
 
 
 def finetune(
-    path: Path, policy: Policy, family: TaskFamily, task: Task, steps: int, seed: int, config: SACConfig | None = None
+    path: Path, family: TaskFamily, task: Task, steps: int, seed: int, config: SACConfig | None = None
 ) -> Policy:
     """A copy of one member trained `steps` more env steps on `task` alone (the checkpoint is not changed)."""
+    runner = finetune_runner(path, family, task, steps, seed, config)
+    runner.run(steps)
+    runner.envs[0].close()
+    with tempfile.TemporaryDirectory() as tmp:
+        return load_policy(
+            runner.learner.save_member(0, Path(tmp) / "finetuned.safetensors", family.name, training_state=False)
+        )
+
+
+def finetune_runner(
+    path: Path,
+    family: TaskFamily,
+    task: Task,
+    steps: int,
+    seed: int,
+    config: SACConfig | None = None,
+    reset_seed: int | None = None,
+) -> LockstepRunner:
+    """A one-member learner resumed from the member at ``path`` (its checkpoint and training state: critics,
+    targets, temperature), in an env of ``task`` alone, with room for ``steps`` transitions: fine-tuning for the
+    few-shot evaluation and for growing a committee (rl/grow.py). Episodes reset from ``reset_seed`` (default
+    ``seed``); the runner's one env is the caller's to close."""
     from pacman_ros.sim.env import make_env
 
-    meta = policy.meta
-    _, tensors, _ = read_training_tensors(path)
+    meta, tensors, _ = read_training_tensors(path)
     cfg = replace(  # the member's own architecture: its hidden widths and whether its critics are normalised
-        run_config(config, seed, learning_starts=max(min(1000, steps // 2), 1)),
+        run_config(config, seed, learning_starts=finetune_learning_starts(steps)),
         hidden=meta.hidden,
         critic_layer_norm=critic_layer_norm(tensors),
     )
@@ -230,12 +250,9 @@ def finetune(
         param_stats=(np.array(meta.param_mean), np.array(meta.param_std)),
     )
     learner.load_member(0, path, family.name)
-    LockstepRunner(learner, [env], [[0]], lambda e, i: e.set_task(task), seed=seed).run(steps)
-    env.close()
-    with tempfile.TemporaryDirectory() as tmp:
-        return load_policy(
-            learner.save_member(0, Path(tmp) / "finetuned.safetensors", family.name, training_state=False)
-        )
+    return LockstepRunner(
+        learner, [env], [[0]], lambda e, i: e.set_task(task), seed=seed if reset_seed is None else reset_seed
+    )
 
 
 def summarize(results: list[TaskEvaluation]) -> dict:

@@ -23,6 +23,7 @@ COMMANDS = {
     "pacman_ros.tools.evaluate": ("pacman-eval", "train"),
     "pacman_ros.tools.cluster": ("pacman-cluster", "train"),
     "pacman_ros.tools.demo": ("pacman-demo", "train"),
+    "pacman_ros.tools.grow_worker": ("pacman_ros.tools.grow_worker", "train"),  # spawned by the grow node
     "pacman_ros.tools.experiment": ("pacman-experiment", "experiments"),
     "pacman_ros.tools.cover_draws": ("pacman-cover-draws", "experiments"),
     "pacman_ros.tools.sim": ("pacman-sim", "sim"),

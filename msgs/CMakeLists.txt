@@ -16,7 +16,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Observation.msg"
   "msg/Action.msg"
   "msg/EpisodeResult.msg"
+  "msg/GrowRequest.msg"
   "srv/SelectTask.srv"
+  "srv/Grow.srv"
   DEPENDENCIES std_msgs
 )
 

@@ -15,6 +15,7 @@ from lifecycle_msgs.msg import TransitionEvent
 from lifecycle_msgs.srv import GetState
 from rclpy.client import Client
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from rclpy.task import Future
 
 from pacman_ros.nodes.names import policy_node
@@ -27,18 +28,38 @@ class MemberStates:
     """Member -> lifecycle state label (active, inactive, unconfigured, ...) of the members whose node answered."""
 
     def __init__(self, node: Node, k: int) -> None:
+        self.node = node
         self.states: dict[int, str] = {}
         self._clients: dict[int, Client] = {}
+        self._subscriptions: dict[int, Subscription] = {}
         self._pending: dict[int, tuple[Future, int]] = {}  # the unanswered request, and refreshes since it went
         for member in range(k):
-            name = policy_node(member)  # relative: the policy nodes of this selector's namespace
-            node.create_subscription(
-                TransitionEvent,
-                f"{name}/transition_event",
-                partial(self._on_event, member),
-                EVENTS,
-            )
-            self._clients[member] = node.create_client(GetState, f"{name}/get_state")
+            self.track(member)
+
+    def track(self, member: int) -> None:
+        """Follow ``member``'s node too (a member grown while the graph runs); nothing if it is followed."""
+        if member in self._clients:
+            return
+        name = policy_node(member)  # relative: the policy nodes of this selector's namespace
+        self._subscriptions[member] = self.node.create_subscription(
+            TransitionEvent,
+            f"{name}/transition_event",
+            partial(self._on_event, member),
+            EVENTS,
+        )
+        self._clients[member] = self.node.create_client(GetState, f"{name}/get_state")
+
+    def forget(self, member: int) -> None:
+        """Stop following ``member``'s node (a grown member undone)."""
+        if member not in self._clients:
+            return
+        pending, _ = self._pending.pop(member, (None, 0))
+        client = self._clients.pop(member)
+        if pending is not None and not pending.done():
+            client.remove_pending_request(pending)
+        self.node.destroy_client(client)
+        self.node.destroy_subscription(self._subscriptions.pop(member))
+        self.states.pop(member, None)
 
     def _on_event(self, member: int, event: TransitionEvent) -> None:
         self.states[member] = event.goal_state.label

@@ -30,11 +30,13 @@ ACTION_TOPIC = "pacman/action"
 JOINT_STATES_TOPIC = "joint_states"  # the ROS name (joint_state_broadcaster's): /robot1/joint_states in a namespace
 EPISODE_TOPIC = "pacman/episode"
 SIM_TASK_TOPIC = "sim/task"  # the selection the sim follows, latched: a restarted selector resumes from it
+GROW_TOPIC = "pacman/grow"  # pacman_msgs/GrowRequest: the selector's grow requests, each state as it changes
 # Absolute by ROS convention: one aggregator sees every robot (status names carry the namespace), and
 # rclpy's TimeSource listens on /clock.
 DIAGNOSTICS_TOPIC = "/diagnostics"
 CLOCK_TOPIC = "/clock"
 SELECT_TASK_SERVICE = "pacman/select_task"  # pacman_msgs/srv/SelectTask, served by the selector
+GROW_SERVICE = "~/grow"  # pacman_msgs/srv/Grow, the selector's: accept, retry, undo (pacman-ctl grow)
 
 LATCHED = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -76,6 +78,14 @@ EVENTS = QoSProfile(
 )
 """Episode results, joint states and diagnostics: the ROS defaults (reliable, depth 10)."""
 
+REQUESTS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=20,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Grow requests: a late joiner (pacman-ctl grow) gets the last 20 states, so every recent request's newest."""
+
 CLOCK = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1,
@@ -92,6 +102,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     JOINT_STATES_TOPIC: EVENTS,
     EPISODE_TOPIC: EVENTS,
     SIM_TASK_TOPIC: LATCHED,
+    GROW_TOPIC: REQUESTS,
     DIAGNOSTICS_TOPIC: EVENTS,
     CLOCK_TOPIC: CLOCK,
 }

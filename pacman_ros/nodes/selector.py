@@ -28,10 +28,12 @@ from rclpy.node import Node
 
 from pacman_msgs.msg import CommitteeSelection, TaskDescriptor
 from pacman_msgs.srv import SelectTask
+from pacman_ros.committee.manifest import ManifestError, load_manifest
 from pacman_ros.nodes import names
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, WARN, Diagnostics, EventBudget
 from pacman_ros.nodes.graph_parts import COMMITTEE_SIZE_KEY, ROLE_KEY, SELECTOR
+from pacman_ros.nodes.grow_manager import GrowManager
 from pacman_ros.nodes.member_states import MemberStates
 from pacman_ros.nodes.parameters import declare
 from pacman_ros.nodes.policy_status import ACTIVE
@@ -79,6 +81,7 @@ class SelectorNode(Node):
         self.member_states = MemberStates(self, self.manifest.k)
         self.sequence = 0
         self.current: CommitteeSelection | None = None
+        self.current_task: Task | None = None
         self.refused = 0
         self.last_refusal = ""
         self.diagnostics = Diagnostics(self)
@@ -93,6 +96,7 @@ class SelectorNode(Node):
         self.sim_task_sub = self.create_subscription(
             CommitteeSelection, SIM_TASK_TOPIC, self.on_sim_task, TOPIC_QOS[SIM_TASK_TOPIC]
         )
+        self.grow = GrowManager(self, self.committee_dir, lambda: self.manifest, self.member_states, self.reload)
         self.start_deadline = time.monotonic() + START_MAX_WAIT_S
         self.start_timer = steady_timer(self, START_POLL_S, self.start)
         self.get_logger().info(
@@ -174,7 +178,9 @@ class SelectorNode(Node):
         selection.parameters = to_wire(task.params)
         self.stamper.stamp(selection.header.stamp)
         self.publisher.publish(selection)
-        self.current = selection
+        self.current, self.current_task = selection, task
+        if not choice.covered and self.grow.enabled:
+            self.grow.on_uncovered(task.task_id, task.params, choice.member, float(choice.distance))
         if not self.budget.allow():
             return
         summary = (
@@ -199,6 +205,22 @@ class SelectorNode(Node):
                 },
                 part="selection",
             )
+
+    def reload(self) -> None:
+        """The committee's manifest again (a member grown or undone: nodes/grow_manager.py); the current task goes
+        to the member now nearest it, if that changed. A manifest that does not load keeps the one in use."""
+        try:
+            manifest = load_manifest(self.committee_dir)
+        except ManifestError as err:
+            self.get_logger().error(f"committee reload refused, K={self.manifest.k} stays: {err}")
+            return
+        before, self.manifest = self.manifest.k, manifest
+        for member in range(manifest.k):
+            self.member_states.track(member)
+        self.get_logger().info(f"committee {self.committee_dir} reloaded: K={before} -> K={manifest.k}")
+        task, current = self.current_task, self.current
+        if task is not None and current is not None and manifest.select(task.params).member != current.member:
+            self.select(task)
 
     def refuse(self, descriptor: TaskDescriptor, reason: str) -> None:
         self.refused += 1
@@ -242,6 +264,7 @@ class SelectorNode(Node):
             "last_refusal": self.last_refusal,
             "unreported_events": self.budget.unreported_total,
             "inactive_members": ",".join(str(m) for m, state in sorted(states.items()) if state != ACTIVE),
+            **self.grow.status(),
         }
         if current is None:
             self.diagnostics.publish(OK, "waiting for a task on /pacman/task", values)
@@ -273,7 +296,7 @@ class SelectorNode(Node):
         return True
 
     def close(self) -> None:
-        return None
+        self.grow.close()
 
 
 def main(argv: list[str] | None = None) -> int:

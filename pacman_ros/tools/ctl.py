@@ -6,6 +6,7 @@
     pacman-ctl lifecycle pacman_policy_1 [configure|activate|deactivate|cleanup]
     pacman-ctl echo /pacman/selection --count 1
     pacman-ctl enable [--off]          (a robot bridge: no command reaches the robot until enabled)
+    pacman-ctl grow [--accept grow_1 | --retry grow_1 | --undo 3]   (a committee that grows: docs/committee.md)
 
 Exit codes: 0 done, 1 the graph refused or did not answer in time, 2 bad command line.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import array
 import importlib
+import math
 import os
 import sys
 import time
@@ -33,17 +35,18 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, Observation, TaskDescriptor
-from pacman_msgs.srv import SelectTask
+from pacman_msgs.msg import Action, CommitteeSelection, EpisodeResult, GrowRequest, Observation, TaskDescriptor
+from pacman_msgs.srv import Grow, SelectTask
 from pacman_ros.nodes.diagnostics import status_name
 from pacman_ros.nodes.graph_parts import missing_parts
-from pacman_ros.nodes.names import BRIDGE, POLICY, checked_namespace, policy_node
+from pacman_ros.nodes.names import BRIDGE, POLICY, SELECTOR, checked_namespace, policy_node
 from pacman_ros.nodes.qos import (
     ACTION_TOPIC,
     CLOCK_TOPIC,
     DIAGNOSTICS_TOPIC,
     EPISODE_TOPIC,
     EVENTS,
+    GROW_TOPIC,
     JOINT_STATES_TOPIC,
     OBSERVATION_TOPIC,
     SELECT_TASK_SERVICE,
@@ -67,6 +70,7 @@ KNOWN_TYPES: dict[str, type] = {
     JOINT_STATES_TOPIC: JointState,
     EPISODE_TOPIC: EpisodeResult,
     SIM_TASK_TOPIC: CommitteeSelection,
+    GROW_TOPIC: GrowRequest,
     DIAGNOSTICS_TOPIC: DiagnosticArray,
     CLOCK_TOPIC: Clock,
 }
@@ -331,6 +335,54 @@ def cmd_enable(session: Session, args: argparse.Namespace) -> int:
     return 0 if answer.success else 1
 
 
+# -- grow --------------------------------------------------------------------------------------
+def grow_line(request: GrowRequest) -> str:
+    """One request as one line: where it stands, the task, the gate's scores once known."""
+    scores = ""
+    if math.isfinite(request.candidate_return):
+        scores = f", gate {request.candidate_return:.1f} vs member {request.nearest}'s {request.incumbent_return:.1f}"
+    member = f", member {request.member}" if request.member >= 0 else ""
+    return (
+        f"{request.id} {request.state}: task {request.task_id} (nearest member {request.nearest}, distance "
+        f"{request.distance:.4g}), {request.steps_done}/{request.steps_total} steps{member}{scores}: {request.message}"
+    )
+
+
+def cmd_grow(session: Session, args: argparse.Namespace) -> int:
+    """The selector's grow requests (/pacman/grow), or one command to its ~/grow: accept, retry, undo."""
+    if not (args.accept or args.retry or args.undo is not None):
+        heard: dict[str, GrowRequest] = {}
+
+        def on_request(request: GrowRequest) -> None:
+            heard[request.id] = request  # the newest state of each
+
+        session.node.create_subscription(GrowRequest, GROW_TOPIC, on_request, TOPIC_QOS[GROW_TOPIC])
+        session.spin_until(lambda: False, args.duration)
+        for request in heard.values():
+            print(grow_line(request))
+        if not heard:
+            print("no grow requests heard (is the selector's grow parameter ask or auto?)")
+        return 0
+    client = session.node.create_client(Grow, f"{SELECTOR}/grow")
+    if not client.wait_for_service(timeout_sec=args.timeout):
+        print(f"pacman-ctl: no {client.srv_name} service within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    if args.undo is not None:
+        request = Grow.Request(command="undo", member=args.undo)
+    else:
+        request = Grow.Request(command="accept" if args.accept else "retry", id=args.accept or args.retry)
+    future = client.call_async(request)
+    if not session.spin_until(future.done, args.timeout) or future.result() is None:
+        print(f"pacman-ctl: the selector did not answer within {args.timeout:g} s", file=sys.stderr)
+        return 1
+    answer = future.result()
+    if not answer.success:
+        print(f"pacman-ctl: refused: {answer.message}", file=sys.stderr)
+        return 1
+    print(grow_line(answer.request))
+    return 0
+
+
 # -- echo --------------------------------------------------------------------------------------
 def topic_type(session: Session, topic: str, timeout_s: float) -> type | None:
     known = graph_topic(topic, session.namespace)
@@ -422,6 +474,13 @@ def parser() -> argparse.ArgumentParser:
     enable.add_argument("--off", action="store_true", help="disable: the bridge sends the safe command and stops")
     enable.add_argument("--node", default=BRIDGE, help="the bridge's node name")
     enable.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the answer")
+    grow = commands.add_parser("grow", help="the selector's grow requests, or accept / retry one, or undo a member")
+    act = grow.add_mutually_exclusive_group()
+    act.add_argument("--accept", metavar="ID", help="start training an asked request, e.g. grow_1")
+    act.add_argument("--retry", metavar="ID", help="train a failed request again (it resumes from its last save)")
+    act.add_argument("--undo", type=int, metavar="K", help="remove grown member K (the last member, a grown one)")
+    grow.add_argument("--duration", type=positive_seconds, default=3.0, help="seconds to listen for the requests")
+    grow.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the selector")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")
     echo.add_argument("--count", type=int, default=0, help="stop after N messages (default: run until Ctrl-C)")
@@ -436,6 +495,7 @@ COMMANDS = {
     "echo": cmd_echo,
     "lifecycle": cmd_lifecycle,
     "enable": cmd_enable,
+    "grow": cmd_grow,
 }
 
 

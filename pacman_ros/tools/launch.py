@@ -1,7 +1,8 @@
 """pacman-launch PARAMS.yaml: the whole graph from one ROS 2 parameter file, one process per node.
 
 What the file may hold and which processes it describes is tools/launch_plan.py's (checked before any node
-starts; a bad file exits 2). This module starts those processes and supervises them.
+starts; a bad file exits 2). This module starts those processes and supervises them, and follows a committee
+that grows while it runs: a policy node for each member its manifest gains (tools/launch_growth.py).
 
 Each node gets ``--ros-args -r __node:=<name> --params-file PARAMS.yaml`` (and ``-r __ns:=/NS`` with
 ``--namespace NS``: a robot's whole graph under /NS/..., beside other robots' on one domain).
@@ -39,14 +40,17 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from pacman_ros.nodes import parent_watch
-from pacman_ros.nodes.names import SELECTOR, SIM, checked_namespace
+from pacman_ros.nodes.names import SELECTOR, SIM, checked_namespace, policy_member
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
 from pacman_ros.tools.extras import require
+from pacman_ros.tools.launch_growth import FOLLOW_S, ManifestFollower
 from pacman_ros.tools.launch_plan import (
     MODULES,
     LaunchError,
     NodeSpec,
+    committee_of,
+    member_spec,
     namespaced_params,
     plan,
     read_params_file,
@@ -91,8 +95,11 @@ class Launcher:
         stable_s: float,
         shutdown_timeout_s: float,
         namespace: str = "",
+        follow: Path | None = None,
         out: IO[str] = sys.stdout,
     ) -> None:
+        """``follow``: the committee whose manifest the launcher follows, a policy node per member as it grows
+        (tools/launch_growth.py); None: the nodes of ``specs`` only (a graph spread with --only)."""
         self.children = [NodeProcess(s) for s in specs]
         self.params_file = params_file
         self.max_restarts, self.backoff_s, self.stable_s = max_restarts, backoff_s, stable_s
@@ -104,6 +111,9 @@ class Launcher:
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{parent_watch.LAUNCHER_PID_VAR: str(os.getpid())})
         apply_ros_defaults(self.env)
         self.manager: LifecycleManager | None = None
+        running = {m for s in specs if (m := policy_member(s.name)) is not None}
+        self.follower = ManifestFollower(follow, running) if follow is not None else None
+        self.followed_at = 0.0
 
     def say(self, name: str, line: str) -> None:
         with self.out_lock:
@@ -150,6 +160,7 @@ class Launcher:
             while not self.signals and not gave_up:
                 time.sleep(POLL_S)
                 gave_up = any(not self.watch(child) for child in self.children)
+                self.follow_growth()
             clean = self.shutdown()
         finally:
             if self.manager is not None:
@@ -186,6 +197,37 @@ class Launcher:
             child.restarts += 1
             self.start(child)
         return True
+
+    def follow_growth(self) -> None:
+        """Once a second: a policy node for each member the committee gained, none for one it lost."""
+        now = time.monotonic()
+        if self.follower is None or now - self.followed_at < FOLLOW_S:
+            return
+        self.followed_at = now
+        gained, lost, broken = self.follower.changes()
+        if broken:
+            self.say("launch", f"the committee's manifest does not load, the nodes stay as they are: {broken}")
+        for member in gained:
+            self.say("launch", f"the committee grew: member {member}")
+            child = NodeProcess(member_spec(member))
+            self.children.append(child)
+            self.start(child)
+        for member in lost:
+            child = next(c for c in self.children if policy_member(c.spec.name) == member)
+            self.children.remove(child)
+            self.say("launch", f"the committee no longer has member {member}: stopping {child.spec.name}")
+            threading.Thread(target=self.retire, args=(child,), daemon=True).start()
+
+    def retire(self, child: NodeProcess) -> None:
+        """Stop one node as shutdown stops them all: SIGINT, then SIGTERM, then SIGKILL."""
+        steps = ((signal.SIGINT, self.shutdown_timeout_s), (signal.SIGTERM, TERM_WAIT_S), (signal.SIGKILL, TERM_WAIT_S))
+        for sig, wait_s in steps:
+            if not child.running():
+                break
+            self.signal_group(child, sig)
+            self.wait_all([child], wait_s, stop_on_signal=None)
+        assert child.process is not None
+        self.say("launch", f"{child.spec.name} stopped (exit code {child.process.returncode})")
 
     def shutdown(self) -> bool:
         """SIGINT every node, then SIGTERM, then SIGKILL; True if all exited by themselves with code 0."""
@@ -292,6 +334,7 @@ def main(argv: list[str] | None = None) -> int:
             stable_s=args.stable,
             shutdown_timeout_s=args.shutdown_timeout,
             namespace=namespace,
+            follow=None if args.only else committee_of(args.params, namespace),
         ).run()
 
 

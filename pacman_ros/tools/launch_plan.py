@@ -156,14 +156,26 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
     committee = value(SELECTOR, "committee")
     if not committee:
         raise LaunchError(f"{path}: {SELECTOR} has no 'committee' parameter (a committee directory)")
-    check_committee(
+    grown = check_committee(
         path,
         Path(committee),
         members,
         value(SIM, "family", "halfcheetah_vel") if SIM in sections else None,
         {name: value(name, "committee") for name in [*members.values(), *([BRIDGE] if BRIDGE in sections else [])]},
     )
-    return specs
+    return specs + [member_spec(k) for k in grown]
+
+
+def member_spec(member: int) -> NodeSpec:
+    """The policy node of a member the params file has no section for (a grown one): its member as a parameter."""
+    return NodeSpec(policy_node(member), MODULES["policy"], ["-p", f"member:={member}"], managed=True)
+
+
+def committee_of(path: Path, namespace: str = "") -> Path:
+    """The selector's committee directory in a parameter file that ``plan`` accepted."""
+    sections = read_params_file(path, namespace)
+    shared = {k: v for wildcard in WILDCARDS for k, v in sections.get(wildcard, {}).items()}
+    return Path(str(sections[SELECTOR].get("committee", shared.get("committee"))))
 
 
 def namespaced_params(path: Path, namespace: str, scratch: Path) -> Path:
@@ -206,16 +218,18 @@ def select_nodes(specs: list[NodeSpec], only: str) -> list[NodeSpec]:
 
 def check_committee(
     path: Path, committee: Path, members: dict[int, str], sim_family: str | None, policy_committees: dict[str, Any]
-) -> None:
+) -> list[int]:
     """One policy per member of the selector's committee, all on that committee (a robot bridge too), the sim
-    (``sim_family``; None: a robot bridge) on its family."""
+    (``sim_family``; None: a robot bridge) on its family. A member grown while a graph ran (committee/growth.py)
+    needs no section: the grown members without one are returned, for the plan to start their nodes."""
     from pacman_ros.committee.manifest import ManifestError, load_manifest  # keeps --help fast
 
     try:
         manifest = load_manifest(committee)
     except ManifestError as err:
         raise LaunchError(f"{path}: {SELECTOR} parameter 'committee': {err}") from None
-    expected = set(range(manifest.k))
+    grown = sorted(m.index for m in manifest.members if m.grown_from is not None and m.index not in members)
+    expected = set(range(manifest.k)) - set(grown)
     if set(members) != expected:
         missing, extra = sorted(expected - set(members)), sorted(set(members) - expected)
         raise LaunchError(
@@ -232,3 +246,4 @@ def check_committee(
         raise LaunchError(
             f"{path}: {SIM} parameter 'family' is {sim_family!r} but the committee serves {manifest.family!r}"
         )
+    return grown

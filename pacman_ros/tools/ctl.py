@@ -299,6 +299,8 @@ def cmd_status(session: Session, args: argparse.Namespace) -> int:
         print(f"{name} [{LEVELS.get(status.level[0], '?')}]: {status.message}")
         if "sha256" in v:
             print(f"    checkpoint {v['checkpoint']}\n    sha256 {v['sha256']}  (swaps {v.get('swaps', '0')})")
+        if "grow_request" in v:
+            print(f"    grow ({v['grow']}): {v['grow_request']} {v['grow_state']}, {v['grow_steps']} steps")
         if "timeouts" in v:
             print(
                 f"    timeouts {v['timeouts']}, safe-action steps {v['safe_action_steps']}, "

@@ -161,6 +161,8 @@ def test_the_task_grown_for_is_not_asked_again(growing: Growing, probe: Probe) -
     probe.publish_task(parameters=[1.0])
     growing.selected(3, after=selections)
     assert not any(r.state == "asked" for r in growing.requests[heard:]), "1.0 asked for again"
+    status = pacman_ctl("status")
+    assert status.returncode == 0 and "grow (ask): grow_1 added, 400/400 steps" in status.stdout, status
 
 
 def saved_steps(progress: Path) -> int:

@@ -1,0 +1,132 @@
+"""Issue 43's figures, online half: a member grown while the graph runs, how long until it serves and what the
+control loop feels.
+
+The shipped HalfCheetahVel committee, copied with epsilon 0.25 (its representatives and members unchanged), in a
+real-time graph at the members' 20 Hz, the selector with ``grow: auto``. The task 3.0 m/s lies outside every
+ball: the selector asks, the grow worker fine-tunes member 2's copy beside the graph (one torch thread), the gate
+compares, the launcher starts pacman_policy_3, and the next selection of 3.0 goes to it. Printed: the seconds
+from the request to the member's first action, the steps of training, the longest interval between two
+observations the sim published from the request to 10 s after the member serves (its tick is 50 ms), and the
+sim's safe-action steps over that span (a tick whose selected member did not answer in time).
+
+    .venv/bin/python bench/bench_grow_graph.py --steps 5000 --out bench/results/grow_graph_2026-12-24.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from harness.domain import claim_domain_id  # noqa: E402
+from harness.graph import Graph, Probe, stamp_seconds, wait_until, write_params  # noqa: E402
+from pacman_msgs.msg import GrowRequest  # noqa: E402
+from pacman_ros.committee.cover import evaluate_cover  # noqa: E402
+from pacman_ros.committee.directory import atomic_write  # noqa: E402
+from pacman_ros.committee.manifest import load_manifest, manifest_from_cover, write_manifest  # noqa: E402
+from pacman_ros.nodes.qos import GROW_TOPIC, TOPIC_QOS  # noqa: E402
+
+SHIPPED = REPO / "committees" / "halfcheetah_vel"
+EPSILON, TARGET = 0.25, 3.0
+
+
+def narrower_copy(directory: Path) -> Path:
+    """The shipped committee with epsilon 0.25: the same representatives and member files, memberships again."""
+    shipped = load_manifest(SHIPPED)
+    cover = evaluate_cover(np.stack([t.params for t in shipped.tasks]), shipped.representatives, EPSILON, shipped.norm)
+    manifest = manifest_from_cover(cover, shipped.family, shipped.tasks, "manual", shipped.seed)
+    manifest.control_period_s = shipped.control_period_s
+    (directory / "members").mkdir(parents=True)
+    for new, old in zip(manifest.members, shipped.members):
+        assert old.checkpoint is not None
+        for name in (old.checkpoint, old.checkpoint.replace(".safetensors", ".training.safetensors")):
+            shutil.copyfile(SHIPPED / name, directory / name)
+        new.checkpoint, new.sha256 = old.checkpoint, old.sha256
+    write_manifest(directory, manifest)
+    return directory
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--steps", type=int, default=5000, help="grow_steps: the new member's fine-tuning")
+    p.add_argument("--out", type=Path, help="also write the figures as JSON here")
+    args = p.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    domain, _lock = claim_domain_id()  # a domain of this run's own, held while it runs
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    with tempfile.TemporaryDirectory(prefix="bench-grow-") as scratch:
+        committee = narrower_copy(Path(scratch) / "committee")
+        params = write_params(
+            Path(scratch) / "graph.yaml", committee, task_id="vel_1.500", k=3, sim={"mode": "realtime", "rate_hz": 20.0}
+        )
+        doc = yaml.safe_load(params.read_text())
+        doc["pacman_selector"]["ros__parameters"].update(
+            {"grow": "auto", "grow_steps": args.steps, "grow_episodes": 5, "grow_margin": 0.0}
+        )
+        params.write_text(yaml.safe_dump(doc, sort_keys=False))
+        probe = Probe()
+        requests: list[tuple[float, GrowRequest]] = []
+        probe.node.create_subscription(
+            GrowRequest, GROW_TOPIC, lambda r: requests.append((time.monotonic(), r)), TOPIC_QOS[GROW_TOPIC]
+        )
+        graph = Graph(params)
+        try:
+            graph.wait_line(r"\[launch\] .*all 3 managed nodes active", 120)
+            wait_until(lambda: probe.actions, 60, "the graph acting")
+            sim_before = wait_until(lambda: probe.status("pacman_sim"), 30, "the sim's status")
+            mark = len(probe.observations)
+            probe.publish_task(parameters=[TARGET])
+            asked = wait_until(lambda: next((t for t, r in requests if r.id == "grow_1"), None), 60, "the request")
+            acted = len(probe.actions)
+            timeout = 600 + args.steps  # s: generous for a loaded 2-core machine
+
+            def done() -> bool:
+                closed = any(r.state in ("refused", "failed") for _, r in requests)
+                return closed or any(a.member == 3 for a in probe.actions[acted:])
+
+            wait_until(
+                done,
+                timeout,
+                "member 3 acting, or the request closed",
+            )
+            final = [r for _, r in requests if r.id == "grow_1"][-1]
+            serving = time.monotonic()
+            time.sleep(10.0)
+            statuses = len(probe.statuses)
+            sim_after = wait_until(lambda: probe.status("pacman_sim", after=statuses), 30, "the sim's status")
+            stamps = [stamp_seconds(o.header.stamp) for o in probe.observations[mark:]]
+            gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+            figures = {
+                "steps": args.steps,
+                "state": final.state,
+                "member": final.member,
+                "candidate_return": final.candidate_return,
+                "incumbent_return": final.incumbent_return,
+                "seconds_request_to_serving": round(serving - asked, 1),
+                "longest_observation_interval_ms": round(1000 * max(gaps), 1) if gaps else None,
+                "observations": len(stamps),
+                "safe_action_steps_during": int(sim_after["safe_action_steps"]) - int(sim_before["safe_action_steps"]),
+                "load_1min": os.getloadavg()[0],
+            }
+        finally:
+            probe.close()
+            graph.kill()
+    print(json.dumps(figures, indent=1))
+    if args.out:
+        atomic_write(args.out, (json.dumps(figures, indent=1) + "\n").encode())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -63,6 +63,7 @@ class GrowBook:
     max_members: int
     interval_s: float
     steps: int
+    taken: frozenset[str] = frozenset()  # ids used before this book (an earlier selector's: staging, manifest)
     requests: list[GrowRequest] = field(default_factory=list)
     last_opened_at: float | None = None
 
@@ -101,7 +102,7 @@ class GrowBook:
         seen = [r.params for r in self.requests if r.state != UNDONE] + list(grown_for)
         if any(p.shape == params.shape and np.allclose(p, params, rtol=0, atol=SAME_TASK_ATOL) for p in seen):
             return None
-        request_id = f"grow_{len(self.requests) + 1}"
+        request_id = self.next_id()
         request = GrowRequest(
             id=request_id,
             task_id=task_id,
@@ -115,6 +116,15 @@ class GrowBook:
         self.requests.append(request)
         self.last_opened_at = now
         return request
+
+    def next_id(self) -> str:
+        """grow_1, grow_2, ...: the first id neither this book nor an earlier one used (a request's id names its
+        staging folder, which a selector started again must not take for another task's)."""
+        used = self.taken | {r.id for r in self.requests}
+        n = len(self.requests) + 1
+        while f"grow_{n}" in used:
+            n += 1
+        return f"grow_{n}"
 
     def get(self, request_id: str) -> GrowRequest:
         for request in self.requests:

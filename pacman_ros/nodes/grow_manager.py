@@ -28,6 +28,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
@@ -48,7 +49,7 @@ from pacman_ros.committee.grow_requests import (
     GrowRequest,
     GrowRequestError,
 )
-from pacman_ros.committee.growth import GrowthError, grown_params, remove_member
+from pacman_ros.committee.growth import GROWTH_DIR, GrowthError, grown_params, remove_member
 from pacman_ros.committee.manifest import Manifest
 from pacman_ros.nodes import parent_watch
 from pacman_ros.nodes.member_states import MemberStates
@@ -61,6 +62,14 @@ from pacman_ros.nodes.wire import to_wire
 WORKER_MODULE = "pacman_ros.tools.grow_worker"
 POLL_S = 0.2  # how often the worker's events and the new member's state are looked at
 LAST_WORDS = 20  # stderr lines of a worker kept for the message of a failure
+
+
+def used_request_ids(committee_dir: str, manifest: Manifest) -> frozenset[str]:
+    """The grow request ids an earlier selector of this committee used: its grown members' and its staging
+    folders' (committee/growth.py)."""
+    staged = Path(committee_dir) / GROWTH_DIR
+    folders = {entry.name for entry in staged.iterdir()} if staged.is_dir() else set()
+    return frozenset(folders | {m.grow_request for m in manifest.members if m.grow_request})
 
 
 def plain_number(value: float) -> str:
@@ -95,8 +104,9 @@ class GrowManager:
                             read_only=True)  # fmt: skip
         self.save_every = declare(node, "grow_save_every", 0, "Env steps between two saves of the worker (what a "
                                   "killed worker loses); 0: the worker's default.", read_only=True)  # fmt: skip
+        taken = used_request_ids(committee_dir, manifest())
         try:
-            self.book = GrowBook(mode, max_members, interval, steps)
+            self.book = GrowBook(mode, max_members, interval, steps, taken)
             self.book.check_bound(k)
         except ValueError as err:  # the graph serves as before: growth off, in one line
             node.get_logger().error(f"growth off: {err}")

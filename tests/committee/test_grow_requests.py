@@ -89,3 +89,12 @@ def test_a_bound_below_the_committee_is_refused_when_growth_is_on() -> None:
     with pytest.raises(ValueError, match="^max_members is 2, below the committee's K=3$"):
         GrowBook("ask", 2, 0.0, 100).check_bound(3)
     GrowBook("off", 2, 0.0, 100).check_bound(3)
+
+
+def test_ids_go_on_past_the_ones_an_earlier_selector_used() -> None:
+    book = GrowBook("ask", 8, 0.0, 100, taken=frozenset({"grow_1", "grow_3"}))
+    first = ask(book, 1.0, 0.0)
+    assert first is not None and first.id == "grow_2"
+    first.state = FAILED
+    second = ask(book, 2.0, 0.0)
+    assert second is not None and second.id == "grow_4"

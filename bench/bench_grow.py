@@ -13,6 +13,7 @@ worker's resume: the replay buffer refills).
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/bench_grow.py --out bench/results/grow_2026-12-24.json
     .venv/bin/python bench/bench_grow.py --out /tmp/grow.json --budgets 500,1000 --episodes 1 --cases cheetah_low
+    .venv/bin/python bench/bench_grow.py --plot docs/images/grow.png bench/results/grow_*2026-12-24.json
 """
 
 from __future__ import annotations
@@ -104,14 +105,44 @@ def run_case(case: Case, budgets: list[int], episodes: int, seed: int, scratch: 
     return record
 
 
+def plot(out: Path, results: list[Path]) -> None:
+    """One panel per case: the nearest member's return (dashed) and the grown member's after each budget."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = {name: c for path in results for name, c in json.loads(path.read_text())["cases"].items()}
+    fig, axes = plt.subplots(1, len(cases), figsize=(4 * len(cases), 3.4), squeeze=False)
+    for ax, case in zip(axes[0], cases.values()):
+        steps = [int(b) for b in case["budgets"]]
+        ax.plot(steps, [r["candidate"] for r in case["budgets"].values()], "o-", label="grown member")
+        ax.axhline(case["incumbent"], color="grey", linestyle="--", label=f"nearest member ({case['nearest']})")
+        ax.set_title(f"{case['committee'].split('/')[-1]}, target {case['target']:g} m/s", fontsize=9)
+        ax.set_xlabel("fine-tuning env steps")
+        ax.set_xlim(0, max(steps) * 1.05)
+    axes[0][0].set_ylabel(f"mean return, {json.loads(results[0].read_text())['episodes']} episodes")
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", type=Path, required=True, help="results JSON (created, or resumed)")
+    p.add_argument("--plot", type=Path, help="draw the figure of the results JSONs given instead, and stop")
+    p.add_argument("results", type=Path, nargs="*", help="with --plot: the results JSONs")
+    p.add_argument("--out", type=Path, help="results JSON (created, or resumed)")
     p.add_argument("--budgets", default="5000,20000,50000", help="fine-tuning budgets, comma-separated")
     p.add_argument("--episodes", type=int, default=5, help="gate episodes per member and budget")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--cases", default=",".join(c.name for c in CASES), help="which cases, comma-separated")
     args = p.parse_args()
+    if args.plot:
+        plot(args.plot, args.results)
+        return 0
+    if args.out is None:
+        p.error("--out is required (or --plot)")
     torch.set_num_threads(1)
     budgets = sorted({int(b) for b in args.budgets.split(",")})
     doc = json.loads(args.out.read_text()) if args.out.exists() else {"cases": {}}

@@ -23,10 +23,11 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import JointState
 
 from harness.graph import REPO, wait_until
-from pacman_msgs.msg import EpisodeResult, TaskDescriptor
+from pacman_msgs.msg import EpisodeResult, GrowRequest, TaskDescriptor
 from pacman_ros.nodes.qos import (
     DIAGNOSTICS_TOPIC,
     EPISODE_TOPIC,
+    GROW_TOPIC,
     JOINT_STATES_TOPIC,
     TASK_TOPIC,
     TOPIC_QOS,
@@ -69,11 +70,14 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
                 (EPISODE_TOPIC, EpisodeResult),
                 (JOINT_STATES_TOPIC, JointState),
                 (DIAGNOSTICS_TOPIC, DiagnosticArray),
+                (GROW_TOPIC, GrowRequest),
             )
         }
         wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 30, "the recorder")
         time.sleep(0.5)  # the writer has matched the reader; give the reader's side of the match time too
         publishers[TASK_TOPIC].publish(TaskDescriptor(task_id="vel_1.500", parameters=[1.5]))
+        for state in ("asked", "training", "added"):  # a committee's growth, as the selector publishes it
+            publishers[GROW_TOPIC].publish(GrowRequest(id="grow_1", task_id="vel_3.000", state=state, member=3))
         publish_acked(
             publishers[EPISODE_TOPIC],
             [EpisodeResult(task_id=f"t{i}", member=i % 3, episode_return=i * 0.5) for i in range(25)],
@@ -123,6 +127,7 @@ def test_a_recording_reads_back_with_the_mcap_library(tmp_path: Path) -> None:
     assert [(m.task_id, m.member, m.episode_return) for m in got[EPISODE_TOPIC]] == [
         (f"t{i}", i % 3, i * 0.5) for i in range(25)
     ]
+    assert [(m.id, m.state) for m in got[GROW_TOPIC]] == [("grow_1", s) for s in ("asked", "training", "added")]
     assert [list(m.position) for m in got[JOINT_STATES_TOPIC]] == [[float(i), -float(i)] for i in range(10)]
     statuses = [m.status[0] for m in got[DIAGNOSTICS_TOPIC]]
     assert len(statuses) == 5 and all(s.name == "pacman_sim" and s.values[0].value == "7" for s in statuses)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -118,3 +119,43 @@ def test_a_namespaced_dry_run_keeps_the_parameter_file_its_commands_name(
     (kept,) = files
     assert "/robot1/pacman_sim" in yaml.safe_load(kept.read_text())
     shutil.rmtree(kept.parent)
+
+
+def grown(committee: Path, tmp_path: Path) -> Path:
+    """A copy of the tiny committee grown by one member for 1.0 (member 0's file as the candidate)."""
+    from pacman_ros.committee.growth import add_member
+
+    copy = tmp_path / "grown"
+    shutil.copytree(committee, copy)
+    assert add_member(copy, copy / "members" / "member_0.safetensors", np.array([1.0]), "vel_1.000", 0, "grow_1") == 3
+    return copy
+
+
+def test_a_grown_member_without_a_section_gets_its_node_from_the_committee(committee: Path, tmp_path: Path) -> None:
+    """A launcher started on a grown committee starts the grown member's node (pacman-launch again after a
+    growth); a member from training still needs its section."""
+    params = write_params(tmp_path / "graph.yaml", grown(committee, tmp_path), k=3)
+    specs = plan(params)
+    assert [s.name for s in specs][-1] == "pacman_policy_3" and specs[-1].extra_args == ["-p", "member:=3"]
+    assert specs[-1].managed
+    doc = yaml.safe_load(params.read_text())
+    doc.pop("pacman_policy_2")
+    params.write_text(yaml.safe_dump(doc))
+    with pytest.raises(LaunchError, match=r"missing \[2\]"):
+        plan(params)
+
+
+def test_the_follower_names_the_members_the_manifest_gained_and_lost(committee: Path, tmp_path: Path) -> None:
+    from pacman_ros.committee.growth import remove_member
+    from pacman_ros.tools.launch_growth import ManifestFollower
+
+    copy = grown(committee, tmp_path)
+    follower = ManifestFollower(copy, {0, 1, 2})
+    assert follower.changes() == ([3], [], "")
+    assert follower.changes() == ([], [], ""), "an unchanged manifest is not read again"
+    remove_member(copy, 3)
+    assert follower.changes() == ([], [3], "")
+    (copy / "committee.yaml").write_text("format: nonsense\n")
+    gained, lost, broken = follower.changes()
+    assert (gained, lost) == ([], []) and "committee.yaml" in broken
+    assert follower.changes() == ([], [], ""), "a broken manifest is named once"

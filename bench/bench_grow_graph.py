@@ -3,13 +3,14 @@ control loop feels.
 
 The shipped HalfCheetahVel committee, copied with epsilon 0.25 (its representatives and members unchanged), in a
 real-time graph at the members' 20 Hz, the selector with ``grow: auto``. The task 3.0 m/s lies outside every
-ball: the selector asks, the grow worker fine-tunes member 2's copy beside the graph (one torch thread), the gate
-compares, the launcher starts pacman_policy_3, and the next selection of 3.0 goes to it. Printed: the seconds
+ball (and 0.0, with --target): the selector asks, the grow worker fine-tunes the nearest member's copy beside the
+graph (one torch thread), the gate compares, and if the candidate wins the launcher starts pacman_policy_3 and the
+next selection of the task goes to it. Printed: the seconds
 from the request to the member's first action, the steps of training, the longest interval between two
 observations the sim published from the request to 10 s after the member serves (its tick is 50 ms), and the
 sim's safe-action steps over that span (a tick whose selected member did not answer in time).
 
-    .venv/bin/python bench/bench_grow_graph.py --steps 5000 --out bench/results/grow_graph_2026-12-24.json
+    .venv/bin/python bench/bench_grow_graph.py --steps 5000 --target 0.0 --out bench/results/grow_graph_2026-12-24.json
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from pacman_ros.committee.manifest import load_manifest, manifest_from_cover, wr
 from pacman_ros.nodes.qos import GROW_TOPIC, TOPIC_QOS  # noqa: E402
 
 SHIPPED = REPO / "committees" / "halfcheetah_vel"
-EPSILON, TARGET = 0.25, 3.0
+EPSILON = 0.25
 
 
 def narrower_copy(directory: Path) -> Path:
@@ -60,6 +61,7 @@ def narrower_copy(directory: Path) -> Path:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=5000, help="grow_steps: the new member's fine-tuning")
+    p.add_argument("--target", type=float, default=3.0, help="the task outside the cover, m/s (0.0 or 3.0)")
     p.add_argument("--out", type=Path, help="also write the figures as JSON here")
     args = p.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -86,7 +88,7 @@ def main() -> int:
             wait_until(lambda: probe.actions, 60, "the graph acting")
             sim_before = wait_until(lambda: probe.status("pacman_sim"), 30, "the sim's status")
             mark = len(probe.observations)
-            probe.publish_task(parameters=[TARGET])
+            probe.publish_task(parameters=[args.target])
             asked = wait_until(lambda: next((t for t, r in requests if r.id == "grow_1"), None), 60, "the request")
             acted = len(probe.actions)
             timeout = 600 + args.steps  # s: generous for a loaded 2-core machine
@@ -108,6 +110,7 @@ def main() -> int:
             stamps = [stamp_seconds(o.header.stamp) for o in probe.observations[mark:]]
             gaps = [b - a for a, b in zip(stamps, stamps[1:])]
             figures = {
+                "target": args.target,
                 "steps": args.steps,
                 "state": final.state,
                 "member": final.member,

@@ -34,6 +34,7 @@ import yaml
 from harness.graph import REPO, Graph, Probe, wait_until, write_params
 from harness.tiny_committee import build_committee
 from pacman_msgs.msg import GrowRequest
+from pacman_msgs.srv import Grow
 from pacman_ros.committee.growth import staging_dir
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import GROW_TOPIC, TOPIC_QOS
@@ -124,7 +125,7 @@ def test_an_uncovered_task_is_asked_for_and_waits_for_accept(growing: Growing) -
 def test_accepted_it_trains_beside_the_graph_and_joins_as_member_3(growing: Growing, probe: Probe) -> None:
     graph = growing.graph
     before = {name: pid for name, pid in graph.pids().items()}
-    lines, heard, selections, acted = len(graph.lines), len(growing.requests), len(probe.selections), len(probe.actions)
+    lines, heard, selections = len(graph.lines), len(growing.requests), len(probe.selections)
     sim_before = growing.wait(lambda: probe.status("pacman_sim"), 30, "a status of the sim")
     accepted = pacman_ctl("grow", "--accept", "grow_1")
     assert accepted.returncode == 0 and "grow_1 training" in accepted.stdout, accepted
@@ -141,7 +142,7 @@ def test_accepted_it_trains_beside_the_graph_and_joins_as_member_3(growing: Grow
         30,
         "serves",
     )
-    growing.wait(lambda: any(a.member == 3 for a in probe.actions[acted:]), 60, "actions of member 3")
+    serving(growing, probe, 3)
     statuses = len(probe.statuses)
     manifest = load_manifest(growing.committee)
     assert manifest.k == 4 and manifest.members[3].grown_from == added.nearest
@@ -152,6 +153,23 @@ def test_accepted_it_trains_beside_the_graph_and_joins_as_member_3(growing: Grow
     # joined, and its episodes went on (a wait past action_timeout on a loaded machine is counted, not a loss).
     sim = growing.wait(lambda: probe.status("pacman_sim", after=statuses), 30, "a status of the sim after the add")
     assert sim["faults"] == sim_before["faults"] and int(sim["steps"]) > int(sim_before["steps"]), (sim_before, sim)
+
+
+def serving(growing: Growing, probe: Probe, member: int) -> None:
+    """``member`` acts: the lock-step sim follows it and steps on its answers (two statuses a second apart say so).
+    Read off the sim rather than the probe's recording of the actions, which falls behind the lock-step stream on
+    a loaded machine, and whose reader may match a new member's writer late."""
+
+    def following(after: int) -> dict[str, str] | None:
+        status = probe.status("pacman_sim", after=after)
+        return status if status is not None and status["selected_member"] == str(member) else None
+
+    mark = len(probe.statuses)
+    first = growing.wait(lambda: following(mark), 60, f"the sim following member {member}")
+    mark = len(probe.statuses)
+    growing.wait(
+        lambda: (s := following(mark)) and int(s["steps"]) > int(first["steps"]), 60, f"member {member}'s steps"
+    )
 
 
 def test_the_task_grown_for_is_not_asked_again(growing: Growing, probe: Probe) -> None:
@@ -192,14 +210,17 @@ def test_a_killed_worker_fails_its_request_and_a_retry_resumes(growing: Growing,
     probe.publish_task(parameters=[2.1])  # outside every ball: member 2 (2.5) serves it meanwhile
     asked = growing.state("grow_2", "asked", after=heard, timeout_s=60)
     assert asked.nearest == 2
-    assert pacman_ctl("grow", "--accept", "grow_2").returncode == 0
-    pid = growing.wait(lambda: worker_pid("grow_2"), 30, "grow_2's worker")
-    os.kill(pid, signal.SIGKILL)  # whatever it saved stays (tests/rl/test_grow.py resumes a worker killed mid-way)
+    # Accepted through ~/grow from this process (pacman-ctl's own start and exit take seconds on a loaded machine, and
+    # a 400-step worker may be done by then), then killed at once: while it still imports, or after a save, which
+    # stays (tests/rl/test_grow.py resumes a worker killed mid-way).
+    accepted = probe.call(Grow, "/pacman_selector/grow", Grow.Request(command="accept", id="grow_2"))
+    assert accepted.success, accepted.message
+    pid = growing.wait(lambda: worker_pid("grow_2"), 30, "grow_2's worker", poll_s=0.002)
+    os.kill(pid, signal.SIGKILL)
     saved = saved_steps(staging_dir(growing.committee, "grow_2") / PROGRESS_NAME)
     failed = growing.state("grow_2", "failed", after=heard)
     assert "exited with code -9" in failed.message, failed.message
-    acted = len(probe.actions)
-    growing.wait(lambda: any(a.member == 2 for a in probe.actions[acted:]), 30, "member 2 still serving 2.1")
+    serving(growing, probe, 2)
     mark = len(growing.requests)
     retried = pacman_ctl("grow", "--retry", "grow_2")
     assert retried.returncode == 0 and "grow_2 training" in retried.stdout, retried

@@ -1,16 +1,18 @@
 """Issue 43's figures, online half: a member grown while the graph runs, how long until it serves and what the
 control loop feels.
 
-The shipped HalfCheetahVel committee, copied with epsilon 0.25 (its representatives and members unchanged), in a
-real-time graph at the members' 20 Hz, the selector with ``grow: auto``. The task 3.0 m/s lies outside every
-ball (and 0.0, with --target): the selector asks, the grow worker fine-tunes the nearest member's copy beside the
-graph (one torch thread), the gate compares, and if the candidate wins the launcher starts pacman_policy_3 and the
-next selection of the task goes to it. Printed: the seconds
-from the request to the member's first action, the steps of training, the longest interval between two
-observations the sim published from the request to 10 s after the member serves (its tick is 50 ms), and the
-sim's safe-action steps over that span (a tick whose selected member did not answer in time).
+The shipped HalfCheetahVel committee (or --committee's), copied with epsilon 0.25 (--epsilon; its representatives
+and members unchanged), in a real-time graph at the members' 20 Hz, the selector with ``grow: auto``. The task
+(--target, 3.0 m/s by default) lies outside every ball: the selector asks, the grow worker fine-tunes the nearest
+member's copy beside the graph (one torch thread), the gate compares, and if the candidate wins the launcher
+starts pacman_policy_K and the next selection of the task goes to it. Printed: the seconds from the request to
+the new member's first action (or to the gate's refusal), the longest interval between two observations the sim
+published from the request to 10 s after, and the sim's safe-action steps over that span (a tick whose selected
+member did not answer in time).
 
     .venv/bin/python bench/bench_grow_graph.py --steps 5000 --target 0.0 --out bench/results/grow_graph_2026-12-24.json
+    .venv/bin/python bench/bench_grow_graph.py --steps 5000 --committee committees/halfcheetah_fwdback --epsilon 0.5 \
+        --target -0.6
 """
 
 from __future__ import annotations
@@ -38,21 +40,18 @@ from pacman_ros.committee.directory import atomic_write  # noqa: E402
 from pacman_ros.committee.manifest import load_manifest, manifest_from_cover, write_manifest  # noqa: E402
 from pacman_ros.nodes.qos import GROW_TOPIC, TOPIC_QOS  # noqa: E402
 
-SHIPPED = REPO / "committees" / "halfcheetah_vel"
-EPSILON = 0.25
 
-
-def narrower_copy(directory: Path) -> Path:
-    """The shipped committee with epsilon 0.25: the same representatives and member files, memberships again."""
-    shipped = load_manifest(SHIPPED)
-    cover = evaluate_cover(np.stack([t.params for t in shipped.tasks]), shipped.representatives, EPSILON, shipped.norm)
+def narrower_copy(shipped_dir: Path, epsilon: float, directory: Path) -> Path:
+    """A shipped committee with a smaller epsilon: the same representatives and member files, memberships again."""
+    shipped = load_manifest(shipped_dir)
+    cover = evaluate_cover(np.stack([t.params for t in shipped.tasks]), shipped.representatives, epsilon, shipped.norm)
     manifest = manifest_from_cover(cover, shipped.family, shipped.tasks, "manual", shipped.seed)
     manifest.control_period_s = shipped.control_period_s
     (directory / "members").mkdir(parents=True)
     for new, old in zip(manifest.members, shipped.members):
         assert old.checkpoint is not None
         for name in (old.checkpoint, old.checkpoint.replace(".safetensors", ".training.safetensors")):
-            shutil.copyfile(SHIPPED / name, directory / name)
+            shutil.copyfile(shipped_dir / name, directory / name)
         new.checkpoint, new.sha256 = old.checkpoint, old.sha256
     write_manifest(directory, manifest)
     return directory
@@ -62,16 +61,19 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=5000, help="grow_steps: the new member's fine-tuning")
     p.add_argument("--target", type=float, default=3.0, help="the task outside the cover, m/s (0.0 or 3.0)")
+    p.add_argument("--committee", type=Path, default=REPO / "committees" / "halfcheetah_vel", help="shipped committee")
+    p.add_argument("--epsilon", type=float, default=0.25, help="the copy's epsilon, smaller than the shipped one")
     p.add_argument("--out", type=Path, help="also write the figures as JSON here")
     args = p.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     domain, _lock = claim_domain_id()  # a domain of this run's own, held while it runs
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     with tempfile.TemporaryDirectory(prefix="bench-grow-") as scratch:
-        committee = narrower_copy(Path(scratch) / "committee")
-        params = write_params(
-            Path(scratch) / "graph.yaml", committee, task_id="vel_1.500", k=3, sim={"mode": "realtime", "rate_hz": 20.0}
-        )
+        committee = narrower_copy(args.committee, args.epsilon, Path(scratch) / "committee")
+        manifest = load_manifest(committee)
+        start = manifest.members[0].tasks[0]  # a covered task, until the bench publishes its own
+        realtime = {"mode": "realtime", "rate_hz": 20.0, "family": manifest.family}
+        params = write_params(Path(scratch) / "graph.yaml", committee, task_id=start, k=manifest.k, sim=realtime)
         doc = yaml.safe_load(params.read_text())
         doc["pacman_selector"]["ros__parameters"].update(
             {"grow": "auto", "grow_steps": args.steps, "grow_episodes": 5, "grow_margin": 0.0}
@@ -84,7 +86,7 @@ def main() -> int:
         )
         graph = Graph(params)
         try:
-            graph.wait_line(r"\[launch\] .*all 3 managed nodes active", 120)
+            graph.wait_line(rf"\[launch\] .*all {manifest.k} managed nodes active", 120)
             wait_until(lambda: probe.actions, 60, "the graph acting")
             sim_before = wait_until(lambda: probe.status("pacman_sim"), 30, "the sim's status")
             mark = len(probe.observations)
@@ -95,14 +97,14 @@ def main() -> int:
 
             def done() -> bool:
                 closed = any(r.state in ("refused", "failed") for _, r in requests)
-                return closed or any(a.member == 3 for a in probe.actions[acted:])
+                return closed or any(a.member == manifest.k for a in probe.actions[acted:])
 
             wait_until(
                 done,
                 timeout,
                 "member 3 acting, or the request closed",
             )
-            final = [r for _, r in requests if r.id == "grow_1"][-1]
+            final = [r for _, r in requests if r.id == "grow_1"][-1]  # the copy's first request
             serving = time.monotonic()
             time.sleep(10.0)
             statuses = len(probe.statuses)
@@ -110,6 +112,8 @@ def main() -> int:
             stamps = [stamp_seconds(o.header.stamp) for o in probe.observations[mark:]]
             gaps = [b - a for a, b in zip(stamps, stamps[1:])]
             figures = {
+                "committee": str(args.committee.resolve().relative_to(REPO)),
+                "epsilon": args.epsilon,
                 "target": args.target,
                 "steps": args.steps,
                 "state": final.state,

@@ -119,7 +119,8 @@ class GrowManager:
         self.events: queue.Queue[dict[str, Any]] = queue.Queue()
         self.last_words: deque[str] = deque(maxlen=LAST_WORDS)
         self.joining: GrowRequest | None = None  # added by the worker, waiting for its policy node to be active
-        steady_timer(node, POLL_S, self.poll)
+        if self.enabled:  # with growth off no worker runs and no member joins: nothing to look at
+            steady_timer(node, POLL_S, self.poll)
 
     @property
     def enabled(self) -> bool:

@@ -1,7 +1,7 @@
 """What the deployment stack itself costs on a robot's computer: CPU, memory and input-to-command latency.
 
     .venv/bin/python bench/bench_robot_cost.py [--seconds 60] [--rate 50] [--k 3 8] [--backends numpy onnx]
-                                               [--busy 0 2] [--json OUT.json]
+                                               [--modes processes composed] [--busy 0 2] [--json OUT.json]
 
 For each committee size K, backend and load it starts the stand-in robot (harness/standin_robot.py) at --rate
 and the robot graph of params/halfcheetah_vel_robot.yaml at --rate (ticking on joint_states; allow_rate_mismatch,
@@ -11,7 +11,10 @@ the end (/proc/PID/smaps_rollup), the ticks the bridge counted, and the bridge's
 the window (p50, p99, max: pacman_ros/robot/latency.py). The stack is the launcher, the bridge, the selector and
 the K policy nodes; the stand-in (the robot's own drivers and simulator here) is shown apart. Members are
 random-init HalfCheetahVel members of the shipped shape (256x256, harness/tiny_committee.py): what a member
-costs does not depend on how well it was trained. --busy N runs N `yes > /dev/null` beside the graph.
+costs does not depend on how well it was trained. --modes runs the graph with a process per member and with the
+members in one process (pacman-launch --composed, nodes/policy_host.py); each process's CPU is also split by
+thread name (Python, Fast DDS's shared-memory receive thread dds.shm.*, its event thread dds.ev.*). --busy N runs
+N `yes > /dev/null` beside the graph.
 Nothing here is a pass or fail; docs/benchmarks.md keeps the figures, dated, with this command.
 """
 
@@ -67,9 +70,26 @@ def params(scratch: Path, directory: Path, k: int, backend: str, rate: float) ->
 
 
 def cpu_seconds(pid: int) -> float:
-    with open(f"/proc/{pid}/stat") as f:
+    return cpu_seconds_of(Path(f"/proc/{pid}/stat"))
+
+
+def cpu_seconds_of(stat: Path) -> float:
+    with open(stat) as f:
         fields = f.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICKS  # utime, stime (fields 14 and 15 of stat)
+
+
+def thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """CPU seconds per thread name of one process (Python's main thread, rclpy's executor, Fast DDS's threads)."""
+    totals: dict[str, float] = {}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            name = (task / "comm").read_text().strip()
+            seconds = cpu_seconds_of(task / "stat")
+        except FileNotFoundError:  # the thread ended
+            continue
+        totals[name] = totals.get(name, 0.0) + seconds
+    return totals
 
 
 def memory_mib(pid: int) -> tuple[float, float]:
@@ -88,11 +108,11 @@ def bridge_status(probe: Probe, after: int) -> dict[str, str]:
     return wait_until(lambda: probe.status(BRIDGE, after=after), 10, "a status of the bridge")
 
 
-def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) -> dict[str, Any]:
+def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int, composed: bool) -> dict[str, Any]:
     standin = subprocess.Popen(
         [sys.executable, "-m", "harness.standin_robot", "--ros-args", "-p", f"rate_hz:={args.rate}"], cwd=REPO
     )
-    graph = Graph(graph_file)
+    graph = Graph(graph_file, *(["--composed"] if composed else []))
     try:
         graph.wait_line(rf"\[launch\] .*all {k + 1} managed nodes active", 120)
         probe.publish_task(parameters=[1.5])
@@ -102,11 +122,16 @@ def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) ->
         pids = {"launcher": graph.process.pid, **graph.pids(), STANDIN: standin.pid}
         first = bridge_status(probe, len(probe.statuses))
         start = {name: cpu_seconds(pid) for name, pid in pids.items()}
+        threads_start = {name: thread_cpu_seconds(pid) for name, pid in pids.items()}
         began = time.monotonic()
         time.sleep(args.seconds)
         last = bridge_status(probe, len(probe.statuses))
         elapsed = time.monotonic() - began
         cpu = {name: cpu_seconds(pid) - start[name] for name, pid in pids.items()}
+        threads = {}
+        for name, pid in pids.items():
+            now = thread_cpu_seconds(pid)
+            threads[name] = {t: s - threads_start[name].get(t, 0.0) for t, s in now.items()}
         memory = {name: memory_mib(pid) for name, pid in pids.items()}
     finally:
         graph.stop()
@@ -115,7 +140,9 @@ def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int) ->
         standin.wait(timeout=10)
     ticks = int(last["observations"]) - int(first["observations"])
     commands = int(last["commands"]) - int(first["commands"])
-    rows = {n: {"cpu_s": cpu[n], "rss_mib": memory[n][0], "pss_mib": memory[n][1]} for n in cpu}
+    rows = {
+        n: {"cpu_s": cpu[n], "rss_mib": memory[n][0], "pss_mib": memory[n][1], "threads_cpu_s": threads[n]} for n in cpu
+    }
     standin_row = rows.pop(STANDIN)  # the robot's, not the stack's
     stack_cpu = sum(r["cpu_s"] for r in rows.values())
     return {
@@ -146,6 +173,10 @@ def report(name: str, row: dict[str, Any]) -> None:
         f"| **stack** | **{row['stack_core_percent']:.2f}** | **{row['stack_cpu_ms_per_tick']:.3f}** | "
         f"**{row['stack_rss_mib']:.0f}** | **{row['stack_pss_mib']:.0f}** |"
     )
+    print("CPU by thread (% of a core; threads under 0.01 % left out):")
+    for process, p in row["processes"].items():
+        shares = sorted(((100 * c / s, t) for t, c in p["threads_cpu_s"].items()), reverse=True)
+        print(f"  {process}: " + ", ".join(f"{t} {share:.2f}" for share, t in shares if share >= 0.01))
     t = row["standin"]
     share = 100 * t["cpu_s"] / s
     print(f"| {STANDIN} (not the stack) | {share:.2f} | | {t['rss_mib']:.0f} | {t['pss_mib']:.0f} |")
@@ -164,6 +195,13 @@ def main() -> int:
     parser.add_argument("--k", type=int, nargs="+", default=[3, 8], help="committee sizes")
     parser.add_argument("--backends", nargs="+", default=["numpy", "onnx"], choices=["numpy", "onnx"])
     parser.add_argument("--busy", type=int, nargs="+", default=[0, 2], help="busy loops beside the graph")
+    parser.add_argument(
+        "--modes",
+        nargs="+",
+        default=["processes", "composed"],
+        choices=["processes", "composed"],
+        help="a process per member, and the members in one process (pacman-launch --composed)",
+    )
     parser.add_argument("--json", type=Path, help="write every figure here too")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -180,16 +218,18 @@ def main() -> int:
             for k in args.k:
                 directory = committee(scratch, k)
                 for backend in args.backends:
-                    for busy in args.busy:
-                        loops = [subprocess.Popen(["yes"], stdout=subprocess.DEVNULL) for _ in range(busy)]
-                        try:
-                            row = measure(probe, params(scratch, directory, k, backend, args.rate), args, k)
-                        finally:
-                            for loop in loops:
-                                loop.kill()
-                        name = f"K={k}, {backend}, {busy} busy loops"
-                        report(name, row)
-                        results["runs"][name] = row
+                    for mode in args.modes:
+                        for busy in args.busy:
+                            loops = [subprocess.Popen(["yes"], stdout=subprocess.DEVNULL) for _ in range(busy)]
+                            try:
+                                graph_file = params(scratch, directory, k, backend, args.rate)
+                                row = measure(probe, graph_file, args, k, composed=mode == "composed")
+                            finally:
+                                for loop in loops:
+                                    loop.kill()
+                            name = f"K={k}, {backend}, {mode}, {busy} busy loops"
+                            report(name, row)
+                            results["runs"][name] = row
     finally:
         probe.close()
     if args.json:

@@ -70,6 +70,11 @@ class HotLoop:
         self._wait_set: Any = None
         self.background_error: BaseException | None = None
 
+    def add_node(self, node: Node) -> None:
+        """Serve another node of this process's on the background executor (several members in one process);
+        the control subscriptions stay ``node``'s given at construction."""
+        self._executor.add_node(node)
+
     def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None) -> Subscription:
         """Put a topic on the control path (with the topic's QoS from qos.py unless ``qos`` is given); the main
         thread takes its messages in ``wait``, in the order the subscriptions were made. From another thread

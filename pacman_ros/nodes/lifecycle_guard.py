@@ -28,6 +28,7 @@ from typing import Any
 
 from lifecycle_msgs.srv import ChangeState
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.parameter import Parameter
 
 from pacman_ros.nodes.diagnostics import ERROR, Diagnostics
 from pacman_ros.nodes.hot_path import HotLoop
@@ -71,8 +72,8 @@ class ManagedNode(LifecycleNode):
     hot: HotLoop  # made by the subclass: shutdown wakes it
     diagnostics: Diagnostics  # made by the subclass: a failed configure is reported on it
 
-    def __init__(self, node_name: str) -> None:
-        super().__init__(node_name)
+    def __init__(self, node_name: str, parameter_overrides: list[Parameter] | None = None) -> None:
+        super().__init__(node_name, parameter_overrides=parameter_overrides)
         refuse_unavailable_transition_ids(self)
         self.state = UNCONFIGURED  # the lifecycle state label, for the control loop and the status
         self.configure_error = ""  # why the last configure failed ("" once one succeeded)

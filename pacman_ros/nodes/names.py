@@ -13,6 +13,8 @@ SIM = "pacman_sim"  # the MuJoCo sim (sim_bridge/node.py)
 BRIDGE = "pacman_robot_bridge"  # a robot in the sim's place (sim_bridge/robot_bridge.py): a graph has one of the two
 SELECTOR = "pacman_selector"
 POLICY = "pacman_policy"  # a policy node's own name; the graph's are policy_node(k)
+# pacman-launch --composed: the one process serving the members' nodes (a launcher's name, no node has it)
+POLICY_HOST = "pacman_policies"
 PREFIX = "pacman_"  # every name of the graph's begins with it (a parameter file's other sections are other nodes')
 POLICY_NODES = f"{POLICY}_<k>"  # the policies' names, as messages spell them
 _POLICY_NODE = re.compile(rf"^{POLICY}_(\d+)$")

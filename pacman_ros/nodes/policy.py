@@ -49,7 +49,7 @@ from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.graph_parts import MEMBER, ROLE_KEY
 from pacman_ros.nodes.hot_path import HotLoop
 from pacman_ros.nodes.lifecycle_guard import ACTIVE, INACTIVE, UNCONFIGURED, ManagedNode
-from pacman_ros.nodes.names import POLICY
+from pacman_ros.nodes.names import POLICY, policy_node
 from pacman_ros.nodes.parameters import accept, declare, refuse
 from pacman_ros.nodes.policy_status import policy_status_values
 from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECTION_TOPIC, create_graph_publisher
@@ -76,8 +76,15 @@ def inside(path: Path, directories: list[Path]) -> bool:
 class PolicyNode(ManagedNode):
     """Subscribes /pacman/selection and /sim/observation, publishes /pacman/action and /diagnostics."""
 
-    def __init__(self) -> None:
-        super().__init__(POLICY)
+    def __init__(self, member: int | None = None, hot: HotLoop | None = None) -> None:
+        """``member``: this node serves that member, as ``pacman_policy_<member>`` (several nodes in one process,
+        nodes/policy_host.py); None: as the ``member`` parameter says, named as the command line remaps it.
+        ``hot``: the process's control path, shared with the other members there, whose host then calls
+        ``report_status``; None: a path and a status timer of its own."""
+        if member is None:
+            super().__init__(POLICY)
+        else:
+            super().__init__(policy_node(member), [Parameter("member", value=member)])
         directory, self.manifest, self.family = declare_committee(self)
         self.member = declare(
             self,
@@ -147,15 +154,16 @@ class PolicyNode(ManagedNode):
         self.rate_mark = (0, time.monotonic_ns())
         self.rate = 0.0
 
-        self.hot = HotLoop(self)
         self.diagnostics = Diagnostics(self)
         self.action = Action(member=self.member)
         self.stamper = Stamper(self)  # simulated time under use_sim_time (the lock-step sim's /clock)
         self.publisher = create_graph_publisher(self, Action, ACTION_TOPIC)
-        self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        # Only the newest state matters: best effort, so a lost one does not hold back those after it.
-        self.hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
-        steady_timer(self, STATUS_PERIOD_S, self.report_status)
+        if hot is None:
+            self.hot = HotLoop(self)
+            steady_timer(self, STATUS_PERIOD_S, self.report_status)
+        else:  # the host's one timer reports every member's status: each timer wakes the shared executor
+            self.hot = hot
+            hot.add_node(self)
         self.start(autostart, who=f"member {self.member}: ")
 
     # -- lifecycle transitions (executor thread) -------------------------------------------------
@@ -311,25 +319,7 @@ class PolicyNode(ManagedNode):
         self.actions += 1
 
     def run(self) -> bool:
-        self.hot.start()
-        standby = [self.selection_sub]
-        while self.hot.ok() and not self.finished:
-            acting = self.selected and self.state == ACTIVE
-            taken, woken = self.hot.wait(IDLE_WAIT_S, only=None if acting else standby)
-            if woken:
-                self.swap_pending()
-            newest: Observation | None = None
-            for sub, msg in taken:  # selections first: they were added first
-                if sub is self.selection_sub:
-                    self.take_selection(msg)
-                else:
-                    newest = msg  # only the newest state matters (in real time several may be queued)
-            if newest is not None:
-                self.latest = newest
-                if self.selected and self.state == ACTIVE:
-                    self.answer(newest)
-        self.raise_failed_configure()
-        return self.hot.background_error is None
+        return serve(self.hot, [self])
 
     def close(self) -> None:
         self.hot.close()
@@ -366,6 +356,40 @@ class PolicyNode(ManagedNode):
         self.diagnostics.publish(
             ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""), values
         )
+
+
+def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
+    """The control loop of one process: selections to every member, each observation to the selected active one.
+
+    One selection and one observation subscription serve all the process's members. While none of them acts, the
+    loop waits on selections alone: observations stay queued in DDS, at no cost to this process. The loop ends
+    when the context shuts down or any member is shut down through the lifecycle; False if something failed."""
+    selection_sub = hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
+    # Only the newest state matters: best effort, so a lost one does not hold back those after it.
+    hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
+    hot.start()
+    standby = [selection_sub]
+    while hot.ok() and not any(m.finished for m in members):
+        acting = [m for m in members if m.selected and m.state == ACTIVE]
+        taken, woken = hot.wait(IDLE_WAIT_S, only=None if acting else standby)
+        if woken:
+            for member in members:
+                member.swap_pending()
+        newest: Observation | None = None
+        for sub, msg in taken:  # selections first: they were added first
+            if sub is selection_sub:
+                for member in members:
+                    member.take_selection(msg)
+            else:
+                newest = msg  # only the newest state matters (in real time several may be queued)
+        if newest is not None:
+            for member in members:
+                member.latest = newest
+                if member.selected and member.state == ACTIVE:
+                    member.answer(newest)
+    for member in members:
+        member.raise_failed_configure()
+    return hot.background_error is None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -65,8 +65,15 @@ def spin_until_shutdown(executor: Executor, poll_s: float = 0.1) -> None:
         watcher.join()
 
 
-def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: str, description: str) -> int:
-    """Parse the (non-ROS) command line, init rclpy, build the node with ``factory``, serve, shut down."""
+def run_node(
+    factory: Callable[..., RunnableNode],
+    argv: list[str] | None,
+    prog: str,
+    description: str,
+    arguments: Callable[[argparse.ArgumentParser], None] | None = None,
+) -> int:
+    """Parse the (non-ROS) command line, init rclpy, build the node with ``factory``, serve, shut down.
+    ``arguments`` adds a command's own options to the parser; ``factory`` gets their values as keywords."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(
         prog=prog,
@@ -74,7 +81,9 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
         epilog="Parameters come as ROS arguments, e.g. --ros-args --params-file params/halfcheetah_vel.yaml "
         "(or -p name:=value); see docs/graph.md.",
     )
-    parser.parse_args(remove_ros_args([prog, *argv])[1:])
+    if arguments is not None:
+        arguments(parser)
+    options = vars(parser.parse_args(remove_ros_args([prog, *argv])[1:]))
     apply_ros_defaults()
     # SIGINT must not raise KeyboardInterrupt: raised inside a Python call made from rclpy's C++ (a message
     # conversion in take_message, say) it corrupts that call. rclpy's own handler, installed by init and
@@ -87,7 +96,7 @@ def run_node(factory: Callable[[], RunnableNode], argv: list[str] | None, prog: 
     try:
         if interrupted:
             return EXIT_OK
-        node = factory()
+        node = factory(**options)
         return EXIT_OK if node.run() else EXIT_FAILURE
     except ConfigurationError as err:
         rclpy.logging.get_logger(prog).fatal(f"cannot start: {err}")

@@ -1,4 +1,5 @@
-"""pacman-launch PARAMS.yaml: the whole graph from one ROS 2 parameter file, one process per node.
+"""pacman-launch PARAMS.yaml: the whole graph from one ROS 2 parameter file, one process per node (``--composed``:
+one process for all the members' policy nodes, nodes/policy_host.py).
 
 What the file may hold and which processes it describes is tools/launch_plan.py's (checked before any node
 starts; a bad file exits 2). This module starts those processes and supervises them, and follows a committee
@@ -40,7 +41,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from pacman_ros.nodes import parent_watch
-from pacman_ros.nodes.names import SELECTOR, SIM, checked_namespace, policy_member
+from pacman_ros.nodes.names import POLICY_HOST, SELECTOR, SIM, checked_namespace, policy_member
 from pacman_ros.nodes.ros_defaults import apply_ros_defaults
 from pacman_ros.nodes.runner import EXIT_CONFIGURATION
 from pacman_ros.tools.extras import require
@@ -50,6 +51,7 @@ from pacman_ros.tools.launch_plan import (
     LaunchError,
     NodeSpec,
     committee_of,
+    composed,
     member_spec,
     namespaced_params,
     plan,
@@ -111,7 +113,7 @@ class Launcher:
         self.env = dict(os.environ, PYTHONUNBUFFERED="1", **{parent_watch.LAUNCHER_PID_VAR: str(os.getpid())})
         apply_ros_defaults(self.env)
         self.manager: LifecycleManager | None = None
-        running = {m for s in specs if (m := policy_member(s.name)) is not None}
+        running = {m for s in specs for name in [s.name, *s.hosted] if (m := policy_member(name)) is not None}
         self.follower = ManifestFollower(follow, running) if follow is not None else None
         self.followed_at = 0.0
 
@@ -209,11 +211,14 @@ class Launcher:
             self.say("launch", f"the committee's manifest does not load, the nodes stay as they are: {broken}")
         for member in gained:
             self.say("launch", f"the committee grew: member {member}")
-            child = NodeProcess(member_spec(member))
-            self.children.append(child)
-            self.start(child)
+            grown = NodeProcess(member_spec(member))
+            self.children.append(grown)
+            self.start(grown)
         for member in lost:
-            child = next(c for c in self.children if policy_member(c.spec.name) == member)
+            child = next((c for c in self.children if policy_member(c.spec.name) == member), None)
+            if child is None:  # served by the --composed host with the others: it stands by until a relaunch
+                self.say("launch", f"the committee no longer has member {member}: {POLICY_HOST} keeps its node")
+                continue
             self.children.remove(child)
             self.say("launch", f"the committee no longer has member {member}: stopping {child.spec.name}")
             threading.Thread(target=self.retire, args=(child,), daemon=True).start()
@@ -303,13 +308,20 @@ def main(argv: list[str] | None = None) -> int:
         metavar="NODE,NODE",
         help=f"start only these nodes of the file, e.g. {SIM},{SELECTOR} (a graph over several hosts)",
     )
+    parser.add_argument(
+        "--composed",
+        action="store_true",
+        help=f"serve the members' policy nodes from one process, {POLICY_HOST} (pacman-policies): each still its "
+        "own managed node, at a fraction of the memory and CPU (docs/graph.md)",
+    )
     parser.add_argument("--dry-run", action="store_true", help="check the file and print the commands; start nothing")
     args = parser.parse_args(argv)
     if args.max_restarts < 0 or args.backoff < 0 or args.stable <= 0 or args.shutdown_timeout <= 0:
         parser.error("--max-restarts and --backoff must be >= 0, --stable and --shutdown-timeout > 0")
     try:
         namespace = checked_namespace(args.namespace)
-        specs = select_nodes(plan(args.params, namespace), args.only)
+        planned = plan(args.params, namespace)
+        specs = select_nodes(composed(planned) if args.composed else planned, args.only)
     except (LaunchError, ValueError) as err:
         parser.error(str(err))
     except KeyboardInterrupt:  # Ctrl-C before anything started

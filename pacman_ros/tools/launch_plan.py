@@ -9,6 +9,9 @@ parameters shared by every node). Its node names (nodes/names.py) say what runs:
     pacman_selector     pacman_ros.nodes.selector (pacman-selector)
     pacman_policy_<k>   pacman_ros.nodes.policy   (pacman-policy, member k; one per committee member)
 
+With ``--composed`` the members' policy nodes are served by one process, ``pacman_policies``
+(pacman_ros.nodes.policy_host, pacman-policies): ``composed`` folds their specs into one.
+
 The file may live with other nodes' sections (a robot's drivers: one line names them, and they are left
 alone) and address ours with wildcard keys (``/**/pacman_sim:``, or ``/NS/pacman_sim:`` for the graph under
 NS); a relative ``committee`` path is relative to the file, not to the working directory. The nodes get the
@@ -30,13 +33,23 @@ from typing import Any
 import yaml
 
 from pacman_ros.nodes import parent_watch
-from pacman_ros.nodes.names import BRIDGE, POLICY_NODES, PREFIX, SELECTOR, SIM, policy_member, policy_node
+from pacman_ros.nodes.names import (
+    BRIDGE,
+    POLICY_HOST,
+    POLICY_NODES,
+    PREFIX,
+    SELECTOR,
+    SIM,
+    policy_member,
+    policy_node,
+)
 
 MODULES = {
     SIM: "sim_bridge.node",
     BRIDGE: "sim_bridge.robot_bridge",
     SELECTOR: "pacman_ros.nodes.selector",
     "policy": "pacman_ros.nodes.policy",
+    POLICY_HOST: "pacman_ros.nodes.policy_host",
 }
 # A selector section with a task source (a joystick's or a planner's stream: docs/robot.md) runs the task stream,
 # the selector that takes those messages as tasks, in the selector's place.
@@ -52,24 +65,31 @@ class LaunchError(Exception):
 class NodeSpec:
     """One process of the graph."""
 
-    name: str  # ROS node name, also the section of the parameter file and the log prefix
+    name: str  # ROS node name (a host's: the launcher's name for it), the parameter file's section, the log prefix
     module: str  # python module started with ``python -m``
     extra_args: list[str] = field(default_factory=list)  # further ROS arguments (e.g. -p member:=0)
-    managed: bool = False  # a lifecycle node the launcher brings to active
+    managed: bool = False  # a lifecycle node the launcher brings to active (a host: its nodes are)
+    hosted: list[str] = field(default_factory=list)  # a host's nodes (--composed: the members' policy nodes)
+    grown: bool = False  # a member grown while a graph ran, which the parameter file has no section for
+
+    def managed_nodes(self) -> list[str]:
+        """The lifecycle nodes this process serves, which the launcher brings to active."""
+        return self.hosted or ([self.name] if self.managed else [])
 
     def command(self, params_file: Path, namespace: str = "", watched: bool = False) -> list[str]:
         """``python -m MODULE --ros-args ...``; ``namespace`` (absolute, "" for the root) puts the node under it;
-        ``watched`` runs MODULE through parent_watch (what the launcher starts: the node dies with it)."""
+        ``watched`` runs MODULE through parent_watch (what the launcher starts: the node dies with it). A host
+        names its nodes itself, from ``--members``."""
         remap_ns = ["-r", f"__ns:={namespace}"] if namespace else []
         watch = [parent_watch.__name__] if watched else []
+        members = [str(policy_member(n)) for n in self.hosted]
+        naming = ["--members", *members, "--ros-args"] if self.hosted else ["--ros-args", "-r", f"__node:={self.name}"]
         return [
             sys.executable,
             "-m",
             *watch,
             self.module,
-            "--ros-args",
-            "-r",
-            f"__node:={self.name}",
+            *naming,
             *remap_ns,
             "--params-file",
             str(params_file),
@@ -168,7 +188,20 @@ def plan(path: Path, namespace: str = "") -> list[NodeSpec]:
 
 def member_spec(member: int) -> NodeSpec:
     """The policy node of a member the params file has no section for (a grown one): its member as a parameter."""
-    return NodeSpec(policy_node(member), MODULES["policy"], ["-p", f"member:={member}"], managed=True)
+    return NodeSpec(policy_node(member), MODULES["policy"], ["-p", f"member:={member}"], managed=True, grown=True)
+
+
+def composed(specs: list[NodeSpec]) -> list[NodeSpec]:
+    """``specs`` with the policy nodes of the parameter file's members served by one process (pacman-policies,
+    nodes/policy_host.py), in the place of the first. A grown member keeps a process of its own, as one grown while
+    the graph runs gets (tools/launch_growth.py), so that undoing it stops that process alone."""
+    members = [s for s in specs if policy_member(s.name) is not None and not s.grown]
+    if not members:
+        return specs
+    host = NodeSpec(POLICY_HOST, MODULES[POLICY_HOST], managed=True, hosted=[s.name for s in members])
+    first = specs.index(members[0])
+    rest = [s for s in specs if s not in members]
+    return [*rest[:first], host, *rest[first:]]
 
 
 def committee_of(path: Path, namespace: str = "") -> Path:

@@ -53,14 +53,15 @@ class LifecycleManager:
             pass
 
     def bring_up(self, child: NodeProcess) -> None:
-        """Configure and activate this start of ``child`` in a thread of its own."""
+        """Configure and activate this start of ``child``'s managed nodes, each in a thread of its own."""
+        names = child.spec.managed_nodes()
         with self.lock:
-            self.managed.add(child.spec.name)
-            self.active.discard(child.spec.name)
-        threading.Thread(target=self._bring_up, args=(child, child.process), daemon=True).start()
+            self.managed.update(names)
+            self.active.difference_update(names)
+        for name in names:
+            threading.Thread(target=self._bring_up, args=(child, child.process, name), daemon=True).start()
 
-    def _bring_up(self, child: NodeProcess, process: object) -> None:
-        name = child.spec.name
+    def _bring_up(self, child: NodeProcess, process: object, name: str) -> None:
         client = LifecycleClient(self.node, name)
         try:
             if not client.ready(DISCOVERY_TIMEOUT_S):

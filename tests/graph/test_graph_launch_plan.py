@@ -11,7 +11,7 @@ import yaml
 
 from harness.graph import write_params
 from pacman_ros.tools.launch import main
-from pacman_ros.tools.launch_plan import LaunchError, plan
+from pacman_ros.tools.launch_plan import LaunchError, composed, plan
 
 
 def test_plan_has_one_process_per_node_with_the_params_file(committee: Path, tmp_path: Path) -> None:
@@ -159,3 +159,29 @@ def test_the_follower_names_the_members_the_manifest_gained_and_lost(committee: 
     gained, lost, broken = follower.changes()
     assert (gained, lost) == ([], []) and "committee.yaml" in broken
     assert follower.changes() == ([], [], ""), "a broken manifest is named once"
+
+
+def test_composed_folds_the_members_into_one_host_and_keeps_a_grown_one_apart(
+    committee: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--composed: one pacman-policies process names the file's members (no node remap, no -p member), in the
+    place of the first; a grown member keeps its own process, so that its undo stops that alone."""
+    params = write_params(tmp_path / "graph.yaml", grown(committee, tmp_path), k=3)
+    specs = composed(plan(params))
+    assert [s.name for s in specs] == ["pacman_sim", "pacman_selector", "pacman_policies", "pacman_policy_3"]
+    host = specs[2]
+    assert host.managed_nodes() == ["pacman_policy_0", "pacman_policy_1", "pacman_policy_2"]
+    assert host.command(params)[1:] == [
+        "-m",
+        "pacman_ros.nodes.policy_host",
+        "--members",
+        "0",
+        "1",
+        "2",
+        "--ros-args",
+        "--params-file",
+        str(params),
+    ]
+    assert specs[3].managed_nodes() == ["pacman_policy_3"] and specs[0].managed_nodes() == []
+    assert main([str(params), "--dry-run", "--composed", "--only", "pacman_policies"]) == 0
+    assert "--members 0 1 2" in capsys.readouterr().out

@@ -38,19 +38,27 @@ class Diagnostics:
         self._node = node
         self._publisher = create_graph_publisher(node, DiagnosticArray, DIAGNOSTICS_TOPIC)
 
-    def publish(self, level: bytes, message: str, values: Mapping[str, object] | None = None, part: str = "") -> None:
-        """One status: level (OK/WARN/ERROR), a one-line message and key/value details."""
-        name = status_name(self._node.get_namespace(), self._node.get_name(), part)
-        status = DiagnosticStatus(
+    def status(
+        self, level: bytes, message: str, values: Mapping[str, object] | None = None, part: str = ""
+    ) -> DiagnosticStatus:
+        """One status of this node: level (OK/WARN/ERROR), a one-line message and key/value details."""
+        return DiagnosticStatus(
             level=level,
-            name=name,
+            name=status_name(self._node.get_namespace(), self._node.get_name(), part),
             message=message,
             hardware_id=self._node.get_fully_qualified_name(),
             values=[KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()],
         )
-        array = DiagnosticArray(status=[status])
+
+    def send(self, statuses: list[DiagnosticStatus]) -> None:
+        """Statuses in one DiagnosticArray (several nodes of one process report in one message)."""
+        array = DiagnosticArray(status=statuses)
         array.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(array)
+
+    def publish(self, level: bytes, message: str, values: Mapping[str, object] | None = None, part: str = "") -> None:
+        """One status, sent at once."""
+        self.send([self.status(level, message, values, part)])
 
 
 class EventBudget:

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -80,7 +81,7 @@ class PolicyNode(ManagedNode):
         """``member``: this node serves that member, as ``pacman_policy_<member>`` (several nodes in one process,
         nodes/policy_host.py); None: as the ``member`` parameter says, named as the command line remaps it.
         ``hot``: the process's control path, shared with the other members there, whose host then calls
-        ``report_status``; None: a path and a status timer of its own."""
+        ``status`` with the others'; None: a path and a status timer of its own."""
         if member is None:
             super().__init__(POLICY)
         else:
@@ -326,6 +327,10 @@ class PolicyNode(ManagedNode):
 
     # -- status (executor thread) --------------------------------------------------------------
     def report_status(self) -> None:
+        self.diagnostics.send([self.status()])
+
+    def status(self) -> DiagnosticStatus:
+        """This member's periodic status (its rate since the last one)."""
         count, then = self.rate_mark
         now = time.monotonic_ns()
         self.rate = (self.actions - count) / max((now - then) * 1e-9, 1e-9)
@@ -353,7 +358,7 @@ class PolicyNode(ManagedNode):
         failing = self.errors > self.errors_reported
         self.errors_reported = self.errors
         message = f"member {self.member} {self.state}, {state}, {self.rate:.0f} actions/s"
-        self.diagnostics.publish(
+        return self.diagnostics.status(
             ERROR if failing else OK, message + (f"; failing: {self.last_error}" if failing else ""), values
         )
 

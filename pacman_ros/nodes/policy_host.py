@@ -5,9 +5,10 @@ participant, and a reader that receives every observation while the member stand
 process serves the members named by ``--members`` instead. Each is still its own managed node,
 ``pacman_policy_<k>``, with its parameters (its params-file section, ``member`` set from ``--members``), its
 lifecycle, its checkpoint swaps and its status, exactly as pacman-policy's. They share one DDS participant, one
-background executor with one status timer for all, and one control path: one selection and one observation
-subscription, whose observations go to the selected member alone (nodes/policy.py, ``serve``). A member standing
-by costs its share of a status a second, not a message per control step.
+background executor with one status timer for all (their statuses in one DiagnosticArray), and one control path:
+one selection and one observation subscription, whose observations go to the selected member alone
+(nodes/policy.py, ``serve``). A member standing by costs its share of a status a second, not a message per
+control step.
 
     pacman-policies --members 0 1 2 --ros-args --params-file params/halfcheetah_vel.yaml
 
@@ -56,13 +57,12 @@ class PolicyHost:
             self.close()
             self.destroy_node()
             raise
-        # One timer for every member's status: each timer firing wakes the shared executor, whose every wake walks
-        # all the members' services (K timers cost K such walks a second; docs/benchmarks.md).
+        # One timer for every member's status, sent in one DiagnosticArray: each timer firing wakes the shared
+        # executor, whose every wake walks all the members' services (K timers cost K such walks a second).
         steady_timer(self.nodes[0], STATUS_PERIOD_S, self.report_status)
 
     def report_status(self) -> None:
-        for node in self.nodes:
-            node.report_status()
+        self.nodes[0].diagnostics.send([node.status() for node in self.nodes])
 
     def run(self) -> bool:
         return serve(self.nodes[0].hot, self.nodes)

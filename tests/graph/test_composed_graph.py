@@ -52,6 +52,12 @@ def test_one_process_serves_every_member_as_its_own_managed_node(graph: Graph, p
         assert state.returncode == 0 and state.stdout.strip() == f"pacman_policy_{k}: active", state
         status = probe.active_status(f"pacman_policy_{k}")
         assert status["member"] == str(k) and status["sha256"], status
+    # The host sends its members' statuses in one DiagnosticArray; pacman-ctl status hears every member in it.
+    shown = subprocess.run(
+        [sys.executable, "-m", "pacman_ros.tools.ctl", "status"], cwd=REPO, capture_output=True, text=True, timeout=60
+    )
+    assert shown.returncode == 0 and "not heard" not in shown.stderr, shown
+    assert all(f"pacman_policy_{k}" in shown.stdout for k in range(3)), shown.stdout
 
 
 def switch_to(probe: Probe, velocity: float, member: int) -> None:

@@ -27,23 +27,13 @@ from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_time import steady_timer
 
 
-def member_index(text: str) -> int:
-    """One ``--members`` value: a member index (0, 1, ...)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a member index (0, 1, ...); got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a member index (0, 1, ...); got {value}")
-    return value
-
-
 class PolicyHost:
     """The members' policy nodes, one control loop for all of them."""
 
     def __init__(self, members: list[int]) -> None:
-        if len(set(members)) != len(members):
-            raise ConfigurationError(f"--members {' '.join(map(str, members))}: a member is named twice")
+        named = " ".join(map(str, members))
+        if len(set(members)) != len(members) or min(members) < 0:
+            raise ConfigurationError(f"--members {named}: expected member indices (0, 1, ...), each once")
         self.nodes: list[PolicyNode] = []
         try:
             for member in members:
@@ -79,9 +69,7 @@ class PolicyHost:
 
 def main(argv: list[str] | None = None) -> int:
     def arguments(parser: argparse.ArgumentParser) -> None:
-        parser.add_argument(
-            "--members", type=member_index, nargs="+", required=True, help="the members this process serves"
-        )
+        parser.add_argument("--members", type=int, nargs="+", required=True, help="the members this process serves")
 
     return run_node(
         PolicyHost,

@@ -16,6 +16,8 @@ import pytest
 from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 from pacman_ros.nodes.names import POLICY_HOST
 from pacman_ros.nodes.wire import stamp_seconds
+from pacman_ros.tools.ctl import main as ctl_main
+from tests.support.commands import run_main
 
 MANAGED = {k: {"autostart": False} for k in range(3)}  # as params/*.yaml: the launcher configures and activates
 
@@ -33,14 +35,13 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
         probe.close()  # before the graph stops (Probe.close)
 
 
+def ctl(*args: str) -> subprocess.CompletedProcess[str]:
+    """pacman-ctl ARGS, through its main() in this process."""
+    return run_main(ctl_main, args, "pacman-ctl")
+
+
 def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "lifecycle", *args, "--timeout", "10"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    return ctl("lifecycle", *args, "--timeout", "10")
 
 
 def test_one_process_serves_every_member_as_its_own_managed_node(graph: Graph, probe: Probe) -> None:
@@ -53,9 +54,7 @@ def test_one_process_serves_every_member_as_its_own_managed_node(graph: Graph, p
         status = probe.active_status(f"pacman_policy_{k}")
         assert status["member"] == str(k) and status["sha256"], status
     # The host sends its members' statuses in one DiagnosticArray; pacman-ctl status hears every member in it.
-    shown = subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "status"], cwd=REPO, capture_output=True, text=True, timeout=60
-    )
+    shown = ctl("status")
     assert shown.returncode == 0 and "not heard" not in shown.stderr, shown
     assert all(f"pacman_policy_{k}" in shown.stdout for k in range(3)), shown.stdout
 
@@ -126,7 +125,8 @@ def test_a_killed_host_is_restarted_with_every_member_active_again(graph: Graph,
 @pytest.mark.parametrize(
     ("arguments", "says"),
     [
-        (["--members", "0", "0"], "--members 0 0: a member is named twice"),
+        (["--members", "0", "0"], "--members 0 0: expected member indices (0, 1, ...), each once"),
+        (["--members", "1", "-1"], "--members 1 -1: expected member indices"),
         (["--members", "0", "--ros-args", "-r", "__node:=solo"], "no -r __node:=... remap"),
         (["--members", "3"], "parameter 'member' is 3, but the committee has 3 members"),
     ],

@@ -185,3 +185,14 @@ def test_composed_folds_the_members_into_one_host_and_keeps_a_grown_one_apart(
     assert specs[3].managed_nodes() == ["pacman_policy_3"] and specs[0].managed_nodes() == []
     assert main([str(params), "--dry-run", "--composed", "--only", "pacman_policies"]) == 0
     assert "--members 0 1 2" in capsys.readouterr().out
+
+
+def test_a_composed_launcher_follows_the_members_its_host_serves(committee: Path, tmp_path: Path) -> None:
+    """The members inside pacman_policies count as running: the follower starts a node for a new member only."""
+    from pacman_ros.tools.launch import Launcher
+
+    params = write_params(tmp_path / "graph.yaml", committee)
+    launcher = Launcher(
+        composed(plan(params)), params, max_restarts=0, backoff_s=0, stable_s=1, shutdown_timeout_s=1, follow=committee
+    )
+    assert launcher.follower is not None and launcher.follower.members == {0, 1, 2}

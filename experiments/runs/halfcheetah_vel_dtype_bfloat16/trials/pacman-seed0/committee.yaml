@@ -15,20 +15,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 0ab127c533e82bdc2f8502f53d25af8347530a71ee13a8346c938bcc4de19b79
+  sha256: 07771d08964d2f76a3b166452d102171d61767963bc3e1ce6724c482e2836172
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: e2e1199ae3e4b14ceb8e38216bf8c81fbf3952f82bca1b67c3bb338153be318c
+  sha256: 7a6d776c62648de7cfbd1ab66e6f3e38815bbbb6a779cc255d63e844adf5b358
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: 9c0813e864ac043e36749b9938fa5a50cd907487ff01954b50faed97975e8371
+  sha256: ee0a44ab35a10ad530d27adcecb3763068e85d2522a312dbf6e10c72bd75377e
 tasks:
 - task_id: vel_1.911
   split: train

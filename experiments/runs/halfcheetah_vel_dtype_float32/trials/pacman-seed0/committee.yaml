@@ -15,20 +15,20 @@ members:
   tasks: [vel_1.911, vel_1.820, vel_1.631, vel_1.624, vel_1.268, vel_2.012, vel_1.942, vel_1.846, vel_1.151,
     vel_1.951]
   checkpoint: members/member_0.safetensors
-  sha256: 80e2ad798abb8ff4df3ba58295190130af008d07cba963ed6618a451f44a9427
+  sha256: d52de257757e8ed7e278f5d8166ebb8d4b332801db3ffe6ef6958e432eea8417
 - index: 1
   name: member_1
   representative: [0.4535]
   tasks: [vel_0.809, vel_0.123, vel_0.050, vel_0.008, vel_0.101, vel_0.527, vel_0.899, vel_0.085, vel_0.373]
   checkpoint: members/member_1.safetensors
-  sha256: e713bc50b668c6961446c66a035ac873564f332e510d4ca8e710d0df87589f70
+  sha256: c6f44bec79f83bf9f6c7de2cee3b37ef8f8b269d4a7e5da84842e228a2b7bcd5
 - index: 2
   name: member_2
   representative: [2.502]
   tasks: [vel_2.440, vel_2.738, vel_2.188, vel_2.805, vel_2.448, vel_2.572, vel_2.189, vel_2.590, vel_2.012,
     vel_2.992, vel_2.943, vel_2.057]
   checkpoint: members/member_2.safetensors
-  sha256: 312e2c39f32736e5bb8e04606ff1bfbf75dcdfc8c5cb51538b2fff75d1fb268d
+  sha256: c1c17f18d52c472299e76595555664c15ca09a3e2ef1357c0caa926f448764f5
 tasks:
 - task_id: vel_1.911
   split: train

@@ -185,6 +185,10 @@ def test_composed_folds_the_members_into_one_host_and_keeps_a_grown_one_apart(
     assert specs[3].managed_nodes() == ["pacman_policy_3"] and specs[0].managed_nodes() == []
     assert main([str(params), "--dry-run", "--composed", "--only", "pacman_policies"]) == 0
     assert "--members 0 1 2" in capsys.readouterr().out
+    assert main([str(params), "--dry-run", "--composed", "--only", "pacman_policies", "--namespace", "robot1"]) == 0
+    (line,) = capsys.readouterr().out.splitlines()  # every member under /robot1, and no node remap
+    assert "--members 0 1 2 --ros-args -r __ns:=/robot1 --params-file" in line and "__node" not in line
+    shutil.rmtree(Path(line.split("--params-file ")[1].split()[0]).parent)
 
 
 def test_a_composed_launcher_follows_the_members_its_host_serves(committee: Path, tmp_path: Path) -> None:

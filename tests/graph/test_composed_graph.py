@@ -16,8 +16,7 @@ import pytest
 from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
 from pacman_ros.nodes.names import POLICY_HOST
 from pacman_ros.nodes.wire import stamp_seconds
-from pacman_ros.tools.ctl import main as ctl_main
-from tests.support.commands import run_main
+from tests.support.commands import lifecycle, pacman_ctl
 
 MANAGED = {k: {"autostart": False} for k in range(3)}  # as params/*.yaml: the launcher configures and activates
 
@@ -35,15 +34,6 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
         probe.close()  # before the graph stops (Probe.close)
 
 
-def ctl(*args: str) -> subprocess.CompletedProcess[str]:
-    """pacman-ctl ARGS, through its main() in this process."""
-    return run_main(ctl_main, args, "pacman-ctl")
-
-
-def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:
-    return ctl("lifecycle", *args, "--timeout", "10")
-
-
 def test_one_process_serves_every_member_as_its_own_managed_node(graph: Graph, probe: Probe) -> None:
     graph.wait_line(r"\[launch\] pacman_policy_\d active; all 3 managed nodes active", 60)
     pids = graph.pids()
@@ -54,7 +44,7 @@ def test_one_process_serves_every_member_as_its_own_managed_node(graph: Graph, p
         status = probe.active_status(f"pacman_policy_{k}")
         assert status["member"] == str(k) and status["sha256"], status
     # The host sends its members' statuses in one DiagnosticArray; pacman-ctl status hears every member in it.
-    shown = ctl("status")
+    shown = pacman_ctl("status")
     assert shown.returncode == 0 and "not heard" not in shown.stderr, shown
     assert all(f"pacman_policy_{k}" in shown.stdout for k in range(3)), shown.stdout
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import collections
 import re
 import shutil
-import subprocess
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -18,9 +17,8 @@ from pacman_ros.nodes.sim_reset import started_episode
 from pacman_ros.policy.inference import Policy, load_policy
 from pacman_ros.rl.ensemble_checkpoint import init_policy_checkpoint
 from pacman_ros.tasks.registry import get_family
-from pacman_ros.tools.ctl import main as ctl_main
 from pacman_ros.tools.launch_plan import WILDCARDS, read_params_file
-from tests.support.commands import run_main
+from tests.support.commands import pacman_ctl
 
 LATE_STEPS = 10  # lock-step steps after a switch in which the deselected member may still answer
 WAITED = re.compile(r"\[pacman_sim\] .*no action from member (\d+) for episode \d+ step \d+ within")
@@ -284,28 +282,24 @@ def test_a_user_label_names_the_task_and_a_mismatched_id_is_refused(graph: Graph
     assert probe.selections[-1].task_id == "my fast run"
 
 
-def ctl(*args: str) -> subprocess.CompletedProcess[str]:
-    """pacman-ctl ARGS, through its main() in this process."""
-    return run_main(ctl_main, args, "pacman-ctl")
-
-
 def test_ctl_task_swap_status_echo(graph: Graph, probe: Probe, committee: Path) -> None:
-    done = ctl("task", "--params", "0.4")
+    done = pacman_ctl("task", "--params", "0.4")
     assert done.returncode == 0 and "member 0 (member_0)" in done.stdout and "covered" in done.stdout, done
-    refused = ctl("task", "--params", "7")
+    refused = pacman_ctl("task", "--params", "7")
     assert refused.returncode == 1 and "must lie in [0.0, 3.0]" in refused.stderr, refused
     shutil.copy(committee / "members" / "member_0.safetensors", committee / "members" / "member_0_copy.safetensors")
-    swapped = ctl("swap", "--member", "0", "--checkpoint", str(committee / "members" / "member_0_copy.safetensors"))
+    copy = committee / "members" / "member_0_copy.safetensors"
+    swapped = pacman_ctl("swap", "--member", "0", "--checkpoint", str(copy))
     assert swapped.returncode == 0, swapped
-    bad = ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
+    bad = pacman_ctl("swap", "--member", "0", "--checkpoint", "/etc/hostname")
     assert bad.returncode == 1 and "outside the allowed checkpoint directories" in bad.stderr, bad
-    status = ctl("status")
+    status = pacman_ctl("status")
     assert status.returncode == 0 and "not heard" not in status.stderr, status
     assert re.search(r"selection \d+: task vel_0.400 -> member 0", status.stdout), status.stdout
     assert "member_0_copy.safetensors" in status.stdout and "lockstep" in status.stdout
-    echo = ctl("echo", "/pacman/selection", "--count", "1", "--timeout", "20")
+    echo = pacman_ctl("echo", "/pacman/selection", "--count", "1", "--timeout", "20")
     assert echo.returncode == 0 and "member_name: member_0" in echo.stdout, echo
-    usage = ctl("task")
+    usage = pacman_ctl("task")
     assert usage.returncode == 2 and "one of the arguments --id --params --description is required" in usage.stderr
 
 

@@ -6,8 +6,6 @@ tests/graph/test_graph_config_error.py, where no other graph runs)."""
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -16,7 +14,8 @@ import pytest
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 
-from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
+from harness.graph import Graph, Probe, alive, serving_graph, wait_until, write_params
+from tests.support.commands import lifecycle
 
 MANAGED = {k: {"autostart": False} for k in range(3)}  # as params/*.yaml: the launcher configures and activates
 
@@ -32,16 +31,6 @@ def graph(committee: Path, tmp_path_factory: pytest.TempPathFactory, probe: Prob
     with serving_graph(params, probe) as g:
         yield g
         probe.close()  # before the graph stops (Probe.close)
-
-
-def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "lifecycle", *args, "--timeout", "10"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
 
 
 def test_the_launcher_brings_every_policy_to_active(graph: Graph) -> None:

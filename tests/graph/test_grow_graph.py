@@ -39,15 +39,10 @@ from pacman_ros.committee.growth import staging_dir
 from pacman_ros.committee.manifest import load_manifest
 from pacman_ros.nodes.qos import GROW_TOPIC, TOPIC_QOS
 from pacman_ros.rl.grow import PROGRESS_NAME
+from tests.support.commands import pacman_ctl
 
 TIMEOUT = 240.0  # s for one grow (400 steps and two gate episodes of one torch thread) on a loaded 2-core machine
 ALL_ACTIVE = r"\[launch\] .*all {} managed nodes active"
-
-
-def pacman_ctl(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", *args], cwd=REPO, capture_output=True, text=True, timeout=120
-    )
 
 
 class Growing:

@@ -18,3 +18,15 @@ def run_main(main: Callable[[list[str]], int], args: Sequence[str], name: str) -
         except SystemExit as end:
             code = end.code if isinstance(end.code, int) else (0 if end.code is None else 1)
     return subprocess.CompletedProcess([name, *args], code, out.getvalue(), err.getvalue())
+
+
+def pacman_ctl(*args: str) -> subprocess.CompletedProcess[str]:
+    """pacman-ctl ARGS through its main() in this process (its own rclpy context, beside a probe's)."""
+    from pacman_ros.tools.ctl import main
+
+    return run_main(main, args, "pacman-ctl")
+
+
+def lifecycle(*args: str) -> subprocess.CompletedProcess[str]:
+    """pacman-ctl lifecycle ARGS with a 10 s timeout per call."""
+    return pacman_ctl("lifecycle", *args, "--timeout", "10")

@@ -3,14 +3,14 @@ serving both, each deaf to the other's tasks, selections and actions."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from harness.graph import REPO, Graph, Probe, wait_until, write_params
+from harness.graph import Graph, Probe, wait_until, write_params
+from pacman_ros.tools.launch import main as launch_main
+from tests.support.commands import pacman_ctl, run_main
 
 
 @pytest.fixture(scope="module")
@@ -53,13 +53,7 @@ def test_a_task_for_one_robot_does_not_reach_the_other(robots: dict[str, Probe],
 
 
 def test_pacman_ctl_in_a_namespace_drives_that_robot(robots: dict[str, Probe]) -> None:
-    done = subprocess.run(
-        [sys.executable, "-m", "pacman_ros.tools.ctl", "--namespace", "robot2", "task", "--id", "vel_0.450"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    done = pacman_ctl("--namespace", "robot2", "task", "--id", "vel_0.450")
     assert done.returncode == 0 and "member 0" in done.stdout, done
     # The service answers before the latched selection reaches this process: wait for it.
     wait_until(
@@ -73,11 +67,5 @@ def test_pacman_ctl_in_a_namespace_drives_that_robot(robots: dict[str, Probe]) -
 def test_a_bad_namespace_is_refused_before_anything_starts(tmp_path: Path, committee: Path) -> None:
     params = write_params(tmp_path / "graph.yaml", committee)
     for bad in ("robot 1", "1robot", "a//b__c"):
-        done = subprocess.run(
-            [sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--namespace", bad, "--dry-run"],
-            cwd=REPO,
-            capture_output=True,
-            text=True,
-            timeout=30,
-        )
+        done = run_main(launch_main, [str(params), "--namespace", bad, "--dry-run"], "pacman-launch")
         assert done.returncode == 2 and "namespace" in done.stderr and "started" not in done.stdout, done

@@ -5,16 +5,15 @@ from __future__ import annotations
 import math
 import os
 import signal
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from harness.graph import REPO, Graph, Probe, alive, serving_graph, wait_until, write_params
+from harness.graph import Graph, Probe, alive, serving_graph, wait_until, write_params
 from pacman_msgs.msg import Action
 from pacman_ros.nodes.wire import stamp_now
+from tests.support.commands import pacman_ctl
 
 RATE_HZ = 50.0
 WATCHDOG_S = 0.5  # generous: on a loaded 2-core machine a live policy can stall for 100 ms
@@ -107,21 +106,7 @@ def test_killed_policy_watchdog_applies_safe_action_then_launcher_restarts_it(gr
 def test_killed_selector_is_restarted_and_resumes_the_running_task(graph: Graph, probe: Probe, label: str) -> None:
     probe.withdraw_task()  # no live publisher holds a descriptor: the restarted selector must find the task itself
     task_id = label or "vel_2.600"  # a label names no task: the sim's status carries its parameters too
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pacman_ros.tools.ctl",
-            "task",
-            "--params",
-            "2.6",
-            *(["--label", label] if label else []),
-        ],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    done = pacman_ctl("task", "--params", "2.6", *(["--label", label] if label else []))
     assert done.returncode == 0 and "member 2" in done.stdout, done
     mark = len(probe.actions)
     wait_until(lambda: sum(a.member == 2 for a in probe.actions[mark:]) > 5, 10, "actions of member 2")

@@ -358,7 +358,12 @@ def cmd_grow(session: Session, args: argparse.Namespace) -> int:
         def on_request(request: GrowRequest) -> None:
             heard[request.id] = request  # the newest state of each
 
-        session.node.create_subscription(GrowRequest, GROW_TOPIC, on_request, TOPIC_QOS[GROW_TOPIC])
+        reader = session.node.create_subscription(GrowRequest, GROW_TOPIC, on_request, TOPIC_QOS[GROW_TOPIC])
+        # Listen from the moment the selector's writer is matched (its latched states come then): a fresh participant
+        # can take seconds to discover it on a loaded machine, which a fixed window would count as "none".
+        if not session.spin_until(lambda: reader.get_publisher_count() > 0, args.timeout):
+            print(f"pacman-ctl: nothing publishes {reader.topic_name} within {args.timeout:g} s", file=sys.stderr)
+            return 1
         session.spin_until(lambda: False, args.duration)
         for request in heard.values():
             print(grow_line(request))
@@ -481,7 +486,9 @@ def parser() -> argparse.ArgumentParser:
     act.add_argument("--accept", metavar="ID", help="start training an asked request, e.g. grow_1")
     act.add_argument("--retry", metavar="ID", help="train a failed request again (it resumes from its last save)")
     act.add_argument("--undo", type=int, metavar="K", help="remove grown member K (the last member, a grown one)")
-    grow.add_argument("--duration", type=positive_seconds, default=3.0, help="seconds to listen for the requests")
+    grow.add_argument(
+        "--duration", type=positive_seconds, default=3.0, help="seconds to listen once the selector is found"
+    )
     grow.add_argument("--timeout", type=positive_seconds, default=10.0, help="seconds to wait for the selector")
     echo = commands.add_parser("echo", help="print the messages of a topic as YAML")
     echo.add_argument("topic", help="topic name, e.g. /pacman/selection")

@@ -30,6 +30,8 @@ A message that cannot be read while running only makes its input unhealthy.
 
 Its /diagnostics status carries the input-to-command latency (``pacman_ros.robot.latency``): p50, p99 and max over
 the last minute of commands, from the arrival that made a tick to the command answering that tick's observation.
+The control path takes the inputs and the actions, and sends the observation and a Float64MultiArray command, as
+CDR bytes (``pacman_ros.robot.cdr``), not as rclpy message objects.
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.publisher import Publisher
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
 from rclpy.wait_for_message import wait_for_message
@@ -83,7 +86,8 @@ from pacman_ros.nodes.qos import (
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.section_parameters import declare_any, parameter_tree
 from pacman_ros.nodes.sim_status import sim_task_message
-from pacman_ros.nodes.wire import from_wire, stamp_now, to_wire
+from pacman_ros.nodes.wire import from_wire, to_wire
+from pacman_ros.robot import cdr
 from pacman_ros.robot.command import JOINT_TRAJECTORY, POSITION, CommandMapping, check_controller_joints
 from pacman_ros.robot.config import COMMAND_SECTION_KEYS, RobotConfig, parse_robot
 from pacman_ros.robot.latency import CommandLatency
@@ -250,9 +254,10 @@ class RobotBridgeNode(ManagedNode):
         # The task it follows, latched, as the sim does: a restarted selector resumes it.
         self.task_pub = create_graph_publisher(self, CommitteeSelection, SIM_TASK_TOPIC)
         self.task_pub.publish(sim_task_message(Task("", np.zeros(self.family.param_dim)), None, 0))
-        self.obs_msg = Observation(episode=0)
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        self.action_sub = self.hot.subscribe(Action, ACTION_TOPIC, NEWEST)
+        # The control stream's messages in and out as CDR bytes (robot/cdr.py): rclpy's message objects cost
+        # the bridge more CPU per tick than all else it does.
+        self.action_sub = self.hot.subscribe(Action, ACTION_TOPIC, NEWEST, raw=True)
         self.create_service(SetBool, "~/enable", self.on_enable)
         self.create_timer(STATUS_PERIOD_S, self.report_status)
         # rclpy's own handlers would shut the context down before the safe command could go out.
@@ -321,7 +326,7 @@ class RobotBridgeNode(ManagedNode):
             self.position_topic = reading_topic(robot.observation.slices, mapping.joints, "position")
             # On the control path: the main thread reads them between ticks, no executor wake-up per message.
             self.inputs = {
-                self.hot.subscribe(MESSAGE_CLASSES[kind], topic, qos_profile_sensor_data): topic
+                self.hot.subscribe(MESSAGE_CLASSES[kind], topic, qos_profile_sensor_data, raw=True): topic
                 for topic, kind in robot.observation.topics.items()
             }
             msg_type = JointTrajectory if mapping.kind == JOINT_TRAJECTORY else Float64MultiArray
@@ -497,25 +502,26 @@ class RobotBridgeNode(ManagedNode):
         return TransitionCallbackReturn.SUCCESS
 
     # -- inputs (main thread), the e-stop and the enable service (executor thread) ----------------
-    def on_input(self, topic: str, msg: Any) -> None:
+    def on_input(self, topic: str, raw: bytes) -> None:
         robot, watchdog, now = self.robot, self.watchdog, time.monotonic()
         if robot is None or watchdog is None:
             return
-        problem = ""
+        problem, values, msg = "", {}, None
         try:
+            msg = decoded(robot.observation.topics[topic], raw)
             values = robot.observation.read(topic, msg)
         except SampleError as err:
-            problem, values = str(err), {}
+            problem = str(err)
         joints = robot.command.joints
         with self.lock:
             self.values.update(values)
             watchdog.seen(topic, now, problem)
-            if topic == self.position_topic:
+            if msg is not None and topic == self.position_topic:
                 try:
                     self.measured = read_joints(msg, joints, "position", topic)
                 except SampleError:
                     pass  # the last readable positions stay: what hold_position takes over from
-            if robot.safe.needs_velocities and topic == robot.safe.joint_topic:
+            if msg is not None and robot.safe.needs_velocities and topic == robot.safe.joint_topic:
                 try:
                     self.velocities = read_joints(msg, joints, "velocity", topic)
                 except SampleError:
@@ -686,10 +692,16 @@ class RobotBridgeNode(ManagedNode):
         self.gate, self.task = selection.member, Task(selection.task_id, params.copy())
         self.task_pub.publish(sim_task_message(self.task, self.gate, selection.sequence))
 
-    def offer(self, action: Action) -> None:
+    def offer(self, raw: bytes) -> None:
         """The selected member's answer to a recent observation: its command goes out at once (while enabled and
         every input is healthy), so the robot acts on it at its next step, as the sim would; a NaN or
         wrong-size action makes the actions unhealthy."""
+        try:
+            action = decoded(cdr.ACTION, raw)
+        except SampleError as err:
+            self.warn_throttled(f"an action that cannot be read: {err}")
+            self.counts["ignored_actions"] += 1
+            return
         newer = action.step > self.action_step or (action.step == self.action_step and action.member != self.held)
         if action.member != self.gate or action.episode != 0 or not newer or action.step > self.step:
             self.counts["ignored_actions"] += 1
@@ -778,11 +790,8 @@ class RobotBridgeNode(ManagedNode):
 
     def publish_observation(self, obs: np.ndarray) -> None:
         self.step += 1
-        msg = self.obs_msg
-        msg.step = self.step
-        msg.observation = to_wire(obs)
-        stamp_now(msg.header.stamp)
-        self.obs_pub.publish(msg)
+        sec, nanosec = divmod(time.time_ns(), 1_000_000_000)  # the system clock, as the sim's stamp_now
+        self.obs_pub.publish(cdr.observation_bytes(sec, nanosec, 0, self.step, obs))
         self.counts["observations"] += 1
 
     def publish_command(self, command: np.ndarray) -> None:
@@ -795,7 +804,7 @@ class RobotBridgeNode(ManagedNode):
             setattr(point, mapping.trajectory_field, to_wire(command))
             msg: Any = JointTrajectory(joint_names=list(mapping.joints), points=[point])
         else:
-            msg = Float64MultiArray(data=to_wire(command))
+            msg = cdr.float64_array_bytes(command)
         publisher.publish(msg)
         self.last_sent, self.sent_any = np.array(command), True
 
@@ -842,6 +851,18 @@ class RobotBridgeNode(ManagedNode):
             + (f", unhealthy: {', '.join(faults)}" if unhealthy else "")
         )
         self.diagnostics.publish(WARN if unhealthy or self.estopped else OK, message, values)
+
+
+def decoded(kind: str, raw: bytes) -> Any:
+    """A taken message of ``kind`` (a layout kind, or the action) from its bytes: read by robot/cdr.py, or by
+    rclpy where it is in an encoding cdr.py does not read (SampleError if neither can)."""
+    msg = cdr.read(kind, raw)
+    if msg is not None:
+        return msg
+    try:
+        return deserialize_message(raw, Action if kind == cdr.ACTION else MESSAGE_CLASSES[kind])
+    except RuntimeError as err:  # rclpy's RMWError: Fast CDR could not read them
+        raise SampleError(f"a {kind} message that cannot be read ({type(err).__name__}: {err})") from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -75,12 +75,13 @@ class HotLoop:
         the control subscriptions stay ``node``'s given at construction."""
         self._executor.add_node(node)
 
-    def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None) -> Subscription:
+    def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None, raw: bool = False) -> Subscription:
         """Put a topic on the control path (with the topic's QoS from qos.py unless ``qos`` is given); the main
-        thread takes its messages in ``wait``, in the order the subscriptions were made. From another thread
-        while the main thread waits, the subscription counts from its next wait on."""
+        thread takes its messages in ``wait``, in the order the subscriptions were made (``raw``: as the bytes
+        DDS delivered, for a reader that decodes only what it needs, robot/cdr.py). From another thread while
+        the main thread waits, the subscription counts from its next wait on."""
         subscription = self.node.create_subscription(
-            msg_type, topic, lambda _: None, qos or TOPIC_QOS[topic], callback_group=self.group
+            msg_type, topic, lambda _: None, qos or TOPIC_QOS[topic], callback_group=self.group, raw=raw
         )
         with self._lock:
             self._subscriptions.append(subscription)
@@ -151,7 +152,7 @@ class HotLoop:
                 gone = set(self._retired)
             for sub in listened:
                 if sub not in gone and sub.handle.pointer in ready:
-                    while (item := sub.handle.take_message(sub.msg_type, False)) is not None:
+                    while (item := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                         taken.append((sub, item[0]))
         return taken, woken
 

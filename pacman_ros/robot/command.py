@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -84,7 +85,7 @@ class CommandMapping:
         """The policy's joint order: the order of the action's values."""
         return self.policy_joints or self.joints
 
-    @property
+    @cached_property
     def permutation(self) -> np.ndarray:
         """Index into the action of each controller joint: ``action[permutation]`` is in the controller's order."""
         order = self.order
@@ -106,7 +107,7 @@ class CommandMapping:
     def to_controller(self, action: np.ndarray) -> np.ndarray:
         """The action's values in the controller's order (ValueError unless a finite vector of the joints' size)."""
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (len(self.joints),) or not np.all(np.isfinite(action)):
+        if action.shape != (len(self.joints),) or not np.isfinite(action).all():
             raise ValueError(f"expected {len(self.joints)} finite action values; got {action.tolist()}")
         return action[self.permutation]
 

@@ -22,9 +22,11 @@ Messages are read by attribute, so this module needs neither rclpy nor the messa
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -156,35 +158,52 @@ class Slice:
     field: str  # joint_state: position, velocity or effort; "" for the other kinds
     scale: np.ndarray
     offset: np.ndarray
+    _index: dict[tuple[str, ...], np.ndarray] = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
     def size(self) -> int:
         return len(self.values)
+
+    @cached_property
+    def _readers(self) -> tuple[Callable[[Any], float], ...]:
+        return tuple(field_reader(path) for path in self.values)
 
     def read(self, msg: Any) -> np.ndarray:
         """This slice's values from one message of its topic; SampleError naming what is missing or not finite."""
         if self.kind == JOINT_STATE:
             raw = self._joint_values(msg)
         else:
-            raw = np.array([field_reader(path)(msg) for path in self.values], dtype=np.float64)
-        if not np.all(np.isfinite(raw)):
+            raw = np.array([read(msg) for read in self._readers], dtype=np.float64)
+        if not np.isfinite(raw).all():
             bad = [v for v, x in zip(self.values, raw, strict=True) if not math.isfinite(x)]
             raise SampleError(f"{self.topic}: {self.field + ' of ' if self.field else ''}{', '.join(bad)} not finite")
         return raw * self.scale + self.offset
 
     def _joint_values(self, msg: Any) -> np.ndarray:
-        index = {name: i for i, name in enumerate(msg.name)}
-        missing = [j for j in self.values if j not in index]
+        names = tuple(msg.name)
+        column = getattr(msg, self.field)
+        if len(column) < len(names):
+            raise MissingValueError(
+                f"{self.topic}: the JointState has {len(names)} names but {len(column)} {self.field} values"
+            )
+        return np.asarray(column, dtype=np.float64)[self._joint_index(names)]
+
+    def _joint_index(self, names: tuple[str, ...]) -> np.ndarray:
+        """Where this slice's joints are in a JointState naming ``names`` (a driver keeps one order: the last
+        one's index is kept)."""
+        index = self._index.get(names)
+        if index is not None:
+            return index
+        where = {name: i for i, name in enumerate(names)}
+        missing = [j for j in self.values if j not in where]
         if missing:
             raise MissingValueError(
-                f"{self.topic}: no joint {', '.join(missing)} in the JointState (it has {list(msg.name)})"
+                f"{self.topic}: no joint {', '.join(missing)} in the JointState (it has {list(names)})"
             )
-        column = getattr(msg, self.field)
-        if len(column) < len(msg.name):
-            raise MissingValueError(
-                f"{self.topic}: the JointState has {len(msg.name)} names but {len(column)} {self.field} values"
-            )
-        return np.array([column[index[j]] for j in self.values], dtype=np.float64)
+        index = np.array([where[j] for j in self.values], dtype=np.intp)
+        self._index.clear()
+        self._index[names] = index
+        return index
 
 
 def parse_slice(name: str, spec: Mapping[str, Any]) -> Slice:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -40,8 +41,14 @@ SAFE_KEYS = ("safe", "damping", "ramp_s")
 def read_joints(msg: Any, joints: tuple[str, ...], field: str, topic: str) -> np.ndarray:
     """One field of the named joints from a JointState, by name (SampleError naming what is missing or not
     finite)."""
+    return _joint_slice(joints, field, topic).read(msg)
+
+
+@lru_cache(maxsize=8)
+def _joint_slice(joints: tuple[str, ...], field: str, topic: str) -> Slice:
+    """One reader per joints, field and topic: the bridge reads every message of its position topic."""
     n = len(joints)
-    return Slice(f"safe {field}", JOINT_STATE, topic, joints, field, np.ones(n), np.zeros(n)).read(msg)
+    return Slice(f"safe {field}", JOINT_STATE, topic, joints, field, np.ones(n), np.zeros(n))
 
 
 def ramp(start: np.ndarray, target: np.ndarray, elapsed_s: float, ramp_s: float) -> np.ndarray:

@@ -31,6 +31,7 @@ import math
 from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -123,9 +124,14 @@ class Term:
             raise SampleError(f"observation.{self.name}: a {self.kind} slice reads no message")
         return self.source.read(msg)
 
+    @cached_property
+    def _clipped(self) -> bool:
+        return bool(np.isfinite(self.low).any() or np.isfinite(self.high).any())
+
     def finish(self, raw: np.ndarray) -> np.ndarray:
         """Reference, scale, offset and clip applied to raw values."""
-        return np.clip((raw - self.reference) * self.scale + self.offset, self.low, self.high)
+        values = (raw - self.reference) * self.scale + self.offset
+        return np.clip(values, self.low, self.high) if self._clipped else values
 
     def read(self, msg: Any) -> np.ndarray:
         """This slice's values of one frame from a message of its topic (SampleError naming what is wrong)."""
@@ -192,7 +198,7 @@ class ObservationTerms:
         if value is None:
             raise TermInputError(f"the observation has a slice of the {what}, and none was given")
         vec = np.asarray(value, dtype=np.float64).reshape(-1)
-        if vec.shape != (size,) or not np.all(np.isfinite(vec)):
+        if vec.shape != (size,) or not np.isfinite(vec).all():
             raise TermInputError(f"expected {size} finite values for the {what}; got {vec.tolist()}")
         return vec
 

@@ -13,7 +13,8 @@ the K policy nodes; the stand-in (the robot's own drivers and simulator here) is
 random-init HalfCheetahVel members of the shipped shape (256x256, harness/tiny_committee.py): what a member
 costs does not depend on how well it was trained. --modes runs the graph with a process per member and with the
 members in one process (pacman-launch --composed, nodes/policy_host.py); each process's CPU is also split by
-thread name (Python, Fast DDS's shared-memory receive thread dds.shm.*, its event thread dds.ev.*). --busy N runs
+thread (the main thread's control loop, Python's other threads, Fast DDS's shared-memory receive thread dds.shm.*,
+its event thread dds.ev.*). --busy N runs
 N `yes > /dev/null` beside the graph.
 Nothing here is a pass or fail; docs/benchmarks.md keeps the figures, dated, with this command.
 """
@@ -80,11 +81,12 @@ def cpu_seconds_of(stat: Path) -> float:
 
 
 def thread_cpu_seconds(pid: int) -> dict[str, float]:
-    """CPU seconds per thread name of one process (Python's main thread, rclpy's executor, Fast DDS's threads)."""
+    """CPU seconds per thread name of one process: the main thread (the control loop) as ``main``, Python's other
+    threads (rclpy's executor) under the interpreter's name, Fast DDS's threads under theirs."""
     totals: dict[str, float] = {}
     for task in Path(f"/proc/{pid}/task").iterdir():
         try:
-            name = (task / "comm").read_text().strip()
+            name = "main" if task.name == str(pid) else (task / "comm").read_text().strip()
             seconds = cpu_seconds_of(task / "stat")
         except FileNotFoundError:  # the thread ended
             continue

@@ -31,7 +31,7 @@ A message that cannot be read while running only makes its input unhealthy.
 Its /diagnostics status carries the input-to-command latency (``pacman_ros.robot.latency``): p50, p99 and max over
 the last minute of commands, from the arrival that made a tick to the command answering that tick's observation.
 The control path takes the inputs and the actions, and sends the observation and a Float64MultiArray command, as
-CDR bytes (``pacman_ros.robot.cdr``), not as rclpy message objects.
+CDR bytes (``pacman_ros.nodes.cdr``), not as rclpy message objects.
 """
 
 from __future__ import annotations
@@ -55,7 +55,6 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.publisher import Publisher
 from rclpy.qos import qos_profile_sensor_data
-from rclpy.serialization import deserialize_message
 from rclpy.signals import uninstall_signal_handlers
 from rclpy.subscription import Subscription
 from rclpy.wait_for_message import wait_for_message
@@ -66,6 +65,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.committee.control_period import control_period, rate_problem
+from pacman_ros.nodes import cdr
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import OK, WARN, Diagnostics
 from pacman_ros.nodes.graph_parts import ROLE_KEY, WORLD
@@ -86,8 +86,7 @@ from pacman_ros.nodes.qos import (
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.section_parameters import declare_any, parameter_tree
 from pacman_ros.nodes.sim_status import sim_task_message
-from pacman_ros.nodes.wire import from_wire, to_wire
-from pacman_ros.robot import cdr
+from pacman_ros.nodes.wire import from_wire, to_wire, wall_stamp
 from pacman_ros.robot.command import JOINT_TRAJECTORY, POSITION, CommandMapping, check_controller_joints
 from pacman_ros.robot.config import COMMAND_SECTION_KEYS, RobotConfig, parse_robot
 from pacman_ros.robot.latency import CommandLatency
@@ -255,7 +254,7 @@ class RobotBridgeNode(ManagedNode):
         self.task_pub = create_graph_publisher(self, CommitteeSelection, SIM_TASK_TOPIC)
         self.task_pub.publish(sim_task_message(Task("", np.zeros(self.family.param_dim)), None, 0))
         self.selection_sub = self.hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-        # The control stream's messages in and out as CDR bytes (robot/cdr.py): rclpy's message objects cost
+        # The control stream's messages in and out as CDR bytes (nodes/cdr.py): rclpy's message objects cost
         # the bridge more CPU per tick than all else it does.
         self.action_sub = self.hot.subscribe(Action, ACTION_TOPIC, NEWEST, raw=True)
         self.create_service(SetBool, "~/enable", self.on_enable)
@@ -508,7 +507,8 @@ class RobotBridgeNode(ManagedNode):
             return
         problem, values, msg = "", {}, None
         try:
-            msg = decoded(robot.observation.topics[topic], raw)
+            kind = robot.observation.topics[topic]
+            msg = cdr.decoded(kind, raw, MESSAGE_CLASSES[kind])
             values = robot.observation.read(topic, msg)
         except SampleError as err:
             problem = str(err)
@@ -697,7 +697,7 @@ class RobotBridgeNode(ManagedNode):
         every input is healthy), so the robot acts on it at its next step, as the sim would; a NaN or
         wrong-size action makes the actions unhealthy."""
         try:
-            action = decoded(cdr.ACTION, raw)
+            action = cdr.decoded(cdr.ACTION, raw, Action)
         except SampleError as err:
             self.warn_throttled(f"an action that cannot be read: {err}")
             self.counts["ignored_actions"] += 1
@@ -790,8 +790,7 @@ class RobotBridgeNode(ManagedNode):
 
     def publish_observation(self, obs: np.ndarray) -> None:
         self.step += 1
-        sec, nanosec = divmod(time.time_ns(), 1_000_000_000)  # the system clock, as the sim's stamp_now
-        self.obs_pub.publish(cdr.observation_bytes(sec, nanosec, 0, self.step, obs))
+        self.obs_pub.publish(cdr.observation_bytes(*wall_stamp(), 0, self.step, obs))
         self.counts["observations"] += 1
 
     def publish_command(self, command: np.ndarray) -> None:
@@ -851,18 +850,6 @@ class RobotBridgeNode(ManagedNode):
             + (f", unhealthy: {', '.join(faults)}" if unhealthy else "")
         )
         self.diagnostics.publish(WARN if unhealthy or self.estopped else OK, message, values)
-
-
-def decoded(kind: str, raw: bytes) -> Any:
-    """A taken message of ``kind`` (a layout kind, or the action) from its bytes: read by robot/cdr.py, or by
-    rclpy where it is in an encoding cdr.py does not read (SampleError if neither can)."""
-    msg = cdr.read(kind, raw)
-    if msg is not None:
-        return msg
-    try:
-        return deserialize_message(raw, Action if kind == cdr.ACTION else MESSAGE_CLASSES[kind])
-    except RuntimeError as err:  # rclpy's RMWError: Fast CDR could not read them
-        raise SampleError(f"a {kind} message that cannot be read ({type(err).__name__}: {err})") from None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -78,7 +78,7 @@ class HotLoop:
     def subscribe(self, msg_type: Any, topic: str, qos: QoSProfile | None = None, raw: bool = False) -> Subscription:
         """Put a topic on the control path (with the topic's QoS from qos.py unless ``qos`` is given); the main
         thread takes its messages in ``wait``, in the order the subscriptions were made (``raw``: as the bytes
-        DDS delivered, for a reader that decodes only what it needs, robot/cdr.py). From another thread while
+        DDS delivered, for a reader that decodes only what it needs, nodes/cdr.py). From another thread while
         the main thread waits, the subscription counts from its next wait on."""
         subscription = self.node.create_subscription(
             msg_type, topic, lambda _: None, qos or TOPIC_QOS[topic], callback_group=self.group, raw=raw

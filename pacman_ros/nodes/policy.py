@@ -34,17 +34,19 @@ import os
 import threading
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.committee.directory import checkpoint_path, onnx_path
 from pacman_ros.committee.manifest import ManifestError
+from pacman_ros.nodes import cdr
 from pacman_ros.nodes.committee_loader import declare_committee
 from pacman_ros.nodes.diagnostics import ERROR, OK, Diagnostics
 from pacman_ros.nodes.graph_parts import MEMBER, ROLE_KEY
@@ -57,9 +59,10 @@ from pacman_ros.nodes.qos import ACTION_TOPIC, NEWEST, OBSERVATION_TOPIC, SELECT
 from pacman_ros.nodes.recurrent_state import StateKeeper
 from pacman_ros.nodes.runner import ConfigurationError, run_node
 from pacman_ros.nodes.sim_time import Stamper, steady_timer
-from pacman_ros.nodes.wire import from_wire, to_wire
+from pacman_ros.nodes.wire import from_wire
 from pacman_ros.policy.checkpoint import CheckpointError
 from pacman_ros.policy.inference import Policy, load_member
+from pacman_ros.robot.layout import SampleError
 
 if TYPE_CHECKING:
     from pacman_ros.policy.onnx_member import OnnxPolicy
@@ -147,7 +150,7 @@ class PolicyNode(ManagedNode):
         self.sequence = 0
         self.selected = False
         self.params = np.zeros(self.family.param_dim)
-        self.latest: Observation | None = None
+        self.latest: Any = None  # the newest Observation (as nodes/cdr.py reads it)
         self.actions = 0
         self.errors = 0
         self.errors_reported = 0
@@ -156,7 +159,6 @@ class PolicyNode(ManagedNode):
         self.rate = 0.0
 
         self.diagnostics = Diagnostics(self)
-        self.action = Action(member=self.member)
         self.stamper = Stamper(self)  # simulated time under use_sim_time (the lock-step sim's /clock)
         self.publisher = create_graph_publisher(self, Action, ACTION_TOPIC)
         if hot is None:
@@ -297,7 +299,7 @@ class PolicyNode(ManagedNode):
                 f"deselected (sequence {selection.sequence}): member {selection.member} serves the task"
             )
 
-    def answer(self, observation: Observation) -> None:
+    def answer(self, observation: Any) -> None:
         """Publish the action for one observation (not for an episode's last state: nothing follows it)."""
         policy = self.policy
         if observation.terminated or observation.truncated or policy is None:
@@ -312,11 +314,10 @@ class PolicyNode(ManagedNode):
             self.last_error = str(err)
             return
         self.state_keeper.stepped(observation.episode, observation.step)
-        msg = self.action
-        msg.episode, msg.step = observation.episode, observation.step
-        msg.action = to_wire(action)
-        self.stamper.stamp(msg.header.stamp)
-        self.publisher.publish(msg)
+        sec, nanosec = self.stamper.now()
+        self.publisher.publish(
+            cdr.action_bytes(sec, nanosec, observation.episode, observation.step, self.member, action)
+        )
         self.actions += 1
 
     def run(self) -> bool:
@@ -370,8 +371,9 @@ def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
     loop waits on selections alone: observations stay queued in DDS, at no cost to this process. The loop ends
     when the context shuts down or any member is shut down through the lifecycle; False if something failed."""
     selection_sub = hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-    # Only the newest state matters: best effort, so a lost one does not hold back those after it.
-    hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST)
+    # Only the newest state matters: best effort, so a lost one does not hold back those after it. As bytes: only
+    # the newest is read (nodes/cdr.py), and no rclpy message object is built for it.
+    hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST, raw=True)
     hot.start()
     standby = [selection_sub]
     while hot.ok() and not any(m.finished for m in members):
@@ -380,13 +382,14 @@ def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
         if woken:
             for member in members:
                 member.swap_pending()
-        newest: Observation | None = None
+        raw: bytes | None = None
         for sub, msg in taken:  # selections first: they were added first
             if sub is selection_sub:
                 for member in members:
                     member.take_selection(msg)
             else:
-                newest = msg  # only the newest state matters (in real time several may be queued)
+                raw = msg  # only the newest state matters (in real time several may be queued)
+        newest = observation_of(raw, members[0]) if raw is not None else None
         if newest is not None:
             for member in members:
                 member.latest = newest
@@ -395,6 +398,15 @@ def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
     for member in members:
         member.raise_failed_configure()
     return hot.background_error is None
+
+
+def observation_of(raw: bytes, reporter: Node) -> Any:
+    """The Observation in ``raw`` (None, logged, for bytes no reader can read)."""
+    try:
+        return cdr.decoded(cdr.OBSERVATION, raw, Observation)
+    except SampleError as err:
+        reporter.get_logger().error(f"an observation that cannot be read: {err}", throttle_duration_sec=5.0)
+        return None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,7 +20,7 @@ from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from pacman_ros.nodes.qos import CLOCK_TOPIC, create_graph_publisher
-from pacman_ros.nodes.wire import stamp_now
+from pacman_ros.nodes.wire import wall_stamp
 
 USE_SIM_TIME = "use_sim_time"  # declared by rclpy itself on every node
 
@@ -37,17 +37,20 @@ def uses_sim_time(node: Node) -> bool:
 
 class Stamper:
     """Header stamps from the node's ROS clock: simulated time while ``use_sim_time`` is on, else the wall clock
-    (then through ``stamp_now``, which is cheaper than rclpy's clock on the control path)."""
+    (then through ``wall_stamp``, which is cheaper than rclpy's clock on the control path)."""
 
     def __init__(self, node: Node) -> None:
         clock = node.get_clock()
         self._clock = clock if isinstance(clock, ROSClock) else None  # a node's clock is a ROSClock
 
     def stamp(self, stamp: Time) -> None:
+        stamp.sec, stamp.nanosec = self.now()
+
+    def now(self) -> tuple[int, int]:
+        """A stamp's seconds and nanoseconds now (also for a message written as bytes, nodes/cdr.py)."""
         if self._clock is not None and self._clock.ros_time_is_active:
-            stamp.sec, stamp.nanosec = divmod(self._clock.now().nanoseconds, 1_000_000_000)
-        else:
-            stamp_now(stamp)
+            return divmod(self._clock.now().nanoseconds, 1_000_000_000)
+        return wall_stamp()
 
 
 class SimClock:

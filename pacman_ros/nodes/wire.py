@@ -25,8 +25,12 @@ def from_wire(field: array.array) -> np.ndarray:
 
 def stamp_now(stamp: Time) -> None:
     """Set a header stamp to the system clock (what a node's ROS clock reads without use_sim_time), cheaply."""
-    now = time.time_ns()
-    stamp.sec, stamp.nanosec = divmod(now, 1_000_000_000)
+    stamp.sec, stamp.nanosec = wall_stamp()
+
+
+def wall_stamp() -> tuple[int, int]:
+    """The system clock as a stamp's seconds and nanoseconds."""
+    return divmod(time.time_ns(), 1_000_000_000)
 
 
 def stamp_seconds(stamp: Time) -> float:

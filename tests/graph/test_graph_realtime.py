@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 from collections.abc import Iterator
 from pathlib import Path
@@ -63,12 +64,21 @@ def test_nan_action_ends_the_episode_not_the_sim(graph: Graph, probe: Probe) -> 
     mark = len(probe.actions)  # member 1 acting for a while: the episode's last valid action is its own
     wait_until(lambda: sum(a.member == 1 for a in probe.actions[mark:]) > 5, 10, "actions of member 1")
     episodes, lines = len(probe.episodes), len(graph.lines)
-    latest = probe.observations[-1]
-    # A command "newer" than any the member sends in this episode, so the sim holds it at the next tick.
-    bad = Action(episode=latest.episode, step=latest.step + 10_000, member=1, action=[math.nan] * 6)
-    stamp_now(bad.header.stamp)
-    probe.action_pub.publish(bad)
-    graph.wait_line(r"\[pacman_sim\] .*non-finite action from member 1", 10, after=lines)
+    fault = re.compile(r"\[pacman_sim\] .*non-finite action from member 1")
+
+    def sent_nan() -> bool:
+        """A command "newer" than any the member sends in the newest episode the probe recorded, so the sim holds
+        it at its next tick; sent again while the sim has not said so (the recording lags under load, and an
+        episode may end meanwhile: the sim ignores an action of an episode gone)."""
+        if any(fault.search(line) for line in graph.lines[lines:]):
+            return True
+        latest = probe.observations[-1]
+        bad = Action(episode=latest.episode, step=latest.step + 10_000, member=1, action=[math.nan] * 6)
+        stamp_now(bad.header.stamp)
+        probe.action_pub.publish(bad)
+        return False
+
+    wait_until(sent_nan, 30, "the sim's line on the non-finite action", poll_s=0.25)
     result = wait_until(
         lambda: next((r for r in probe.episodes[episodes:] if r.length < 200), None), 10, "the cut episode's result"
     )

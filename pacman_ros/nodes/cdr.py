@@ -1,18 +1,23 @@
-"""The robot's standard messages read straight from the bytes DDS delivers, and the bridge's outgoing messages
-written the same way: no rclpy message objects on the control path.
+"""The control path's messages as the bytes DDS delivers: read straight from them, written straight to them, with
+no rclpy message objects in between.
 
 Why: rclpy turns each taken message into Python objects field by field, nested message by nested message (an
 Odometry is eleven objects, each built twice), and each published one back into C the same way. In the robot
-bridge at 50 Hz, taking a tick's three messages so was 30 % of its control loop's CPU (docs/benchmarks.md). Here a message is
-read with a few ``struct`` calls into light objects (``SimpleNamespace``) with the attribute paths ``layout``
-reads, and its arrays are numpy views of the bytes.
+bridge at 50 Hz, taking a tick's three messages so was 30 % of its control loop's CPU (docs/benchmarks.md). Here
+a message is read with a few ``struct`` calls into light objects (``SimpleNamespace``) with the attribute paths
+its reader uses (``robot.layout``'s field paths, an Observation's and an Action's fields), its arrays numpy views
+of the bytes.
+
+What is read: the robot's standard messages (the layout's kinds), the committee's Action (the bridge) and the
+sim's Observation (a policy node). What is written: the bridge's Observation and Float64MultiArray command, a
+policy node's Action.
 
 The encoding is CDR as ROS 2's rmw implementations publish it on a little-endian machine (XCDR1 "CDR_LE": a 4-byte
 encapsulation header, then each primitive aligned to its size from there, an empty sequence's body not aligned,
 strings as a uint32 length counting a final NUL). ``read`` returns None for bytes in another encoding (big-endian,
-XCDR2), which the caller hands to rclpy instead; bytes too short for their message raise ``SampleError``. The layouts are the message definitions' (sensor_msgs,
-nav_msgs, geometry_msgs, std_msgs, pacman_msgs), checked against rclpy's own serialisation in
-tests/robot/test_cdr.py.
+XCDR2), which the caller hands to rclpy instead (``decoded``); bytes too short for their message raise
+``SampleError``. The layouts are the message definitions' (sensor_msgs, nav_msgs, geometry_msgs, std_msgs,
+pacman_msgs), checked against rclpy's own serialisation in tests/graph/test_cdr.py.
 """
 
 from __future__ import annotations
@@ -23,10 +28,11 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+from rclpy.serialization import deserialize_message
 
 from pacman_ros.robot.layout import IMU, JOINT_STATE, ODOMETRY, TWIST, SampleError
 
-ACTION = "action"  # pacman_msgs/Action, the committee's answer the bridge takes
+ACTION, OBSERVATION = "action", "observation"  # pacman_msgs/Action and Observation
 _CDR_LE = b"\x00\x01"  # the encapsulation id
 _ORIGIN = 4  # alignment counts from the end of the encapsulation header
 
@@ -134,15 +140,33 @@ def _action(r: _Reader) -> SimpleNamespace:
     return SimpleNamespace(header=header, episode=episode, step=step, member=member, action=r.double_seq())
 
 
+def _observation(r: _Reader) -> SimpleNamespace:
+    header = r.header()
+    episode, step = r.unpack("II", 8, 4)
+    values = r.double_seq()
+    reward, terminated, truncated, success = r.unpack("d???", 11, 8)
+    return SimpleNamespace(
+        header=header,
+        episode=episode,
+        step=step,
+        observation=values,
+        reward=reward,
+        terminated=terminated,
+        truncated=truncated,
+        success=success,
+    )
+
+
 _READERS: dict[str, Callable[[_Reader], SimpleNamespace]] = {
     JOINT_STATE: _joint_state,
     IMU: _imu,
     ODOMETRY: _odometry,
     TWIST: _twist,
     ACTION: _action,
+    OBSERVATION: _observation,
 }
 KINDS = tuple(_READERS)
-"""What ``read`` reads: the layout's kinds of message and the committee's action."""
+"""What ``read`` reads: the layout's kinds of message, the Action and the Observation."""
 
 
 def read(kind: str, buf: bytes) -> SimpleNamespace | None:
@@ -154,6 +178,18 @@ def read(kind: str, buf: bytes) -> SimpleNamespace | None:
         return _READERS[kind](_Reader(buf))
     except (struct.error, SampleError) as err:
         raise SampleError(f"a {kind} message of {len(buf)} bytes ends early ({err})") from None
+
+
+def decoded(kind: str, raw: bytes, msg_type: Any) -> Any:
+    """A taken message of ``kind`` from its bytes: read here, or by rclpy as a ``msg_type`` where it is in an
+    encoding ``read`` leaves (SampleError if neither can read it)."""
+    msg = read(kind, raw)
+    if msg is not None:
+        return msg
+    try:
+        return deserialize_message(raw, msg_type)
+    except RuntimeError as err:  # rclpy's RMWError: Fast CDR could not read them
+        raise SampleError(f"a {kind} message that cannot be read ({type(err).__name__}: {err})") from None
 
 
 class _Writer:
@@ -201,6 +237,15 @@ def observation_bytes(sec: int, nanosec: int, episode: int, step: int, values: n
     w.pack("II", 4, episode, step)
     w.double_seq(values)
     w.pack("d???", 8, 0.0, False, False, False)  # reward, terminated, truncated, success
+    return w.bytes()
+
+
+def action_bytes(sec: int, nanosec: int, episode: int, step: int, member: int, values: np.ndarray) -> bytes:
+    """A pacman_msgs/Action stamped ``sec``/``nanosec``, with an empty frame_id."""
+    w = _Writer()
+    w.header(sec, nanosec)
+    w.pack("IIi", 4, episode, step, member)
+    w.double_seq(values)
     return w.bytes()
 
 

@@ -1,7 +1,7 @@
-"""robot/cdr.py against rclpy's own serialisation: every kind of message the bridge takes, read from the bytes
-rclpy writes, gives the values the message holds (joint names of every length, so every alignment; empty
-arrays anywhere); the bridge's two outgoing messages read back by rclpy as written; bytes in another encoding
-are left to rclpy, and bytes that end early are refused naming the kind."""
+"""nodes/cdr.py against rclpy's own serialisation: every kind of message the bridge and a policy node take,
+read from the bytes rclpy writes, gives the values the message holds (joint names of every length, so every
+alignment; empty arrays anywhere); what they write, rclpy reads back as written; bytes in another encoding go to
+rclpy, and bytes that end early are refused naming the kind."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from pacman_msgs.msg import Action, Observation
-from pacman_ros.robot import cdr
+from pacman_ros.nodes import cdr
 from pacman_ros.robot.layout import FIELDS, IMU, JOINT_STATE, ODOMETRY, TWIST, SampleError, field_reader
 
 RNG = np.random.default_rng(7)
@@ -91,13 +91,38 @@ def test_joint_states_at_every_alignment_with_empty_arrays_anywhere(name_length:
         np.testing.assert_array_equal(read.__dict__[column], np.asarray(getattr(msg, column)), err_msg=column)
 
 
-def test_actions_with_and_without_values() -> None:
-    for values in ([], [0.25, -1.5, 3.0]):
-        msg = stamped(Action(episode=4, step=1_000_001, member=-1, action=array.array("d", values)), "m")
-        read = cdr.read(cdr.ACTION, serialize_message(msg))
-        assert read is not None
-        assert (read.episode, read.step, read.member) == (4, 1_000_001, -1)
-        np.testing.assert_array_equal(read.action, values)
+@pytest.mark.parametrize("values", [[], [0.25, -1.5, 3.0]])
+def test_actions_and_observations_both_ways(values: list[float]) -> None:
+    msg = stamped(Action(episode=4, step=1_000_001, member=-1, action=array.array("d", values)), "m")
+    read = cdr.read(cdr.ACTION, serialize_message(msg))
+    assert read is not None
+    assert (read.episode, read.step, read.member, read.header.frame_id) == (4, 1_000_001, -1, "m")
+    np.testing.assert_array_equal(read.action, values)
+    back = deserialize_message(cdr.action_bytes(12, 345, 4, 1_000_001, 2, np.array(values)), Action)
+    assert (back.header.stamp.sec, back.header.stamp.nanosec, back.episode, back.step, back.member) == (
+        12,
+        345,
+        4,
+        1_000_001,
+        2,
+    )
+    np.testing.assert_array_equal(back.action, values)
+
+    obs = stamped(Observation(episode=3, step=7, observation=array.array("d", values), reward=-0.5), "s")
+    obs.terminated, obs.truncated, obs.success = True, False, True
+    read = cdr.read(cdr.OBSERVATION, serialize_message(obs))
+    assert read is not None
+    assert (read.episode, read.step, read.reward, read.terminated, read.truncated, read.success) == (
+        3, 7, -0.5, True, False, True,
+    )  # fmt: skip
+    np.testing.assert_array_equal(read.observation, values)
+
+
+def test_decoded_reads_what_cdr_leaves_with_rclpy_and_refuses_garbage() -> None:
+    raw = serialize_message(Action(episode=1, step=2, member=3, action=array.array("d", [1.0])))
+    assert cdr.decoded(cdr.ACTION, raw, Action).member == 3
+    with pytest.raises(SampleError, match="action"):
+        cdr.decoded(cdr.ACTION, b"\x00\x07\x00\x00\x01", Action)
 
 
 @pytest.mark.parametrize("size", [0, 1, 17])

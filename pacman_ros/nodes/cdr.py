@@ -63,7 +63,7 @@ class _Reader:
         self.pos += length
         if length == 0 or self.pos > len(self.buf):
             raise SampleError(f"a string of {length} bytes at {start} in a message of {len(self.buf)}")
-        return bytes(self.buf[start : self.pos - 1]).decode("utf-8", errors="replace")
+        return self.buf[start : self.pos - 1].decode("utf-8", errors="replace")
 
     def doubles(self, n: int) -> np.ndarray:
         """``n`` float64 (a fixed array, or a sequence's body), as a read-only view of the bytes; an empty one is

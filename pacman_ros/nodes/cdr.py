@@ -165,8 +165,6 @@ _READERS: dict[str, Callable[[_Reader], SimpleNamespace]] = {
     ACTION: _action,
     OBSERVATION: _observation,
 }
-KINDS = tuple(_READERS)
-"""What ``read`` reads: the layout's kinds of message, the Action and the Observation."""
 
 
 def read(kind: str, buf: bytes) -> SimpleNamespace | None:
@@ -201,30 +199,27 @@ class _Writer:
         self.parts: list[bytes] = [_CDR_LE + b"\x00\x00"]
         self.size = 0  # bytes after the encapsulation header
 
-    def pad(self, size: int) -> None:
-        gap = -self.size % size
-        if gap:
-            self.parts.append(b"\x00" * gap)
-            self.size += gap
-
-    def pack(self, fmt: str, align: int, *values: Any) -> None:
-        self.pad(align)
-        data = struct.pack("<" + fmt, *values)
+    def put(self, data: bytes) -> None:
         self.parts.append(data)
         self.size += len(data)
 
+    def pad(self, size: int) -> None:
+        if gap := -self.size % size:
+            self.put(b"\x00" * gap)
+
+    def pack(self, fmt: str, align: int, *values: Any) -> None:
+        self.pad(align)
+        self.put(struct.pack("<" + fmt, *values))
+
     def header(self, sec: int, nanosec: int) -> None:
         self.pack("iII", 4, sec, nanosec, 1)  # an empty frame_id: length 1, the NUL
-        self.parts.append(b"\x00")
-        self.size += 1
+        self.put(b"\x00")
 
     def double_seq(self, values: np.ndarray) -> None:
         self.pack("I", 4, len(values))
         if len(values):
             self.pad(8)
-            data = np.ascontiguousarray(values, dtype="<f8").tobytes()
-            self.parts.append(data)
-            self.size += len(data)
+            self.put(np.ascontiguousarray(values, dtype="<f8").tobytes())
 
     def bytes(self) -> bytes:
         return b"".join(self.parts)

@@ -523,7 +523,9 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
         }
     )
     status = done["status"]
-    assert status.returncode == 0 and f"{BRIDGE} [OK]: active, enabled" in status.stdout, done
+    # OK or WARN: three processes starting beside the graph on two cores can stall an input past the watchdog,
+    # and the bridge says so until it is back (the events in the same output); active and enabled either way.
+    assert status.returncode == 0 and re.search(rf"^{BRIDGE} \[(OK|WARN)\]: active, enabled", status.stdout, re.M), done
     assert "not heard" not in status.stderr, status.stderr
     assert done["lifecycle"].returncode == 0 and f"{BRIDGE}: active" in done["lifecycle"].stdout, done
     assert done["record"].returncode == 0, done["record"].stderr

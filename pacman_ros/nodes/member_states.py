@@ -2,9 +2,12 @@
 
 Each policy node (``pacman_policy_<k>``, a managed node) publishes every transition on its
 ``~/transition_event`` (lifecycle_msgs/TransitionEvent) and answers ``~/get_state``. The selector listens
-to the events and asks get_state once a status period for every member it has no answer pending from,
-which covers what events cannot: a selector that starts after the policies, and a policy that restarted
-and configured itself before the selector's subscription matched. Nothing is read from /diagnostics.
+to the events and asks get_state, which covers what events cannot: a selector that starts after the
+policies, and a policy that restarted and configured itself before the selector's subscription matched. It
+asks a member whose state it has not heard once a status period, and the others once every ``ASK_EVERY``
+(a missed restart is learnt within that): each request wakes the member's executor, which in a composed
+process rebuilds one wait set over every member's services (about 1 ms of CPU per request with K=8,
+docs/benchmarks.md). Nothing is read from /diagnostics.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from pacman_ros.nodes.names import policy_node
 from pacman_ros.nodes.qos import EVENTS
 
 GIVE_UP_AFTER = 5  # refreshes a get_state request may stay unanswered (its node died?) before it is asked again
+ASK_EVERY = 10  # refreshes between two get_state requests to a member whose state was heard
 
 
 class MemberStates:
@@ -33,6 +37,7 @@ class MemberStates:
         self._clients: dict[int, Client] = {}
         self._subscriptions: dict[int, Subscription] = {}
         self._pending: dict[int, tuple[Future, int]] = {}  # the unanswered request, and refreshes since it went
+        self._quiet: dict[int, int] = {}  # refreshes since the member's state was last heard
         for member in range(k):
             self.track(member)
 
@@ -60,12 +65,18 @@ class MemberStates:
         self.node.destroy_client(client)
         self.node.destroy_subscription(self._subscriptions.pop(member))
         self.states.pop(member, None)
+        self._quiet.pop(member, None)
+
+    def _heard(self, member: int, label: str) -> None:
+        self.states[member] = label
+        self._quiet[member] = 0
 
     def _on_event(self, member: int, event: TransitionEvent) -> None:
-        self.states[member] = event.goal_state.label
+        self._heard(member, event.goal_state.label)
 
     def refresh(self) -> None:
-        """Ask every reachable member's get_state (not one whose last request is still unanswered, for a while)."""
+        """Ask the get_state of each reachable member not heard from (one heard from: every ``ASK_EVERY`` calls),
+        not one whose last request is still unanswered, for a while."""
         for member, client in self._clients.items():
             future, waited = self._pending.get(member, (None, 0))
             if future is not None and not future.done() and waited < GIVE_UP_AFTER:
@@ -73,6 +84,10 @@ class MemberStates:
                 continue
             if future is not None and not future.done():
                 client.remove_pending_request(future)
+            if member in self.states:
+                self._quiet[member] = quiet = self._quiet.get(member, 0) + 1
+                if quiet < ASK_EVERY:
+                    continue
             if not client.service_is_ready():
                 continue
             future = client.call_async(GetState.Request())
@@ -82,4 +97,4 @@ class MemberStates:
     def _on_state(self, member: int, done: Future) -> None:
         response = done.result()
         if response is not None:
-            self.states[member] = response.current_state.label
+            self._heard(member, response.current_state.label)

@@ -83,8 +83,9 @@ class PolicyNode(ManagedNode):
     def __init__(self, member: int | None = None, hot: HotLoop | None = None) -> None:
         """``member``: this node serves that member, as ``pacman_policy_<member>`` (several nodes in one process,
         nodes/policy_host.py); None: as the ``member`` parameter says, named as the command line remaps it.
-        ``hot``: the process's control path, shared with the other members there, whose host then calls
-        ``status`` with the others'; None: a path and a status timer of its own."""
+        ``hot``: the process's control path, shared with the other members there; None: a path of its own. A
+        node of a host (``member`` given) has no status timer: the host's one timer calls every member's
+        ``status``."""
         if member is None:
             super().__init__(POLICY)
         else:
@@ -163,10 +164,11 @@ class PolicyNode(ManagedNode):
         self.publisher = create_graph_publisher(self, Action, ACTION_TOPIC)
         if hot is None:
             self.hot = HotLoop(self)
-            steady_timer(self, STATUS_PERIOD_S, self.report_status)
-        else:  # the host's one timer reports every member's status: each timer wakes the shared executor
+        else:
             self.hot = hot
             hot.add_node(self)
+        if member is None:  # in a host, its one timer reports every member's: each timer wakes the shared executor
+            steady_timer(self, STATUS_PERIOD_S, self.report_status)
         self.start(autostart, who=f"member {self.member}: ")
 
     # -- lifecycle transitions (executor thread) -------------------------------------------------

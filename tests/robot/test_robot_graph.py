@@ -20,6 +20,8 @@ import re
 import signal
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -41,6 +43,7 @@ from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.nodes.qos import CONTROL, EVENTS, LATCHED
 from pacman_ros.tools.launch import read_params_file
 from pacman_ros.tools.lifecycle_client import LifecycleClient
+from pacman_ros.tools.record import FIRST
 
 BRIDGE = "pacman_robot_bridge"
 SHIPPED = REPO / "params" / "halfcheetah_vel_robot.yaml"
@@ -514,21 +517,42 @@ def test_a_bad_section_is_refused_at_configure_with_its_name_and_nothing_is_sent
 def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Graph, tmp_path: Path) -> None:
     out = tmp_path / "run.mcap"
     ctl = [sys.executable, "-m", "pacman_ros.tools.ctl"]
-    done = run_side_by_side(
-        {
-            "status": [*ctl, *next(line for line in QUICK_START if line.endswith("ctl status")).split()[1:]],
-            "lifecycle": [*ctl, "lifecycle", BRIDGE],
-            # Generous: on a loaded machine the recorder's readers can take seconds to match the writers.
-            "record": [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out), "--seconds", "15"],
-        }
-    )
+    command = [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out)]
+    record = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    said: list[str] = []
+
+    def read() -> None:
+        assert record.stderr is not None
+        for line in record.stderr:
+            said.append(line)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        done = run_side_by_side(
+            {
+                "status": [*ctl, *next(line for line in QUICK_START if line.endswith("ctl status")).split()[1:]],
+                "lifecycle": [*ctl, "lifecycle", BRIDGE],
+            }
+        )
+        # Generous: on a loaded machine the recorder's readers can take seconds to match the writers.
+        first = [f"{FIRST} /sim/observation", f"{FIRST} /pacman/action"]
+        wait_until(lambda: all(any(f in line for line in said) for f in first), 60, "the recorder's first messages")
+        time.sleep(2.0)  # about 40 of each at 20 Hz
+        record.send_signal(signal.SIGINT)  # as Ctrl-C: it closes the file
+        record.wait(timeout=30)
+        reader.join(timeout=10)
+    finally:
+        if record.poll() is None:
+            record.kill()
+            record.wait(timeout=10)
     status = done["status"]
-    # OK or WARN: three processes starting beside the graph on two cores can stall an input past the watchdog,
-    # and the bridge says so until it is back (the events in the same output); active and enabled either way.
+    # OK or WARN: processes starting beside the graph on two cores can stall an input past the watchdog, and
+    # the bridge says so until it is back (the events in the same output); active and enabled either way.
     assert status.returncode == 0 and re.search(rf"^{BRIDGE} \[(OK|WARN)\]: active, enabled", status.stdout, re.M), done
     assert "not heard" not in status.stderr, status.stderr
     assert done["lifecycle"].returncode == 0 and f"{BRIDGE}: active" in done["lifecycle"].stdout, done
-    assert done["record"].returncode == 0, done["record"].stderr
+    assert record.returncode == 0, "".join(said)
     with out.open("rb") as f:
         topics = [channel.topic for _, channel, _ in make_reader(f).iter_messages()]
     assert topics.count("/sim/observation") > 10 and topics.count("/pacman/action") > 10, set(topics)
@@ -613,7 +637,8 @@ def test_deactivate_sends_the_safe_command_and_activate_waits_for_enable(
     lifecycle = LifecycleClient(probe.node, BRIDGE)
     pid = graph.pids()[BRIDGE]
     assert lifecycle.ready(20) and lifecycle.transition("deactivate", 20)
-    assert list(robot.commands[-1].data) == SAFE, "the safe command on deactivate"
+    # Sent before the transition's answer, but on another writer: DDS may deliver the answer first (CI saw it).
+    wait_until(lambda: list(robot.commands[-1].data) == SAFE, 10, "the safe command on deactivate")
     assert lifecycle.transition("cleanup", 20) and lifecycle.state(20) == "unconfigured"
     assert lifecycle.transition("configure", 40) and lifecycle.state(20) == "inactive", graph.output()[-4000:]
     assert lifecycle.transition("activate", 20) and lifecycle.state(20) == "active"

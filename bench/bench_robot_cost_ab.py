@@ -29,20 +29,24 @@ sys.path.insert(0, str(REPO))
 from pacman_ros.experiments.statistics import mean_ci  # noqa: E402
 
 SETTINGS = ["--k 3 --modes processes", "--k 8 --modes composed"]
-FIGURES = ("stack", "bridge", "policies", "p50", "p99")
 
 
 def figures(path: Path) -> dict[str, float]:
-    """A run's stack, bridge and policy processes' CPU ms per tick, and its input-to-command p50 and p99 (ms)."""
+    """A run's stack, bridge and policy processes' CPU ms per tick, its input-to-command p50 and p99 (ms), and in
+    % of a core the policy processes' executor threads (their status, services and timers: what a standing-by
+    member costs beyond DDS) and the selector."""
     run = next(iter(json.loads(path.read_text())["runs"].values()))
-    ticks, processes = max(run["ticks"], 1), run["processes"]
-    policies = sum(p["cpu_s"] for name, p in processes.items() if name.startswith("pacman_polic"))
+    ticks, seconds, processes = max(run["ticks"], 1), run["seconds"], run["processes"]
+    members = [p for name, p in processes.items() if name.startswith("pacman_polic")]
+    executors = sum(p["threads_cpu_s"].get("python", 0.0) for p in members)  # the non-main Python threads
     return {
         "stack": run["stack_cpu_ms_per_tick"],
         "bridge": 1e3 * processes["pacman_robot_bridge"]["cpu_s"] / ticks,
-        "policies": 1e3 * policies / ticks,
+        "policies": 1e3 * sum(p["cpu_s"] for p in members) / ticks,
         "p50": run["latency_ms"]["p50"],
         "p99": run["latency_ms"]["p99"],
+        "policy executors %": 100 * executors / seconds,
+        "selector %": 100 * processes["pacman_selector"]["cpu_s"] / seconds,
     }
 
 
@@ -81,14 +85,14 @@ def main() -> int:
             subprocess.run(["git", "worktree", "remove", "--force", str(before)], cwd=REPO, check=False)
     summary: dict[str, Any] = {}
     for setting, sides in runs.items():
-        print(f"\n{setting}: after / before over {args.rounds} rounds (CPU in ms per tick, latency in ms)")
+        print(f"\n{setting}: after / before over {args.rounds} rounds (CPU in ms per tick or %, latency in ms)")
         print("| figure | before | after | after / before |")
         print("| --- | --- | --- | --- |")
         summary[setting] = {}
-        for name in FIGURES:
+        for name in sides["before"][0]:
             b = [r[name] for r in sides["before"]]
             a = [r[name] for r in sides["after"]]
-            ratio = mean_ci([x / y for x, y in zip(a, b, strict=True)])
+            ratio = mean_ci([x / y if y else float("nan") for x, y in zip(a, b, strict=True)])
             summary[setting][name] = {"before": b, "after": a, "ratio": ratio}
             spread = f" ± {ratio['ci95']:.2f}" if ratio.get("ci95") is not None else ""
             print(f"| {name} | {min(b):.2f}-{max(b):.2f} | {min(a):.2f}-{max(a):.2f} | {ratio['mean']:.2f}{spread} |")

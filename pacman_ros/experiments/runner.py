@@ -192,6 +192,11 @@ def check_references(spec: ExperimentSpec, out: Path, trials: Sequence[Trial]) -
             )
 
 
+def pending_trials(spec: ExperimentSpec, out: Path, names: Sequence[str] | None = None) -> list[Trial]:
+    """The spec's trials (those in ``names``) that have not finished in ``out``: none means no Ray to start."""
+    return [t for t in select_trials(spec, names) if read_result(out, t) is None]
+
+
 def run_trials(
     spec: ExperimentSpec, out: Path, device: str = "cpu", progress: bool = True, names: Sequence[str] | None = None
 ) -> None:
@@ -200,7 +205,7 @@ def run_trials(
     import ray
 
     trials = select_trials(spec, names)
-    pending = [t for t in trials if read_result(out, t) is None]
+    pending = pending_trials(spec, out, names)
     check_references(spec, out, pending)
     gpus = 1 if device.startswith("cuda") else 0
     task = ray.remote(run_trial)

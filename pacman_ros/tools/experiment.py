@@ -9,8 +9,9 @@
 Every arm x seed of the spec is one trial, a committee directory trained by pacman-train's code, then
 evaluated zero-shot and few-shot. Results land in --out: results.json, results.md and plots. Without
 --address (or RAY_ADDRESS) a local Ray starts on this machine's cores; with one, the run joins that
-cluster. Run again on the same --out to skip finished trials and resume unfinished ones; --report writes
-results and plots from the trials finished so far, without running any (while a run goes on, too).
+cluster. Run again on the same --out to skip finished trials and resume unfinished ones (with none
+left, no Ray starts); --report writes results and plots from the trials finished so far, without running
+any (while a run goes on, too).
 Exit codes: 0 done, 1 trials failed (rerun to resume them), 2 a bad spec or arguments, a directory of
 another spec, or a Ray cluster that does not answer (nothing changed), 130 Ctrl-C (trials saved first).
 """
@@ -29,6 +30,7 @@ from pacman_ros.experiments.runner import (
     ExperimentInterrupted,
     check_references,
     finished_trials,
+    pending_trials,
     prepare_directory,
     retired_trials,
     run_trials,
@@ -97,14 +99,18 @@ def main(argv: list[str] | None = None) -> int:
         baseline = None if args.baseline is None else load_baseline(spec, Path(args.baseline))
         check_references(spec, out, select_trials(spec, args.trials))  # refused before Ray starts: an unknown
         # trial name, or a trial on the CPU seconds of one that has not finished and is not to run
-        if not args.report:
+        to_run = [] if args.report else pending_trials(spec, out, args.trials)
+        if to_run:  # a rerun of a finished experiment writes its report without a Ray cluster
             start_ray(args.address, args.num_cpus)
     except ExperimentError as err:
         p.exit(2, f"pacman-experiment: error: {err}\n")
     if not args.report:
         try:
             prepare_directory(spec, out)
-            run_trials(spec, out, args.device, progress=not (args.no_progress or args.json), names=args.trials)
+            if to_run:
+                run_trials(spec, out, args.device, progress=not (args.no_progress or args.json), names=args.trials)
+            else:
+                print("pacman-experiment: every trial has finished: the report only", file=sys.stderr)
         except ExperimentInterrupted as err:
             p.exit(130, f"pacman-experiment: {err}\n")
         except ExperimentError as err:

@@ -68,6 +68,7 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
 
     again = subprocess.run(experiment_command(out), env=experiment_env(), capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
+    assert "every trial has finished: the report only" in again.stderr  # and no Ray started for it
     for trial in (out / TRIALS_DIR).iterdir():  # every trial was finished: none started again
         assert len(read_attempts(trial)) == (2 if trial.name == VICTIM else 1)
     _compare_with_a_baseline(out, tmp_path)

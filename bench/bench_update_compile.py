@@ -24,19 +24,21 @@ K, OBS, ACT = 3, 17, 6  # HalfCheetahVel's sizes
 WARM_UPDATES = 30
 
 
-def learner(matmul_dtype: str, threads: int, compiled: bool) -> EnsembleSAC:
-    config = SACConfig(matmul_dtype=matmul_dtype, threads=threads, learning_starts=1000)
+def learner(matmul_dtype: str, threads: int, compiled: bool, k: int = K, **settings: object) -> EnsembleSAC:
+    """A K-member learner on HalfCheetahVel's sizes (other SACConfig ``settings`` given) with 5,000 random
+    transitions in its buffer."""
+    config = SACConfig(matmul_dtype=matmul_dtype, threads=threads, learning_starts=1000, **settings)  # type: ignore[arg-type]
     tasks = np.linspace(0.0, 3.0, 10).reshape(-1, 1)
-    agent = EnsembleSAC(K, OBS, ACT, tasks, -np.ones(ACT), np.ones(ACT), config, capacity=20_000)
+    agent = EnsembleSAC(k, OBS, ACT, tasks, -np.ones(ACT), np.ones(ACT), config, capacity=20_000)
     rng = np.random.default_rng(0)
     for _ in range(5000):
         agent.observe(
-            rng.normal(size=(K, OBS)),
-            rng.normal(size=(K, OBS)),
-            rng.uniform(-1, 1, (K, ACT)),
-            rng.normal(size=K),
-            np.zeros(K),
-            rng.integers(0, len(tasks), K),
+            rng.normal(size=(k, OBS)),
+            rng.normal(size=(k, OBS)),
+            rng.uniform(-1, 1, (k, ACT)),
+            rng.normal(size=k),
+            np.zeros(k),
+            rng.integers(0, len(tasks), k),
         )
     if compiled:
         agent._critic_loss = torch.compile(agent._critic_loss, dynamic=False)  # type: ignore[method-assign]

@@ -13,6 +13,7 @@ one gradient step, exactly as K separate SAC runs would; what changes is the cos
   - the actor loss backpropagates through a frozen view of the critic (no critic weight grads),
     and the temperature reuses the actor loss's log-probabilities (no extra policy forward);
   - replay sampling is one index_select; no .item() on the update path;
+  - on CPU, freed pages stay mapped for the next update (allocator.py: no page faults per update);
   - optionally, task parameters of many numbers (text embeddings) enter the networks as their coordinates
     in the training tasks' span (param_projection.py); checkpoints keep the full input.
 """
@@ -31,6 +32,7 @@ from pacman_ros.policy.checkpoint import (
     read_training_tensors,
     save_member_files,
 )
+from pacman_ros.rl.allocator import retain_freed_memory
 from pacman_ros.rl.ensemble_checkpoint import load_member_into, member_tensors
 from pacman_ros.rl.networks import EnsembleActor, EnsembleTwinCritic, Weights
 from pacman_ros.rl.param_projection import fold, principal_basis, unfold
@@ -81,11 +83,13 @@ class EnsembleSAC:
         fine-tuned on one task keeps the statistics it was trained with).
         """
         self.config = cfg = config
+        self.device = dev = resolve_device(cfg.device)
         if cfg.threads:
             torch.set_num_threads(cfg.threads)
         if cfg.flush_denormal:
             torch.set_flush_denormal(True)
-        self.device = dev = resolve_device(cfg.device)
+        if cfg.retain_freed_memory and dev.type == "cpu":
+            retain_freed_memory()
         torch.manual_seed(cfg.seed)
         self.generator = torch.Generator(device=dev).manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)

@@ -112,6 +112,12 @@ class SACConfig:
         "CPU: flush denormal floats to zero, process-wide like threads (measured 11.2-11.9 -> 9.8-9.9 ms per K=3 "
         "update; values below 1e-38) (ours)",
     )
+    retain_freed_memory: bool = _setting(
+        True,
+        "CPU: glibc keeps the pages an update frees for the next one (allocator.py), process-wide like threads "
+        "(measured 22.5 -> 20.3 ms per float32 K=3 update, 12.4-13.2 -> 9.3-10.2 ms in bfloat16); the "
+        "MALLOC_MMAP_THRESHOLD_ and MALLOC_TRIM_THRESHOLD_ variables, where set, win (ours)",
+    )
     seed: int = _setting(
         0,
         "the run's one seed (run_config): the cover method, the environments, torch (networks, sampling) and the "

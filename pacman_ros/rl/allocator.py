@@ -1,0 +1,29 @@
+"""Keep the pages a training update frees mapped for the next update, instead of returning them to the kernel.
+
+A K=3 update allocates and frees its temporaries (activations, gradients, bf16 casts) every step, blocks of
+up to a few MiB. glibc's malloc maps large blocks afresh and trims the top of its heap back to the kernel once
+freed, so the next update touches those pages again: a minor page fault and a zeroed 4 KiB page each, 660-1,650
+per update on the 2-core EPYC, 12-25 % of its time (measured 2026-12-25: float32 22.5 -> 20.3 ms per update,
+bfloat16 12.4-13.2 -> 9.3-10.2 ms). A fixed mmap threshold and a high trim threshold keep them; it is what
+PyTorch's CPU tuning guide gets from preloading jemalloc or tcmalloc, without the preload. The cost: a process
+keeps its peak heap resident until it exits, which a training process reaches each update anyway.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import platform
+
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters (malloc.h)
+MMAP_THRESHOLD = 32 * 1024 * 1024  # glibc's upper bound for it on 64-bit: larger blocks (a replay buffer) map
+TRIM_THRESHOLD = 1024 * 1024 * 1024  # keep up to 1 GiB of free heap top
+USER_SETTINGS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")  # glibc's own variables: the user's choice
+
+
+def retain_freed_memory() -> bool:
+    """Set both thresholds for this process; False where libc is not glibc or the user set either variable."""
+    if platform.libc_ver()[0] != "glibc" or any(name in os.environ for name in USER_SETTINGS):
+        return False
+    libc = ctypes.CDLL(None)
+    return bool(libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)) and bool(libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))

@@ -9,10 +9,12 @@ the warm-up and the last one (steady state, every step also updating). The refer
 (one env, 256x256, batch 256) at 1 and 2 torch threads, each in a fresh process, timed over the same
 steady-state window; the baseline is its best thread count. The load average is printed beside each figure.
 
-Then the update's arithmetic: its GFLOP counted from the layer shapes (``update_gflop``), the GFLOP/s each run
-achieved (updates per second: env steps/s / K for pacman-train, env steps/s for the reference), beside what one
-torch.baddbmm of the hidden layer's shape reaches on the same threads in this run (``matmul_rate``), in float32
-and, where the CPU has native bf16 (avx512_bf16 or amx_bf16), for ``--matmul-dtype bfloat16`` too.
+Then the update's arithmetic: its GFLOP, the sum of its matmuls' (``update_matmuls``), and the GFLOP/s reached
+over the training loop (updates per second: env steps/s / K for pacman-train, env steps/s for the reference) and
+by the update alone (``update_seconds``, in this process), beside the rate of the update's own matmuls run bare on
+the same threads in this run (``matmul_rate``: each shape in its dtype) and of the widest layer's shape alone
+(``widest_rate``), in float32 and, where the CPU has native bf16 (avx512_bf16 or amx_bf16), for
+``--matmul-dtype bfloat16`` too.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 from pacman_ros.committee.directory import LOG_NAME
 from pacman_ros.sim.env import make_env
@@ -37,37 +40,89 @@ EPISODE = 200  # HalfCheetahVel episode length: the log has one row per member e
 BATCH, HIDDEN = 256, (256, 256)  # pacman-train's defaults and the reference's
 
 
-def update_gflop(k: int, obs: int, param: int, act: int, batch: int = BATCH, hidden: Sequence[int] = HIDDEN) -> float:
-    """GFLOP of one SAC update of K members (2 per multiply-add), from the layer shapes: the critic loss (the
-    actor forward on the next states, both target critics forward, both critics forward and backward) and the
-    actor loss (the actor forward and backward, both critics forward and backward to their input). A backward
-    pass counts twice its forward (weights' and inputs' gradients), once where only the input's is needed; the
-    entropy temperature and the target update are left out (elementwise)."""
+class Matmul(NamedTuple):
+    """One batched product of an update: (members, m, k) x (members, k, n), ``count`` times, in ``dtype``."""
 
-    def macs(sizes: Sequence[int]) -> int:
-        return sum(a * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+    count: int
+    members: int
+    m: int
+    k: int
+    n: int
+    dtype: str
 
-    actor, critic = macs((obs + param, *hidden, 2 * act)), macs((obs + param + act, *hidden, 1))
-    per_sample = actor * (1 + 3) + critic * (2 * 1 + 2 * 3) + critic * 2 * 2
-    return 2.0 * batch * k * per_sample / 1e9
+    @property
+    def gflop(self) -> float:
+        return 2.0 * self.count * self.members * self.m * self.k * self.n / 1e9
 
 
-def matmul_rate(k: int, dtype: str, threads: int, seconds: float = 1.0) -> float:
-    """GFLOP/s of torch.baddbmm on the hidden layer's shape for K members' twin critics, (2K, batch, 256) x
-    (2K, 256, 256), on ``threads`` threads, as the ensemble's networks call it."""
+def update_matmuls(
+    k: int, obs: int, param: int, act: int, dtype: str = "float32", batch: int = BATCH, hidden: Sequence[int] = HIDDEN
+) -> list[Matmul]:
+    """Every batched matmul of one SAC update of K members, as EnsembleSAC.update runs it (networks.py: one
+    baddbmm per layer, the output layer in float32, the others in ``dtype``). The critic loss: the actor forward on
+    the next states, the target critics forward, the critics forward and backward (weights' gradients, and the
+    inputs' below the first layer). The actor loss: the actor forward and backward, the frozen critics forward and
+    backward to their input (no weights' gradients). Elementwise work, the temperature and the target's lerp are
+    left out."""
+
+    def layers(members: int, sizes: Sequence[int], forwards: int, weight_grads: int, input_grads: int,
+               first_input_grads: int) -> list[Matmul]:  # fmt: skip
+        out = []
+        for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:], strict=False)):
+            kind = "float32" if i == len(sizes) - 2 else dtype
+            out += [Matmul(forwards, members, batch, a, b, kind), Matmul(weight_grads, members, a, batch, b, kind),
+                    Matmul(first_input_grads if i == 0 else input_grads, members, batch, b, a, kind)]  # fmt: skip
+        return [m for m in out if m.count]
+
+    actor, critic = (obs + param, *hidden, 2 * act), (obs + param + act, *hidden, 1)
+    # the actor: forward on the next states and on the states, backward once; its input needs no gradient.
+    # the critics: forward as the target, the critic and the actor's frozen view; backward to the weights once (the
+    # critic loss), to the inputs twice, of which only the actor loss's reaches the first layer's input (the action)
+    return [*layers(k, actor, 2, 1, 1, 0), *layers(2 * k, critic, 3, 1, 2, 1)]
+
+
+def update_gflop(k: int, obs: int, param: int, act: int) -> float:
+    """GFLOP of one SAC update of K members (2 per multiply-add): its matmuls' (update_matmuls)."""
+    return sum(m.gflop for m in update_matmuls(k, obs, param, act))
+
+
+def matmul_rate(matmuls: Sequence[Matmul], threads: int, seconds: float = 0.5) -> float:
+    """GFLOP/s of the update's own matmuls run back to back as bare torch.baddbmm calls on ``threads`` threads:
+    each shape timed in its dtype, the rate their FLOP sum over their time sum. What the update reaches if all
+    else in it took no time."""
     import torch
 
     torch.set_num_threads(threads)
-    kind = {"float32": torch.float32, "bfloat16": torch.bfloat16}[dtype]
+    kinds = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+    total = 0.0
+    for mm in matmuls:
+        kind = kinds[mm.dtype]
+        x, w = torch.randn(mm.members, mm.m, mm.k, dtype=kind), torch.randn(mm.members, mm.k, mm.n, dtype=kind)
+        b = torch.randn(mm.members, 1, mm.n, dtype=kind)
+        for _ in range(5):
+            torch.baddbmm(b, x, w)
+        calls, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds / len(matmuls):
+            torch.baddbmm(b, x, w)
+            calls += 1
+        total += mm.count * (time.perf_counter() - start) / calls
+    return sum(m.gflop for m in matmuls) / total
+
+
+def widest_rate(k: int, dtype: str, threads: int, seconds: float = 1.0) -> float:
+    """GFLOP/s of torch.baddbmm on the hidden layer's shape alone, (2K, batch, 256) x (2K, 256, 256): the fastest
+    of the update's shapes, the figure docs/benchmarks.md quoted before 2026-12-25."""
     width = HIDDEN[-1]
-    x, w, b = (torch.randn(2 * k, *shape, dtype=kind) for shape in ((BATCH, width), (width, width), (1, width)))
-    for _ in range(10):
-        torch.baddbmm(b, x, w)
-    calls, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        torch.baddbmm(b, x, w)
-        calls += 1
-    return 2.0 * 2 * k * BATCH * width * width * calls / (time.perf_counter() - start) / 1e9
+    return matmul_rate([Matmul(1, 2 * k, BATCH, width, width, dtype)], threads, seconds)
+
+
+def update_seconds(k: int, dtype: str, threads: int, updates: int = 60, rounds: int = 3) -> float:
+    """Seconds of one EnsembleSAC.update alone (no env, no acting), best of ``rounds``, on a filled buffer."""
+    from bench_update_compile import learner, timed
+
+    agent = learner(dtype, threads, compiled=False, k=k)
+    timed(agent, 20)
+    return min(timed(agent, updates) for _ in range(rounds))
 
 
 def native_bf16() -> bool:
@@ -151,14 +206,18 @@ def main(argv: list[str] | None = None) -> int:
     dims = (env.observation_space.shape[0], family.param_dim, env.action_space.shape[0])
     env.close()
     ours_gflop, reference_gflop = update_gflop(args.k, *dims), update_gflop(1, dims[0], 0, dims[2])
-    print(f"\none update: {ours_gflop:.2f} GFLOP for K={args.k}, {reference_gflop:.3f} for the reference (shapes)")
-    print(f"reference at t={best_threads}: {best * reference_gflop:.1f} GFLOP/s achieved")
+    print(f"\none update: {ours_gflop:.2f} GFLOP for K={args.k}, {reference_gflop:.3f} for the reference (its matmuls)")
+    print(f"reference at t={best_threads}: {best * reference_gflop:.1f} GFLOP/s achieved over its loop")
     for name, dtype in trains.items():
-        rate = matmul_rate(args.k, dtype, args.threads)
-        achieved = results[name] / args.k * ours_gflop
+        floor = matmul_rate(update_matmuls(args.k, *dims, dtype=dtype), args.threads)
+        widest = widest_rate(args.k, dtype, args.threads)
+        alone = ours_gflop / update_seconds(args.k, dtype, args.threads)
+        loop = results[name] / args.k * ours_gflop
         print(
-            f"{name}: {results[name] / best:.2f}x the best reference; {achieved:.1f} GFLOP/s achieved, "
-            f"{100 * achieved / rate:.0f} % of {dtype} baddbmm's {rate:.1f} GFLOP/s on {args.threads} threads"
+            f"{name}: {results[name] / best:.2f}x the best reference\n"
+            f"  {loop:.1f} GFLOP/s over the training loop, {alone:.1f} in the update alone; its own matmuls run bare "
+            f"at {floor:.1f} ({100 * loop / floor:.0f} % and {100 * alone / floor:.0f} % of it); the widest layer's "
+            f"shape alone at {widest:.1f} ({100 * loop / widest:.0f} % and {100 * alone / widest:.0f} %)"
         )
     return 0
 

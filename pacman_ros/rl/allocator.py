@@ -3,8 +3,10 @@
 A K=3 update allocates and frees its temporaries (activations, gradients, bf16 casts) every step, blocks of
 up to a few MiB. glibc's malloc maps large blocks afresh and trims the top of its heap back to the kernel once
 freed, so the next update touches those pages again: a minor page fault and a zeroed 4 KiB page each, 660-1,650
-per update on the 2-core EPYC, 12-25 % of its time (measured 2026-12-25: float32 22.5 -> 20.3 ms per update,
-bfloat16 12.4-13.2 -> 9.3-10.2 ms). A fixed mmap threshold and a high trim threshold keep them; it is what
+per update on the 2-core EPYC in bench/bench_allocator.py's learner (0.82x and 0.74x its update time in float32 and
+bfloat16 without them). How often it happens depends on what the process allocated before: glibc's threshold
+adapts, and pacman-train's own loop faulted about 5 times per update. A fixed mmap threshold and a high trim
+threshold keep the pages in every case; it is what
 PyTorch's CPU tuning guide gets from preloading jemalloc or tcmalloc, without the preload. The cost: a process
 keeps its peak heap resident until it exits, which a training process reaches each update anyway.
 """

@@ -114,9 +114,9 @@ class SACConfig:
     )
     retain_freed_memory: bool = _setting(
         True,
-        "CPU: glibc keeps the pages an update frees for the next one (allocator.py), process-wide like threads "
-        "(measured 22.5 -> 20.3 ms per float32 K=3 update, 12.4-13.2 -> 9.3-10.2 ms in bfloat16); the "
-        "MALLOC_MMAP_THRESHOLD_ and MALLOC_TRIM_THRESHOLD_ variables, where set, win (ours)",
+        "CPU: glibc keeps the pages an update frees for the next one (allocator.py), process-wide like threads: "
+        "a learner whose updates page-faulted 750-2,070 times each took 0.82x (float32) and 0.74x (bfloat16) the "
+        "time; the MALLOC_MMAP_THRESHOLD_ and MALLOC_TRIM_THRESHOLD_ variables, where set, win (ours)",
     )
     seed: int = _setting(
         0,

@@ -318,8 +318,10 @@ def test_reset_service_ends_the_episode_and_starts_the_next(graph: Graph, probe:
     # The new episode runs past its start: one of its observations, or its own result once it ends. A busy probe
     # records the control stream late and in part (depth 20: an episode can pass unseen), its results in full.
     wait_until(
-        lambda: any(o.episode == started and o.step > 5 for o in probe.observations[observations:])
-        or any(r.episode == started and r.length > 5 for r in probe.episodes[episodes:]),
+        lambda: (
+            any(o.episode == started and o.step > 5 for o in probe.observations[observations:])
+            or any(r.episode == started and r.length > 5 for r in probe.episodes[episodes:])
+        ),
         60,
         "the new episode",
     )

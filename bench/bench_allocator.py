@@ -14,25 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_update_compile import learner, timed  # noqa: E402
+from bench_update_compile import update_time  # noqa: E402
 
 from pacman_ros.experiments.statistics import mean_ci  # noqa: E402
-
-
-def one(dtype: str, retain: bool, threads: int, updates: int) -> dict[str, float]:
-    """ms per update (best of 3) and minor page faults per update of one learner in this process."""
-    agent = learner(dtype, threads, compiled=False, retain_freed_memory=retain)
-    timed(agent, 20)
-    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    best = min(timed(agent, updates) for _ in range(3))
-    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
-    return {"ms": 1e3 * best, "faults": faults / (3 * updates), "load": os.getloadavg()[0]}
 
 
 def main() -> int:
@@ -43,7 +32,7 @@ def main() -> int:
     parser.add_argument("--one", nargs=2, metavar=("DTYPE", "RETAIN"), help=argparse.SUPPRESS)  # internal
     args = parser.parse_args()
     if args.one:
-        print(json.dumps(one(args.one[0], args.one[1] == "1", args.threads, args.updates)))
+        print(json.dumps(update_time(args.one[0], args.threads, args.updates, retain_freed_memory=args.one[1] == "1")))
         return 0
     for dtype in ("float32", "bfloat16"):
         ratios = []

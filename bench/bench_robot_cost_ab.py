@@ -25,6 +25,9 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))
+
+from worktree import worktree_at  # noqa: E402
 
 from pacman_ros.experiments.statistics import mean_ci  # noqa: E402
 
@@ -67,22 +70,15 @@ def main() -> int:
     args = parser.parse_args()
     settings = args.setting or SETTINGS
     runs: dict[str, dict[str, list[dict[str, float]]]] = {s: {"before": [], "after": []} for s in settings}
-    with tempfile.TemporaryDirectory() as tmp:
-        before = Path(tmp) / "before"
-        subprocess.run(["git", "worktree", "add", "--detach", str(before), args.before], cwd=REPO, check=True)
-        try:
-            shutil.copy(REPO / "bench" / "bench_robot_cost.py", before / "bench" / "bench_robot_cost.py")
-            for round_ in range(args.rounds):
-                for setting in settings:
-                    for side, tree in (("before", before), ("after", REPO)):
-                        row = measure(tree, setting, args, Path(tmp) / f"{side}.json")
-                        runs[setting][side].append(row)
-                        print(
-                            f"round {round_ + 1}, {setting}, {side}: "
-                            + ", ".join(f"{k} {v:.3f}" for k, v in row.items())
-                        )
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(before)], cwd=REPO, check=False)
+    with tempfile.TemporaryDirectory() as tmp, worktree_at(args.before) as before:
+        shutil.copy(REPO / "bench" / "bench_robot_cost.py", before / "bench" / "bench_robot_cost.py")
+        for round_ in range(args.rounds):
+            for setting in settings:
+                for side, tree in (("before", before), ("after", REPO)):
+                    row = measure(tree, setting, args, Path(tmp) / f"{side}.json")
+                    runs[setting][side].append(row)
+                    figures_text = ", ".join(f"{k} {v:.3f}" for k, v in row.items())
+                    print(f"round {round_ + 1}, {setting}, {side}: {figures_text}")
     summary: dict[str, Any] = {}
     for setting, sides in runs.items():
         print(f"\n{setting}: after / before over {args.rounds} rounds (CPU in ms per tick or %, latency in ms)")

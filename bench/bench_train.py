@@ -11,10 +11,10 @@ steady-state window; the baseline is its best thread count. The load average is 
 
 Then the update's arithmetic: its GFLOP, the sum of its matmuls' (``update_matmuls``), and the GFLOP/s reached
 over the training loop (updates per second: env steps/s / K for pacman-train, env steps/s for the reference) and
-by the update alone (``update_seconds``, in this process), beside the rate of the update's own matmuls run bare on
-the same threads in this run (``matmul_rate``: each shape in its dtype) and of the widest layer's shape alone
-(``widest_rate``), in float32 and, where the CPU has native bf16 (avx512_bf16 or amx_bf16), for
-``--matmul-dtype bfloat16`` too.
+by the update alone (``bench_update_compile.update_time``, in this process), beside the rate of the update's own
+matmuls run bare on the same threads in this run (``matmul_rate``: each shape in its dtype) and of the widest
+layer's shape alone (``widest_rate``), in float32 and, where the CPU has native bf16 (avx512_bf16 or amx_bf16),
+for ``--matmul-dtype bfloat16`` too.
 """
 
 from __future__ import annotations
@@ -30,6 +30,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
+
+from bench_update_compile import update_time
 
 from pacman_ros.committee.directory import LOG_NAME
 from pacman_ros.sim.env import make_env
@@ -114,15 +116,6 @@ def widest_rate(k: int, dtype: str, threads: int, seconds: float = 1.0) -> float
     of the update's shapes, the figure docs/benchmarks.md quoted before 2026-12-25."""
     width = HIDDEN[-1]
     return matmul_rate([Matmul(1, 2 * k, BATCH, width, width, dtype)], threads, seconds)
-
-
-def update_seconds(k: int, dtype: str, threads: int, updates: int = 60, rounds: int = 3) -> float:
-    """Seconds of one EnsembleSAC.update alone (no env, no acting), best of ``rounds``, on a filled buffer."""
-    from bench_update_compile import learner, timed
-
-    agent = learner(dtype, threads, compiled=False, k=k)
-    timed(agent, 20)
-    return min(timed(agent, updates) for _ in range(rounds))
 
 
 def native_bf16() -> bool:
@@ -211,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, dtype in trains.items():
         floor = matmul_rate(update_matmuls(args.k, *dims, dtype=dtype), args.threads)
         widest = widest_rate(args.k, dtype, args.threads)
-        alone = ours_gflop / update_seconds(args.k, dtype, args.threads)
+        alone = ours_gflop / (update_time(dtype, args.threads, 60, k=args.k)["ms"] / 1e3)
         loop = results[name] / args.k * ours_gflop
         print(
             f"{name}: {results[name] / best:.2f}x the best reference\n"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -52,6 +53,19 @@ def timed(agent: EnsembleSAC, updates: int) -> float:
     for _ in range(updates):
         agent.update()
     return (time.perf_counter() - start) / updates
+
+
+def update_time(
+    dtype: str, threads: int, updates: int = 50, rounds: int = 3, k: int = K, **settings: object
+) -> dict[str, float]:
+    """One fresh learner's update in this process: ms per update (best of ``rounds`` timings of ``updates``), minor
+    page faults per update, and the load average after."""
+    agent = learner(dtype, threads, compiled=False, k=k, **settings)
+    timed(agent, 20)
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    best = min(timed(agent, updates) for _ in range(rounds))
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
+    return {"ms": 1e3 * best, "faults": faults / (rounds * updates), "load": os.getloadavg()[0]}
 
 
 def main() -> int:

@@ -51,6 +51,9 @@ class EnsembleMLP(nn.Module):
     as in RLPD's critics (Ball et al., 2023): it bounds the features, and so the Q-values a critic can
     extrapolate to on actions its data never held. Each row is normalised on its own: members never mix.
 
+    A 1-wide output layer (a critic's) is a product and a sum over the features rather than a baddbmm: the same
+    arithmetic, and its backward is elementwise where bmm's is a slow (B, 1) x (1, width) outer product.
+
     Every layer but the output one can compute in a lower precision (bfloat16: AMX on recent Xeons,
     several times the float32 matmul rate); the output layer stays float32, so Q-values and action
     means keep full precision, and the parameters and their gradients are float32 throughout.
@@ -92,7 +95,10 @@ class EnsembleMLP(nn.Module):
         weights = self.weights() if weights is None else weights
         last = len(weights) - 1
         for i, (w, b, *norm) in enumerate(weights):
-            x = torch.baddbmm(b, x.to(w.dtype), w)
+            if w.shape[-1] == 1:  # a Q-value; a bf16 x is promoted to w's float32 in the product
+                x = (x * w.transpose(1, 2)).sum(-1, keepdim=True) + b
+            else:
+                x = torch.baddbmm(b, x.to(w.dtype), w)
             if norm:
                 gain, shift = norm
                 x = torch.addcmul(shift, torch.layer_norm(x, (x.shape[-1],)), gain)

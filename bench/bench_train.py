@@ -2,12 +2,15 @@
 
     .venv/bin/python bench/bench_train.py                  # K=3 HalfCheetahVel, 4,600 steps per member
     .venv/bin/python bench/bench_train.py --steps 2600     # shorter
+    .venv/bin/python bench/bench_train.py --rounds 3       # each run 3 times: the ratios get an interval
 
 Ours: the real `pacman-train` command (a fresh process, its defaults, --learning-starts 1000), timed from
 its own training_log.csv: env steps of all members per second between the first episode that ends after
 the warm-up and the last one (steady state, every step also updating). The reference: bench/cleanrl_sac.py
 (one env, 256x256, batch 256) at 1 and 2 torch threads, each in a fresh process, timed over the same
 steady-state window; the baseline is its best thread count. The load average is printed beside each figure.
+With ``--rounds N`` every run is repeated N times, the order reversed every other round (a VM's speed drifts
+over minutes), and each arm's ratio to that round's best reference gets its mean and 95 % t interval.
 
 Then the update's arithmetic: its GFLOP, the sum of its matmuls' (``update_matmuls``), and the GFLOP/s reached
 over the training loop (updates per second: env steps/s / K for pacman-train, env steps/s for the reference) and
@@ -169,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--steps", type=int, default=4600, help="env steps per member (default 4600)")
     p.add_argument("--learning-starts", type=int, default=1000, help="warm-up steps (default 1000)")
     p.add_argument("--threads", type=int, default=min(2, os.cpu_count() or 1), help="pacman-train --threads")
+    p.add_argument("--rounds", type=int, default=1, help="repeat every run, the order alternating (default 1)")
     p.add_argument("--reference", type=int, help=argparse.SUPPRESS)  # internal: one reference run, N threads
     args = p.parse_args(argv)
     if args.reference:
@@ -179,21 +183,36 @@ def main(argv: list[str] | None = None) -> int:
     )
     dtypes = ["float32", *(["bfloat16"] if native_bf16() else [])]
     trains = {f"pacman-train K={args.k} --threads {args.threads} {dtype}": dtype for dtype in dtypes}
-    results = {}
-    for name in ("reference t=1", "reference t=2", *trains):
-        load = os.getloadavg()[0]
-        if name.startswith("reference"):
-            command = [sys.executable, __file__, "--reference", name[-1], "--steps", str(args.steps),
-                       "--learning-starts", str(args.learning_starts)]  # fmt: skip
-            done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=REPO)
-            rate = float(json.loads(done.stdout.splitlines()[-1])["rate"])
-        else:
-            extra = ("--matmul-dtype", trains[name])
-            rate = ours(args.k, args.steps, args.learning_starts, args.threads, extra=extra)
-        results[name] = rate
-        print(f"{name:<40} {rate:8.1f} env steps/s  (load 1m {max(load, os.getloadavg()[0]):.2f})", flush=True)
-    best_threads = max((1, 2), key=lambda t: results[f"reference t={t}"])
-    best = results[f"reference t={best_threads}"]
+    names = ["reference t=1", "reference t=2", *trains]
+    results: dict[str, list[float]] = {name: [] for name in names}
+    ratios: dict[str, list[float]] = {name: [] for name in trains}
+    for round_ in range(args.rounds):
+        for name in names if round_ % 2 == 0 else names[::-1]:  # the order alternates: a drift falls on both
+            load = os.getloadavg()[0]
+            if name.startswith("reference"):
+                command = [sys.executable, __file__, "--reference", name[-1], "--steps", str(args.steps),
+                           "--learning-starts", str(args.learning_starts)]  # fmt: skip
+                done = subprocess.run(command, check=True, capture_output=True, text=True, cwd=REPO)
+                rate = float(json.loads(done.stdout.splitlines()[-1])["rate"])
+            else:
+                extra = ("--matmul-dtype", trains[name])
+                rate = ours(args.k, args.steps, args.learning_starts, args.threads, extra=extra)
+            results[name].append(rate)
+            load = max(load, os.getloadavg()[0])
+            print(f"round {round_ + 1}: {name:<40} {rate:8.1f} env steps/s  (load 1m {load:.2f})", flush=True)
+        round_best = max(results["reference t=1"][-1], results["reference t=2"][-1])
+        for name in trains:
+            ratios[name].append(results[name][-1] / round_best)
+    if args.rounds > 1:
+        from pacman_ros.experiments.statistics import mean_ci
+
+        print(f"\nagainst each round's best reference, mean and 95 % t interval over {args.rounds} rounds:")
+        for name, values in ratios.items():
+            ci = mean_ci(values)
+            print(f"  {name}: {ci['mean']:.2f} +- {ci['ci95']:.2f}x  ({', '.join(f'{v:.2f}' for v in values)})")
+    mean = {name: sum(v) / len(v) for name, v in results.items()}
+    best_threads = max((1, 2), key=lambda t: mean[f"reference t={t}"])
+    best = mean[f"reference t={best_threads}"]
     family = get_family("halfcheetah_vel")
     env = make_env(family)
     dims = (env.observation_space.shape[0], family.param_dim, env.action_space.shape[0])
@@ -205,9 +224,9 @@ def main(argv: list[str] | None = None) -> int:
         floor = matmul_rate(update_matmuls(args.k, *dims, dtype=dtype), args.threads)
         widest = widest_rate(args.k, dtype, args.threads)
         alone = ours_gflop / (update_time(dtype, args.threads, 60, k=args.k)["ms"] / 1e3)
-        loop = results[name] / args.k * ours_gflop
+        loop = mean[name] / args.k * ours_gflop
         print(
-            f"{name}: {results[name] / best:.2f}x the best reference\n"
+            f"{name}: {mean[name] / best:.2f}x the best reference (mean rates over the rounds)\n"
             f"  {loop:.1f} GFLOP/s over the training loop, {alone:.1f} in the update alone; its own matmuls run bare "
             f"at {floor:.1f} ({100 * loop / floor:.0f} % and {100 * alone / floor:.0f} % of it); the widest layer's "
             f"shape alone at {widest:.1f} ({100 * loop / widest:.0f} % and {100 * alone / widest:.0f} %)"

@@ -50,6 +50,7 @@ class ExperimentInterrupted(ExperimentError):
 
 
 LOOPBACK_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"  # "0": Ray's no-cluster mode, its node address stays loopback
+WORKER_NICENESS = "RAY_worker_niceness"  # read by the raylet; its default, 15, starves trials beside other work
 
 
 def ray_environment(local: bool = False) -> None:
@@ -59,10 +60,15 @@ def ray_environment(local: bool = False) -> None:
     Without the second, ``ray.init(_node_ip_address="127.0.0.1")`` still registers the node under the host's
     own address (Ray turns a loopback address into a "remotely reachable" one), so workers would talk over
     it; with it every Ray process is addressed at 127.0.0.1. Named for macOS and Windows, where it is Ray's
-    default; on Linux it is the same switch."""
+    default; on Linux it is the same switch.
+
+    A local Ray's trials also run at the driver's priority, not at the nice 15 Ray gives its workers: beside any
+    other work at the default priority a nice-15 trial gets a few per cent of a core (the smoke experiment took
+    20 s alone and more than 280 s beside three busy loops). Either variable, where the user set it, stands."""
     os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
     if local:
         os.environ.setdefault(LOOPBACK_ONLY, "0")
+        os.environ.setdefault(WORKER_NICENESS, "0")
 
 
 def _probe(address: str, timeout: float) -> None:

@@ -218,7 +218,8 @@ def cpu_description(cpuinfo: str) -> tuple[str | None, list[str]]:
 
 def machine_record(threads: int) -> dict[str, Any]:
     """What the trial ran on: the CPU model, its flags that change matmul speed (MATMUL_FLAGS; [] where the
-    CPU has none of them or /proc/cpuinfo cannot be read), the core count, torch's version and the torch threads.
+    CPU has none of them or /proc/cpuinfo cannot be read), the core count, torch's version, the torch threads and
+    the process's niceness.
     The matmul dtype the learner used is added by the trial."""
     import torch
 
@@ -232,6 +233,7 @@ def machine_record(threads: int) -> dict[str, Any]:
         "cpu_count": os.cpu_count(),
         "torch": torch.__version__,
         "threads": threads,
+        "niceness": os.nice(0),  # a trial at a low priority trains slowly beside other work (runner.ray_environment)
     }
 
 

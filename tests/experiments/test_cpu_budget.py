@@ -5,6 +5,7 @@ across a resume; a trial records what it ran on (the CPU's model and matmul flag
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -128,8 +129,8 @@ def test_a_new_trial_records_the_cpu_its_matmul_flags_torch_threads_and_dtype(tm
     doc.pop("few_shot")
     result = json.loads(Path(run_trial(parse_spec(doc).to_doc(), "single", 0, str(tmp_path))).read_text())
     machine = result["machine"]
-    assert set(machine) == {"cpu_model", "cpu_flags", "cpu_count", "torch", "threads", "matmul_dtype"}
-    assert machine["matmul_dtype"] == "float32" and machine["threads"] == 1
+    assert set(machine) == {"cpu_model", "cpu_flags", "cpu_count", "torch", "threads", "niceness", "matmul_dtype"}
+    assert machine["matmul_dtype"] == "float32" and machine["threads"] == 1 and machine["niceness"] == os.nice(0)
     assert machine["torch"] == torch.__version__ and machine["cpu_model"]
     assert machine["cpu_flags"] == sorted(set(machine["cpu_flags"]) & trial_module.MATMUL_FLAGS)
     if trial_module.CPUINFO.exists():  # this machine's flags, as /proc/cpuinfo gives them

@@ -53,6 +53,8 @@ def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -
     for trial in doc["trials"]:
         if trial["arm"] != "scratch":
             assert len(trial["zero_shot"]["test"]["tasks"]) == 3 and trial["few_shot"]["60"]
+    # Ray starts its workers at nice 15; a local Ray's trials run at the driver's priority (runner.ray_environment)
+    assert {t["machine"]["niceness"] for t in doc["trials"] if t["arm"] != "scratch"} == {os.nice(0)}
     assert set(doc["summary"]) == {"pacman", "single", "scratch"}
     assert doc["summary"]["pacman"]["test.selector_return"]["n"] == 2
     for name in (

@@ -22,8 +22,8 @@ from pacman_ros.tools import experiment as experiment_cli
 from tests.experiments.smoke_run import REPO, SMOKE, VICTIM, experiment_command, experiment_env, saved_mid_run
 
 
-# The suite's longest test (six trials on Ray, one killed and resumed): 186 s beside other work, past 300 s beside
-# two busy loops and a training run. Its hang guard is set to match; it asserts no duration.
+# The suite's longest test (six trials on Ray, one killed and resumed): 30 s alone, 164 s in the 4-worker suite on 2
+# cores (449 s while Ray's trials ran at nice 15). Its hang guard is set to match; it asserts no duration.
 @pytest.mark.timeout(900)
 def test_smoke_experiment_survives_a_killed_worker_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "smoke"

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import rclpy
 import yaml
@@ -87,12 +87,25 @@ def write_params(
     return path
 
 
+def collect_lines(stream: IO[str]) -> tuple[list[str], threading.Thread]:
+    """The lines of a child's output stream as they come, appended by a daemon thread while the child runs; join
+    the thread once the child has exited to have them all."""
+    lines: list[str] = []
+
+    def read() -> None:
+        for line in stream:
+            lines.append(line.rstrip("\n"))
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    return lines, reader
+
+
 class Graph:
     """``pacman-launch PARAMS`` as a subprocess, its output collected line by line."""
 
     def __init__(self, params: Path, *args: str, wrap: Sequence[str] = (), env: dict[str, str] | None = None) -> None:
         """``wrap``: a command prefix (``ip netns exec HOST env ...``); ``env``: the launcher's environment."""
-        self.lines: list[str] = []
         self.process = subprocess.Popen(
             [*wrap, sys.executable, "-m", "pacman_ros.tools.launch", str(params), "--backoff", "0.2", *args],
             cwd=REPO,
@@ -103,13 +116,8 @@ class Graph:
             bufsize=1,
             start_new_session=True,
         )
-        self.reader = threading.Thread(target=self._read, daemon=True)
-        self.reader.start()
-
-    def _read(self) -> None:
         assert self.process.stdout is not None
-        for line in self.process.stdout:
-            self.lines.append(line.rstrip("\n"))
+        self.lines, self.reader = collect_lines(self.process.stdout)
 
     def output(self) -> str:
         return "\n".join(self.lines)

@@ -20,7 +20,6 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -38,7 +37,7 @@ from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
-from harness.graph import RECORD, REPO, Graph, Probe, wait_until
+from harness.graph import RECORD, REPO, Graph, Probe, collect_lines, wait_until
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.nodes.qos import CONTROL, EVENTS, LATCHED
 from pacman_ros.tools.launch import read_params_file
@@ -519,15 +518,8 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
     ctl = [sys.executable, "-m", "pacman_ros.tools.ctl"]
     command = [sys.executable, "-m", "pacman_ros.tools.record", "--out", str(out)]
     record = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    said: list[str] = []
-
-    def read() -> None:
-        assert record.stderr is not None
-        for line in record.stderr:
-            said.append(line)
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
+    assert record.stderr is not None
+    said, reader = collect_lines(record.stderr)
     try:
         done = run_side_by_side(
             {
@@ -552,7 +544,7 @@ def test_ctl_status_lifecycle_and_the_recorder_work_on_the_robot_graph(graph: Gr
     assert status.returncode == 0 and re.search(rf"^{BRIDGE} \[(OK|WARN)\]: active, enabled", status.stdout, re.M), done
     assert "not heard" not in status.stderr, status.stderr
     assert done["lifecycle"].returncode == 0 and f"{BRIDGE}: active" in done["lifecycle"].stdout, done
-    assert record.returncode == 0, "".join(said)
+    assert record.returncode == 0, "\n".join(said)
     with out.open("rb") as f:
         topics = [channel.topic for _, channel, _ in make_reader(f).iter_messages()]
     assert topics.count("/sim/observation") > 10 and topics.count("/pacman/action") > 10, set(topics)

@@ -198,9 +198,9 @@ def check_references(spec: ExperimentSpec, out: Path, trials: Sequence[Trial]) -
             )
 
 
-def pending_trials(spec: ExperimentSpec, out: Path, names: Sequence[str] | None = None) -> list[Trial]:
-    """The spec's trials (those in ``names``) that have not finished in ``out``: none means no Ray to start."""
-    return [t for t in select_trials(spec, names) if read_result(out, t) is None]
+def pending_trials(out: Path, trials: Sequence[Trial]) -> list[Trial]:
+    """Those of ``trials`` that have not finished in ``out``: none means no Ray to start."""
+    return [t for t in trials if read_result(out, t) is None]
 
 
 def run_trials(
@@ -211,7 +211,7 @@ def run_trials(
     import ray
 
     trials = select_trials(spec, names)
-    pending = pending_trials(spec, out, names)
+    pending = pending_trials(out, trials)
     check_references(spec, out, pending)
     gpus = 1 if device.startswith("cuda") else 0
     task = ray.remote(run_trial)

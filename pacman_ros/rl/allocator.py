@@ -2,13 +2,13 @@
 
 A K=3 update allocates and frees its temporaries (activations, gradients, bf16 casts) every step, blocks of
 up to a few MiB. glibc's malloc maps large blocks afresh and trims the top of its heap back to the kernel once
-freed, so the next update touches those pages again: a minor page fault and a zeroed 4 KiB page each, 660-1,650
+freed, so the next update touches those pages again: a minor page fault and a zeroed 4 KiB page each, 750-2,070
 per update on the 2-core EPYC in bench/bench_allocator.py's learner (0.82x and 0.74x its update time in float32 and
 bfloat16 without them). How often it happens depends on what the process allocated before: glibc's threshold
 adapts, and pacman-train's own loop faulted about 5 times per update. A fixed mmap threshold and a high trim
-threshold keep the pages in every case; it is what
-PyTorch's CPU tuning guide gets from preloading jemalloc or tcmalloc, without the preload. The cost: a process
-keeps its peak heap resident until it exits, which a training process reaches each update anyway.
+threshold keep the pages in every case; it is what PyTorch's CPU tuning guide gets from preloading jemalloc or
+tcmalloc, without the preload. The cost: a process keeps its peak heap resident until it exits, which a training
+process reaches each update anyway.
 """
 
 from __future__ import annotations

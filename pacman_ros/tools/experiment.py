@@ -97,9 +97,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.report and not out.is_dir():
             raise ExperimentError(f"{out}: no such experiment directory")
         baseline = None if args.baseline is None else load_baseline(spec, Path(args.baseline))
-        check_references(spec, out, select_trials(spec, args.trials))  # refused before Ray starts: an unknown
-        # trial name, or a trial on the CPU seconds of one that has not finished and is not to run
-        to_run = [] if args.report else pending_trials(spec, out, args.trials)
+        trials = select_trials(spec, args.trials)
+        check_references(spec, out, trials)  # refused before Ray starts: an unknown trial name, or a trial on
+        # the CPU seconds of one that has not finished and is not to run
+        to_run = [] if args.report else pending_trials(out, trials)
         if to_run:  # a rerun of a finished experiment writes its report without a Ray cluster
             start_ray(args.address, args.num_cpus)
     except ExperimentError as err:

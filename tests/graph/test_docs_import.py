@@ -1,12 +1,12 @@
 """docs/import.md as a newcomer follows it: a torch MLP exported with torch.onnx.export (not our exporter) and
 one of the shipped checkpoints become a committee through pacman-import, and the launched graph acts with the
 exported policy. Every block of the page runs in order from a scratch directory: files are written where their
-first line says, commands run as shown (the console commands through their main(), in this process); the
-pacman-launch line starts the graph, and the test waits for an action of the imported member."""
+first line says, commands run as shown, each in a process of its own (a tool that crashes fails the test with its
+output, not the pytest worker); the pacman-launch line starts the graph, and the test waits for an action of the
+imported member."""
 
 from __future__ import annotations
 
-import importlib
 import re
 import shlex
 import subprocess
@@ -23,20 +23,17 @@ DOC = REPO / "docs" / "import.md"
 BLOCK = re.compile(r"```(python|yaml|bash)\n(.*?)```", re.S)
 SCRIPTS = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
 LAUNCH = ".venv/bin/pacman-launch"
+BIN = Path(sys.executable).parent
 
 
 def run(line: str) -> None:
-    """A line of the page, from the current directory: python scripts in an interpreter of their own, the venv's
-    console commands through their main() (pyproject.toml's [project.scripts]) in this process."""
+    """A line of the page, from the current directory, with this venv's interpreter or console command
+    (pyproject.toml's [project.scripts])."""
     argv = shlex.split(line)
     head = argv[0].removeprefix(".venv/bin/")
-    if head == "python":
-        done = subprocess.run([sys.executable, *argv[1:]], capture_output=True, text=True, timeout=120)
-        assert done.returncode == 0, f"{line}\n{done.stdout}\n{done.stderr}"
-        return
-    assert head in SCRIPTS, f"docs/import.md runs {argv[0]}, which pyproject.toml does not declare"
-    module, function = SCRIPTS[head].split(":")
-    assert getattr(importlib.import_module(module), function)(argv[1:]) == 0, line
+    assert head == "python" or head in SCRIPTS, f"docs/import.md runs {argv[0]}, which pyproject.toml does not declare"
+    done = subprocess.run([str(BIN / head), *argv[1:]], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"{line}: exit {done.returncode}\n{done.stdout}\n{done.stderr}"
 
 
 def test_the_page_runs_to_an_acting_imported_member(

@@ -6,6 +6,9 @@ recorded observations (1e-5).
 
 The sim runs in real time at 100 Hz (allow_rate_mismatch: the family's period is 0.05 s) so that the probe records
 the stream whole on a loaded machine; a stretch ends at the first step the probe missed, where the state is unknown.
+A stretch starts only where the start-over step is known: a switch's first answer right after a step another member
+answered, a swap's first answer on the step right after the one the node logged. A lagging probe loses samples, and
+the first answer recorded after a lost one may not be where the state started over.
 """
 
 from __future__ import annotations
@@ -43,22 +46,21 @@ def committee(tmp_path: Path) -> Path:
     return tmp_path / "committee"
 
 
-def stretches(actions: list, others: set[tuple[int, int]], swapped: set[tuple[int, int]]) -> list[list]:
+def stretches(
+    actions: list, others: set[tuple[int, int]], swapped: set[tuple[int, int]], cuts: set[tuple[int, int]]
+) -> list[list]:
     """Runs of member 1's actions (deduplicated by episode and step, in order) that start where the node starts the
-    state over: an episode's step 0, the first step after ones another member answered, or the first after a swap
-    (``swapped``). A run ends where a step is missing from the recording (lost by the probe: the state there is
-    unknown)."""
+    state over: an episode's step 0, the first step after ones another member answered with the step right before
+    it among them, or a swap's first answer known to be its first (``swapped``). A run ends where a step is missing
+    from the recording (lost by the probe: the state there is unknown) and at each swap's first recorded answer
+    (``cuts``: the state started over there or before)."""
     by_step = {(a.episode, a.step): a for a in actions}
     runs, run = [], []
     previous = None
     for key in sorted(by_step):
         episode, step = key
-        contiguous = previous is not None and previous == (episode, step - 1) and key not in swapped
-        switched = (
-            previous is not None
-            and previous[0] == episode
-            and any((episode, s) in others for s in range(previous[1] + 1, step))
-        )
+        contiguous = previous is not None and previous == (episode, step - 1) and key not in cuts
+        switched = previous is not None and previous < (episode, step - 1) and (episode, step - 1) in others
         if contiguous and run:
             run.append(by_step[key])
         else:
@@ -96,16 +98,18 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
 
     (entry,) = [m for m in load_manifest(committee).members if m.index == 1]
 
-    swapped: set[tuple[int, int]] = set()  # the first step member 1 answered after a swap
+    swapped: set[tuple[int, int]] = set()  # a swap's first answer, where it is on the step after the logged one
+    cuts: set[tuple[int, int]] = set()  # every swap's first recorded answer
 
     def runs() -> list[list]:
         observations = {(o.episode, o.step) for o in probe.observations[seen:]}
         others = {(a.episode, a.step) for a in probe.actions[mark:] if a.member == 0}
-        return [r for r in stretches(ours(), others, swapped) if all((a.episode, a.step) in observations for a in r)]
+        found = stretches(ours(), others, swapped, cuts)
+        return [r for r in found if all((a.episode, a.step) in observations for a in r)]
 
     with serving_graph(params, probe, member=1) as graph:
         wait_until(lambda: any(r[0].step == 0 for r in runs()), 60, f"{STRETCH} steps of member 1 from a step 0")
-        for _ in range(3):  # a switch back that falls on an episode's start proves nothing of the switch: again
+        for _ in range(5):  # a switch back on an episode's start, or with its first answer lost, proves nothing: again
             probe.publish_task(parameters=[0.5])  # member 0 acts for a while
             others = len(probe.actions)
             wait_until(lambda: sum(a.member == 0 for a in probe.actions[others:]) > 30, 30, "actions of member 0")
@@ -115,9 +119,10 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
             if any(r[0].step != 0 for r in runs()):
                 break
         # A swap (to the same file: the weights are checked and put in place all the same) starts the state over too.
-        # Beside busy loops the probe may miss samples of the stretch after a swap: then it swaps again.
+        # Beside busy loops the probe may miss the first answer after a swap or samples of the stretch after it: then
+        # it swaps again.
         recorded = set()
-        for _ in range(4):
+        for _ in range(6):
             lines = len(graph.lines)
             assert probe.set_checkpoint(1, str(committee / entry.onnx)).successful
             line = graph.wait_line(
@@ -125,6 +130,9 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
             )
             at = (int(line.group(1)), int(line.group(2)))
             first = wait_until(lambda: min((k for k in keys() if k > at), default=None), 20, "an answer after the swap")
+            cuts.add(first)
+            if first not in ((at[0], at[1] + 1), (at[0] + 1, 0)):  # the answers before it were lost: where it started
+                continue  # over is unknown
             swapped.add(first)
             try:
                 wait_until(lambda: any(r[0] == first for r in [[(a.episode, a.step) for a in r] for r in runs()]), 30,
@@ -133,7 +141,7 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
                 continue
             recorded.add(first)
             break
-        assert recorded, f"no swap's {STRETCH} steps recorded whole in 4 swaps"
+        assert recorded, f"no swap's first answer and {STRETCH} steps after it recorded whole in 6 swaps"
         statuses = len(probe.statuses)
         status = probe.active_status("pacman_policy_1", after=statuses)  # sent after the switch back and the swap
     # at least a step 0, the switch back and the swap (and the first answer, unless it was a step 0)

@@ -24,6 +24,7 @@ from harness.examples import install_example
 from harness.graph import REPO, Graph, Probe, wait_until
 from pacman_msgs.msg import EpisodeResult
 from pacman_ros.nodes.wire import stamp_seconds
+from tests.tasks.test_family_sizes import assert_declared_sizes
 
 PAGE = REPO / "docs" / "tasks.md"
 SECTION = "### From nothing to a running graph"
@@ -135,6 +136,14 @@ print(json.dumps(out))
         "target_00",
     )
     assert "expected an id and params that agree" in out["wrong"] and "must lie in [-0.2, 0.2]" in out["far"]
+
+
+def test_the_plugins_declared_sizes_are_its_environments(installed: None) -> None:
+    from pacman_ros.tasks import registry
+
+    registry._entry_points.cache_clear()  # entry points read before the install
+    registry.get_family.cache_clear()
+    assert_declared_sizes(registry.get_family("reacher_target"))
 
 
 def test_cluster_covers_the_plugins_tasks(folder: Path) -> None:

@@ -29,6 +29,10 @@ from tests.policy.test_recurrent_members import export as export_recurrent
 
 FAMILY = get_family("halfcheetah_vel")
 STRETCH = 20  # steps a compared stretch holds at least (or up to its episode's end)
+# How often a wait scans the whole recording. A scan of a minute's recording (6,000 observations and actions) takes
+# about 13 ms of Python under the GIL: polled every 20 ms, that is 40 % of a core taken from the probe's thread, which
+# loses samples once it falls further behind than the writers' history (20 samples, 0.2 s at 100 Hz).
+SCAN_S = 0.25
 
 
 @pytest.fixture()
@@ -108,7 +112,9 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
         return [r for r in found if all((a.episode, a.step) in observations for a in r)]
 
     with serving_graph(params, probe, member=1) as graph:
-        wait_until(lambda: any(r[0].step == 0 for r in runs()), 60, f"{STRETCH} steps of member 1 from a step 0")
+        wait_until(
+            lambda: any(r[0].step == 0 for r in runs()), 60, f"{STRETCH} steps of member 1 from a step 0", SCAN_S
+        )
         for _ in range(5):  # a switch back on an episode's start, or with its first answer lost, proves nothing: again
             probe.publish_task(parameters=[0.5])  # member 0 acts for a while
             others = len(probe.actions)
@@ -129,14 +135,16 @@ def test_a_recurrent_member_acts_with_its_state_carried_and_started_over(
                 r"\[pacman_policy_1\] .*checkpoint swapped at episode (\d+) step (\d+)", 20, after=lines
             )
             at = (int(line.group(1)), int(line.group(2)))
-            first = wait_until(lambda: min((k for k in keys() if k > at), default=None), 20, "an answer after the swap")
+            first = wait_until(
+                lambda: min((k for k in keys() if k > at), default=None), 20, "an answer after the swap", SCAN_S
+            )
             cuts.add(first)
             if first not in ((at[0], at[1] + 1), (at[0] + 1, 0)):  # the answers before it were lost: where it started
                 continue  # over is unknown
             swapped.add(first)
             try:
                 wait_until(lambda: any(r[0] == first for r in [[(a.episode, a.step) for a in r] for r in runs()]), 30,
-                           f"{STRETCH} steps of member 1 after the swap")  # fmt: skip
+                           f"{STRETCH} steps of member 1 after the swap", SCAN_S)  # fmt: skip
             except AssertionError:
                 continue
             recorded.add(first)

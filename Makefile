@@ -45,15 +45,16 @@ lint: setup
 	$(VENV)/bin/mypy
 
 # Lint and the suite side by side: mypy's cold run (~40 s) fits in the CPU the suite leaves idle while its
-# tests wait on DDS. The suite runs on four workers, a file to each at a time (a launched graph is shared
-# within a file), each worker on a ROS domain of its own (tests/conftest.py). Four on two cores: its tests
-# wait on DDS, Ray and child processes much of the time, so two workers leave a core idle (docs/benchmarks.md).
+# tests wait on DDS. The suite runs on four workers, a file to each at a time (pyproject.toml's --dist
+# loadfile: a launched graph is shared within a file), each worker on a ROS domain of its own
+# (tests/conftest.py). Four on two cores: its tests wait on DDS, Ray and child processes much of the time,
+# so two workers leave a core idle (docs/benchmarks.md).
 TEST_WORKERS ?= 4
 test: setup
 	@$(MAKE) --no-print-directory -j2 lint suite
 
 suite: setup
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(PY) -m pytest -n $(TEST_WORKERS)
 
 demo: setup
 	$(PY) -m pacman_ros.tools.demo --params params/halfcheetah_vel.yaml --out out/demo

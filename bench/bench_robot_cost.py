@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_robot_cost.py [--seconds 60] [--rate 50] [--k 3 8] [--backends numpy onnx]
                                                [--modes processes composed] [--busy 0 2] [--json OUT.json]
+                                               [--observe-standing-by false]
 
 For each committee size K, backend and load it starts the stand-in robot (harness/standin_robot.py) at --rate
 and the robot graph of params/halfcheetah_vel_robot.yaml at --rate (ticking on joint_states; allow_rate_mismatch,
@@ -14,8 +15,8 @@ random-init HalfCheetahVel members of the shipped shape (256x256, harness/tiny_c
 costs does not depend on how well it was trained. --modes runs the graph with a process per member and with the
 members in one process (pacman-launch --composed, nodes/policy_host.py); each process's CPU is also split by
 thread (the main thread's control loop, Python's other threads, Fast DDS's shared-memory receive thread dds.shm.*,
-its event thread dds.ev.*). --busy N runs
-N `yes > /dev/null` beside the graph.
+its event thread dds.ev.*). --busy N runs N `yes > /dev/null` beside the graph. --observe-standing-by false
+sets that parameter of every policy (docs/graph.md): a standing-by process then has no observation reader.
 Nothing here is a pass or fail; docs/benchmarks.md keeps the figures, dated, with this command.
 """
 
@@ -57,14 +58,16 @@ def committee(scratch: Path, k: int) -> Path:
     return directory
 
 
-def params(scratch: Path, directory: Path, k: int, backend: str, rate: float) -> Path:
-    """The shipped robot params file at ``rate``, ticking on joint_states, with K policy sections on ``backend``."""
+def params(scratch: Path, directory: Path, k: int, backend: str, rate: float, observe_standing_by: bool) -> Path:
+    """The shipped robot params file at ``rate``, ticking on joint_states, with K policy sections on ``backend``
+    (and ``observe_standing_by``)."""
     doc = yaml.safe_load((REPO / "params" / "halfcheetah_vel_robot.yaml").read_text())
     doc["/**"]["ros__parameters"]["committee"] = str(directory)
     bridge = doc[BRIDGE]["ros__parameters"]
     bridge.update(rate_hz=rate, allow_rate_mismatch=True, tick_on="joint_states")
     for member in range(k):
-        doc[f"pacman_policy_{member}"] = {"ros__parameters": {"autostart": False, "member": member, "backend": backend}}
+        section = {"autostart": False, "member": member, "backend": backend, "observe_standing_by": observe_standing_by}
+        doc[f"pacman_policy_{member}"] = {"ros__parameters": section}
     path = scratch / f"robot_k{k}_{backend}.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
@@ -204,6 +207,12 @@ def main() -> int:
         choices=["processes", "composed"],
         help="a process per member, and the members in one process (pacman-launch --composed)",
     )
+    parser.add_argument(
+        "--observe-standing-by",
+        choices=["true", "false"],
+        default="true",
+        help="the policies' observe_standing_by (false: a process none of whose members acts drops its reader)",
+    )
     parser.add_argument("--json", type=Path, help="write every figure here too")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -224,7 +233,8 @@ def main() -> int:
                         for busy in args.busy:
                             loops = [subprocess.Popen(["yes"], stdout=subprocess.DEVNULL) for _ in range(busy)]
                             try:
-                                graph_file = params(scratch, directory, k, backend, args.rate)
+                                observe = args.observe_standing_by == "true"
+                                graph_file = params(scratch, directory, k, backend, args.rate, observe)
                                 row = measure(probe, graph_file, args, k, composed=mode == "composed")
                             finally:
                                 for loop in loops:

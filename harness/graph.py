@@ -302,6 +302,11 @@ class Probe:
         wait_until(future.done, timeout_s, "the parameter set to be answered", poll_s=0.0005)
         return future.result().results[0]
 
+    def policy_readers(self) -> set[str]:
+        """The policy nodes with a reader on the observation topic now (from the DDS graph)."""
+        infos = self.node.get_subscriptions_info_by_topic(OBSERVATION_TOPIC)
+        return {info.node_name for info in infos if info.node_name.startswith("pacman_policy_")}
+
     def describe(self, node: str, timeout_s: float = 20.0) -> dict[str, Any]:
         """Every parameter of ``node`` with its ParameterDescriptor."""
         client = self.parameter_client(node, timeout_s)

@@ -3,7 +3,10 @@
 The member answers every observation on /sim/observation with an Action for the same (episode,
 step), conditioned on the selection's task parameters. A member standing by leaves observations
 queued in DDS (its process does no work per control step); on becoming selected it answers the
-latest one at once, so the first action after a switch is at most one control step late.
+latest one at once, so the first action after a switch is at most one control step late. With
+``observe_standing_by: false`` a process none of whose members acts drops its observation
+subscription, so that DDS delivers it nothing; on a switch to it the new reader must match first,
+which costs the first action 12-20 ms more here (docs/graph.md has both figures).
 
 A managed (lifecycle) node: ``configure`` validates and loads the checkpoint (a failure is logged and
 put on /diagnostics with the reason, and the node stays unconfigured), ``activate`` starts answering
@@ -42,6 +45,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.subscription import Subscription
 
 from pacman_msgs.msg import Action, CommitteeSelection, Observation
 from pacman_ros.committee.directory import checkpoint_path, onnx_path
@@ -137,6 +141,16 @@ class PolicyNode(ManagedNode):
         if self.backend == "auto":
             listed = self.manifest.members[self.member]
             self.backend = "onnx" if listed.checkpoint is None and listed.onnx is not None else "numpy"
+        self.observe_standing_by = declare(
+            self,
+            "observe_standing_by",
+            True,
+            "Keep the observation subscription while this member stands by: selected, it answers the newest "
+            "observation at once. false: the process drops it while none of its members acts, so DDS delivers it "
+            "no observation (0.3-0.4 % of a core less at 50 Hz here), and the first action after a switch to it "
+            "waits for the new reader to match (12-20 ms more here).",
+            read_only=True,
+        )
         autostart = self.declare_autostart()
         self.policy: Policy | OnnxPolicy | None = None  # loaded at configure, dropped at cleanup
         self.checkpoint = ""
@@ -370,17 +384,24 @@ def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
     """The control loop of one process: selections to every member, each observation to the selected active one.
 
     One selection and one observation subscription serve all the process's members. While none of them acts, the
-    loop waits on selections alone: observations stay queued in DDS, at no cost to this process. The loop ends
-    when the context shuts down or any member is shut down through the lifecycle; False if something failed."""
+    loop waits on selections alone: observations stay queued in DDS, at no cost to this process but its DDS
+    reader's; unless a member keeps observing while standing by (``observe_standing_by``), the subscription is
+    dropped then, and made again when one acts. The loop ends when the context shuts down or any member is shut
+    down through the lifecycle; False if something failed."""
     selection_sub = hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
-    # Only the newest state matters: best effort, so a lost one does not hold back those after it. As bytes: only
-    # the newest is read (nodes/cdr.py), and no rclpy message object is built for it.
-    hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST, raw=True)
+    observe_standing_by = any(m.observe_standing_by for m in members)
+    observation_sub: Subscription | None = None
     hot.start()
-    standby = [selection_sub]
     while hot.ok() and not any(m.finished for m in members):
         acting = [m for m in members if m.selected and m.state == ACTIVE]
-        taken, woken = hot.wait(IDLE_WAIT_S, only=None if acting else standby)
+        if observation_sub is None and (acting or observe_standing_by):
+            # Only the newest state matters: best effort, so a lost one does not hold back those after it. As
+            # bytes: only the newest is read (nodes/cdr.py), and no rclpy message object is built for it.
+            observation_sub = hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST, raw=True)
+        elif observation_sub is not None and not acting and not observe_standing_by:
+            hot.unsubscribe([observation_sub])
+            observation_sub = None
+        taken, woken = hot.wait(IDLE_WAIT_S, only=None if acting else [selection_sub])
         if woken:
             for member in members:
                 member.swap_pending()

@@ -352,6 +352,11 @@ def test_every_parameter_is_described_and_the_params_files_use_only_declared_one
             assert set(params) <= known, f"{path.name}: {section} sets undeclared {set(params) - known}"
 
 
+def test_by_default_every_member_keeps_its_observation_reader_while_standing_by(graph: Graph, probe: Probe) -> None:
+    everyone = {f"pacman_policy_{k}" for k in range(3)}  # observe_standing_by's default, true
+    wait_until(lambda: probe.policy_readers() == everyone, 10, "a reader in every policy process")
+
+
 def test_launcher_stops_the_graph_cleanly(graph: Graph) -> None:
     pids = graph.pids()
     assert len(pids) == 5

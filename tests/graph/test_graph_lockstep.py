@@ -161,7 +161,7 @@ def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta
     selected_in = probe.observations[-1].episode
     wait_until(
         lambda: probe.observations[-1].episode > selected_in and 50 < probe.observations[-1].step < 150,
-        20,
+        60,  # an episode to end and half of the next: on a loaded machine the lock-step graph steps slowly
         "mid-episode of an episode member 2 played from its start",
     )
     lines = len(graph.lines)
@@ -180,7 +180,7 @@ def swap_mid_episode(graph: Graph, probe: Probe, old: Policy, fresh: Path, theta
         return False
     assert ended.length == length and ended.member == 2, ended
     statuses = len(probe.statuses)  # a status from now on is one from after the swap
-    wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 20, "the recording past the swap episode")
+    wait_until(lambda: any(a.episode > episode for a in probe.actions[-50:]), 60, "the recording past the swap episode")
 
     def weights(action, state) -> str:
         obs, act = np.array(state.observation), np.array(action.action)

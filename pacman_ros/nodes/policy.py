@@ -389,15 +389,19 @@ def serve(hot: HotLoop, members: list[PolicyNode]) -> bool:
     dropped then, and made again when one acts. The loop ends when the context shuts down or any member is shut
     down through the lifecycle; False if something failed."""
     selection_sub = hot.subscribe(CommitteeSelection, SELECTION_TOPIC)  # selections come first
+
+    def observations() -> Subscription:
+        # Only the newest state matters: best effort, so a lost one does not hold back those after it. As bytes:
+        # only the newest is read (nodes/cdr.py), and no rclpy message object is built for it.
+        return hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST, raw=True)
+
     observe_standing_by = any(m.observe_standing_by for m in members)
-    observation_sub: Subscription | None = None
+    observation_sub = observations() if observe_standing_by else None
     hot.start()
     while hot.ok() and not any(m.finished for m in members):
         acting = [m for m in members if m.selected and m.state == ACTIVE]
-        if observation_sub is None and (acting or observe_standing_by):
-            # Only the newest state matters: best effort, so a lost one does not hold back those after it. As
-            # bytes: only the newest is read (nodes/cdr.py), and no rclpy message object is built for it.
-            observation_sub = hot.subscribe(Observation, OBSERVATION_TOPIC, NEWEST, raw=True)
+        if observation_sub is None and acting:
+            observation_sub = observations()
         elif observation_sub is not None and not acting and not observe_standing_by:
             hot.unsubscribe([observation_sub])
             observation_sub = None

@@ -4,7 +4,8 @@
 dependencies: the venv has them), under a lock in the venv that every run sharing the venv takes, and only when
 the example is not installed from ``path`` already. It stays installed, as for a user (``pip uninstall
 <distribution>`` removes it). The calling process can import the example's packages afterwards, also when the
-install happened after it started (its ``.pth`` files are read then).
+install happened after it started (its ``.pth`` files are read then), and its task family resolves through this
+process's registry (whose cached entry points are dropped).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import sys
 import sysconfig
 import tomllib
 from pathlib import Path
+
+from pacman_ros.tasks import registry
 
 INSTALL_LOCK = Path(sys.prefix) / ".pacman-example-plugin.lock"
 """Taken while an example is checked and installed: runs sharing the venv install one at a time."""
@@ -59,3 +62,5 @@ def install_example(path: Path) -> None:
     packages = project.get("tool", {}).get("setuptools", {}).get("packages", [])
     if any(importlib.util.find_spec(name) is None for name in packages):  # installed since this process started
         site.addsitedir(sysconfig.get_paths()["purelib"])
+    registry._entry_points.cache_clear()  # entry points read before the install
+    registry.get_family.cache_clear()

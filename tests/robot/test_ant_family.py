@@ -58,8 +58,6 @@ def family() -> Any:
     install_example(EXAMPLE)
     from pacman_ros.tasks import registry
 
-    registry._entry_points.cache_clear()  # entry points read before the install
-    registry.get_family.cache_clear()
     return registry.get_family(FAMILY)
 
 

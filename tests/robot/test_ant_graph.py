@@ -107,8 +107,6 @@ def install_family() -> Any:
     install_example(EXAMPLE)
     from pacman_ros.tasks import registry
 
-    registry._entry_points.cache_clear()  # entry points read before the install
-    registry.get_family.cache_clear()
     return registry.get_family("ant_velocity")
 
 

@@ -141,8 +141,6 @@ print(json.dumps(out))
 def test_the_plugins_declared_sizes_are_its_environments(installed: None) -> None:
     from pacman_ros.tasks import registry
 
-    registry._entry_points.cache_clear()  # entry points read before the install
-    registry.get_family.cache_clear()
     assert_declared_sizes(registry.get_family("reacher_target"))
 
 

@@ -30,6 +30,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -113,16 +115,31 @@ def bridge_status(probe: Probe, after: int) -> dict[str, str]:
     return wait_until(lambda: probe.status(BRIDGE, after=after), 10, "a status of the bridge")
 
 
-def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int, composed: bool) -> dict[str, Any]:
+@contextmanager
+def enabled_graph(
+    probe: Probe, graph_file: Path, k: int, rate: float, task: float, composed: bool = False
+) -> Iterator[tuple[Graph, subprocess.Popen[bytes]]]:
+    """The stand-in robot at ``rate`` and the robot graph of ``graph_file`` (K members; ``composed``: in one
+    process), every managed node active, on the task ``task`` and enabled; stopped on exit."""
     standin = subprocess.Popen(
-        [sys.executable, "-m", "harness.standin_robot", "--ros-args", "-p", f"rate_hz:={args.rate}"], cwd=REPO
+        [sys.executable, "-m", "harness.standin_robot", "--ros-args", "-p", f"rate_hz:={rate}"], cwd=REPO
     )
     graph = Graph(graph_file, *(["--composed"] if composed else []))
     try:
         graph.wait_line(rf"\[launch\] .*all {k + 1} managed nodes active", 120)
-        probe.publish_task(parameters=[1.5])
+        probe.publish_task(parameters=[task])
         done = probe.enable_bridge()
         assert done.success, done.message
+        yield graph, standin
+    finally:
+        graph.stop()
+        probe.withdraw_task()
+        standin.terminate()
+        standin.wait(timeout=10)
+
+
+def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int, composed: bool) -> dict[str, Any]:
+    with enabled_graph(probe, graph_file, k, args.rate, 1.5, composed) as (graph, standin):
         time.sleep(args.warmup)
         pids = {"launcher": graph.process.pid, **graph.pids(), STANDIN: standin.pid}
         first = bridge_status(probe, len(probe.statuses))
@@ -138,11 +155,6 @@ def measure(probe: Probe, graph_file: Path, args: argparse.Namespace, k: int, co
             now = thread_cpu_seconds(pid)
             threads[name] = {t: s - threads_start[name].get(t, 0.0) for t, s in now.items()}
         memory = {name: memory_mib(pid) for name, pid in pids.items()}
-    finally:
-        graph.stop()
-        probe.withdraw_task()
-        standin.terminate()
-        standin.wait(timeout=10)
     ticks = int(last["observations"]) - int(first["observations"])
     commands = int(last["commands"]) - int(first["commands"])
     rows = {

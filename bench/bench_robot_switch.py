@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import subprocess
 import sys
 import tempfile
 import time
@@ -28,7 +27,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # harness/ at the root
 
-from bench_robot_cost import committee, params  # noqa: E402
+from bench_robot_cost import committee, enabled_graph, params  # noqa: E402
 
 from harness.domain import claim_domain_id  # noqa: E402
 from harness.graph import Graph, Probe, wait_until  # noqa: E402
@@ -75,25 +74,10 @@ def main() -> int:
             directory = committee(scratch, args.k)
             for round_ in range(args.rounds):
                 for observe in (True, False) if round_ % 2 == 0 else (False, True):
-                    standin = subprocess.Popen(
-                        [sys.executable, "-m", "harness.standin_robot", "--ros-args", "-p", f"rate_hz:={args.rate}"],
-                        cwd=REPO,
-                        stdout=subprocess.DEVNULL,
-                        stderr=subprocess.DEVNULL,
-                    )
-                    graph = Graph(params(scratch, directory, args.k, "numpy", args.rate, observe))
-                    try:
-                        graph.wait_line(rf"\[launch\] .*all {args.k + 1} managed nodes active", 120)
-                        probe.publish_task(parameters=[centres[0]])
-                        done = probe.enable_bridge()
-                        assert done.success, done.message
+                    graph_file = params(scratch, directory, args.k, "numpy", args.rate, observe)
+                    with enabled_graph(probe, graph_file, args.k, args.rate, centres[0]) as (graph, _):
                         time.sleep(3.0)
                         waits, warnings = switches(probe, graph, args.k, args.switches, centres)
-                    finally:
-                        graph.stop()
-                        probe.withdraw_task()
-                        standin.terminate()
-                        standin.wait(timeout=10)
                     print(
                         f"round {round_ + 1}, observe_standing_by {str(observe).lower()}: descriptor -> new member's "
                         f"first action p50 {np.median(waits):.1f} ms, max {max(waits):.1f} ms over {len(waits)} "
